@@ -1,0 +1,306 @@
+//! The operators: APL-style element-wise arithmetic with broadcasting, comparison,
+//! concatenation.
+//!
+//! `+ - * / **` work on numbers and, element by element and recursively, on aggregates; a
+//! number combines with every element of an aggregate. Integers stay integers where the
+//! result is exact (`/` always gives a real); overflow, division by zero and results that
+//! are not finite numbers are `'ARITH'` errors rather than silent infinities.
+
+use crate::diagnostics::{ErrorKind, RuntimeError};
+use crate::eval::Limits;
+use crate::syntax::ast::BinOp;
+use crate::value::{Agg, Value};
+use std::sync::Arc;
+
+/// Applies a binary operator (any but `AND`/`OR`, which the evaluator short-circuits).
+pub fn binary(op: BinOp, a: Value, b: Value, limits: &Limits) -> Result<Value, RuntimeError> {
+    match op {
+        BinOp::Eq => Ok(Value::bool(a.aml_eq(&b))),
+        BinOp::Ne => Ok(Value::bool(!a.aml_eq(&b))),
+        BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => compare(op, &a, &b),
+        BinOp::Concat => concat(a, b, limits.max_agg_len),
+        BinOp::And | BinOp::Or => {
+            let truth = |v: &Value| v.as_f64().map(|x| x != 0.0);
+            match (truth(&a), truth(&b)) {
+                (Some(x), Some(y)) => {
+                    Ok(Value::bool(if op == BinOp::And { x && y } else { x || y }))
+                }
+                _ => Err(type_error(op, if truth(&a).is_none() { &a } else { &b })),
+            }
+        }
+        BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Pow => elementwise(op, a, b),
+    }
+}
+
+/// Unary minus, element-wise.
+pub fn negate(value: Value) -> Result<Value, RuntimeError> {
+    match value {
+        Value::Int(v) => v.checked_neg().map(Value::Int).ok_or_else(|| {
+            RuntimeError::new(ErrorKind::Arith, format!("integer overflow in -({v})"))
+        }),
+        Value::Real(v) => Ok(Value::Real(-v)),
+        Value::Agg(agg) => map_agg(agg, negate),
+        other => Err(RuntimeError::new(
+            ErrorKind::Type,
+            format!(
+                "unary '-' needs a number or an aggregate of numbers, found {}",
+                other.describe()
+            ),
+        )),
+    }
+}
+
+/// Maps `f` over an aggregate's elements, reusing its storage when nothing else holds it.
+pub(crate) fn map_agg<E>(
+    agg: Arc<Agg>,
+    mut f: impl FnMut(Value) -> Result<Value, E>,
+) -> Result<Value, E> {
+    match Arc::try_unwrap(agg) {
+        Ok(owned) => {
+            let like = owned.clone_shell();
+            let mut items = owned.into_items();
+            for item in items.iter_mut() {
+                let value = std::mem::replace(item, Value::Int(0));
+                *item = f(value)?;
+            }
+            Ok(Value::agg_like(&like, items))
+        }
+        Err(shared) => {
+            let mut items = Vec::with_capacity(shared.items().len());
+            for item in shared.items() {
+                items.push(f(item.clone())?);
+            }
+            Ok(Value::agg_like(&shared, items))
+        }
+    }
+}
+
+enum Failure {
+    Shape,
+    Other(RuntimeError),
+}
+
+impl From<RuntimeError> for Failure {
+    fn from(err: RuntimeError) -> Failure {
+        Failure::Other(err)
+    }
+}
+
+fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
+    if a.is_number() && b.is_number() {
+        return scalar(op, &a, &b);
+    }
+    let (shape_a, shape_b) = (a.shape(), b.shape());
+    match elementwise_rec(op, a, b) {
+        Ok(value) => Ok(value),
+        Err(Failure::Shape) => Err(RuntimeError::new(
+            ErrorKind::Shape,
+            format!(
+                "'{}' needs aggregates of the same shape, found {} and {}",
+                op.as_str(),
+                shape_a,
+                shape_b
+            ),
+        )),
+        Err(Failure::Other(err)) => Err(err),
+    }
+}
+
+fn elementwise_rec(op: BinOp, a: Value, b: Value) -> Result<Value, Failure> {
+    match (a, b) {
+        (a @ (Value::Int(_) | Value::Real(_)), b @ (Value::Int(_) | Value::Real(_))) => {
+            Ok(scalar(op, &a, &b)?)
+        }
+        (Value::Agg(x), Value::Agg(y)) => {
+            if x.items().len() != y.items().len() {
+                return Err(Failure::Shape);
+            }
+            let like = if x.depth() >= y.depth() {
+                x.clone_shell()
+            } else {
+                y.clone_shell()
+            };
+            let mut items = Vec::with_capacity(x.items().len());
+            let ys: Vec<Value> = match Arc::try_unwrap(y) {
+                Ok(owned) => owned.into_items(),
+                Err(shared) => shared.items().to_vec(),
+            };
+            match Arc::try_unwrap(x) {
+                Ok(owned) => {
+                    for (xi, yi) in owned.into_items().into_iter().zip(ys) {
+                        items.push(elementwise_rec(op, xi, yi)?);
+                    }
+                }
+                Err(shared) => {
+                    for (xi, yi) in shared.items().iter().zip(ys) {
+                        items.push(elementwise_rec(op, xi.clone(), yi)?);
+                    }
+                }
+            }
+            Ok(Value::agg_like(&like, items))
+        }
+        (Value::Agg(x), b) if b.is_number() => map_agg(x, |xi| elementwise_rec(op, xi, b.clone())),
+        (a, Value::Agg(y)) if a.is_number() => map_agg(y, |yi| elementwise_rec(op, a.clone(), yi)),
+        (a, b) => {
+            let bad = if a.is_number() || matches!(a, Value::Agg(_)) {
+                b
+            } else {
+                a
+            };
+            Err(Failure::Other(type_error(op, &bad)))
+        }
+    }
+}
+
+fn type_error(op: BinOp, bad: &Value) -> RuntimeError {
+    RuntimeError::new(
+        ErrorKind::Type,
+        format!(
+            "'{}' needs numbers or aggregates of numbers, found {}",
+            op.as_str(),
+            bad.describe()
+        ),
+    )
+}
+
+fn arith_error(message: String) -> RuntimeError {
+    RuntimeError::new(ErrorKind::Arith, message)
+}
+
+fn finite(value: f64, what: impl FnOnce() -> String) -> Result<Value, RuntimeError> {
+    if value.is_finite() {
+        Ok(Value::Real(value))
+    } else {
+        Err(arith_error(format!("{} is not a finite number", what())))
+    }
+}
+
+/// An operator on two numbers.
+pub(crate) fn scalar(op: BinOp, a: &Value, b: &Value) -> Result<Value, RuntimeError> {
+    let describe = || format!("{} {} {}", a.repr(), op.as_str(), b.repr());
+    if let (Value::Int(x), Value::Int(y)) = (a, b) {
+        let (x, y) = (*x, *y);
+        let result = match op {
+            BinOp::Add => x.checked_add(y),
+            BinOp::Sub => x.checked_sub(y),
+            BinOp::Mul => x.checked_mul(y),
+            BinOp::Div => {
+                if y == 0 {
+                    return Err(arith_error(format!("division by zero in {}", describe())));
+                }
+                return Ok(Value::Real(x as f64 / y as f64));
+            }
+            BinOp::Pow => {
+                if y < 0 {
+                    if x == 0 {
+                        return Err(arith_error(format!("division by zero in {}", describe())));
+                    }
+                    return finite((x as f64).powf(y as f64), describe);
+                }
+                u32::try_from(y)
+                    .ok()
+                    .and_then(|e| x.checked_pow(e))
+                    .or(match x {
+                        0 | 1 => Some(x),
+                        -1 => Some(if y % 2 == 0 { 1 } else { -1 }),
+                        _ => None,
+                    })
+            }
+            _ => None,
+        };
+        return result
+            .map(Value::Int)
+            .ok_or_else(|| arith_error(format!("integer overflow in {}", describe())));
+    }
+    let (Some(x), Some(y)) = (a.as_f64(), b.as_f64()) else {
+        return Err(type_error(op, if a.is_number() { b } else { a }));
+    };
+    let result = match op {
+        BinOp::Add => x + y,
+        BinOp::Sub => x - y,
+        BinOp::Mul => x * y,
+        BinOp::Div => {
+            if y == 0.0 {
+                return Err(arith_error(format!("division by zero in {}", describe())));
+            }
+            x / y
+        }
+        BinOp::Pow => x.powf(y),
+        _ => return Err(type_error(op, a)),
+    };
+    finite(result, describe)
+}
+
+fn compare(op: BinOp, a: &Value, b: &Value) -> Result<Value, RuntimeError> {
+    let ordering = match (a, b) {
+        (Value::Int(x), Value::Int(y)) => x.cmp(y),
+        (Value::Str(x), Value::Str(y)) => x.cmp(y),
+        (x, y) if x.is_number() && y.is_number() => {
+            let (x, y) = (x.as_f64().unwrap_or(0.0), y.as_f64().unwrap_or(0.0));
+            x.partial_cmp(&y).unwrap_or(std::cmp::Ordering::Equal)
+        }
+        _ => {
+            let bad = if a.is_number() || matches!(a, Value::Str(_)) {
+                b
+            } else {
+                a
+            };
+            return Err(RuntimeError::new(
+                ErrorKind::Type,
+                format!(
+                    "{} compares two numbers or two strings, found {} and {}",
+                    op.as_str(),
+                    a.type_name(),
+                    bad.describe()
+                ),
+            ));
+        }
+    };
+    use std::cmp::Ordering::*;
+    let result = match op {
+        BinOp::Lt => ordering == Less,
+        BinOp::Le => ordering != Greater,
+        BinOp::Gt => ordering == Greater,
+        _ => ordering != Less,
+    };
+    Ok(Value::bool(result))
+}
+
+/// `a | b`: aggregates are joined; a non-aggregate joins as one element; two strings make a
+/// longer string.
+pub fn concat(a: Value, b: Value, max_len: usize) -> Result<Value, RuntimeError> {
+    let too_long = |n: usize| {
+        RuntimeError::new(
+            ErrorKind::Value,
+            format!("the result would have {n} elements, more than the limit of {max_len}"),
+        )
+    };
+    match (a, b) {
+        (Value::Str(x), Value::Str(y)) => {
+            let n = x.chars().count() + y.chars().count();
+            if n > max_len {
+                return Err(too_long(n));
+            }
+            Ok(Value::Str(format!("{x}{y}").into()))
+        }
+        (a, b) => {
+            let take = |v: Value| -> Vec<Value> {
+                match v {
+                    Value::Agg(agg) => match Arc::try_unwrap(agg) {
+                        Ok(owned) => owned.into_items(),
+                        Err(shared) => shared.items().to_vec(),
+                    },
+                    other => vec![other],
+                }
+            };
+            let len_of = |v: &Value| v.as_agg().map_or(1, |items| items.len());
+            let n = len_of(&a) + len_of(&b);
+            if n > max_len {
+                return Err(too_long(n));
+            }
+            let mut items = take(a);
+            items.extend(take(b));
+            Value::agg(items)
+        }
+    }
+}

@@ -1,0 +1,496 @@
+//! The system subroutines, one family per file, and the table that names them.
+//!
+//! Each entry has its arity (checked before any argument is evaluated, and by `aml check`),
+//! whether it needs a robot (such calls fail with `'NOROBOT'` before their arguments are
+//! evaluated when none is attached), a signature and a one-line description for `:help`.
+
+pub(crate) mod aggregates;
+pub(crate) mod arith;
+pub(crate) mod frames;
+pub(crate) mod math;
+pub(crate) mod output;
+pub(crate) mod robot;
+
+use crate::eval::Interpreter;
+use crate::eval::exec::R;
+use crate::value::Value;
+
+/// The implementation of a system subroutine.
+pub(crate) type BuiltinFn = fn(&mut Interpreter, Vec<Value>) -> R<Option<Value>>;
+
+/// Identifies a system subroutine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct BuiltinId(u16);
+
+struct Def {
+    name: &'static str,
+    min: usize,
+    /// `None`: any number of arguments.
+    max: Option<usize>,
+    robot: bool,
+    function: BuiltinFn,
+    signature: &'static str,
+    doc: &'static str,
+}
+
+const fn def(
+    name: &'static str,
+    min: usize,
+    max: Option<usize>,
+    function: BuiltinFn,
+    signature: &'static str,
+    doc: &'static str,
+) -> Def {
+    Def {
+        name,
+        min,
+        max,
+        robot: false,
+        function,
+        signature,
+        doc,
+    }
+}
+
+const fn robot_def(
+    name: &'static str,
+    min: usize,
+    max: Option<usize>,
+    function: BuiltinFn,
+    signature: &'static str,
+    doc: &'static str,
+) -> Def {
+    Def {
+        name,
+        min,
+        max,
+        robot: true,
+        function,
+        signature,
+        doc,
+    }
+}
+
+static TABLE: &[Def] = &[
+    // Aggregates.
+    def(
+        "SIZE",
+        1,
+        Some(1),
+        aggregates::size,
+        "SIZE(a)",
+        "number of elements of an aggregate, or characters of a string",
+    ),
+    def(
+        "SHAPE",
+        1,
+        Some(1),
+        aggregates::size,
+        "SHAPE(a)",
+        "the same as SIZE",
+    ),
+    def(
+        "IOTA",
+        1,
+        Some(1),
+        aggregates::iota,
+        "IOTA(n)",
+        "the aggregate <1, 2, ..., n>",
+    ),
+    def(
+        "SUM",
+        1,
+        Some(1),
+        aggregates::sum,
+        "SUM(a)",
+        "sum of the elements (element-wise for nested aggregates)",
+    ),
+    def(
+        "PROD",
+        1,
+        Some(1),
+        aggregates::prod,
+        "PROD(a)",
+        "product of the elements",
+    ),
+    def(
+        "MIN",
+        1,
+        None,
+        aggregates::min,
+        "MIN(a) or MIN(x, y, ...)",
+        "smallest element of an aggregate, or of the arguments",
+    ),
+    def(
+        "MAX",
+        1,
+        None,
+        aggregates::max,
+        "MAX(a) or MAX(x, y, ...)",
+        "largest element of an aggregate, or of the arguments",
+    ),
+    def(
+        "REVERSE",
+        1,
+        Some(1),
+        aggregates::reverse,
+        "REVERSE(a)",
+        "the elements (or characters) in reverse order",
+    ),
+    def(
+        "CONCAT",
+        2,
+        Some(2),
+        aggregates::concat,
+        "CONCAT(a, b)",
+        "a joined with b, the same as a | b",
+    ),
+    def(
+        "EACH",
+        2,
+        Some(2),
+        aggregates::each,
+        "EACH($F, a)",
+        "F applied to every element of a",
+    ),
+    def(
+        "APPLY",
+        2,
+        Some(2),
+        aggregates::apply,
+        "APPLY($F, args)",
+        "F called with the elements of args as its arguments",
+    ),
+    // Arithmetic.
+    def(
+        "ABS",
+        1,
+        Some(1),
+        math::abs,
+        "ABS(x)",
+        "absolute value (element-wise)",
+    ),
+    def(
+        "SQRT",
+        1,
+        Some(1),
+        math::sqrt,
+        "SQRT(x)",
+        "square root (element-wise)",
+    ),
+    def(
+        "SIN",
+        1,
+        Some(1),
+        math::sin,
+        "SIN(deg)",
+        "sine of an angle in degrees (element-wise)",
+    ),
+    def(
+        "COS",
+        1,
+        Some(1),
+        math::cos,
+        "COS(deg)",
+        "cosine of an angle in degrees (element-wise)",
+    ),
+    def(
+        "TAN",
+        1,
+        Some(1),
+        math::tan,
+        "TAN(deg)",
+        "tangent of an angle in degrees (element-wise)",
+    ),
+    def(
+        "ASIN",
+        1,
+        Some(1),
+        math::asin,
+        "ASIN(x)",
+        "arc sine, in degrees (element-wise)",
+    ),
+    def(
+        "ACOS",
+        1,
+        Some(1),
+        math::acos,
+        "ACOS(x)",
+        "arc cosine, in degrees (element-wise)",
+    ),
+    def(
+        "ATAN2",
+        2,
+        Some(2),
+        math::atan2,
+        "ATAN2(y, x)",
+        "the angle of the point (x, y), in degrees (element-wise)",
+    ),
+    def(
+        "FLOOR",
+        1,
+        Some(1),
+        math::floor,
+        "FLOOR(x)",
+        "largest integer not above x (element-wise)",
+    ),
+    def(
+        "ROUND",
+        1,
+        Some(1),
+        math::round,
+        "ROUND(x)",
+        "nearest integer, halves away from zero (element-wise)",
+    ),
+    def(
+        "MOD",
+        2,
+        Some(2),
+        math::modulo,
+        "MOD(a, b)",
+        "remainder of a / b with the sign of b (element-wise)",
+    ),
+    // Frames.
+    def(
+        "EULERROT",
+        1,
+        Some(1),
+        frames::eulerrot,
+        "EULERROT(<rx, ry, rz>)",
+        "rotation matrix Rz * Ry * Rx, angles in degrees",
+    ),
+    def(
+        "DOT",
+        2,
+        Some(2),
+        frames::dot,
+        "DOT(a, b)",
+        "frame composition, frame times point, matrix products, or scalar product",
+    ),
+    def(
+        "INVERSE",
+        1,
+        Some(1),
+        frames::inverse,
+        "INVERSE(f)",
+        "inverse of a frame or of a square matrix",
+    ),
+    def(
+        "CROSS",
+        2,
+        Some(2),
+        frames::cross,
+        "CROSS(u, v)",
+        "cross product of two 3-vectors",
+    ),
+    def(
+        "NORM",
+        1,
+        Some(1),
+        frames::norm,
+        "NORM(v)",
+        "Euclidean length of a vector",
+    ),
+    // Output and control.
+    def(
+        "DISPLAY",
+        0,
+        None,
+        output::display,
+        "DISPLAY(e1, e2, ...)",
+        "prints the values separated by spaces, then a newline",
+    ),
+    def(
+        "WRITE",
+        0,
+        None,
+        output::write,
+        "WRITE(e1, e2, ...)",
+        "prints the values separated by spaces, without a newline",
+    ),
+    def(
+        "STRING",
+        1,
+        Some(1),
+        output::string,
+        "STRING(x)",
+        "the value as text, as DISPLAY would print it",
+    ),
+    def(
+        "ABORT",
+        0,
+        Some(1),
+        output::abort,
+        "ABORT('message')",
+        "ends the whole program (exit status 1); not catchable",
+    ),
+    def(
+        "RAISE",
+        1,
+        Some(1),
+        output::raise,
+        "RAISE('message') or RAISE(ERR)",
+        "raises a catchable 'USER' error, or re-raises a caught one",
+    ),
+    def(
+        "TIME",
+        0,
+        Some(0),
+        output::time,
+        "TIME()",
+        "simulated seconds since the start (0 without a robot)",
+    ),
+    // Robot motion and sensing.
+    robot_def(
+        "MOVE",
+        2,
+        Some(4),
+        robot::move_abs,
+        "MOVE(joints, goals [, profile] [, monitors])",
+        "absolute move; all joints start and arrive together",
+    ),
+    robot_def(
+        "DMOVE",
+        2,
+        Some(4),
+        robot::move_rel,
+        "DMOVE(joints, deltas [, profile] [, monitors])",
+        "relative move from where the joints are now",
+    ),
+    robot_def(
+        "SPEED",
+        0,
+        Some(1),
+        robot::speed,
+        "SPEED(f) or SPEED()",
+        "sets the global speed fraction (0 < f <= 1), or returns it",
+    ),
+    robot_def(
+        "QPOSITION",
+        0,
+        Some(1),
+        robot::qposition,
+        "QPOSITION(joints) or QPOSITION()",
+        "current position of joints (all joints without an argument)",
+    ),
+    robot_def(
+        "QFRAME",
+        0,
+        Some(0),
+        robot::qframe,
+        "QFRAME()",
+        "the current tool frame in world coordinates",
+    ),
+    robot_def(
+        "JOINTS",
+        1,
+        Some(1),
+        robot::joints,
+        "JOINTS(frame)",
+        "joint values that put the tool frame at frame, or a 'REACH' error",
+    ),
+    robot_def(
+        "DELAY",
+        1,
+        Some(1),
+        robot::delay,
+        "DELAY(seconds)",
+        "lets simulated time pass with the arm still",
+    ),
+    robot_def(
+        "MONITOR",
+        4,
+        Some(4),
+        robot::monitor,
+        "MONITOR(sensors, test, limit1, limit2)",
+        "a guard over sensors: test 1 trips outside [limit1, limit2], test 2 inside",
+    ),
+    robot_def(
+        "QMONITOR",
+        1,
+        Some(1),
+        robot::qmonitor,
+        "QMONITOR(m)",
+        "1 if m tripped during the last move it guarded, else 0",
+    ),
+    robot_def(
+        "QTRIP",
+        1,
+        Some(1),
+        robot::qtrip,
+        "QTRIP(m)",
+        "<sensor, value, time, positions> of m's last trip, or <>",
+    ),
+    robot_def(
+        "SENSOR",
+        1,
+        Some(1),
+        robot::sensor,
+        "SENSOR(s)",
+        "current reading of a sensor, or an aggregate of readings",
+    ),
+];
+
+impl BuiltinId {
+    fn def(self) -> &'static Def {
+        &TABLE[self.0 as usize]
+    }
+
+    /// Every system subroutine.
+    pub fn all() -> impl Iterator<Item = BuiltinId> {
+        (0..TABLE.len() as u16).map(BuiltinId)
+    }
+
+    /// The name, upper-case.
+    pub fn name(self) -> &'static str {
+        self.def().name
+    }
+
+    /// (least, most) number of arguments; `None` for no upper bound.
+    pub fn arity(self) -> (usize, Option<usize>) {
+        (self.def().min, self.def().max)
+    }
+
+    /// Whether it drives or reads the robot.
+    pub fn needs_robot(self) -> bool {
+        self.def().robot
+    }
+
+    /// How it is called.
+    pub fn signature(self) -> &'static str {
+        self.def().signature
+    }
+
+    /// One line saying what it does.
+    pub fn doc(self) -> &'static str {
+        self.def().doc
+    }
+
+    pub(crate) fn function(self) -> BuiltinFn {
+        self.def().function
+    }
+}
+
+/// The system subroutine with this (upper-case) name.
+pub fn lookup(name: &str) -> Option<BuiltinId> {
+    TABLE
+        .iter()
+        .position(|d| d.name == name)
+        .map(|idx| BuiltinId(idx as u16))
+}
+
+/// A `'TYPE'` error for argument `n` (1-based) of `name`.
+pub(crate) fn arg_type_error(
+    name: &str,
+    n: usize,
+    expected: &str,
+    found: &Value,
+) -> crate::diagnostics::RuntimeError {
+    crate::diagnostics::RuntimeError::new(
+        crate::diagnostics::ErrorKind::Type,
+        format!(
+            "argument {n} of {name} must be {expected}, found {}",
+            found.describe()
+        ),
+    )
+}

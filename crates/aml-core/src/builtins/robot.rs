@@ -1,0 +1,494 @@
+//! Robot motion and sensing: the argument checking of `MOVE`, `DMOVE`, `SPEED`,
+//! `QPOSITION`, `QFRAME`, `JOINTS`, `DELAY`, `MONITOR`, `QMONITOR`, `QTRIP`, `SENSOR`,
+//! done once here for every robot, before a [`crate::robot::Robot`] is asked to act.
+
+use super::frames::{frame_of, frame_value};
+use crate::diagnostics::{ErrorKind, RuntimeError};
+use crate::eval::Interpreter;
+use crate::eval::exec::R;
+use crate::robot::{
+    MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, Robot, RobotInfo,
+};
+use crate::value::Value;
+
+/// Tolerance on travel limits, so a target computed as 40.000000000001 is still 40.
+const LIMIT_EPS: f64 = 1e-9;
+
+fn robot_of(interp: &Interpreter) -> Result<&dyn Robot, RuntimeError> {
+    interp.robot.as_deref().ok_or_else(|| {
+        RuntimeError::new(
+            ErrorKind::NoRobot,
+            "this call needs a robot, and no robot is attached",
+        )
+    })
+}
+
+fn joint_number(info: &RobotInfo, value: &Value) -> Result<usize, RuntimeError> {
+    let number = match value {
+        Value::Int(v) => *v,
+        Value::Real(v) if v.fract() == 0.0 && v.abs() < 1e9 => *v as i64,
+        other => {
+            return Err(RuntimeError::new(
+                ErrorKind::Type,
+                format!(
+                    "a joint is given by its number or name, found {}",
+                    other.describe()
+                ),
+            ));
+        }
+    };
+    let n = info.joints.len();
+    if number < 1 || number as usize > n {
+        return Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!("there is no joint {number}: the robot has joints 1 to {n}"),
+        ));
+    }
+    Ok(number as usize - 1)
+}
+
+/// The joints argument: one joint (the result is then a single number) or an aggregate.
+fn joint_list(info: &RobotInfo, value: &Value) -> Result<(Vec<usize>, bool), RuntimeError> {
+    match value {
+        Value::Agg(agg) => {
+            if agg.items().is_empty() {
+                return Err(RuntimeError::new(
+                    ErrorKind::Value,
+                    "the joint list is empty",
+                ));
+            }
+            let mut joints = Vec::with_capacity(agg.items().len());
+            for item in agg.items() {
+                let joint = joint_number(info, item)?;
+                if joints.contains(&joint) {
+                    return Err(RuntimeError::new(
+                        ErrorKind::Value,
+                        format!("joint {} is named twice", joint + 1),
+                    ));
+                }
+                joints.push(joint);
+            }
+            Ok((joints, false))
+        }
+        single => Ok((vec![joint_number(info, single)?], true)),
+    }
+}
+
+fn goal_list(
+    value: &Value,
+    n_joints: usize,
+    single: bool,
+    what: &str,
+) -> Result<Vec<f64>, RuntimeError> {
+    if single && let Some(goal) = value.as_f64() {
+        return Ok(vec![goal]);
+    }
+    let Some(items) = value.as_agg() else {
+        return Err(RuntimeError::new(
+            ErrorKind::Type,
+            format!(
+                "the {what} must be a number or an aggregate of numbers, found {}",
+                value.describe()
+            ),
+        ));
+    };
+    if items.len() != n_joints {
+        return Err(RuntimeError::new(
+            ErrorKind::Shape,
+            format!(
+                "{n_joints} joint{} but {} {what}",
+                if n_joints == 1 { "" } else { "s" },
+                items.len()
+            ),
+        ));
+    }
+    items
+        .iter()
+        .map(|item| {
+            item.as_f64().ok_or_else(|| {
+                RuntimeError::new(
+                    ErrorKind::Type,
+                    format!(
+                        "each of the {what} must be a number, found {}",
+                        item.describe()
+                    ),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The optional arguments of a move, told apart by type: a profile `<speed, accel, decel>`
+/// and monitors (one, or an aggregate of them), in either order.
+fn move_options(
+    name: &str,
+    extra: &[Value],
+) -> Result<(Option<Profile>, Vec<MonitorHandle>), RuntimeError> {
+    let mut profile = None;
+    let mut monitors = Vec::new();
+    for (idx, arg) in extra.iter().enumerate() {
+        let position = idx + 3;
+        match arg {
+            Value::Monitor(handle) => monitors.push(handle.clone()),
+            Value::Agg(agg) if agg.items().iter().all(|i| matches!(i, Value::Monitor(_))) => {
+                monitors.extend(agg.items().iter().filter_map(|i| match i {
+                    Value::Monitor(h) => Some(h.clone()),
+                    _ => None,
+                }));
+            }
+            Value::Agg(agg)
+                if agg.items().len() == 3 && agg.items().iter().all(Value::is_number) =>
+            {
+                if profile.is_some() {
+                    return Err(RuntimeError::new(
+                        ErrorKind::Value,
+                        format!("{name} was given two profiles"),
+                    ));
+                }
+                let v: Vec<f64> = agg.items().iter().filter_map(Value::as_f64).collect();
+                if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                    return Err(RuntimeError::new(
+                        ErrorKind::Value,
+                        format!(
+                            "the profile's speed, acceleration and deceleration must be above 0, found {}",
+                            arg.repr()
+                        ),
+                    ));
+                }
+                profile = Some(Profile {
+                    speed: v[0],
+                    accel: v[1],
+                    decel: v[2],
+                });
+            }
+            other => {
+                return Err(RuntimeError::new(
+                    ErrorKind::Type,
+                    format!(
+                        "argument {position} of {name} must be a profile <speed, accel, decel> or monitors, found {}",
+                        other.describe()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok((profile, monitors))
+}
+
+fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Option<Value>> {
+    let name = if relative { "DMOVE" } else { "MOVE" };
+    let (request, monitors) = {
+        let robot = robot_of(interp)?;
+        let info = robot.info();
+        let (joints, single) = joint_list(info, &args[0])?;
+        let goals = goal_list(
+            &args[1],
+            joints.len(),
+            single,
+            if relative { "deltas" } else { "goals" },
+        )?;
+        let (profile, monitors) = move_options(name, &args[2..])?;
+        let current = robot.positions();
+        let mut targets = Vec::with_capacity(joints.len());
+        for (&joint, &goal) in joints.iter().zip(&goals) {
+            let target = if relative {
+                current.get(joint).copied().unwrap_or(0.0) + goal
+            } else {
+                goal
+            };
+            let spec = &info.joints[joint];
+            if !target.is_finite() || target < spec.min - LIMIT_EPS || target > spec.max + LIMIT_EPS
+            {
+                let unit = spec.kind.unit();
+                return Err(RuntimeError::new(
+                    ErrorKind::Limit,
+                    format!(
+                        "joint {} ({}) target {} {unit} is outside its travel {} to {} {unit}",
+                        joint + 1,
+                        spec.name,
+                        crate::value::format_real(target),
+                        crate::value::format_real(spec.min),
+                        crate::value::format_real(spec.max),
+                    ),
+                )
+                .into());
+            }
+            targets.push(target.clamp(spec.min, spec.max));
+        }
+        let specs = monitors.iter().map(MonitorHandle::spec).collect();
+        (
+            MoveRequest {
+                joints,
+                targets,
+                profile,
+                speed: interp.speed,
+                monitors: specs,
+            },
+            monitors,
+        )
+    };
+    for monitor in &monitors {
+        monitor.arm();
+    }
+    let stop = interp.stop.clone();
+    let Some(robot) = interp.robot.as_deref_mut() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    };
+    match robot.execute_move(&request, &stop) {
+        Ok(MoveOutcome::Done) => Ok(None),
+        Ok(MoveOutcome::Tripped(trip)) => {
+            if let Some(monitor) = monitors.get(trip.monitor) {
+                monitor.record_trip(trip);
+            }
+            Ok(None)
+        }
+        Err(fault) => Err(fault.into_runtime_error(&stop).into()),
+    }
+}
+
+pub(crate) fn move_abs(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    execute(interp, args, false)
+}
+
+pub(crate) fn move_rel(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    execute(interp, args, true)
+}
+
+pub(crate) fn speed(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let Some(value) = args.first() else {
+        return Ok(Some(Value::Real(interp.speed)));
+    };
+    match value.as_f64() {
+        Some(f) if f > 0.0 && f <= 1.0 => {
+            interp.speed = f;
+            Ok(None)
+        }
+        Some(_) => Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!(
+                "SPEED needs a fraction above 0 and at most 1, found {}",
+                value.repr()
+            ),
+        )
+        .into()),
+        None => Err(super::arg_type_error("SPEED", 1, "a number", value).into()),
+    }
+}
+
+pub(crate) fn qposition(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let robot = robot_of(interp)?;
+    let positions = robot.positions();
+    let Some(which) = args.first() else {
+        return Ok(Some(Value::reals(positions)));
+    };
+    let (joints, single) = joint_list(robot.info(), which)?;
+    let values: Vec<f64> = joints
+        .iter()
+        .map(|&j| positions.get(j).copied().unwrap_or(0.0))
+        .collect();
+    Ok(Some(if single {
+        Value::Real(values[0])
+    } else {
+        Value::reals(values)
+    }))
+}
+
+pub(crate) fn qframe(interp: &mut Interpreter, _: Vec<Value>) -> R<Option<Value>> {
+    Ok(Some(frame_value(&robot_of(interp)?.tool_frame())))
+}
+
+pub(crate) fn joints(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let frame_arg = &args[0];
+    let Some(frame) = frame_of(frame_arg) else {
+        return Err(super::arg_type_error(
+            "JOINTS",
+            1,
+            "a frame <<x, y, z>, rotation matrix>",
+            frame_arg,
+        )
+        .into());
+    };
+    let robot = robot_of(interp)?;
+    match robot.solve(&frame) {
+        Ok(values) => Ok(Some(Value::reals(values))),
+        Err(fault) => Err(fault.into_runtime_error(&interp.stop).into()),
+    }
+}
+
+pub(crate) fn delay(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let seconds = match args[0].as_f64() {
+        Some(s) if s.is_finite() && s >= 0.0 => s,
+        Some(_) => {
+            return Err(RuntimeError::new(
+                ErrorKind::Value,
+                format!("DELAY needs 0 or more seconds, found {}", args[0].repr()),
+            )
+            .into());
+        }
+        None => {
+            return Err(super::arg_type_error("DELAY", 1, "a number of seconds", &args[0]).into());
+        }
+    };
+    let stop = interp.stop.clone();
+    let Some(robot) = interp.robot.as_deref_mut() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    };
+    robot
+        .delay(seconds, &stop)
+        .map_err(|fault| fault.into_runtime_error(&stop))?;
+    Ok(None)
+}
+
+/// Sensor indices from a name (`SLP` is bound to `'SLP'`) or an aggregate of names.
+fn sensor_list(
+    info: &RobotInfo,
+    value: &Value,
+    name: &str,
+) -> Result<(Vec<usize>, bool), RuntimeError> {
+    let one = |v: &Value| -> Result<usize, RuntimeError> {
+        let Value::Str(sensor) = v else {
+            return Err(RuntimeError::new(
+                ErrorKind::Type,
+                format!(
+                    "{name} takes sensor names (like SLP or 'SLP'), found {}",
+                    v.describe()
+                ),
+            ));
+        };
+        info.sensors
+            .iter()
+            .position(|s| s.name.eq_ignore_ascii_case(sensor))
+            .ok_or_else(|| {
+                let known: Vec<&str> = info.sensors.iter().map(|s| s.name.as_str()).collect();
+                RuntimeError::new(
+                    ErrorKind::Value,
+                    format!(
+                        "there is no sensor {sensor}; the robot has {}",
+                        known.join(" ")
+                    ),
+                )
+            })
+    };
+    match value {
+        Value::Agg(agg) => {
+            if agg.items().is_empty() {
+                return Err(RuntimeError::new(
+                    ErrorKind::Value,
+                    format!("{name} was given no sensors"),
+                ));
+            }
+            Ok((
+                agg.items().iter().map(one).collect::<Result<_, _>>()?,
+                false,
+            ))
+        }
+        single => Ok((vec![one(single)?], true)),
+    }
+}
+
+pub(crate) fn sensor(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let robot = robot_of(interp)?;
+    let (sensors, single) = sensor_list(robot.info(), &args[0], "SENSOR")?;
+    let readings: Vec<f64> = sensors.iter().map(|&s| robot.read_sensor(s)).collect();
+    Ok(Some(if single {
+        Value::Real(readings[0])
+    } else {
+        Value::reals(readings)
+    }))
+}
+
+pub(crate) fn monitor(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let robot = robot_of(interp)?;
+    let info = robot.info();
+    let (sensors, _) = sensor_list(info, &args[0], "MONITOR")?;
+    let test = match args[1].as_f64() {
+        Some(t) if t == 1.0 => MonitorTest::Outside,
+        Some(t) if t == 2.0 => MonitorTest::Inside,
+        _ => {
+            return Err(RuntimeError::new(
+                ErrorKind::Value,
+                format!(
+                    "the test of MONITOR is 1 (OUTSIDE) or 2 (INSIDE), found {}",
+                    args[1].repr()
+                ),
+            )
+            .into());
+        }
+    };
+    let (Some(low), Some(high)) = (args[2].as_f64(), args[3].as_f64()) else {
+        let bad = if args[2].is_number() {
+            &args[3]
+        } else {
+            &args[2]
+        };
+        return Err(RuntimeError::new(
+            ErrorKind::Type,
+            format!(
+                "the limits of MONITOR must be numbers, found {}",
+                bad.describe()
+            ),
+        )
+        .into());
+    };
+    if low > high {
+        return Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!(
+                "the first limit of MONITOR must not exceed the second, found {} and {}",
+                args[2].repr(),
+                args[3].repr()
+            ),
+        )
+        .into());
+    }
+    let names = sensors
+        .iter()
+        .map(|&s| info.sensors[s].name.clone())
+        .collect();
+    Ok(Some(Value::Monitor(MonitorHandle::new(
+        MonitorSpec {
+            sensors,
+            test,
+            low,
+            high,
+        },
+        names,
+    ))))
+}
+
+fn monitor_arg<'a>(name: &str, value: &'a Value) -> Result<&'a MonitorHandle, RuntimeError> {
+    match value {
+        Value::Monitor(handle) => Ok(handle),
+        other => Err(super::arg_type_error(
+            name,
+            1,
+            "a monitor (made by MONITOR)",
+            other,
+        )),
+    }
+}
+
+pub(crate) fn qmonitor(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    Ok(Some(Value::bool(
+        monitor_arg("QMONITOR", &args[0])?.tripped(),
+    )))
+}
+
+pub(crate) fn qtrip(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let handle = monitor_arg("QTRIP", &args[0])?;
+    let Some(trip) = handle.last_trip() else {
+        return Ok(Some(Value::empty_agg()));
+    };
+    let info = robot_of(interp)?.info();
+    let sensor = info
+        .sensors
+        .get(trip.sensor)
+        .map_or("?", |s| s.name.as_str());
+    let value = Value::agg(vec![
+        Value::str(sensor),
+        Value::Real(trip.value),
+        Value::Real(trip.time),
+        Value::reals(trip.positions.iter().copied()),
+    ])?;
+    Ok(Some(value))
+}

@@ -1,0 +1,765 @@
+//! Compiles a syntax tree into the evaluator's form, resolving names and checking what can
+//! be checked without running.
+//!
+//! Inside a subroutine, its parameters and every name it declares (`NEW`, `STATIC`, a `FOR`
+//! variable, a `CATCH` variable) get slots; every other name is a global, looked up by id at
+//! run time. Compile errors (a misplaced `SUBR`, a `BRANCH` to a label that is not in an
+//! enclosing block) stop the source from running; findings (an unknown name, a call with the
+//! wrong number of arguments) are what `aml check` adds.
+
+use super::ir::{Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
+use super::{GlobalKind, Interpreter, Unit, UserSubr, compile_error, finding};
+use crate::builtins::BuiltinId;
+use crate::diagnostics::Diagnostic;
+use crate::source::{FileId, Span};
+use crate::syntax::ast::{
+    self, BinOp, DeclKind, ExprKind as AstExpr, Ident, StmtKind as AstStmt, UnOp,
+};
+use crate::value::Value;
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+
+/// Compiles a parsed source. Returns the unit (with its findings) and the compile errors.
+pub(super) fn compile(
+    interp: &mut Interpreter,
+    file: FileId,
+    program: &ast::Program,
+) -> (Unit, Vec<Diagnostic>) {
+    let mut compiler = Compiler {
+        interp,
+        file,
+        errors: Vec::new(),
+        findings: Vec::new(),
+        reported_unknown: HashSet::new(),
+        unit_subrs: HashMap::new(),
+        unit_vars: HashSet::new(),
+        body: Body::default(),
+    };
+    compiler.survey(&program.stmts);
+    let mut subrs = Vec::new();
+    let mut main = Vec::new();
+    // Subroutines first, so their definitions are known; then the top-level statements.
+    for stmt in &program.stmts {
+        if let AstStmt::Subr { name, params, body } = &stmt.kind
+            && let Some(subr) = compiler.subr(name, params, body, stmt.span)
+        {
+            let id = compiler.interp.intern(&name.name);
+            subrs.push((id, subr));
+        }
+    }
+    compiler.body = Body::default();
+    let labels = compiler.open_block(&program.stmts);
+    for stmt in &program.stmts {
+        if matches!(stmt.kind, AstStmt::Subr { .. }) {
+            main.push(Stmt {
+                kind: StmtKind::Nop,
+                span: stmt.span,
+            });
+        } else {
+            main.push(compiler.block_stmt(stmt));
+        }
+    }
+    compiler.body.open_blocks.pop();
+    let unit = Unit {
+        file,
+        subrs,
+        main: Block {
+            stmts: main,
+            labels,
+        },
+        findings: compiler.findings,
+    };
+    (unit, compiler.errors)
+}
+
+struct Compiler<'a> {
+    interp: &'a mut Interpreter,
+    file: FileId,
+    errors: Vec<Diagnostic>,
+    findings: Vec<Diagnostic>,
+    reported_unknown: HashSet<String>,
+    /// Arity (required, total) of each subroutine this source defines.
+    unit_subrs: HashMap<String, (usize, usize)>,
+    /// Names this source's top level assigns or declares.
+    unit_vars: HashSet<String>,
+    body: Body,
+}
+
+/// The state of the body being compiled (a subroutine's, or the top level's).
+#[derive(Default)]
+struct Body {
+    /// `None` at top level.
+    scope: Option<Scope>,
+    subr_name: Option<String>,
+    labels: HashMap<String, u32>,
+    /// The label ids of each block enclosing the statement being compiled.
+    open_blocks: Vec<Vec<u32>>,
+}
+
+#[derive(Default)]
+struct Scope {
+    names: HashMap<String, Binding>,
+    n_slots: u32,
+}
+
+#[derive(Clone, Copy)]
+enum Binding {
+    Local(u32),
+    Static(u32),
+}
+
+impl Compiler<'_> {
+    fn error(&mut self, span: Span, message: String) {
+        self.errors.push(compile_error(self.file, span, message));
+    }
+
+    /// Records what the top level defines, for the findings.
+    fn survey(&mut self, stmts: &[ast::Stmt]) {
+        for stmt in stmts {
+            match &stmt.kind {
+                AstStmt::Subr { name, params, .. } => {
+                    let required = params.iter().take_while(|p| p.default.is_none()).count();
+                    self.unit_subrs
+                        .insert(name.name.clone(), (required, params.len()));
+                }
+                _ => self.survey_vars(stmt),
+            }
+        }
+    }
+
+    fn survey_vars(&mut self, stmt: &ast::Stmt) {
+        match &stmt.kind {
+            AstStmt::Assign { target, .. } => {
+                if let Some(base) = assign_base(target) {
+                    self.unit_vars.insert(base.name.clone());
+                }
+            }
+            AstStmt::Decl { name, .. } => {
+                self.unit_vars.insert(name.name.clone());
+            }
+            AstStmt::Label { stmt, .. } => self.survey_vars(stmt),
+            AstStmt::If {
+                then_branch,
+                else_branch,
+                ..
+            } => {
+                self.survey_vars(then_branch);
+                if let Some(else_branch) = else_branch {
+                    self.survey_vars(else_branch);
+                }
+            }
+            AstStmt::While { body, .. } => self.survey_vars(body),
+            AstStmt::For { var, body, .. } => {
+                self.unit_vars.insert(var.name.clone());
+                self.survey_vars(body);
+            }
+            AstStmt::Repeat { body, .. } | AstStmt::Block(body) => {
+                for stmt in body {
+                    self.survey_vars(stmt);
+                }
+            }
+            AstStmt::Try { body, var, handler } => {
+                if let Some(var) = var {
+                    self.unit_vars.insert(var.name.clone());
+                }
+                for stmt in body.iter().chain(handler) {
+                    self.survey_vars(stmt);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Whether a global name will be bound to something when the source runs.
+    fn is_known(&self, name: &str) -> bool {
+        if self.unit_subrs.contains_key(name) || self.unit_vars.contains(name) {
+            return true;
+        }
+        self.interp
+            .global_index
+            .get(name)
+            .is_some_and(|&id| self.interp.globals[id as usize].value.is_some())
+    }
+
+    fn global_kind(&self, name: &str) -> Option<GlobalKind> {
+        let id = *self.interp.global_index.get(name)?;
+        let global = &self.interp.globals[id as usize];
+        global.value.as_ref().map(|_| global.kind)
+    }
+
+    fn note_global_use(&mut self, ident: &Ident) {
+        if !self.is_known(&ident.name) && self.reported_unknown.insert(ident.name.clone()) {
+            let message = format!(
+                "unknown name {}: it is not a variable, a subroutine or a constant",
+                ident.name
+            );
+            self.findings
+                .push(finding(self.file, ident.span, "NAME", message));
+        }
+    }
+
+    // ---- subroutines ----
+
+    fn subr(
+        &mut self,
+        name: &Ident,
+        params: &[ast::Param],
+        body: &[ast::Stmt],
+        span: Span,
+    ) -> Option<Arc<UserSubr>> {
+        if let Some(GlobalKind::Constant) = self.global_kind(&name.name) {
+            self.error(
+                name.span,
+                format!(
+                    "cannot define SUBR {}: {} is a constant",
+                    name.name, name.name
+                ),
+            );
+            return None;
+        }
+        self.body = Body {
+            scope: Some(Scope::default()),
+            subr_name: Some(name.name.clone()),
+            ..Body::default()
+        };
+        let mut seen_optional = false;
+        for param in params {
+            let scope = self.body.scope.get_or_insert_with(Scope::default);
+            if scope.names.contains_key(&param.name.name) {
+                let message = format!(
+                    "parameter {} appears twice in SUBR {}",
+                    param.name.name, name.name
+                );
+                self.error(param.name.span, message);
+                continue;
+            }
+            let slot = scope.n_slots;
+            scope.n_slots += 1;
+            scope
+                .names
+                .insert(param.name.name.clone(), Binding::Local(slot));
+            if param.default.is_some() {
+                seen_optional = true;
+            } else if seen_optional {
+                let message = format!(
+                    "required parameter {} follows an optional one",
+                    param.name.name
+                );
+                self.error(param.name.span, message);
+            }
+        }
+        for stmt in body {
+            self.declare_locals(stmt);
+        }
+        let defaults = params
+            .iter()
+            .map(|p| p.default.as_ref().map(|d| self.expr(d)))
+            .collect();
+        let labels = self.open_block(body);
+        let mut stmts = Vec::with_capacity(body.len());
+        for stmt in body {
+            stmts.push(self.block_stmt(stmt));
+        }
+        self.body.open_blocks.pop();
+        let n_slots = self.body.scope.as_ref().map_or(0, |s| s.n_slots) as usize;
+        let mut slot_names = vec![String::new(); n_slots];
+        if let Some(scope) = &self.body.scope {
+            for (name, binding) in &scope.names {
+                if let Binding::Local(slot) = binding {
+                    slot_names[*slot as usize] = name.clone();
+                }
+            }
+        }
+        Some(Arc::new(UserSubr {
+            name: name.name.clone(),
+            params: params.iter().map(|p| p.name.name.clone()).collect(),
+            defaults,
+            n_required: params.iter().take_while(|p| p.default.is_none()).count(),
+            n_slots,
+            slot_names,
+            body: Block { stmts, labels },
+            file: self.file,
+            span,
+        }))
+    }
+
+    /// Gives a slot to every name a subroutine body declares.
+    fn declare_locals(&mut self, stmt: &ast::Stmt) {
+        match &stmt.kind {
+            AstStmt::Decl { name, kind, .. } => {
+                let existing = self
+                    .body
+                    .scope
+                    .as_ref()
+                    .and_then(|s| s.names.get(&name.name).copied());
+                match (existing, kind) {
+                    (None, DeclKind::New) => self.new_local(&name.name),
+                    (None, DeclKind::Static) => {
+                        let id = self.interp.statics.len() as u32;
+                        self.interp.statics.push(None);
+                        if let Some(scope) = &mut self.body.scope {
+                            scope.names.insert(name.name.clone(), Binding::Static(id));
+                        }
+                    }
+                    (Some(Binding::Local(_)), DeclKind::New)
+                    | (Some(Binding::Static(_)), DeclKind::Static) => {}
+                    (Some(_), _) => {
+                        let message = format!(
+                            "{} is declared both NEW and STATIC, or is also a parameter",
+                            name.name
+                        );
+                        self.error(name.span, message);
+                    }
+                }
+            }
+            AstStmt::For { var, body, .. } => {
+                self.local_if_new(&var.name);
+                self.declare_locals(body);
+            }
+            AstStmt::Try { body, var, handler } => {
+                if let Some(var) = var {
+                    self.local_if_new(&var.name);
+                }
+                for stmt in body.iter().chain(handler) {
+                    self.declare_locals(stmt);
+                }
+            }
+            AstStmt::Label { stmt, .. } => self.declare_locals(stmt),
+            AstStmt::If {
+                then_branch,
+                else_branch,
+                ..
+            } => {
+                self.declare_locals(then_branch);
+                if let Some(else_branch) = else_branch {
+                    self.declare_locals(else_branch);
+                }
+            }
+            AstStmt::While { body, .. } => self.declare_locals(body),
+            AstStmt::Repeat { body, .. } | AstStmt::Block(body) => {
+                for stmt in body {
+                    self.declare_locals(stmt);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn new_local(&mut self, name: &str) {
+        if let Some(scope) = &mut self.body.scope {
+            let slot = scope.n_slots;
+            scope.n_slots += 1;
+            scope.names.insert(name.to_string(), Binding::Local(slot));
+        }
+    }
+
+    fn local_if_new(&mut self, name: &str) {
+        let exists = self
+            .body
+            .scope
+            .as_ref()
+            .is_some_and(|s| s.names.contains_key(name));
+        if !exists {
+            self.new_local(name);
+        }
+    }
+
+    // ---- statements ----
+
+    /// Registers the labels standing on a block's statements and opens the block.
+    fn open_block(&mut self, stmts: &[ast::Stmt]) -> Vec<(u32, usize)> {
+        let mut labels = Vec::new();
+        let mut ids = Vec::new();
+        for (idx, stmt) in stmts.iter().enumerate() {
+            let mut current = stmt;
+            while let AstStmt::Label { name, stmt } = &current.kind {
+                if self.body.labels.contains_key(&name.name) {
+                    self.error(name.span, format!("label {} is defined twice", name.name));
+                } else {
+                    let id = self.body.labels.len() as u32;
+                    self.body.labels.insert(name.name.clone(), id);
+                    labels.push((id, idx));
+                    ids.push(id);
+                }
+                current = stmt;
+            }
+        }
+        self.body.open_blocks.push(ids);
+        labels
+    }
+
+    fn block(&mut self, stmts: &[ast::Stmt]) -> Block {
+        let labels = self.open_block(stmts);
+        let stmts = stmts.iter().map(|s| self.block_stmt(s)).collect();
+        self.body.open_blocks.pop();
+        Block { stmts, labels }
+    }
+
+    /// A statement that stands directly in a block, where labels are allowed.
+    fn block_stmt(&mut self, stmt: &ast::Stmt) -> Stmt {
+        let mut current = stmt;
+        while let AstStmt::Label { stmt, .. } = &current.kind {
+            current = stmt;
+        }
+        let compiled = self.stmt(current);
+        Stmt {
+            kind: compiled.kind,
+            span: stmt.span,
+        }
+    }
+
+    fn boxed(&mut self, stmt: &ast::Stmt) -> Box<Stmt> {
+        Box::new(self.stmt(stmt))
+    }
+
+    fn stmt(&mut self, stmt: &ast::Stmt) -> Stmt {
+        let kind = match &stmt.kind {
+            AstStmt::Expr(expr) => {
+                let expr = self.expr(expr);
+                if self.body.scope.is_none() {
+                    StmtKind::TopExpr(expr)
+                } else {
+                    StmtKind::Expr(expr)
+                }
+            }
+            AstStmt::Assign { target, value } => self.assign(target, value),
+            AstStmt::Subr { name, .. } => {
+                self.error(
+                    name.span,
+                    format!(
+                        "SUBR {} must be declared at the top level of a file",
+                        name.name
+                    ),
+                );
+                StmtKind::Nop
+            }
+            AstStmt::Decl { name, kind, init } => {
+                let init = self.expr(init);
+                let place = match self
+                    .body
+                    .scope
+                    .as_ref()
+                    .and_then(|s| s.names.get(&name.name).copied())
+                {
+                    Some(Binding::Local(slot)) => Place::Local(slot),
+                    Some(Binding::Static(id)) => Place::Static(id),
+                    None => Place::Global {
+                        id: self.interp.intern(&name.name),
+                        create: true,
+                    },
+                };
+                match kind {
+                    DeclKind::New => StmtKind::InitNew(place, init),
+                    DeclKind::Static => StmtKind::InitStatic(place, init),
+                }
+            }
+            AstStmt::Label { name, .. } => {
+                let message = format!(
+                    "label {} must start a statement of a block, not stand inside another statement",
+                    name.name
+                );
+                self.error(name.span, message);
+                StmtKind::Nop
+            }
+            AstStmt::If {
+                cond,
+                then_branch,
+                else_branch,
+            } => StmtKind::If {
+                cond: self.expr(cond),
+                then_branch: self.boxed(then_branch),
+                else_branch: else_branch.as_ref().map(|s| self.boxed(s)),
+            },
+            AstStmt::While { cond, body } => StmtKind::While {
+                cond: self.expr(cond),
+                body: self.boxed(body),
+            },
+            AstStmt::Repeat { body, cond } => {
+                let body = self.block(body);
+                StmtKind::Repeat {
+                    body,
+                    cond: self.expr(cond),
+                }
+            }
+            AstStmt::Block(body) => StmtKind::Block(self.block(body)),
+            AstStmt::For {
+                var,
+                first,
+                last,
+                step,
+                body,
+            } => {
+                let var_place = self.place(var);
+                StmtKind::For {
+                    var: var_place,
+                    first: self.expr(first),
+                    last: self.expr(last),
+                    step: step.as_ref().map(|s| self.expr(s)),
+                    body: self.boxed(body),
+                }
+            }
+            AstStmt::Return(value) => StmtKind::Return(value.as_ref().map(|v| self.expr(v))),
+            AstStmt::Branch(label) => match self.body.labels.get(&label.name).copied() {
+                Some(id) if self.body.open_blocks.iter().any(|ids| ids.contains(&id)) => {
+                    StmtKind::Branch(id)
+                }
+                Some(_) => {
+                    let message = format!(
+                        "BRANCH({}) jumps into a block; a label can only be reached from its own block or one inside it",
+                        label.name
+                    );
+                    self.error(label.span, message);
+                    StmtKind::Nop
+                }
+                None => {
+                    let place = match &self.body.subr_name {
+                        Some(name) => format!("SUBR {name}"),
+                        None => "this file's top level".to_string(),
+                    };
+                    self.error(
+                        label.span,
+                        format!("BRANCH to {}, which is not a label of {place}", label.name),
+                    );
+                    StmtKind::Nop
+                }
+            },
+            AstStmt::Try { body, var, handler } => {
+                let body = self.block(body);
+                let var = var.as_ref().map(|v| self.place(v));
+                StmtKind::Try {
+                    body,
+                    var,
+                    handler: self.block(handler),
+                }
+            }
+            AstStmt::Error => StmtKind::Nop,
+        };
+        Stmt {
+            kind,
+            span: stmt.span,
+        }
+    }
+
+    fn assign(&mut self, target: &ast::Expr, value: &ast::Expr) -> StmtKind {
+        let value = self.expr(value);
+        let mut indices = Vec::new();
+        let mut current = target;
+        while let AstExpr::Call(base, args) = &current.kind {
+            for arg in args.iter().rev() {
+                indices.push(arg);
+            }
+            current = base;
+        }
+        let AstExpr::Name(ident) = &current.kind else {
+            self.error(
+                target.span,
+                "only a name or an indexed name can be assigned to".to_string(),
+            );
+            return StmtKind::Nop;
+        };
+        let place = self.place(ident);
+        if indices.is_empty() {
+            StmtKind::Assign(place, value)
+        } else {
+            let indices = indices.into_iter().rev().map(|e| self.expr(e)).collect();
+            StmtKind::AssignIndex {
+                place,
+                indices,
+                value,
+            }
+        }
+    }
+
+    /// Where an assignment to `ident` stores its value.
+    fn place(&mut self, ident: &Ident) -> Place {
+        if let Some(scope) = &self.body.scope {
+            match scope.names.get(&ident.name) {
+                Some(Binding::Local(slot)) => return Place::Local(*slot),
+                Some(Binding::Static(id)) => return Place::Static(*id),
+                None => {}
+            }
+        }
+        match self.global_kind(&ident.name) {
+            Some(kind @ (GlobalKind::Constant | GlobalKind::Builtin | GlobalKind::Subr)) => {
+                let what = match kind {
+                    GlobalKind::Constant => "a constant",
+                    _ => "a subroutine",
+                };
+                let message = format!("cannot assign to {}: it is {what}", ident.name);
+                self.findings
+                    .push(finding(self.file, ident.span, "NAME", message));
+            }
+            _ => {}
+        }
+        let id = self.interp.intern(&ident.name);
+        let create = self.body.scope.is_none();
+        if !create && !self.is_known(&ident.name) {
+            let subr = self.body.subr_name.clone().unwrap_or_default();
+            let message = format!(
+                "{} is assigned in SUBR {subr} but is not its parameter, not declared in it and not a global; \
+                 declare it with '{}: NEW ...;'",
+                ident.name, ident.name
+            );
+            self.findings
+                .push(finding(self.file, ident.span, "NAME", message));
+        }
+        Place::Global { id, create }
+    }
+
+    // ---- expressions ----
+
+    fn expr(&mut self, expr: &ast::Expr) -> Expr {
+        let span = expr.span;
+        let kind = match &expr.kind {
+            AstExpr::Int(value) => ExprKind::Const(Value::Int(*value)),
+            AstExpr::Real(value) => ExprKind::Const(Value::Real(*value)),
+            AstExpr::Str(text) => ExprKind::Const(Value::str(text)),
+            AstExpr::Name(ident) => self.name(ident),
+            AstExpr::Quote(ident) => {
+                self.note_global_use(ident);
+                ExprKind::Quote(self.interp.intern(&ident.name))
+            }
+            AstExpr::Agg(items) => {
+                let items: Vec<Expr> = items.iter().map(|e| self.expr(e)).collect();
+                if items.iter().all(|e| matches!(e.kind, ExprKind::Const(_))) {
+                    let values = items
+                        .into_iter()
+                        .filter_map(|e| match e.kind {
+                            ExprKind::Const(value) => Some(value),
+                            _ => None,
+                        })
+                        .collect();
+                    match Value::agg(values) {
+                        Ok(value) => ExprKind::Const(value),
+                        Err(error) => {
+                            self.error(span, error.message);
+                            ExprKind::Const(Value::Int(0))
+                        }
+                    }
+                } else {
+                    ExprKind::Agg(items)
+                }
+            }
+            AstExpr::Unary(op, operand) => {
+                let operand = self.expr(operand);
+                match (op, operand.kind) {
+                    (UnOp::Neg, ExprKind::Const(Value::Int(value))) if value != i64::MIN => {
+                        ExprKind::Const(Value::Int(-value))
+                    }
+                    (UnOp::Neg, ExprKind::Const(Value::Real(value))) => {
+                        ExprKind::Const(Value::Real(-value))
+                    }
+                    (UnOp::Neg, kind) => ExprKind::Neg(Box::new(Expr {
+                        kind,
+                        span: operand.span,
+                    })),
+                    (UnOp::Not, kind) => ExprKind::Not(Box::new(Expr {
+                        kind,
+                        span: operand.span,
+                    })),
+                }
+            }
+            AstExpr::Binary(op, lhs, rhs) => {
+                let lhs = Box::new(self.expr(lhs));
+                let rhs = Box::new(self.expr(rhs));
+                match op {
+                    BinOp::And => ExprKind::And(lhs, rhs),
+                    BinOp::Or => ExprKind::Or(lhs, rhs),
+                    _ => ExprKind::Binary(*op, lhs, rhs),
+                }
+            }
+            AstExpr::If(cond, then_value, else_value) => ExprKind::If(
+                Box::new(self.expr(cond)),
+                Box::new(self.expr(then_value)),
+                Box::new(self.expr(else_value)),
+            ),
+            AstExpr::Call(callee, args) => {
+                let compiled_args: Vec<Expr> = args.iter().map(|a| self.expr(a)).collect();
+                match &callee.kind {
+                    AstExpr::Name(ident) if !self.is_local(&ident.name) => {
+                        self.note_global_use(ident);
+                        self.check_arity(ident, args.len(), span);
+                        ExprKind::CallGlobal(self.interp.intern(&ident.name), compiled_args)
+                    }
+                    _ => ExprKind::CallValue(Box::new(self.expr(callee)), compiled_args),
+                }
+            }
+            AstExpr::Error => ExprKind::Const(Value::Int(0)),
+        };
+        Expr { kind, span }
+    }
+
+    fn is_local(&self, name: &str) -> bool {
+        self.body
+            .scope
+            .as_ref()
+            .is_some_and(|s| s.names.contains_key(name))
+    }
+
+    fn name(&mut self, ident: &Ident) -> ExprKind {
+        if let Some(scope) = &self.body.scope {
+            match scope.names.get(&ident.name) {
+                Some(Binding::Local(slot)) => return ExprKind::Local(*slot),
+                Some(Binding::Static(id)) => return ExprKind::Static(*id),
+                None => {}
+            }
+        }
+        self.note_global_use(ident);
+        let id: GlobalId = self.interp.intern(&ident.name);
+        ExprKind::Global(id)
+    }
+
+    fn check_arity(&mut self, ident: &Ident, n_args: usize, span: Span) {
+        if self.unit_vars.contains(&ident.name) {
+            return;
+        }
+        let (min, max, what) = if let Some(&(required, total)) = self.unit_subrs.get(&ident.name) {
+            (required, Some(total), "SUBR")
+        } else {
+            match self.global_kind(&ident.name) {
+                Some(GlobalKind::Builtin) => match crate::builtins::lookup(&ident.name) {
+                    Some(id) => {
+                        let (min, max) = BuiltinId::arity(id);
+                        (min, max, "system subroutine")
+                    }
+                    None => return,
+                },
+                Some(GlobalKind::Subr) => {
+                    let Some(id) = self.interp.global_index.get(ident.name.as_str()) else {
+                        return;
+                    };
+                    match &self.interp.globals[*id as usize].value {
+                        Some(Value::Subr(subr)) => {
+                            (subr.n_required, Some(subr.params.len()), "SUBR")
+                        }
+                        _ => return,
+                    }
+                }
+                _ => return,
+            }
+        };
+        if n_args >= min && max.is_none_or(|max| n_args <= max) {
+            return;
+        }
+        let expected = match max {
+            Some(max) if max == min => format!("{min}"),
+            Some(max) => format!("{min} to {max}"),
+            None => format!("at least {min}"),
+        };
+        let message = format!(
+            "{what} {} takes {expected} arguments, found {n_args}",
+            ident.name
+        );
+        self.findings
+            .push(finding(self.file, span, "ARITY", message));
+    }
+}
+
+/// The name at the root of an assignment target (`A` in `A(1)(2) = 0`).
+fn assign_base(target: &ast::Expr) -> Option<&Ident> {
+    match &target.kind {
+        AstExpr::Name(ident) => Some(ident),
+        AstExpr::Call(base, _) => assign_base(base),
+        _ => None,
+    }
+}

@@ -1,0 +1,900 @@
+//! Running compiled code: statements, expressions, calls, and the unwinding of errors.
+//!
+//! Frames live on one value stack (`Interpreter::stack`): a call pushes its arguments and
+//! slots above the caller's and truncates back on return, so a call allocates nothing of its
+//! own. Every loop pass, `BRANCH` and call polls the stop flag and the step budget, so any
+//! program can be stopped. Calls grow the native stack on demand (stacker), so deep AML
+//! recursion ends in a `'RECURSION'` error at `Limits::max_call_depth`, never an overflow.
+
+use super::ir::{Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
+use super::{GlobalKind, Interpreter, Unit, UserSubr};
+use crate::builtins::{self, BuiltinId};
+use crate::diagnostics::{ErrorKind, Location, RuntimeError, StackEntry};
+use crate::source::Span;
+use crate::syntax::ast::BinOp;
+use crate::value::Value;
+use std::sync::Arc;
+
+/// What the REPL's debugger can decide when a program stops with an error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Resume {
+    /// Run the failed statement again (with any new definitions).
+    Retry,
+    /// Carry on with the statement after it.
+    Skip,
+    /// Let the error end the program.
+    Abort,
+}
+
+/// Called at the statement where an uncaught, catchable runtime error happened, with the
+/// program's frames still in place: the hook may inspect and change the interpreter
+/// (redefine a subroutine, move the arm) before choosing how to go on.
+pub trait ErrorHook: Send {
+    /// Decides how the program goes on after `error`.
+    fn on_error(&mut self, interp: &mut Interpreter, error: &RuntimeError) -> Resume;
+}
+
+/// A runtime error on its way up the stack.
+#[derive(Debug)]
+pub(crate) struct Exc {
+    pub err: RuntimeError,
+    /// Where the error passed through the frame it is unwinding into (the call's site).
+    resume_loc: Option<Location>,
+    /// The error hook has already seen it.
+    hooked: bool,
+}
+
+impl Exc {
+    pub fn into_error(self: Box<Self>) -> RuntimeError {
+        self.err
+    }
+}
+
+impl From<RuntimeError> for Box<Exc> {
+    fn from(err: RuntimeError) -> Box<Exc> {
+        Box::new(Exc {
+            err,
+            resume_loc: None,
+            hooked: false,
+        })
+    }
+}
+
+pub(crate) type R<T> = Result<T, Box<Exc>>;
+
+/// How a statement ended.
+pub(crate) enum Flow {
+    Next,
+    Return(Option<Value>),
+    Branch(u32),
+}
+
+/// The native stack kept free before a call, and the size of each extra segment.
+const STACK_RED_ZONE: usize = 1024 * 1024;
+const STACK_SEGMENT: usize = 8 * 1024 * 1024;
+
+/// Information about an active call, for stack traces and the debugger.
+#[derive(Clone, Debug)]
+pub(crate) struct FrameInfo {
+    pub subr: Arc<UserSubr>,
+}
+
+impl Interpreter {
+    pub(crate) fn fail(&self, span: Span, kind: ErrorKind, message: impl Into<String>) -> Box<Exc> {
+        RuntimeError::new(kind, message)
+            .at(self.location(span))
+            .into()
+    }
+
+    /// Runs a unit's top-level statements.
+    pub(super) fn run_main(&mut self, unit: &Unit) -> Result<Option<Value>, RuntimeError> {
+        let saved = (self.base, self.file, self.depth);
+        self.base = self.stack.len();
+        self.file = unit.file;
+        self.steps = 0;
+        self.last_value = None;
+        let result = self.exec_block(&unit.main);
+        self.stack.truncate(self.base);
+        (self.base, self.file, self.depth) = saved;
+        match result {
+            Ok(_) => Ok(self.last_value.take()),
+            Err(exc) => {
+                let mut exc = *exc;
+                if !exc.err.stack.is_empty()
+                    && let Some(location) = exc.resume_loc.take()
+                {
+                    exc.err.stack.push(StackEntry {
+                        subr: "<top level>".to_string(),
+                        location,
+                    });
+                }
+                Err(exc.err)
+            }
+        }
+    }
+
+    #[inline]
+    fn tick(&mut self, span: Span) -> R<()> {
+        if self.stop.is_set() {
+            return Err(self.stop.error().at(self.location(span)).into());
+        }
+        if let Some(max) = self.limits.max_steps {
+            self.steps += 1;
+            if self.steps > max {
+                return Err(self.fail(
+                    span,
+                    ErrorKind::StepLimit,
+                    format!("the program ran more than {max} steps"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn truthy(&self, value: &Value, span: Span) -> R<bool> {
+        match value {
+            Value::Int(v) => Ok(*v != 0),
+            Value::Real(v) => Ok(*v != 0.0),
+            other => Err(self.fail(
+                span,
+                ErrorKind::Type,
+                format!("a condition must be a number, found {}", other.describe()),
+            )),
+        }
+    }
+
+    // ---- statements ----
+
+    pub(crate) fn exec_block(&mut self, block: &Block) -> R<Flow> {
+        let mut idx = 0;
+        while let Some(stmt) = block.stmts.get(idx) {
+            let flow = match self.exec(stmt) {
+                Ok(flow) => flow,
+                Err(exc) => match self.consult_hook(exc)? {
+                    super::exec::Resume::Retry => continue,
+                    _ => Flow::Next,
+                },
+            };
+            match flow {
+                Flow::Next => idx += 1,
+                Flow::Branch(label) => match block.labels.iter().find(|(id, _)| *id == label) {
+                    Some(&(_, target)) => idx = target,
+                    None => return Ok(Flow::Branch(label)),
+                },
+                other => return Ok(other),
+            }
+        }
+        Ok(Flow::Next)
+    }
+
+    /// Offers an error to the error hook, if one is installed and the error would otherwise
+    /// end the program. `Ok` means the hook chose to retry or skip.
+    fn consult_hook(&mut self, mut exc: Box<Exc>) -> R<Resume> {
+        if exc.hooked || self.try_depth > 0 || !exc.err.kind.is_catchable() {
+            return Err(exc);
+        }
+        let Some(mut hook) = self.error_hook.take() else {
+            return Err(exc);
+        };
+        let resume = hook.on_error(self, &exc.err);
+        if self.error_hook.is_none() {
+            self.error_hook = Some(hook);
+        }
+        match resume {
+            Resume::Abort => {
+                exc.hooked = true;
+                Err(exc)
+            }
+            other => Ok(other),
+        }
+    }
+
+    fn exec(&mut self, stmt: &Stmt) -> R<Flow> {
+        match &stmt.kind {
+            StmtKind::Expr(expr) => {
+                self.eval_opt(expr)?;
+            }
+            StmtKind::TopExpr(expr) => {
+                self.last_value = self.eval_opt(expr)?;
+            }
+            StmtKind::Assign(place, expr) => {
+                let value = self.eval(expr)?;
+                self.store(*place, value, stmt.span)?;
+            }
+            StmtKind::AssignIndex {
+                place,
+                indices,
+                value,
+            } => {
+                let value = self.eval(value)?;
+                let mut index_values = Vec::with_capacity(indices.len());
+                for index in indices {
+                    index_values.push(self.eval(index)?);
+                }
+                let location = self.location(stmt.span);
+                let target = self.place_mut(*place, stmt.span)?;
+                builtins::aggregates::assign_in(target, &index_values, value)
+                    .map_err(|e| e.at(location))?;
+            }
+            StmtKind::InitNew(place, expr) => {
+                let value = self.eval(expr)?;
+                self.store(*place, value, stmt.span)?;
+            }
+            StmtKind::InitStatic(place, expr) => {
+                if !self.place_is_set(*place) {
+                    let value = self.eval(expr)?;
+                    self.store(*place, value, stmt.span)?;
+                }
+            }
+            StmtKind::If {
+                cond,
+                then_branch,
+                else_branch,
+            } => {
+                let value = self.eval(cond)?;
+                if self.truthy(&value, cond.span)? {
+                    return self.exec(then_branch);
+                } else if let Some(else_branch) = else_branch {
+                    return self.exec(else_branch);
+                }
+            }
+            StmtKind::While { cond, body } => loop {
+                self.tick(stmt.span)?;
+                let value = self.eval(cond)?;
+                if !self.truthy(&value, cond.span)? {
+                    break;
+                }
+                match self.exec(body)? {
+                    Flow::Next => {}
+                    other => return Ok(other),
+                }
+            },
+            StmtKind::Repeat { body, cond } => loop {
+                self.tick(stmt.span)?;
+                match self.exec_block(body)? {
+                    Flow::Next => {}
+                    other => return Ok(other),
+                }
+                let value = self.eval(cond)?;
+                if self.truthy(&value, cond.span)? {
+                    break;
+                }
+            },
+            StmtKind::Block(block) => return self.exec_block(block),
+            StmtKind::For {
+                var,
+                first,
+                last,
+                step,
+                body,
+            } => {
+                return self.exec_for(*var, first, last, step.as_ref(), body, stmt.span);
+            }
+            StmtKind::Return(value) => {
+                let value = match value {
+                    Some(expr) => Some(self.eval(expr)?),
+                    None => None,
+                };
+                return Ok(Flow::Return(value));
+            }
+            StmtKind::Branch(label) => {
+                self.tick(stmt.span)?;
+                return Ok(Flow::Branch(*label));
+            }
+            StmtKind::Try { body, var, handler } => {
+                self.try_depth += 1;
+                let result = self.exec_block(body);
+                self.try_depth -= 1;
+                return match result {
+                    Err(exc) if exc.err.kind.is_catchable() => {
+                        let value = self.error_value(&exc.err);
+                        if let Some(var) = var {
+                            self.store(*var, value, stmt.span)?;
+                        }
+                        self.exec_block(handler)
+                    }
+                    other => other,
+                };
+            }
+            StmtKind::Nop => {}
+        }
+        Ok(Flow::Next)
+    }
+
+    /// `<'KIND', 'message', line>` for `CATCH(ERR)`.
+    fn error_value(&self, err: &RuntimeError) -> Value {
+        let line = err.location.map_or(0, |loc| {
+            self.sources.line_col(loc.file, loc.span.start).line
+        });
+        Value::agg(vec![
+            Value::str(err.kind.code()),
+            Value::str(&err.message),
+            Value::Int(line as i64),
+        ])
+        .unwrap_or_else(|_| Value::empty_agg())
+    }
+
+    fn exec_for(
+        &mut self,
+        var: Place,
+        first: &Expr,
+        last: &Expr,
+        step: Option<&Expr>,
+        body: &Stmt,
+        span: Span,
+    ) -> R<Flow> {
+        let first_value = self.eval(first)?;
+        let last_value = self.eval(last)?;
+        let step_value = match step {
+            Some(expr) => self.eval(expr)?,
+            None => Value::Int(1),
+        };
+        for (value, expr) in [
+            (&first_value, first),
+            (&last_value, last),
+            (&step_value, step.unwrap_or(first)),
+        ] {
+            if !value.is_number() {
+                return Err(self.fail(
+                    expr.span,
+                    ErrorKind::Type,
+                    format!("FOR needs numbers, found {}", value.describe()),
+                ));
+            }
+        }
+        if step_value.as_f64() == Some(0.0) {
+            return Err(self.fail(span, ErrorKind::Value, "the step of a FOR loop cannot be 0"));
+        }
+        if let (Value::Int(first), Value::Int(last), Value::Int(step)) =
+            (&first_value, &last_value, &step_value)
+        {
+            let (mut current, last, step) = (*first, *last, *step);
+            while (step > 0 && current <= last) || (step < 0 && current >= last) {
+                self.tick(span)?;
+                self.store(var, Value::Int(current), span)?;
+                match self.exec(body)? {
+                    Flow::Next => {}
+                    other => return Ok(other),
+                }
+                match current.checked_add(step) {
+                    Some(next) => current = next,
+                    None => break,
+                }
+            }
+        } else {
+            let first = first_value.as_f64().unwrap_or(0.0);
+            let last = last_value.as_f64().unwrap_or(0.0);
+            let step = step_value.as_f64().unwrap_or(1.0);
+            let mut count: u64 = 0;
+            loop {
+                // Computed from the start each pass, so rounding does not accumulate.
+                let current = first + count as f64 * step;
+                if (step > 0.0 && current > last) || (step < 0.0 && current < last) {
+                    break;
+                }
+                self.tick(span)?;
+                self.store(var, Value::Real(current), span)?;
+                match self.exec(body)? {
+                    Flow::Next => {}
+                    other => return Ok(other),
+                }
+                count += 1;
+            }
+        }
+        Ok(Flow::Next)
+    }
+
+    // ---- places ----
+
+    fn global_name(&self, id: GlobalId) -> &str {
+        &self.globals[id as usize].name
+    }
+
+    fn store(&mut self, place: Place, value: Value, span: Span) -> R<()> {
+        match place {
+            Place::Local(slot) => self.stack[self.base + slot as usize] = Some(value),
+            Place::Static(id) => self.statics[id as usize] = Some(value),
+            Place::Global { id, create } => {
+                let global = &mut self.globals[id as usize];
+                match global.kind {
+                    GlobalKind::Variable if create || global.value.is_some() => {
+                        global.value = Some(value)
+                    }
+                    GlobalKind::Variable => {
+                        let name = global.name.clone();
+                        return Err(self.fail(
+                            span,
+                            ErrorKind::Name,
+                            format!(
+                                "{name} is not a parameter or declaration of this subroutine, and not a global; \
+                                 declare it with '{name}: NEW ...;'"
+                            ),
+                        ));
+                    }
+                    GlobalKind::Constant => {
+                        let message = format!("cannot assign to {}: it is a constant", global.name);
+                        return Err(self.fail(span, ErrorKind::Name, message));
+                    }
+                    GlobalKind::Subr | GlobalKind::Builtin => {
+                        let message =
+                            format!("cannot assign to {}: it is a subroutine", global.name);
+                        return Err(self.fail(span, ErrorKind::Name, message));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn place_is_set(&self, place: Place) -> bool {
+        match place {
+            Place::Local(slot) => self.stack[self.base + slot as usize].is_some(),
+            Place::Static(id) => self.statics[id as usize].is_some(),
+            Place::Global { id, .. } => self.globals[id as usize].value.is_some(),
+        }
+    }
+
+    fn place_mut(&mut self, place: Place, span: Span) -> R<&mut Value> {
+        let location = self.location(span);
+        let unset = |name: &str| -> Box<Exc> {
+            RuntimeError::new(ErrorKind::Name, format!("{name} has no value yet"))
+                .at(location)
+                .into()
+        };
+        match place {
+            Place::Local(slot) => {
+                let name = self.slot_name(slot);
+                self.stack[self.base + slot as usize]
+                    .as_mut()
+                    .ok_or_else(|| unset(&name))
+            }
+            Place::Static(id) => {
+                let name = format!("static #{id}");
+                self.statics[id as usize]
+                    .as_mut()
+                    .ok_or_else(|| unset(&name))
+            }
+            Place::Global { id, .. } => {
+                let global = &mut self.globals[id as usize];
+                match global.kind {
+                    GlobalKind::Variable => {
+                        let name = global.name.clone();
+                        global.value.as_mut().ok_or_else(|| unset(&name))
+                    }
+                    _ => {
+                        let message = format!(
+                            "cannot assign to an element of {}: it is not a variable",
+                            global.name
+                        );
+                        Err(RuntimeError::new(ErrorKind::Name, message)
+                            .at(location)
+                            .into())
+                    }
+                }
+            }
+        }
+    }
+
+    fn slot_name(&self, slot: u32) -> String {
+        self.frames
+            .last()
+            .and_then(|frame| frame.subr.slot_names.get(slot as usize).cloned())
+            .unwrap_or_else(|| format!("local #{slot}"))
+    }
+
+    // ---- expressions ----
+
+    /// Evaluates an expression that must have a value.
+    pub(crate) fn eval(&mut self, expr: &Expr) -> R<Value> {
+        match &expr.kind {
+            ExprKind::Const(value) => Ok(value.clone()),
+            ExprKind::Local(slot) => match &self.stack[self.base + *slot as usize] {
+                Some(value) => Ok(value.clone()),
+                None => Err(self.fail(
+                    expr.span,
+                    ErrorKind::Name,
+                    format!("{} has no value yet", self.slot_name(*slot)),
+                )),
+            },
+            ExprKind::Binary(op, lhs, rhs) => {
+                let a = self.eval(lhs)?;
+                let b = self.eval(rhs)?;
+                // The integer and real cases are the hot path of every loop.
+                match (op, &a, &b) {
+                    (BinOp::Add, Value::Int(x), Value::Int(y)) => {
+                        if let Some(sum) = x.checked_add(*y) {
+                            return Ok(Value::Int(sum));
+                        }
+                    }
+                    (BinOp::Sub, Value::Int(x), Value::Int(y)) => {
+                        if let Some(diff) = x.checked_sub(*y) {
+                            return Ok(Value::Int(diff));
+                        }
+                    }
+                    (BinOp::Lt, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x < y)),
+                    (BinOp::Le, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x <= y)),
+                    (BinOp::Gt, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x > y)),
+                    (BinOp::Ge, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x >= y)),
+                    (BinOp::Eq, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x == y)),
+                    _ => {}
+                }
+                builtins::arith::binary(*op, a, b, &self.limits)
+                    .map_err(|e| e.at(self.location(expr.span)).into())
+            }
+            ExprKind::Static(id) => match &self.statics[*id as usize] {
+                Some(value) => Ok(value.clone()),
+                None => Err(self.fail(
+                    expr.span,
+                    ErrorKind::Name,
+                    "a STATIC variable was read before its declaration ran",
+                )),
+            },
+            ExprKind::Global(id) => {
+                let global = &self.globals[*id as usize];
+                match (global.kind, &global.value) {
+                    (GlobalKind::Variable | GlobalKind::Constant, Some(value)) => Ok(value.clone()),
+                    (GlobalKind::Subr | GlobalKind::Builtin, _) => {
+                        let result = self.call_global(*id, &[], expr.span)?;
+                        result.ok_or_else(|| self.no_value(*id, expr.span))
+                    }
+                    _ => Err(self.unknown(*id, expr.span)),
+                }
+            }
+            ExprKind::Quote(id) => {
+                let global = &self.globals[*id as usize];
+                match (global.kind, &global.value) {
+                    (GlobalKind::Subr | GlobalKind::Builtin, Some(value)) => Ok(value.clone()),
+                    (_, Some(value)) => Err(self.fail(
+                        expr.span,
+                        ErrorKind::Type,
+                        format!(
+                            "${} quotes a subroutine, but {} is {}",
+                            global.name,
+                            global.name,
+                            value.describe()
+                        ),
+                    )),
+                    (_, None) => Err(self.unknown(*id, expr.span)),
+                }
+            }
+            ExprKind::Agg(items) => {
+                let mut values = Vec::with_capacity(items.len());
+                for item in items {
+                    values.push(self.eval(item)?);
+                }
+                Value::agg(values).map_err(|e| e.at(self.location(expr.span)).into())
+            }
+            ExprKind::Neg(operand) => {
+                let value = self.eval(operand)?;
+                builtins::arith::negate(value).map_err(|e| e.at(self.location(expr.span)).into())
+            }
+            ExprKind::Not(operand) => {
+                let value = self.eval(operand)?;
+                Ok(Value::bool(!self.truthy(&value, operand.span)?))
+            }
+            ExprKind::And(lhs, rhs) => {
+                let a = self.eval(lhs)?;
+                if !self.truthy(&a, lhs.span)? {
+                    return Ok(Value::Int(0));
+                }
+                let b = self.eval(rhs)?;
+                Ok(Value::bool(self.truthy(&b, rhs.span)?))
+            }
+            ExprKind::Or(lhs, rhs) => {
+                let a = self.eval(lhs)?;
+                if self.truthy(&a, lhs.span)? {
+                    return Ok(Value::Int(1));
+                }
+                let b = self.eval(rhs)?;
+                Ok(Value::bool(self.truthy(&b, rhs.span)?))
+            }
+            ExprKind::If(cond, then_value, else_value) => {
+                let c = self.eval(cond)?;
+                if self.truthy(&c, cond.span)? {
+                    self.eval(then_value)
+                } else {
+                    self.eval(else_value)
+                }
+            }
+            ExprKind::CallGlobal(id, args) => {
+                let result = self.call_global(*id, args, expr.span)?;
+                result.ok_or_else(|| self.no_value(*id, expr.span))
+            }
+            ExprKind::CallValue(callee, args) => {
+                let callee_value = self.eval(callee)?;
+                let name = callee_value.repr();
+                let result = self.apply(callee_value, args, expr.span)?;
+                result.ok_or_else(|| {
+                    self.fail(
+                        expr.span,
+                        ErrorKind::NoValue,
+                        format!("{name} returned no value"),
+                    )
+                })
+            }
+        }
+    }
+
+    /// Evaluates an expression statement, where a call may return nothing.
+    fn eval_opt(&mut self, expr: &Expr) -> R<Option<Value>> {
+        match &expr.kind {
+            ExprKind::Global(id) => {
+                let global = &self.globals[*id as usize];
+                match global.kind {
+                    GlobalKind::Subr | GlobalKind::Builtin => self.call_global(*id, &[], expr.span),
+                    _ => self.eval(expr).map(Some),
+                }
+            }
+            ExprKind::CallGlobal(id, args) => self.call_global(*id, args, expr.span),
+            ExprKind::CallValue(callee, args) => {
+                let callee_value = self.eval(callee)?;
+                self.apply(callee_value, args, expr.span)
+            }
+            _ => self.eval(expr).map(Some),
+        }
+    }
+
+    fn unknown(&self, id: GlobalId, span: Span) -> Box<Exc> {
+        let name = self.global_name(id);
+        self.fail(
+            span,
+            ErrorKind::Name,
+            format!("unknown name {name}: it has not been assigned or defined"),
+        )
+    }
+
+    fn no_value(&self, id: GlobalId, span: Span) -> Box<Exc> {
+        let name = self.global_name(id);
+        self.fail(
+            span,
+            ErrorKind::NoValue,
+            format!("{name} returned no value, but a value is needed here"),
+        )
+    }
+
+    // ---- calls ----
+
+    /// `NAME(args)` or a bare `NAME` bound to a subroutine.
+    fn call_global(&mut self, id: GlobalId, args: &[Expr], span: Span) -> R<Option<Value>> {
+        let global = &self.globals[id as usize];
+        match (global.kind, &global.value) {
+            (GlobalKind::Subr, Some(Value::Subr(subr))) => {
+                let subr = subr.clone();
+                self.call_user_exprs(&subr, args, span)
+            }
+            (GlobalKind::Builtin, Some(Value::Builtin(builtin))) => {
+                let builtin = *builtin;
+                self.call_builtin_exprs(builtin, args, span)
+            }
+            (_, Some(value)) => {
+                let value = value.clone();
+                self.apply(value, args, span)
+            }
+            (_, None) => Err(self.unknown(id, span)),
+        }
+    }
+
+    /// Calls `callee` if it is a subroutine, otherwise indexes it with `args`.
+    fn apply(&mut self, callee: Value, args: &[Expr], span: Span) -> R<Option<Value>> {
+        match callee {
+            Value::Subr(subr) => self.call_user_exprs(&subr, args, span),
+            Value::Builtin(builtin) => self.call_builtin_exprs(builtin, args, span),
+            base => {
+                if args.is_empty() {
+                    return Err(self.fail(
+                        span,
+                        ErrorKind::Type,
+                        format!(
+                            "{} cannot be called; an index needs at least one argument",
+                            base.describe()
+                        ),
+                    ));
+                }
+                let mut current = base;
+                for arg in args {
+                    let index = self.eval(arg)?;
+                    current = builtins::aggregates::index(&current, &index)
+                        .map_err(|e| e.at(self.location(arg.span)))?;
+                }
+                Ok(Some(current))
+            }
+        }
+    }
+
+    fn call_builtin_exprs(
+        &mut self,
+        builtin: BuiltinId,
+        args: &[Expr],
+        span: Span,
+    ) -> R<Option<Value>> {
+        self.check_builtin(builtin, args.len(), span)?;
+        let mut values = Vec::with_capacity(args.len());
+        for arg in args {
+            values.push(self.eval(arg)?);
+        }
+        self.invoke_builtin(builtin, values, span)
+    }
+
+    /// Robot calls without a robot fail before their arguments are evaluated (so a robot
+    /// name like `GRIPPER` in them does not matter), and arity is checked before any
+    /// argument runs.
+    fn check_builtin(&self, builtin: BuiltinId, n_args: usize, span: Span) -> R<()> {
+        if builtin.needs_robot() && self.robot.is_none() {
+            return Err(self.fail(
+                span,
+                ErrorKind::NoRobot,
+                format!("{} needs a robot, and no robot is attached", builtin.name()),
+            ));
+        }
+        let (min, max) = builtin.arity();
+        if n_args < min || max.is_some_and(|max| n_args > max) {
+            return Err(self.fail(
+                span,
+                ErrorKind::Arity,
+                arity_message(builtin.name(), min, max, n_args),
+            ));
+        }
+        Ok(())
+    }
+
+    fn invoke_builtin(
+        &mut self,
+        builtin: BuiltinId,
+        args: Vec<Value>,
+        span: Span,
+    ) -> R<Option<Value>> {
+        let location = self.location(span);
+        self.call_span = span;
+        (builtin.function())(self, args).map_err(|mut exc| {
+            exc.err.location.get_or_insert(location);
+            exc
+        })
+    }
+
+    fn call_user_exprs(
+        &mut self,
+        subr: &Arc<UserSubr>,
+        args: &[Expr],
+        span: Span,
+    ) -> R<Option<Value>> {
+        if args.len() < subr.n_required || args.len() > subr.params.len() {
+            let message = arity_message(
+                &subr.name,
+                subr.n_required,
+                Some(subr.params.len()),
+                args.len(),
+            );
+            return Err(self.fail(span, ErrorKind::Arity, message));
+        }
+        let base = self.stack.len();
+        for arg in args {
+            match self.eval(arg) {
+                Ok(value) => self.stack.push(Some(value)),
+                Err(exc) => {
+                    self.stack.truncate(base);
+                    return Err(exc);
+                }
+            }
+        }
+        self.enter(subr, base, args.len(), span)
+    }
+
+    /// Calls any subroutine value with evaluated arguments (for `APPLY`, `EACH` and hosts).
+    pub(crate) fn call_value(
+        &mut self,
+        callee: &Value,
+        args: Vec<Value>,
+        span: Span,
+    ) -> R<Option<Value>> {
+        match callee {
+            Value::Subr(subr) => {
+                if args.len() < subr.n_required || args.len() > subr.params.len() {
+                    let message = arity_message(
+                        &subr.name,
+                        subr.n_required,
+                        Some(subr.params.len()),
+                        args.len(),
+                    );
+                    return Err(self.fail(span, ErrorKind::Arity, message));
+                }
+                let base = self.stack.len();
+                let n_args = args.len();
+                self.stack.extend(args.into_iter().map(Some));
+                self.enter(subr, base, n_args, span)
+            }
+            Value::Builtin(builtin) => {
+                self.check_builtin(*builtin, args.len(), span)?;
+                self.invoke_builtin(*builtin, args, span)
+            }
+            other => Err(self.fail(
+                span,
+                ErrorKind::Type,
+                format!("expected a subroutine, found {}", other.describe()),
+            )),
+        }
+    }
+
+    /// Runs a subroutine whose first `n_args` arguments are on the stack from `base`.
+    fn enter(
+        &mut self,
+        subr: &Arc<UserSubr>,
+        base: usize,
+        n_args: usize,
+        span: Span,
+    ) -> R<Option<Value>> {
+        if self.depth >= self.limits.max_call_depth {
+            self.stack.truncate(base);
+            let message = format!(
+                "more than {} nested calls (in {})",
+                self.limits.max_call_depth, subr.name
+            );
+            return Err(self.fail(span, ErrorKind::Recursion, message));
+        }
+        if let Err(exc) = self.tick(span) {
+            self.stack.truncate(base);
+            return Err(exc);
+        }
+        let caller = (self.base, self.file);
+        self.base = base;
+        self.file = subr.file;
+        self.depth += 1;
+        self.frames.push(FrameInfo { subr: subr.clone() });
+        let result = stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || {
+            self.run_body(subr, n_args)
+        });
+        self.frames.pop();
+        self.depth -= 1;
+        self.stack.truncate(base);
+        (self.base, self.file) = caller;
+        match result {
+            Ok(Flow::Return(value)) => Ok(value),
+            Ok(_) => Ok(None),
+            Err(mut exc) => {
+                let location = exc
+                    .resume_loc
+                    .take()
+                    .or(exc.err.location)
+                    .unwrap_or(Location {
+                        file: subr.file,
+                        span: subr.span,
+                    });
+                exc.err.stack.push(StackEntry {
+                    subr: subr.name.clone(),
+                    location,
+                });
+                exc.resume_loc = Some(Location {
+                    file: caller.1,
+                    span,
+                });
+                Err(exc)
+            }
+        }
+    }
+
+    fn run_body(&mut self, subr: &UserSubr, n_args: usize) -> R<Flow> {
+        for default in subr.defaults.iter().skip(n_args) {
+            let value = match default {
+                Some(expr) => self.eval(expr)?,
+                None => {
+                    return Err(self.fail(
+                        subr.span,
+                        ErrorKind::Arity,
+                        format!("{} is missing an argument", subr.name),
+                    ));
+                }
+            };
+            self.stack.push(Some(value));
+        }
+        self.stack.resize(self.base + subr.n_slots, None);
+        self.exec_block(&subr.body)
+    }
+}
+
+fn arity_message(name: &str, min: usize, max: Option<usize>, found: usize) -> String {
+    let expected = match max {
+        Some(max) if max == min => format!("{min} argument{}", if min == 1 { "" } else { "s" }),
+        Some(max) => format!("{min} to {max} arguments"),
+        None => format!("at least {min} argument{}", if min == 1 { "" } else { "s" }),
+    };
+    format!("{name} takes {expected}, found {found}")
+}

@@ -1,0 +1,488 @@
+//! The evaluator: an [`Interpreter`] holds globals, subroutines, the attached robot and the
+//! sources it has loaded, and runs compiled [`Unit`]s.
+//!
+//! Loading a source is two steps: [`Interpreter::compile`] parses it and resolves every name
+//! (reporting syntax and compile errors, all at once), then [`Interpreter::run`] binds its
+//! `SUBR`s and runs its statements. [`Interpreter::check`] does the first step and the
+//! static checks (unknown names, arity) without running anything.
+//!
+//! Subroutines are called by name through the global table at every call, so redefining one
+//! (at the REPL, or by loading a file again) takes effect at its next call, also for a program
+//! that is running.
+
+mod compile;
+pub(crate) mod exec;
+pub(crate) mod ir;
+
+use crate::builtins::{self, BuiltinId};
+use crate::diagnostics::{Diagnostic, ErrorKind, Location, RuntimeError, Severity};
+use crate::robot::{Robot, StopFlag};
+use crate::source::{FileId, SourceMap, Span};
+use crate::syntax;
+use crate::value::Value;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+pub use exec::{ErrorHook, Resume};
+
+/// Where `DISPLAY` and `WRITE` send their text.
+pub trait Output: Send {
+    /// Writes text (a `DISPLAY` line includes its newline).
+    fn write(&mut self, text: &str);
+}
+
+/// Output that is thrown away (the default: the core does no I/O of its own).
+#[derive(Debug, Default)]
+pub struct DiscardOutput;
+
+impl Output for DiscardOutput {
+    fn write(&mut self, _text: &str) {}
+}
+
+/// Output collected in memory; clones share the buffer.
+#[derive(Clone, Debug, Default)]
+pub struct CaptureOutput(Arc<Mutex<String>>);
+
+impl CaptureOutput {
+    /// Takes everything written so far.
+    pub fn take(&self) -> String {
+        std::mem::take(&mut *self.0.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+}
+
+impl Output for CaptureOutput {
+    fn write(&mut self, text: &str) {
+        self.0
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push_str(text);
+    }
+}
+
+/// Bounds on a run, so that no program can exhaust the host.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    /// Deepest nesting of subroutine calls (a `'RECURSION'` error beyond it).
+    pub max_call_depth: usize,
+    /// Most elements one aggregate (or characters one string) may have.
+    pub max_agg_len: usize,
+    /// If set, the run stops with a `'STEPS'` error after this many statements, loop passes
+    /// and calls (for fuzzing and sandboxes).
+    pub max_steps: Option<u64>,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_call_depth: 10_000,
+            max_agg_len: 1 << 24,
+            max_steps: None,
+        }
+    }
+}
+
+/// A user subroutine: what `SUBR` compiles to.
+#[derive(Debug)]
+pub struct UserSubr {
+    /// Its name, upper-cased.
+    pub name: String,
+    /// Parameter names in order.
+    pub params: Vec<String>,
+    pub(crate) defaults: Vec<Option<ir::Expr>>,
+    pub(crate) n_required: usize,
+    pub(crate) n_slots: usize,
+    /// The name of each frame slot (parameters first), for messages and the debugger.
+    pub slot_names: Vec<String>,
+    pub(crate) body: ir::Block,
+    /// The source it was defined in.
+    pub file: FileId,
+    /// The span of its declaration.
+    pub span: Span,
+}
+
+/// What a global name is bound to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum GlobalKind {
+    /// Assigned or declared by the program; `value` may still be `None`.
+    Variable,
+    /// Predefined (`TRUE`, a robot's joint and sensor names): cannot be assigned.
+    Constant,
+    /// A user `SUBR`.
+    Subr,
+    /// A system subroutine.
+    Builtin,
+}
+
+#[derive(Debug)]
+pub(crate) struct Global {
+    pub name: Arc<str>,
+    pub kind: GlobalKind,
+    pub value: Option<Value>,
+}
+
+/// A compiled source, ready to run.
+#[derive(Debug)]
+pub struct Unit {
+    file: FileId,
+    subrs: Vec<(ir::GlobalId, Arc<UserSubr>)>,
+    main: ir::Block,
+    /// Findings of the static checks (unknown names, wrong arity). They are errors to
+    /// `aml check`; a run goes ahead, since a name may be bound by the time it is reached.
+    pub findings: Vec<Diagnostic>,
+}
+
+impl Unit {
+    /// The source this unit came from.
+    pub fn file(&self) -> FileId {
+        self.file
+    }
+}
+
+/// Why evaluating a source failed.
+#[derive(Debug)]
+pub enum EvalError {
+    /// It did not parse or compile; nothing ran.
+    Syntax(Vec<Diagnostic>),
+    /// It ran and stopped with an error.
+    Runtime(RuntimeError),
+}
+
+/// Everything about one AML session.
+pub struct Interpreter {
+    pub(crate) globals: Vec<Global>,
+    pub(crate) global_index: HashMap<Arc<str>, ir::GlobalId>,
+    pub(crate) statics: Vec<Option<Value>>,
+    /// Frame slots of all active calls.
+    pub(crate) stack: Vec<Option<Value>>,
+    /// Start of the running subroutine's slots in `stack`.
+    pub(crate) base: usize,
+    /// The source of the running code, for error locations.
+    pub(crate) file: FileId,
+    pub(crate) depth: usize,
+    pub(crate) sources: SourceMap,
+    pub(crate) robot: Option<Box<dyn Robot>>,
+    pub(crate) output: Box<dyn Output>,
+    pub(crate) stop: StopFlag,
+    pub(crate) limits: Limits,
+    pub(crate) steps: u64,
+    /// The global `SPEED` fraction.
+    pub(crate) speed: f64,
+    pub(crate) last_value: Option<Value>,
+    pub(crate) error_hook: Option<Box<dyn ErrorHook>>,
+    /// How many `TRY` bodies are running (errors inside them are not offered to the hook).
+    pub(crate) try_depth: usize,
+    /// The active user calls, innermost last.
+    pub(crate) frames: Vec<exec::FrameInfo>,
+    /// The span of the system subroutine call running now (for calls it makes back).
+    pub(crate) call_span: Span,
+}
+
+impl std::fmt::Debug for Interpreter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Interpreter")
+            .field("globals", &self.globals.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Default for Interpreter {
+    fn default() -> Self {
+        Interpreter::new()
+    }
+}
+
+/// The predefined constants every interpreter has.
+const BASE_CONSTANTS: &[(&str, i64)] = &[("TRUE", 1), ("FALSE", 0), ("OUTSIDE", 1), ("INSIDE", 2)];
+
+impl Interpreter {
+    /// An interpreter with the system subroutines and constants, and no robot.
+    pub fn new() -> Interpreter {
+        let mut interp = Interpreter {
+            globals: Vec::new(),
+            global_index: HashMap::new(),
+            statics: Vec::new(),
+            stack: Vec::new(),
+            base: 0,
+            file: FileId(0),
+            depth: 0,
+            sources: SourceMap::default(),
+            robot: None,
+            output: Box::new(DiscardOutput),
+            stop: StopFlag::default(),
+            limits: Limits::default(),
+            steps: 0,
+            speed: 1.0,
+            last_value: None,
+            error_hook: None,
+            try_depth: 0,
+            frames: Vec::new(),
+            call_span: Span::default(),
+        };
+        for id in BuiltinId::all() {
+            interp.bind(id.name(), GlobalKind::Builtin, Value::Builtin(id));
+        }
+        for &(name, value) in BASE_CONSTANTS {
+            interp.bind(name, GlobalKind::Constant, Value::Int(value));
+        }
+        interp
+    }
+
+    /// Sets the run limits.
+    pub fn set_limits(&mut self, limits: Limits) {
+        self.limits = limits;
+    }
+
+    /// Where `DISPLAY` and `WRITE` write.
+    pub fn set_output(&mut self, output: Box<dyn Output>) {
+        self.output = output;
+    }
+
+    /// Installs a hook called where an uncaught runtime error happens, with the program's
+    /// state still intact (the REPL uses it to let the user fix and retry).
+    pub fn set_error_hook(&mut self, hook: Option<Box<dyn ErrorHook>>) {
+        self.error_hook = hook;
+    }
+
+    /// The flag that stops a running program when raised from another thread.
+    pub fn stop_flag(&self) -> StopFlag {
+        self.stop.clone()
+    }
+
+    /// Attaches a robot and binds its joint, group and sensor names as constants
+    /// (joints as their numbers, groups as aggregates of numbers, sensors as name strings).
+    pub fn attach_robot(&mut self, robot: Box<dyn Robot>) {
+        let info = robot.info().clone();
+        for (idx, joint) in info.joints.iter().enumerate() {
+            self.bind(
+                &joint.name,
+                GlobalKind::Constant,
+                Value::Int(idx as i64 + 1),
+            );
+        }
+        for (name, joints) in &info.groups {
+            let numbers = joints.iter().map(|&j| Value::Int(j as i64)).collect();
+            let value = Value::agg(numbers).unwrap_or_else(|_| Value::empty_agg());
+            self.bind(name, GlobalKind::Constant, value);
+        }
+        for sensor in &info.sensors {
+            self.bind(&sensor.name, GlobalKind::Constant, Value::str(&sensor.name));
+        }
+        self.robot = Some(robot);
+    }
+
+    /// The attached robot, if any.
+    pub fn robot(&self) -> Option<&dyn Robot> {
+        self.robot.as_deref()
+    }
+
+    /// The attached robot, mutably.
+    pub fn robot_mut(&mut self) -> Option<&mut (dyn Robot + 'static)> {
+        self.robot.as_deref_mut()
+    }
+
+    /// Every source loaded so far.
+    pub fn sources(&self) -> &SourceMap {
+        &self.sources
+    }
+
+    /// Parses and compiles `text` (shown in messages as `name`). Syntax errors and compile
+    /// errors (a bad label, a misplaced `SUBR`) come back all together.
+    pub fn compile(&mut self, name: &str, text: &str) -> Result<Unit, Vec<Diagnostic>> {
+        let file = self.sources.add(name, text);
+        let parsed = syntax::parse(text);
+        let mut errors: Vec<Diagnostic> = parsed
+            .errors
+            .iter()
+            .map(|e| Diagnostic::syntax(file, e))
+            .collect();
+        let (unit, compile_errors) = compile::compile(self, file, &parsed.program);
+        errors.extend(compile_errors);
+        if errors.is_empty() {
+            Ok(unit)
+        } else {
+            errors.sort_by_key(|d| d.location.map(|l| l.span.start));
+            Err(errors)
+        }
+    }
+
+    /// Every problem `aml check` reports for a source: syntax and compile errors, then
+    /// unknown names and calls with the wrong number of arguments. Nothing runs.
+    pub fn check(&mut self, name: &str, text: &str) -> Vec<Diagnostic> {
+        match self.compile(name, text) {
+            Ok(unit) => unit.findings,
+            Err(errors) => errors,
+        }
+    }
+
+    /// Binds the unit's subroutines, then runs its statements. The value is that of the last
+    /// top-level expression statement, if it had one.
+    pub fn run(&mut self, unit: &Unit) -> Result<Option<Value>, RuntimeError> {
+        for (id, subr) in &unit.subrs {
+            let global = &mut self.globals[*id as usize];
+            global.kind = GlobalKind::Subr;
+            global.value = Some(Value::Subr(subr.clone()));
+        }
+        self.run_main(unit)
+    }
+
+    /// Compiles and runs a source.
+    pub fn eval_source(&mut self, name: &str, text: &str) -> Result<Option<Value>, EvalError> {
+        let unit = self.compile(name, text).map_err(EvalError::Syntax)?;
+        self.run(&unit).map_err(EvalError::Runtime)
+    }
+
+    /// The value of a global variable or constant.
+    pub fn global(&self, name: &str) -> Option<Value> {
+        let id = *self.global_index.get(name.to_ascii_uppercase().as_str())?;
+        let global = &self.globals[id as usize];
+        match global.kind {
+            GlobalKind::Variable | GlobalKind::Constant => global.value.clone(),
+            GlobalKind::Subr | GlobalKind::Builtin => None,
+        }
+    }
+
+    /// Sets (or creates) a global variable, as a top-level assignment would.
+    pub fn set_global(&mut self, name: &str, value: Value) -> Result<(), RuntimeError> {
+        let id = self.intern(&name.to_ascii_uppercase());
+        let global = &mut self.globals[id as usize];
+        match global.kind {
+            GlobalKind::Variable => {
+                global.value = Some(value);
+                Ok(())
+            }
+            _ => Err(RuntimeError::new(
+                ErrorKind::Name,
+                format!("{} is not a variable", global.name),
+            )),
+        }
+    }
+
+    /// Names and values of the global variables that have values, sorted by name.
+    pub fn variables(&self) -> Vec<(String, Value)> {
+        let mut vars: Vec<(String, Value)> = self
+            .globals
+            .iter()
+            .filter(|g| g.kind == GlobalKind::Variable)
+            .filter_map(|g| g.value.clone().map(|v| (g.name.to_string(), v)))
+            .collect();
+        vars.sort_by(|a, b| a.0.cmp(&b.0));
+        vars
+    }
+
+    /// The user subroutines defined so far, sorted by name.
+    pub fn subroutines(&self) -> Vec<Arc<UserSubr>> {
+        let mut subrs: Vec<Arc<UserSubr>> = self
+            .globals
+            .iter()
+            .filter_map(|g| match (&g.kind, &g.value) {
+                (GlobalKind::Subr, Some(Value::Subr(subr))) => Some(subr.clone()),
+                _ => None,
+            })
+            .collect();
+        subrs.sort_by(|a, b| a.name.cmp(&b.name));
+        subrs
+    }
+
+    /// Every name bound to something (for completion).
+    pub fn bound_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self
+            .globals
+            .iter()
+            .filter(|g| g.value.is_some())
+            .map(|g| g.name.to_string())
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// Calls a subroutine value (user or system) with arguments.
+    pub fn call(
+        &mut self,
+        callee: &Value,
+        args: Vec<Value>,
+    ) -> Result<Option<Value>, RuntimeError> {
+        self.call_value(callee, args, Span::default())
+            .map_err(|exc| exc.into_error())
+    }
+
+    /// The global `SPEED` fraction.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// Renders an error with its source line and caret.
+    pub fn render_error(&self, error: &RuntimeError, color: bool) -> String {
+        error
+            .to_diagnostic(&self.sources)
+            .render(&self.sources, color)
+    }
+
+    /// Renders any diagnostic against this interpreter's sources.
+    pub fn render(&self, diagnostic: &Diagnostic, color: bool) -> String {
+        diagnostic.render(&self.sources, color)
+    }
+
+    // ---- internals shared by the compiler and the evaluator ----
+
+    fn bind(&mut self, name: &str, kind: GlobalKind, value: Value) {
+        let id = self.intern(name);
+        let global = &mut self.globals[id as usize];
+        global.kind = kind;
+        global.value = Some(value);
+    }
+
+    /// The id of a global name, creating an unbound variable entry if it is new.
+    pub(crate) fn intern(&mut self, name: &str) -> ir::GlobalId {
+        if let Some(&id) = self.global_index.get(name) {
+            return id;
+        }
+        let name: Arc<str> = Arc::from(name);
+        let id = self.globals.len() as ir::GlobalId;
+        self.globals.push(Global {
+            name: name.clone(),
+            kind: GlobalKind::Variable,
+            value: None,
+        });
+        self.global_index.insert(name, id);
+        id
+    }
+
+    pub(crate) fn location(&self, span: Span) -> Location {
+        Location {
+            file: self.file,
+            span,
+        }
+    }
+}
+
+/// Looks up the one-line help of a system subroutine: `(signature, description)`.
+pub fn builtin_help(name: &str) -> Option<(&'static str, &'static str)> {
+    builtins::lookup(&name.to_ascii_uppercase()).map(|id| (id.signature(), id.doc()))
+}
+
+/// The names of all system subroutines.
+pub fn builtin_names() -> Vec<&'static str> {
+    BuiltinId::all().map(|id| id.name()).collect()
+}
+
+pub(crate) fn finding(file: FileId, span: Span, code: &'static str, message: String) -> Diagnostic {
+    Diagnostic {
+        severity: Severity::Error,
+        code,
+        message,
+        location: Some(Location { file, span }),
+        label: None,
+        notes: Vec::new(),
+    }
+}
+
+pub(crate) fn compile_error(file: FileId, span: Span, message: String) -> Diagnostic {
+    Diagnostic {
+        severity: Severity::Error,
+        code: "SYNTAX",
+        message,
+        location: Some(Location { file, span }),
+        label: None,
+        notes: Vec::new(),
+    }
+}

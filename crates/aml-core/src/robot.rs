@@ -1,0 +1,393 @@
+//! The interface through which AML drives a robot.
+//!
+//! The language checks and converts every robot call once, here and in
+//! `builtins::robot`: joint lists, goal shapes, profiles and monitors are validated, relative
+//! moves made absolute, and targets compared with each joint's travel (a `'LIMIT'` error
+//! before anything moves). A [`Robot`] then only carries out well-formed requests: a
+//! [`MoveRequest`] with absolute targets, a sensor read, a frame to solve.
+//!
+//! Units at this boundary are AML's: inches for prismatic joints and positions, degrees for
+//! revolute joints, seconds, ounces-force. A simulator converts to SI on its own side.
+
+use crate::diagnostics::{ErrorKind, RuntimeError};
+use nalgebra::{Matrix3, Vector3};
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// What a robot is made of, as the language needs to know it. The interpreter binds every
+/// joint, group and sensor name here as a constant when the robot is attached.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotInfo {
+    /// The robot's name, for messages.
+    pub name: String,
+    /// Joints in AML numbering: `joints[0]` is joint 1.
+    pub joints: Vec<JointInfo>,
+    /// Named groups of joint numbers (`XYZ`, `ARM`, ...).
+    pub groups: Vec<(String, Vec<usize>)>,
+    /// Sensors in the order [`Robot::read_sensor`] indexes them.
+    pub sensors: Vec<SensorInfo>,
+}
+
+/// Whether a joint moves along a line (inches) or turns (degrees).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Prismatic, or a gripper opening: inches.
+    Linear,
+    /// Revolute: degrees.
+    Angular,
+}
+
+impl JointKind {
+    /// The unit of positions: `in` or `deg`.
+    pub fn unit(self) -> &'static str {
+        match self {
+            JointKind::Linear => "in",
+            JointKind::Angular => "deg",
+        }
+    }
+}
+
+/// One joint: its name, kind, travel and default motion limits, in joint units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointInfo {
+    /// The name bound as a constant (`JX`, `GRIPPER`).
+    pub name: String,
+    /// Linear or angular.
+    pub kind: JointKind,
+    /// Lowest position (in or deg).
+    pub min: f64,
+    /// Highest position (in or deg).
+    pub max: f64,
+    /// Default top speed (in/s or deg/s).
+    pub max_speed: f64,
+    /// Default acceleration and deceleration (in/s² or deg/s²).
+    pub max_accel: f64,
+}
+
+/// One sensor channel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorInfo {
+    /// The name bound as a constant (`SLP`, `FZ`, `J3`).
+    pub name: String,
+    /// Its unit, for display (`ozf`, `in`).
+    pub unit: String,
+}
+
+/// A tool frame: position (in) and rotation matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Position of the frame's origin in world coordinates (in).
+    pub position: Vector3<f64>,
+    /// Rotation matrix; columns are the frame's axes in world coordinates.
+    pub rotation: Matrix3<f64>,
+}
+
+/// A move's speed profile, in joint units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Profile {
+    /// Top speed (in/s or deg/s).
+    pub speed: f64,
+    /// Acceleration (in/s² or deg/s²).
+    pub accel: f64,
+    /// Deceleration (in/s² or deg/s²).
+    pub decel: f64,
+}
+
+/// How a monitor tests its sensors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MonitorTest {
+    /// Test 1: trips when a value leaves `[low, high]`.
+    Outside,
+    /// Test 2: trips when a value enters `[low, high]`.
+    Inside,
+}
+
+/// What a monitor watches: sensor indices, the test and its limits.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonitorSpec {
+    /// Indices into [`RobotInfo::sensors`].
+    pub sensors: Vec<usize>,
+    /// The test.
+    pub test: MonitorTest,
+    /// Lower limit, in the sensors' unit.
+    pub low: f64,
+    /// Upper limit, in the sensors' unit.
+    pub high: f64,
+}
+
+impl MonitorSpec {
+    /// Whether a reading trips this monitor.
+    pub fn trips(&self, value: f64) -> bool {
+        let inside = value >= self.low && value <= self.high;
+        match self.test {
+            MonitorTest::Outside => !inside,
+            MonitorTest::Inside => inside,
+        }
+    }
+}
+
+/// A validated move: absolute targets for some joints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MoveRequest {
+    /// Joint indices (0-based: joint 1 is 0), no duplicates.
+    pub joints: Vec<usize>,
+    /// Absolute targets, one per joint, within travel (in or deg).
+    pub targets: Vec<f64>,
+    /// The move's own profile; `None` means the joints' defaults scaled by `speed`.
+    pub profile: Option<Profile>,
+    /// The global `SPEED` fraction, 0 < speed ≤ 1.
+    pub speed: f64,
+    /// Monitors to check at every control tick; the first to trip stops the move.
+    pub monitors: Vec<MonitorSpec>,
+}
+
+/// A monitor trip: which monitor, which sensor, and what it read when.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trip {
+    /// Index into [`MoveRequest::monitors`].
+    pub monitor: usize,
+    /// Index into [`RobotInfo::sensors`].
+    pub sensor: usize,
+    /// The reading that tripped it.
+    pub value: f64,
+    /// Simulated time of the trip (s).
+    pub time: f64,
+    /// All joint positions at the trip (in or deg).
+    pub positions: Vec<f64>,
+}
+
+/// How a move ended when it did not fail.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MoveOutcome {
+    /// The joints reached their targets.
+    Done,
+    /// A monitor tripped and the arm decelerated to a stop.
+    Tripped(Trip),
+}
+
+/// A fault a robot reports for a request.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RobotFault {
+    /// A target outside travel (the core checks first; a robot may refine).
+    #[error("joint {joint} target {target} is outside its travel {min} to {max}")]
+    Limit {
+        /// 1-based joint number.
+        joint: usize,
+        /// The refused target.
+        target: f64,
+        /// Lowest allowed.
+        min: f64,
+        /// Highest allowed.
+        max: f64,
+    },
+    /// A protective stop: contact above the safety force during an unguarded move.
+    #[error("the arm touched {} with {force:.1} ozf", bodies.join(" and "))]
+    Collision {
+        /// The links or objects involved.
+        bodies: Vec<String>,
+        /// The contact force that stopped it (ozf).
+        force: f64,
+    },
+    /// No joint solution for the frame.
+    #[error("no joint solution reaches the frame: {reason}")]
+    Reach {
+        /// Why not.
+        reason: String,
+    },
+    /// The stop flag was raised during the motion; the arm has decelerated to a stop.
+    #[error("the motion was stopped")]
+    Stopped,
+    /// Anything else.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl RobotFault {
+    /// The runtime error AML code sees for this fault.
+    pub fn into_runtime_error(self, stop: &StopFlag) -> RuntimeError {
+        let kind = match &self {
+            RobotFault::Limit { .. } => ErrorKind::Limit,
+            RobotFault::Collision { .. } => ErrorKind::Collision,
+            RobotFault::Reach { .. } => ErrorKind::Reach,
+            RobotFault::Stopped => return stop.error(),
+            RobotFault::Other(_) => ErrorKind::Robot,
+        };
+        RuntimeError::new(kind, self.to_string())
+    }
+}
+
+/// A robot the language can drive: the simulator, or a test double.
+///
+/// Every call is synchronous. Long calls ([`Robot::execute_move`], [`Robot::delay`]) must
+/// poll `stop` at least every control tick and, when it is set, bring the arm to a
+/// controlled stop and return [`RobotFault::Stopped`].
+pub trait Robot: Send {
+    /// The joints, groups and sensors.
+    fn info(&self) -> &RobotInfo;
+    /// All joint positions (in or deg), in joint order.
+    fn positions(&self) -> Vec<f64>;
+    /// The current reading of sensor `index`.
+    fn read_sensor(&self, index: usize) -> f64;
+    /// The tool frame in world coordinates.
+    fn tool_frame(&self) -> Frame;
+    /// Joint values for joints 1..=n that put the tool at `frame`, or a `Reach` fault.
+    fn solve(&self, frame: &Frame) -> Result<Vec<f64>, RobotFault>;
+    /// Carries out a validated move.
+    fn execute_move(
+        &mut self,
+        request: &MoveRequest,
+        stop: &StopFlag,
+    ) -> Result<MoveOutcome, RobotFault>;
+    /// Lets `seconds` of simulated time pass with the arm holding still.
+    fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault>;
+    /// Simulated seconds since the start.
+    fn time(&self) -> f64;
+}
+
+/// Why a run is being stopped from outside.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// The user pressed Ctrl-C.
+    Interrupt,
+    /// The wall-time limit passed.
+    Timeout,
+}
+
+/// A flag another thread (a Ctrl-C handler, a timer) raises to stop a running program.
+/// The evaluator polls it in every loop and call; robots poll it every control tick.
+#[derive(Clone, Debug, Default)]
+pub struct StopFlag(Arc<AtomicU8>);
+
+impl StopFlag {
+    /// Asks the run to stop for `reason` (the first reason given wins).
+    pub fn request(&self, reason: StopReason) {
+        let code = match reason {
+            StopReason::Interrupt => 1,
+            StopReason::Timeout => 2,
+        };
+        let _ = self
+            .0
+            .compare_exchange(0, code, Ordering::SeqCst, Ordering::SeqCst);
+    }
+
+    /// Whether a stop was requested.
+    #[inline]
+    pub fn is_set(&self) -> bool {
+        self.0.load(Ordering::Relaxed) != 0
+    }
+
+    /// The reason, if a stop was requested.
+    pub fn reason(&self) -> Option<StopReason> {
+        match self.0.load(Ordering::SeqCst) {
+            1 => Some(StopReason::Interrupt),
+            2 => Some(StopReason::Timeout),
+            _ => None,
+        }
+    }
+
+    /// Clears the flag (the REPL does this before running the next statement).
+    pub fn clear(&self) {
+        self.0.store(0, Ordering::SeqCst);
+    }
+
+    /// The (uncatchable) error for the requested stop.
+    pub fn error(&self) -> RuntimeError {
+        match self.reason() {
+            Some(StopReason::Timeout) => {
+                RuntimeError::new(ErrorKind::Timeout, "the run passed its time limit")
+            }
+            _ => RuntimeError::new(ErrorKind::Interrupt, "stopped by the user"),
+        }
+    }
+}
+
+/// The state of a monitor value: what it watches and its last trip.
+#[derive(Debug)]
+struct MonitorState {
+    spec: MonitorSpec,
+    /// Sensor names, for display.
+    sensor_names: Vec<String>,
+    tripped: bool,
+    last_trip: Option<Trip>,
+}
+
+/// A monitor as an AML value: shared, so every copy of the value sees its trips.
+#[derive(Clone, Debug)]
+pub struct MonitorHandle(Arc<Mutex<MonitorState>>);
+
+impl MonitorHandle {
+    /// A new, untripped monitor.
+    pub fn new(spec: MonitorSpec, sensor_names: Vec<String>) -> MonitorHandle {
+        MonitorHandle(Arc::new(Mutex::new(MonitorState {
+            spec,
+            sensor_names,
+            tripped: false,
+            last_trip: None,
+        })))
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, MonitorState> {
+        // A poisoned lock only means another thread panicked mid-update of plain data.
+        self.0
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// What it watches.
+    pub fn spec(&self) -> MonitorSpec {
+        self.lock().spec.clone()
+    }
+
+    /// Whether it tripped during the last move it guarded.
+    pub fn tripped(&self) -> bool {
+        self.lock().tripped
+    }
+
+    /// The last trip, if any.
+    pub fn last_trip(&self) -> Option<Trip> {
+        self.lock().last_trip.clone()
+    }
+
+    /// The sensor names it watches.
+    pub fn sensor_names(&self) -> Vec<String> {
+        self.lock().sensor_names.clone()
+    }
+
+    /// Called when a move it guards starts.
+    pub(crate) fn arm(&self) {
+        self.lock().tripped = false;
+    }
+
+    /// Called when it tripped.
+    pub(crate) fn record_trip(&self, trip: Trip) {
+        let mut state = self.lock();
+        state.tripped = true;
+        state.last_trip = Some(trip);
+    }
+
+    /// Identity comparison.
+    pub fn same(&self, other: &MonitorHandle) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+
+    /// How it displays: `MONITOR(<'SLP', 'SRP'>, 1, 0, 16)`.
+    pub fn describe(&self) -> String {
+        let state = self.lock();
+        let names: Vec<String> = state
+            .sensor_names
+            .iter()
+            .map(|n| format!("'{n}'"))
+            .collect();
+        let test = match state.spec.test {
+            MonitorTest::Outside => 1,
+            MonitorTest::Inside => 2,
+        };
+        format!(
+            "MONITOR(<{}>, {}, {}, {})",
+            names.join(", "),
+            test,
+            crate::value::format_real(state.spec.low),
+            crate::value::format_real(state.spec.high)
+        )
+    }
+}

@@ -1,0 +1,365 @@
+//! AML values: integers, reals, strings, nestable aggregates, subroutines and monitors.
+//!
+//! Values are immutable and cheap to clone (aggregates and strings are reference counted);
+//! "modifying" an element builds a new aggregate, reusing the old storage when nothing else
+//! holds it. Aggregates know (an upper bound of) their nesting depth, which is capped at
+//! [`MAX_AGG_DEPTH`] so that every recursive walk over a value stays within the stack.
+//! `Arc` rather than `Rc` keeps an interpreter `Send`, so a host can run one per thread.
+
+use crate::diagnostics::{ErrorKind, RuntimeError};
+use crate::eval::UserSubr;
+use crate::robot::MonitorHandle;
+use std::fmt::{self, Write};
+use std::sync::Arc;
+
+/// The deepest nesting of aggregates a value may have.
+pub const MAX_AGG_DEPTH: u16 = 200;
+
+/// An AML value.
+#[derive(Clone, Debug)]
+pub enum Value {
+    /// A 64-bit integer.
+    Int(i64),
+    /// A 64-bit real.
+    Real(f64),
+    /// An immutable string.
+    Str(Arc<str>),
+    /// An aggregate `<...>`.
+    Agg(Arc<Agg>),
+    /// A user subroutine as a value (`$NAME`).
+    Subr(Arc<UserSubr>),
+    /// A system subroutine as a value (`$DOT`).
+    Builtin(crate::builtins::BuiltinId),
+    /// A monitor made by `MONITOR`.
+    Monitor(MonitorHandle),
+}
+
+/// The elements of an aggregate, with a bound on its nesting depth.
+#[derive(Clone, Debug, Default)]
+pub struct Agg {
+    depth: u16,
+    items: Vec<Value>,
+}
+
+impl Agg {
+    /// The elements.
+    pub fn items(&self) -> &[Value] {
+        &self.items
+    }
+
+    /// An upper bound of the nesting depth (1 for a flat aggregate).
+    pub fn depth(&self) -> u16 {
+        self.depth
+    }
+
+    /// An empty aggregate with the same depth bound, to pair with new items of the same shape.
+    pub(crate) fn clone_shell(&self) -> Agg {
+        Agg {
+            depth: self.depth,
+            items: Vec::new(),
+        }
+    }
+
+    /// The elements, by value.
+    pub(crate) fn into_items(self) -> Vec<Value> {
+        self.items
+    }
+
+    /// The elements, mutably, for element assignment (the caller keeps `depth` an upper bound).
+    pub(crate) fn items_mut(&mut self) -> &mut Vec<Value> {
+        &mut self.items
+    }
+
+    /// Raises the depth bound after an element was replaced by something deeper.
+    pub(crate) fn raise_depth(&mut self, depth: u16) {
+        self.depth = self.depth.max(depth);
+    }
+}
+
+fn depth_of(value: &Value) -> u16 {
+    match value {
+        Value::Agg(agg) => agg.depth,
+        _ => 0,
+    }
+}
+
+impl Value {
+    /// The empty aggregate `<>`.
+    pub fn empty_agg() -> Value {
+        Value::Agg(Arc::new(Agg {
+            depth: 1,
+            items: Vec::new(),
+        }))
+    }
+
+    /// An aggregate of `items`, or a `VALUE` error when it would nest too deeply.
+    pub fn agg(items: Vec<Value>) -> Result<Value, RuntimeError> {
+        let depth = items.iter().map(depth_of).max().unwrap_or(0) + 1;
+        if depth > MAX_AGG_DEPTH {
+            return Err(RuntimeError::new(
+                ErrorKind::Value,
+                format!("aggregates may nest at most {MAX_AGG_DEPTH} levels deep"),
+            ));
+        }
+        Ok(Value::Agg(Arc::new(Agg { depth, items })))
+    }
+
+    /// An aggregate of numbers (always within the depth limit).
+    pub fn reals(items: impl IntoIterator<Item = f64>) -> Value {
+        Value::Agg(Arc::new(Agg {
+            depth: 1,
+            items: items.into_iter().map(Value::Real).collect(),
+        }))
+    }
+
+    /// An aggregate with the same depth bound as `like`, for element-wise results that keep
+    /// the shape of their operand.
+    pub(crate) fn agg_like(like: &Agg, items: Vec<Value>) -> Value {
+        Value::Agg(Arc::new(Agg {
+            depth: like.depth,
+            items,
+        }))
+    }
+
+    /// A string value.
+    pub fn str(text: &str) -> Value {
+        Value::Str(Arc::from(text))
+    }
+
+    /// `1` or `0`.
+    pub fn bool(flag: bool) -> Value {
+        Value::Int(flag as i64)
+    }
+
+    /// The number as a real, if it is a number.
+    pub fn as_f64(&self) -> Option<f64> {
+        match self {
+            Value::Int(value) => Some(*value as f64),
+            Value::Real(value) => Some(*value),
+            _ => None,
+        }
+    }
+
+    /// The elements, if it is an aggregate.
+    pub fn as_agg(&self) -> Option<&[Value]> {
+        match self {
+            Value::Agg(agg) => Some(&agg.items),
+            _ => None,
+        }
+    }
+
+    /// True for integers and reals.
+    pub fn is_number(&self) -> bool {
+        matches!(self, Value::Int(_) | Value::Real(_))
+    }
+
+    /// The kind of value in words, for error messages: "an integer", "an aggregate".
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Value::Int(_) => "an integer",
+            Value::Real(_) => "a real",
+            Value::Str(_) => "a string",
+            Value::Agg(_) => "an aggregate",
+            Value::Subr(_) | Value::Builtin(_) => "a subroutine",
+            Value::Monitor(_) => "a monitor",
+        }
+    }
+
+    /// The type name and, for short values, the value itself: "a string 'ABC'".
+    pub fn describe(&self) -> String {
+        let shown = self.repr();
+        if shown.chars().count() <= 40 {
+            format!("{} {}", self.type_name(), shown)
+        } else {
+            let cut: String = shown.chars().take(37).collect();
+            format!("{} {}...", self.type_name(), cut)
+        }
+    }
+
+    /// The shape: `<3>` for three elements, `<2, 3>` for two rows of three, `scalar` for a
+    /// number or string. Ragged aggregates show the outer length and `?`.
+    pub fn shape(&self) -> String {
+        let mut dims = Vec::new();
+        let mut current = self;
+        while let Value::Agg(agg) = current {
+            dims.push(agg.items.len().to_string());
+            let Some(first) = agg.items.first() else {
+                break;
+            };
+            let first_len = first.as_agg().map(|items| items.len());
+            if agg
+                .items
+                .iter()
+                .any(|item| item.as_agg().map(|items| items.len()) != first_len)
+            {
+                if first_len.is_some() {
+                    dims.push("?".to_string());
+                }
+                break;
+            }
+            current = first;
+        }
+        if dims.is_empty() {
+            "scalar".to_string()
+        } else {
+            format!("<{}>", dims.join(", "))
+        }
+    }
+
+    /// Structural equality as AML's `=` sees it: numbers compare by value whatever their
+    /// type, aggregates element by element, subroutines and monitors by identity.
+    pub fn aml_eq(&self, other: &Value) -> bool {
+        match (self, other) {
+            (Value::Int(a), Value::Int(b)) => a == b,
+            (a, b) if a.is_number() && b.is_number() => a.as_f64() == b.as_f64(),
+            (Value::Str(a), Value::Str(b)) => a == b,
+            (Value::Agg(a), Value::Agg(b)) => {
+                a.items.len() == b.items.len()
+                    && a.items.iter().zip(b.items.iter()).all(|(x, y)| x.aml_eq(y))
+            }
+            (Value::Subr(a), Value::Subr(b)) => Arc::ptr_eq(a, b),
+            (Value::Builtin(a), Value::Builtin(b)) => a == b,
+            (Value::Monitor(a), Value::Monitor(b)) => a.same(b),
+            _ => false,
+        }
+    }
+
+    /// The value as AML would write it: strings quoted, aggregates in `<...>`.
+    pub fn repr(&self) -> String {
+        let mut out = String::new();
+        self.write_repr(&mut out);
+        out
+    }
+
+    /// The value as `DISPLAY` prints it: like [`Value::repr`], but a top-level string is
+    /// printed as its text.
+    pub fn display_text(&self) -> String {
+        match self {
+            Value::Str(text) => text.to_string(),
+            other => other.repr(),
+        }
+    }
+
+    fn write_repr(&self, out: &mut String) {
+        match self {
+            Value::Int(value) => {
+                let _ = write!(out, "{value}");
+            }
+            Value::Real(value) => out.push_str(&format_real(*value)),
+            Value::Str(text) => {
+                out.push('\'');
+                out.push_str(&text.replace('\'', "''"));
+                out.push('\'');
+            }
+            Value::Agg(agg) => {
+                out.push('<');
+                for (idx, item) in agg.items.iter().enumerate() {
+                    if idx > 0 {
+                        out.push_str(", ");
+                    }
+                    item.write_repr(out);
+                }
+                out.push('>');
+            }
+            Value::Subr(subr) => {
+                out.push('$');
+                out.push_str(&subr.name);
+            }
+            Value::Builtin(id) => {
+                out.push('$');
+                out.push_str(id.name());
+            }
+            Value::Monitor(monitor) => out.push_str(&monitor.describe()),
+        }
+    }
+}
+
+impl fmt::Display for Value {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.repr())
+    }
+}
+
+impl From<i64> for Value {
+    fn from(value: i64) -> Value {
+        Value::Int(value)
+    }
+}
+
+impl From<f64> for Value {
+    fn from(value: f64) -> Value {
+        Value::Real(value)
+    }
+}
+
+/// Formats a real "without needless digits": twelve significant digits at most, trailing
+/// zeros removed, always with a decimal point or exponent so it reads as a real
+/// (`2.0`, `0.3`, `1.5E20`). Negative zero prints as `0.0`.
+pub fn format_real(value: f64) -> String {
+    if value == 0.0 {
+        return "0.0".to_string();
+    }
+    if !value.is_finite() {
+        return if value.is_nan() {
+            "NAN".to_string()
+        } else if value > 0.0 {
+            "INF".to_string()
+        } else {
+            "-INF".to_string()
+        };
+    }
+    // Scientific form with 12 significant digits, then decide how to show it.
+    let sci = format!("{value:.11e}");
+    let (mantissa, exponent) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exponent: i32 = exponent.parse().unwrap_or(0);
+    let negative = mantissa.starts_with('-');
+    let digits: String = mantissa.chars().filter(|c| c.is_ascii_digit()).collect();
+    let digits = digits.trim_end_matches('0');
+    let digits = if digits.is_empty() { "0" } else { digits };
+    let sign = if negative { "-" } else { "" };
+    if (-5..15).contains(&exponent) {
+        let point = exponent + 1; // digits before the decimal point
+        let text = if point <= 0 {
+            format!("0.{}{}", "0".repeat((-point) as usize), digits)
+        } else if point as usize >= digits.len() {
+            format!("{}{}.0", digits, "0".repeat(point as usize - digits.len()))
+        } else {
+            format!(
+                "{}.{}",
+                &digits[..point as usize],
+                &digits[point as usize..]
+            )
+        };
+        format!("{sign}{text}")
+    } else {
+        let (first, rest) = digits.split_at(1);
+        let rest = if rest.is_empty() { "0" } else { rest };
+        format!("{sign}{first}.{rest}E{exponent}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reals_print_without_needless_digits() {
+        assert_eq!(format_real(2.0), "2.0");
+        assert_eq!(format_real(0.1 + 0.2), "0.3");
+        assert_eq!(format_real(-0.0), "0.0");
+        assert_eq!(format_real(1.5e20), "1.5E20");
+        assert_eq!(format_real(1.25e-7), "1.25E-7");
+        assert_eq!(format_real(-35.5), "-35.5");
+        assert_eq!(format_real(0.000125), "0.000125");
+        assert_eq!(format_real(123456789012345.0), "123456789012000.0");
+    }
+
+    #[test]
+    fn shapes_name_their_dimensions() {
+        let row = Value::reals([1.0, 2.0, 3.0]);
+        let matrix = Value::agg(vec![row.clone(), row.clone()]).unwrap_or(Value::Int(0));
+        assert_eq!(row.shape(), "<3>");
+        assert_eq!(matrix.shape(), "<2, 3>");
+        assert_eq!(Value::Int(1).shape(), "scalar");
+    }
+}

@@ -1,0 +1,183 @@
+//! `aml run` and `aml check`: reading the file, wiring the interpreter to standard output,
+//! Ctrl-C and the wall-time limit, and reporting errors on standard error.
+
+use aml_core::diagnostics::{Diagnostic, ErrorKind, RuntimeError};
+use aml_core::eval::{Interpreter, Output};
+use aml_core::robot::{StopFlag, StopReason};
+use std::io::{IsTerminal, Write};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// How a command ended, as an exit status.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// 0: the program ran to its end, or the check found nothing.
+    Success,
+    /// 1: the program called `ABORT`.
+    Aborted,
+    /// 2: a syntax error (or the file could not be read).
+    Syntax,
+    /// 3: an uncaught runtime error (or check findings).
+    Runtime,
+    /// 4: the wall-time limit passed.
+    TimeLimit,
+    /// 130: interrupted by Ctrl-C.
+    Interrupted,
+}
+
+impl Status {
+    /// The process exit code.
+    pub fn code(self) -> u8 {
+        match self {
+            Status::Success => 0,
+            Status::Aborted => 1,
+            Status::Syntax => 2,
+            Status::Runtime => 3,
+            Status::TimeLimit => 4,
+            Status::Interrupted => 130,
+        }
+    }
+
+    /// The status for an error that ended a program.
+    pub fn of_error(error: &RuntimeError) -> Status {
+        match error.kind {
+            ErrorKind::Abort => Status::Aborted,
+            ErrorKind::Timeout => Status::TimeLimit,
+            ErrorKind::Interrupt => Status::Interrupted,
+            _ => Status::Runtime,
+        }
+    }
+}
+
+/// `DISPLAY` output to standard output. Write errors (a closed pipe) are ignored so that the
+/// program still runs to its end and reports its status.
+pub struct StdoutOutput;
+
+impl Output for StdoutOutput {
+    fn write(&mut self, text: &str) {
+        let mut stdout = std::io::stdout().lock();
+        let _ = stdout.write_all(text.as_bytes());
+        if text.ends_with('\n') {
+            let _ = stdout.flush();
+        }
+    }
+}
+
+/// Whether to colour messages on standard error.
+pub fn stderr_color() -> bool {
+    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
+}
+
+/// Prints diagnostics to standard error.
+pub fn report(interp: &Interpreter, diagnostics: &[Diagnostic]) {
+    let color = stderr_color();
+    let mut stderr = std::io::stderr().lock();
+    for diagnostic in diagnostics {
+        let _ = write!(stderr, "{}", interp.render(diagnostic, color));
+    }
+}
+
+/// Prints a runtime error to standard error.
+pub fn report_error(interp: &Interpreter, error: &RuntimeError) {
+    let _ = write!(
+        std::io::stderr().lock(),
+        "{}",
+        interp.render_error(error, stderr_color())
+    );
+}
+
+static STOP_HANDLER: std::sync::OnceLock<StopFlag> = std::sync::OnceLock::new();
+static STOP_REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// Routes Ctrl-C to `stop`. A second Ctrl-C while the first is still pending ends the
+/// process at once, for a program stuck where it does not poll the flag.
+pub fn install_interrupt(stop: &StopFlag) {
+    if STOP_HANDLER.set(stop.clone()).is_err() {
+        return;
+    }
+    let _ = ctrlc::set_handler(|| {
+        if STOP_REQUESTED.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        if let Some(flag) = STOP_HANDLER.get() {
+            flag.request(StopReason::Interrupt);
+        }
+    });
+}
+
+/// Marks the pending Ctrl-C as handled (the REPL calls this after each statement).
+pub fn interrupt_handled() {
+    STOP_REQUESTED.store(false, Ordering::SeqCst);
+}
+
+fn read_source(path: &Path) -> Result<String, Status> {
+    std::fs::read_to_string(path).map_err(|err| {
+        eprintln!("error: cannot read {}: {err}", path.display());
+        Status::Syntax
+    })
+}
+
+/// `aml run FILE`.
+pub fn run_file(path: &Path, max_time: Option<f64>) -> Status {
+    let Ok(text) = read_source(path) else {
+        return Status::Syntax;
+    };
+    let mut interp = Interpreter::new();
+    interp.set_output(Box::new(StdoutOutput));
+    let stop = interp.stop_flag();
+    install_interrupt(&stop);
+    if let Some(seconds) = max_time {
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            eprintln!("error: --max-time needs a number of seconds of 0 or more, found {seconds}");
+            return Status::Syntax;
+        }
+        let timer_flag = stop.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_secs_f64(seconds));
+            timer_flag.request(StopReason::Timeout);
+        });
+    }
+    let name = path.display().to_string();
+    let unit = match interp.compile(&name, &text) {
+        Ok(unit) => unit,
+        Err(errors) => {
+            report(&interp, &errors);
+            return Status::Syntax;
+        }
+    };
+    let result = interp.run(&unit);
+    let _ = std::io::stdout().flush();
+    match result {
+        Ok(_) => Status::Success,
+        Err(error) => {
+            report_error(&interp, &error);
+            Status::of_error(&error)
+        }
+    }
+}
+
+/// `aml check FILE`.
+pub fn check_file(path: &Path) -> Status {
+    let Ok(text) = read_source(path) else {
+        return Status::Syntax;
+    };
+    let mut interp = Interpreter::new();
+    let name = path.display().to_string();
+    match interp.compile(&name, &text) {
+        Err(errors) => {
+            report(&interp, &errors);
+            Status::Syntax
+        }
+        Ok(unit) if unit.findings.is_empty() => {
+            println!("{name}: ok");
+            Status::Success
+        }
+        Ok(unit) => {
+            report(&interp, &unit.findings);
+            let n = unit.findings.len();
+            eprintln!("{name}: {n} problem{}", if n == 1 { "" } else { "s" });
+            Status::Runtime
+        }
+    }
+}
