@@ -79,10 +79,7 @@ impl ErrorKind {
 
     /// The kind with this code, for `RAISE` of a caught error.
     pub fn from_code(code: &str) -> Option<ErrorKind> {
-        ErrorKind::ALL
-            .iter()
-            .copied()
-            .find(|kind| kind.code().eq_ignore_ascii_case(code))
+        ErrorKind::ALL.iter().copied().find(|kind| kind.code().eq_ignore_ascii_case(code))
     }
 
     /// Every kind, in declaration order.
@@ -111,10 +108,7 @@ impl ErrorKind {
     /// Whether `TRY ... CATCH` can catch it. `ABORT`, interrupts, the time limit and the
     /// step budget end the program whatever it does.
     pub fn is_catchable(self) -> bool {
-        !matches!(
-            self,
-            ErrorKind::Abort | ErrorKind::Interrupt | ErrorKind::Timeout | ErrorKind::StepLimit
-        )
+        !matches!(self, ErrorKind::Abort | ErrorKind::Interrupt | ErrorKind::Timeout | ErrorKind::StepLimit)
     }
 
     /// A short lower-case description used as the headline prefix.
@@ -185,12 +179,7 @@ pub struct RuntimeError {
 impl RuntimeError {
     /// An error with no location yet; the evaluator adds one as it unwinds.
     pub fn new(kind: ErrorKind, message: impl Into<String>) -> RuntimeError {
-        RuntimeError {
-            kind,
-            message: message.into(),
-            location: None,
-            stack: Vec::new(),
-        }
+        RuntimeError { kind, message: message.into(), location: None, stack: Vec::new() }
     }
 
     /// Sets the location unless one is already set.
@@ -201,11 +190,28 @@ impl RuntimeError {
 
     /// The diagnostic to render for this error.
     pub fn to_diagnostic(&self, sources: &SourceMap) -> Diagnostic {
-        let mut notes = Vec::new();
+        // Consecutive identical entries (deep recursion) are shown once with a count, and a
+        // long stack keeps its innermost and outermost calls.
+        let mut groups: Vec<(&StackEntry, usize)> = Vec::new();
         for entry in &self.stack {
+            match groups.last_mut() {
+                Some((last, count)) if *last == entry => *count += 1,
+                _ => groups.push((entry, 1)),
+            }
+        }
+        const SHOWN: usize = 8;
+        let mut notes = Vec::new();
+        for (idx, (entry, count)) in groups.iter().enumerate() {
+            if groups.len() > 2 * SHOWN && idx == SHOWN {
+                notes.push(format!("... {} more calls ...", groups.len() - 2 * SHOWN));
+            }
+            if groups.len() > 2 * SHOWN && idx >= SHOWN && idx < groups.len() - SHOWN {
+                continue;
+            }
             let pos = sources.line_col(entry.location.file, entry.location.span.start);
+            let repeat = if *count > 1 { format!(" ({count} times)") } else { String::new() };
             notes.push(format!(
-                "in {} at {}:{}:{}",
+                "in {} at {}:{}:{}{repeat}",
                 entry.subr,
                 sources.name(entry.location.file),
                 pos.line,
@@ -217,7 +223,7 @@ impl RuntimeError {
             code: self.kind.code(),
             message: format!("{}: {}", self.kind.describe(), self.message),
             location: self.location,
-            label: None,
+            label: Some("here".to_string()),
             notes,
         }
     }
@@ -276,11 +282,8 @@ impl Diagnostic {
             severity: Severity::Error,
             code: "SYNTAX",
             message: format!("syntax error: {}", error.message),
-            location: Some(Location {
-                file,
-                span: error.span,
-            }),
-            label: None,
+            location: Some(Location { file, span: error.span }),
+            label: Some("here".to_string()),
             notes: Vec::new(),
         }
     }
@@ -289,12 +292,7 @@ impl Diagnostic {
     pub fn position(&self, sources: &SourceMap) -> Option<String> {
         let location = self.location?;
         let pos = sources.line_col(location.file, location.span.start);
-        Some(format!(
-            "{}:{}:{}",
-            sources.name(location.file),
-            pos.line,
-            pos.column
-        ))
+        Some(format!("{}:{}:{}", sources.name(location.file), pos.line, pos.column))
     }
 
     /// Renders the diagnostic with the source line and a caret. `color` adds ANSI colours.
@@ -304,12 +302,8 @@ impl Diagnostic {
             Severity::Error => ReportKind::Error,
             Severity::Warning => ReportKind::Warning,
         };
-        let config = Config::default()
-            .with_color(color)
-            .with_index_type(IndexType::Byte);
-        let source = self
-            .location
-            .and_then(|loc| sources.get(loc.file).map(|s| (loc, s)));
+        let config = Config::default().with_color(color).with_index_type(IndexType::Byte);
+        let source = self.location.and_then(|loc| sources.get(loc.file).map(|s| (loc, s)));
         let Some((location, source)) = source else {
             let mut text = format!("[{}] {}\n", self.code, self.message);
             for note in &self.notes {

@@ -172,13 +172,7 @@ impl TokenKind {
 /// The second value is true when the text ends inside a string literal, which the REPL
 /// treats as incomplete input.
 pub fn lex(text: &str) -> (Vec<Token>, bool) {
-    let mut lexer = Lexer {
-        text,
-        bytes: text.as_bytes(),
-        pos: 0,
-        tokens: Vec::new(),
-        open_string: false,
-    };
+    let mut lexer = Lexer { text, bytes: text.as_bytes(), pos: 0, tokens: Vec::new(), open_string: false };
     lexer.run();
     (lexer.tokens, lexer.open_string)
 }
@@ -207,10 +201,7 @@ impl Lexer<'_> {
             }
         }
         let end = self.bytes.len() as u32;
-        self.tokens.push(Token {
-            kind: TokenKind::Eof,
-            span: Span::new(end, end),
-        });
+        self.tokens.push(Token { kind: TokenKind::Eof, span: Span::new(end, end) });
     }
 
     fn peek(&self, ahead: usize) -> Option<u8> {
@@ -218,10 +209,7 @@ impl Lexer<'_> {
     }
 
     fn push(&mut self, kind: TokenKind, start: usize) {
-        self.tokens.push(Token {
-            kind,
-            span: Span::new(start as u32, self.pos as u32),
-        });
+        self.tokens.push(Token { kind, span: Span::new(start as u32, self.pos as u32) });
     }
 
     fn skip_comment(&mut self) {
@@ -261,11 +249,7 @@ impl Lexer<'_> {
             self.digits();
         }
         if matches!(self.peek(0), Some(b'e' | b'E')) {
-            let after_sign = if matches!(self.peek(1), Some(b'+' | b'-')) {
-                2
-            } else {
-                1
-            };
+            let after_sign = if matches!(self.peek(1), Some(b'+' | b'-')) { 2 } else { 1 };
             if self.peek(after_sign).is_some_and(|b| b.is_ascii_digit()) {
                 is_real = true;
                 self.pos += after_sign;
@@ -273,21 +257,12 @@ impl Lexer<'_> {
             }
         }
         // A number running straight into letters ("12AB") is one bad token, not two.
-        if self
-            .peek(0)
-            .is_some_and(|b| b.is_ascii_alphabetic() || b == b'_')
-        {
-            while self
-                .peek(0)
-                .is_some_and(|b| b.is_ascii_alphanumeric() || b == b'_')
-            {
+        if self.peek(0).is_some_and(|b| b.is_ascii_alphabetic() || b == b'_') {
+            while self.peek(0).is_some_and(|b| b.is_ascii_alphanumeric() || b == b'_') {
                 self.pos += 1;
             }
             let text = &self.text[start..self.pos];
-            self.push(
-                TokenKind::Error(format!("'{text}', which is not a number or a name")),
-                start,
-            );
+            self.push(TokenKind::Error(format!("'{text}', which is not a number or a name")), start);
             return;
         }
         let text = &self.text[start..self.pos];
@@ -299,9 +274,7 @@ impl Lexer<'_> {
         } else {
             match text.parse::<i64>() {
                 Ok(value) => TokenKind::Int(value),
-                Err(_) => {
-                    TokenKind::Error(format!("the integer {text}, which does not fit in 64 bits"))
-                }
+                Err(_) => TokenKind::Error(format!("the integer {text}, which does not fit in 64 bits")),
             }
         };
         self.push(kind, start);
@@ -316,10 +289,7 @@ impl Lexer<'_> {
             match self.bytes.get(self.pos) {
                 None => {
                     self.open_string = true;
-                    self.push(
-                        TokenKind::Error("a string with no closing quote".to_string()),
-                        start,
-                    );
+                    self.push(TokenKind::Error("a string with no closing quote".to_string()), start);
                     return;
                 }
                 Some(&b) if b == quote => {
@@ -365,10 +335,7 @@ impl Lexer<'_> {
                 // Take the whole (possibly multi-byte) character.
                 let ch = self.text[start..].chars().next().unwrap_or('?');
                 let len = ch.len_utf8();
-                (
-                    TokenKind::Error(format!("the character '{ch}', which AML does not use")),
-                    len,
-                )
+                (TokenKind::Error(format!("the character '{ch}', which AML does not use")), len)
             }
         };
         self.pos += len;
@@ -404,11 +371,7 @@ mod tests {
     fn strings_double_their_quotes() {
         assert_eq!(
             kinds("'it''s' \"a\""),
-            vec![
-                TokenKind::Str("it's".into()),
-                TokenKind::Str("a".into()),
-                TokenKind::Eof
-            ]
+            vec![TokenKind::Str("it's".into()), TokenKind::Str("a".into()), TokenKind::Eof]
         );
         assert!(lex("'open").1);
     }
@@ -417,11 +380,7 @@ mod tests {
     fn names_are_upper_cased_and_comments_skipped() {
         assert_eq!(
             kinds("fMons -- a comment\n if"),
-            vec![
-                TokenKind::Ident("FMONS".into()),
-                TokenKind::Keyword(Keyword::If),
-                TokenKind::Eof
-            ]
+            vec![TokenKind::Ident("FMONS".into()), TokenKind::Keyword(Keyword::If), TokenKind::Eof]
         );
     }
 }

@@ -233,11 +233,7 @@ pub trait Robot: Send {
     /// Joint values for joints 1..=n that put the tool at `frame`, or a `Reach` fault.
     fn solve(&self, frame: &Frame) -> Result<Vec<f64>, RobotFault>;
     /// Carries out a validated move.
-    fn execute_move(
-        &mut self,
-        request: &MoveRequest,
-        stop: &StopFlag,
-    ) -> Result<MoveOutcome, RobotFault>;
+    fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault>;
     /// Lets `seconds` of simulated time pass with the arm holding still.
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault>;
     /// Simulated seconds since the start.
@@ -265,9 +261,7 @@ impl StopFlag {
             StopReason::Interrupt => 1,
             StopReason::Timeout => 2,
         };
-        let _ = self
-            .0
-            .compare_exchange(0, code, Ordering::SeqCst, Ordering::SeqCst);
+        let _ = self.0.compare_exchange(0, code, Ordering::SeqCst, Ordering::SeqCst);
     }
 
     /// Whether a stop was requested.
@@ -293,9 +287,7 @@ impl StopFlag {
     /// The (uncatchable) error for the requested stop.
     pub fn error(&self) -> RuntimeError {
         match self.reason() {
-            Some(StopReason::Timeout) => {
-                RuntimeError::new(ErrorKind::Timeout, "the run passed its time limit")
-            }
+            Some(StopReason::Timeout) => RuntimeError::new(ErrorKind::Timeout, "the run passed its time limit"),
             _ => RuntimeError::new(ErrorKind::Interrupt, "stopped by the user"),
         }
     }
@@ -318,19 +310,12 @@ pub struct MonitorHandle(Arc<Mutex<MonitorState>>);
 impl MonitorHandle {
     /// A new, untripped monitor.
     pub fn new(spec: MonitorSpec, sensor_names: Vec<String>) -> MonitorHandle {
-        MonitorHandle(Arc::new(Mutex::new(MonitorState {
-            spec,
-            sensor_names,
-            tripped: false,
-            last_trip: None,
-        })))
+        MonitorHandle(Arc::new(Mutex::new(MonitorState { spec, sensor_names, tripped: false, last_trip: None })))
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, MonitorState> {
         // A poisoned lock only means another thread panicked mid-update of plain data.
-        self.0
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.0.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// What it watches.
@@ -373,11 +358,7 @@ impl MonitorHandle {
     /// How it displays: `MONITOR(<'SLP', 'SRP'>, 1, 0, 16)`.
     pub fn describe(&self) -> String {
         let state = self.lock();
-        let names: Vec<String> = state
-            .sensor_names
-            .iter()
-            .map(|n| format!("'{n}'"))
-            .collect();
+        let names: Vec<String> = state.sensor_names.iter().map(|n| format!("'{n}'")).collect();
         let test = match state.spec.test {
             MonitorTest::Outside => 1,
             MonitorTest::Inside => 2,

@@ -24,10 +24,7 @@ impl Span {
 
     /// The smallest span covering both `self` and `other`.
     pub fn to(self, other: Span) -> Span {
-        Span {
-            start: self.start.min(other.start),
-            end: self.end.max(other.end),
-        }
+        Span { start: self.start.min(other.start), end: self.end.max(other.end) }
     }
 
     /// The byte range, for slicing the source text.
@@ -68,11 +65,7 @@ impl Source {
                 line_starts.push(idx as u32 + 1);
             }
         }
-        Source {
-            name,
-            text,
-            line_starts,
-        }
+        Source { name, text, line_starts }
     }
 
     /// The 1-based line and column of a byte offset (clamped to the text).
@@ -83,14 +76,8 @@ impl Source {
             Err(idx) => idx - 1,
         };
         let line_start = self.line_starts[line_idx] as usize;
-        let column = self
-            .text
-            .get(line_start..offset as usize)
-            .map_or(0, |s| s.chars().count());
-        LineCol {
-            line: line_idx as u32 + 1,
-            column: column as u32 + 1,
-        }
+        let column = self.text.get(line_start..offset as usize).map_or(0, |s| s.chars().count());
+        LineCol { line: line_idx as u32 + 1, column: column as u32 + 1 }
     }
 
     /// The text of the 1-based `line`, without its newline.
@@ -99,14 +86,8 @@ impl Source {
         let Some(&start) = self.line_starts.get(idx) else {
             return "";
         };
-        let end = self
-            .line_starts
-            .get(idx + 1)
-            .map_or(self.text.len(), |&e| e as usize);
-        self.text
-            .get(start as usize..end)
-            .unwrap_or("")
-            .trim_end_matches(['\n', '\r'])
+        let end = self.line_starts.get(idx + 1).map_or(self.text.len(), |&e| e as usize);
+        self.text.get(start as usize..end).unwrap_or("").trim_end_matches(['\n', '\r'])
     }
 }
 
@@ -135,23 +116,17 @@ impl SourceMap {
 
     /// The line and column of a byte offset in a source.
     pub fn line_col(&self, file: FileId, offset: u32) -> LineCol {
-        self.get(file)
-            .map_or(LineCol { line: 0, column: 0 }, |s| s.line_col(offset))
+        self.get(file).map_or(LineCol { line: 0, column: 0 }, |s| s.line_col(offset))
     }
 
     /// The source text a span covers (empty for an unknown id or a bad span).
     pub fn snippet(&self, file: FileId, span: Span) -> &str {
-        self.get(file)
-            .and_then(|s| s.text.get(span.range()))
-            .unwrap_or("")
+        self.get(file).and_then(|s| s.text.get(span.range())).unwrap_or("")
     }
 
     /// Iterates over every source with its id.
     pub fn iter(&self) -> impl Iterator<Item = (FileId, &Source)> {
-        self.sources
-            .iter()
-            .enumerate()
-            .map(|(idx, s)| (FileId(idx as u32), s))
+        self.sources.iter().enumerate().map(|(idx, s)| (FileId(idx as u32), s))
     }
 }
 

@@ -54,10 +54,7 @@ impl Agg {
 
     /// An empty aggregate with the same depth bound, to pair with new items of the same shape.
     pub(crate) fn clone_shell(&self) -> Agg {
-        Agg {
-            depth: self.depth,
-            items: Vec::new(),
-        }
+        Agg { depth: self.depth, items: Vec::new() }
     }
 
     /// The elements, by value.
@@ -86,10 +83,7 @@ fn depth_of(value: &Value) -> u16 {
 impl Value {
     /// The empty aggregate `<>`.
     pub fn empty_agg() -> Value {
-        Value::Agg(Arc::new(Agg {
-            depth: 1,
-            items: Vec::new(),
-        }))
+        Value::Agg(Arc::new(Agg { depth: 1, items: Vec::new() }))
     }
 
     /// An aggregate of `items`, or a `VALUE` error when it would nest too deeply.
@@ -106,19 +100,13 @@ impl Value {
 
     /// An aggregate of numbers (always within the depth limit).
     pub fn reals(items: impl IntoIterator<Item = f64>) -> Value {
-        Value::Agg(Arc::new(Agg {
-            depth: 1,
-            items: items.into_iter().map(Value::Real).collect(),
-        }))
+        Value::Agg(Arc::new(Agg { depth: 1, items: items.into_iter().map(Value::Real).collect() }))
     }
 
     /// An aggregate with the same depth bound as `like`, for element-wise results that keep
     /// the shape of their operand.
     pub(crate) fn agg_like(like: &Agg, items: Vec<Value>) -> Value {
-        Value::Agg(Arc::new(Agg {
-            depth: like.depth,
-            items,
-        }))
+        Value::Agg(Arc::new(Agg { depth: like.depth, items }))
     }
 
     /// A string value.
@@ -187,11 +175,7 @@ impl Value {
                 break;
             };
             let first_len = first.as_agg().map(|items| items.len());
-            if agg
-                .items
-                .iter()
-                .any(|item| item.as_agg().map(|items| items.len()) != first_len)
-            {
+            if agg.items.iter().any(|item| item.as_agg().map(|items| items.len()) != first_len) {
                 if first_len.is_some() {
                     dims.push("?".to_string());
                 }
@@ -199,11 +183,7 @@ impl Value {
             }
             current = first;
         }
-        if dims.is_empty() {
-            "scalar".to_string()
-        } else {
-            format!("<{}>", dims.join(", "))
-        }
+        if dims.is_empty() { "scalar".to_string() } else { format!("<{}>", dims.join(", ")) }
     }
 
     /// Structural equality as AML's `=` sees it: numbers compare by value whatever their
@@ -214,8 +194,7 @@ impl Value {
             (a, b) if a.is_number() && b.is_number() => a.as_f64() == b.as_f64(),
             (Value::Str(a), Value::Str(b)) => a == b,
             (Value::Agg(a), Value::Agg(b)) => {
-                a.items.len() == b.items.len()
-                    && a.items.iter().zip(b.items.iter()).all(|(x, y)| x.aml_eq(y))
+                a.items.len() == b.items.len() && a.items.iter().zip(b.items.iter()).all(|(x, y)| x.aml_eq(y))
             }
             (Value::Subr(a), Value::Subr(b)) => Arc::ptr_eq(a, b),
             (Value::Builtin(a), Value::Builtin(b)) => a == b,
@@ -324,11 +303,7 @@ pub fn format_real(value: f64) -> String {
         } else if point as usize >= digits.len() {
             format!("{}{}.0", digits, "0".repeat(point as usize - digits.len()))
         } else {
-            format!(
-                "{}.{}",
-                &digits[..point as usize],
-                &digits[point as usize..]
-            )
+            format!("{}.{}", &digits[..point as usize], &digits[point as usize..])
         };
         format!("{sign}{text}")
     } else {

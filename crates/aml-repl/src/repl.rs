@@ -37,11 +37,7 @@ pub fn run() -> Status {
         }
         n_entry += 1;
         let source = std::mem::take(&mut pending);
-        let name = if interactive {
-            format!("<repl {n_entry}>")
-        } else {
-            "<stdin>".to_string()
-        };
+        let name = if interactive { format!("<repl {n_entry}>") } else { "<stdin>".to_string() };
         match interp.compile(&name, &source) {
             Err(errors) => {
                 session::report(&interp, &errors);
@@ -56,12 +52,7 @@ pub fn run() -> Status {
                     Err(error) => {
                         session::report_error(&interp, &error);
                         status = Status::of_error(&error);
-                        if !interactive
-                            && matches!(
-                                status,
-                                Status::Aborted | Status::Interrupted | Status::TimeLimit
-                            )
-                        {
+                        if !interactive && matches!(status, Status::Aborted | Status::Interrupted | Status::TimeLimit) {
                             return status;
                         }
                     }

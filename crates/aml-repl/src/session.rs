@@ -80,11 +80,7 @@ pub fn report(interp: &Interpreter, diagnostics: &[Diagnostic]) {
 
 /// Prints a runtime error to standard error.
 pub fn report_error(interp: &Interpreter, error: &RuntimeError) {
-    let _ = write!(
-        std::io::stderr().lock(),
-        "{}",
-        interp.render_error(error, stderr_color())
-    );
+    let _ = write!(std::io::stderr().lock(), "{}", interp.render_error(error, stderr_color()));
 }
 
 static STOP_HANDLER: std::sync::OnceLock<StopFlag> = std::sync::OnceLock::new();

@@ -16,10 +16,7 @@ fn position(index: &Value, len: usize) -> Result<usize, RuntimeError> {
         Value::Int(v) => *v,
         Value::Real(v) if v.fract() == 0.0 && v.abs() < 9.0e15 => *v as i64,
         Value::Real(v) => {
-            return Err(RuntimeError::new(
-                ErrorKind::Type,
-                format!("an index must be a whole number, found {v}"),
-            ));
+            return Err(RuntimeError::new(ErrorKind::Type, format!("an index must be a whole number, found {v}")));
         }
         other => {
             return Err(RuntimeError::new(
@@ -31,15 +28,9 @@ fn position(index: &Value, len: usize) -> Result<usize, RuntimeError> {
     if number >= 1 && (number as u64) <= len as u64 {
         Ok(number as usize - 1)
     } else if len == 0 {
-        Err(RuntimeError::new(
-            ErrorKind::Index,
-            format!("index {number} into an empty aggregate"),
-        ))
+        Err(RuntimeError::new(ErrorKind::Index, format!("index {number} into an empty aggregate")))
     } else {
-        Err(RuntimeError::new(
-            ErrorKind::Index,
-            format!("index {number} is outside 1 to {len}"),
-        ))
+        Err(RuntimeError::new(ErrorKind::Index, format!("index {number} is outside 1 to {len}")))
     }
 }
 
@@ -65,18 +56,9 @@ pub(crate) fn index(base: &Value, index: &Value) -> Result<Value, RuntimeError> 
         (Value::Str(text), idx) => {
             let len = text.chars().count();
             let pos = position(idx, len)?;
-            Ok(Value::Str(
-                text.chars()
-                    .nth(pos)
-                    .map(String::from)
-                    .unwrap_or_default()
-                    .into(),
-            ))
+            Ok(Value::Str(text.chars().nth(pos).map(String::from).unwrap_or_default().into()))
         }
-        (other, _) => Err(RuntimeError::new(
-            ErrorKind::Type,
-            format!("cannot index {}", other.describe()),
-        )),
+        (other, _) => Err(RuntimeError::new(ErrorKind::Type, format!("cannot index {}", other.describe()))),
     }
 }
 
@@ -88,19 +70,12 @@ fn depth_of(value: &Value) -> u16 {
 }
 
 fn depth_error() -> RuntimeError {
-    RuntimeError::new(
-        ErrorKind::Value,
-        format!("aggregates may nest at most {MAX_AGG_DEPTH} levels deep"),
-    )
+    RuntimeError::new(ErrorKind::Value, format!("aggregates may nest at most {MAX_AGG_DEPTH} levels deep"))
 }
 
 /// `target(i)(j)... = new`, changing `target` in place (its storage is copied first if
 /// another value shares it, so no other variable sees the change).
-pub(crate) fn assign_in(
-    target: &mut Value,
-    indices: &[Value],
-    new: Value,
-) -> Result<(), RuntimeError> {
+pub(crate) fn assign_in(target: &mut Value, indices: &[Value], new: Value) -> Result<(), RuntimeError> {
     let Some((first, rest)) = indices.split_first() else {
         *target = new;
         return Ok(());
@@ -115,15 +90,10 @@ pub(crate) fn assign_in(
                         "an aggregate index must be the last index of an assignment",
                     ));
                 }
-                let positions: Vec<usize> = selection
-                    .items()
-                    .iter()
-                    .map(|idx| position(idx, len))
-                    .collect::<Result<_, _>>()?;
+                let positions: Vec<usize> =
+                    selection.items().iter().map(|idx| position(idx, len)).collect::<Result<_, _>>()?;
                 let values: Vec<Value> = match &new {
-                    Value::Agg(items) if items.items().len() == positions.len() => {
-                        items.items().to_vec()
-                    }
+                    Value::Agg(items) if items.items().len() == positions.len() => items.items().to_vec(),
                     Value::Agg(items) => {
                         return Err(RuntimeError::new(
                             ErrorKind::Shape,
@@ -170,10 +140,9 @@ pub(crate) fn assign_in(
             ErrorKind::Type,
             "a string cannot be changed character by character; build a new one with |",
         )),
-        other => Err(RuntimeError::new(
-            ErrorKind::Type,
-            format!("cannot assign to an element of {}", other.describe()),
-        )),
+        other => {
+            Err(RuntimeError::new(ErrorKind::Type, format!("cannot assign to an element of {}", other.describe())))
+        }
     }
 }
 
@@ -201,17 +170,10 @@ pub(crate) fn whole_number(name: &str, n: usize, value: &Value) -> Result<i64, R
 pub(crate) fn iota(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let n = whole_number("IOTA", 1, &first(args))?;
     if n < 0 {
-        return Err(RuntimeError::new(
-            ErrorKind::Value,
-            format!("IOTA needs a count of 0 or more, found {n}"),
-        )
-        .into());
+        return Err(RuntimeError::new(ErrorKind::Value, format!("IOTA needs a count of 0 or more, found {n}")).into());
     }
     if n as u64 > interp.limits.max_agg_len as u64 {
-        let message = format!(
-            "IOTA({n}) would exceed the aggregate size limit of {}",
-            interp.limits.max_agg_len
-        );
+        let message = format!("IOTA({n}) would exceed the aggregate size limit of {}", interp.limits.max_agg_len);
         return Err(RuntimeError::new(ErrorKind::Value, message).into());
     }
     Ok(Some(Value::agg((1..=n).map(Value::Int).collect())?))
@@ -249,35 +211,21 @@ fn extremum(name: &str, args: Vec<Value>, want: BinOp) -> R<Option<Value>> {
         if !(candidate.is_number() || matches!(candidate, Value::Str(_))) {
             return Err(RuntimeError::new(
                 ErrorKind::Type,
-                format!(
-                    "{name} compares numbers or strings, found {}",
-                    candidate.describe()
-                ),
+                format!("{name} compares numbers or strings, found {}", candidate.describe()),
             )
             .into());
         }
         best = match best {
             None => Some(candidate),
             Some(current) => {
-                let better = arith::binary(
-                    want,
-                    candidate.clone(),
-                    current.clone(),
-                    &Default::default(),
-                )?;
-                if matches!(better, Value::Int(1)) {
-                    Some(candidate)
-                } else {
-                    Some(current)
-                }
+                let better = arith::binary(want, candidate.clone(), current.clone(), &Default::default())?;
+                if matches!(better, Value::Int(1)) { Some(candidate) } else { Some(current) }
             }
         };
     }
     match best {
         Some(value) => Ok(Some(value)),
-        None => {
-            Err(RuntimeError::new(ErrorKind::Value, format!("{name} of an empty aggregate")).into())
-        }
+        None => Err(RuntimeError::new(ErrorKind::Value, format!("{name} of an empty aggregate")).into()),
     }
 }
 
@@ -295,19 +243,14 @@ pub(crate) fn reverse(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>>
             let items: Vec<Value> = agg.items().iter().rev().cloned().collect();
             Ok(Some(Value::agg_like(&agg, items)))
         }
-        Value::Str(text) => Ok(Some(Value::Str(
-            text.chars().rev().collect::<String>().into(),
-        ))),
+        Value::Str(text) => Ok(Some(Value::Str(text.chars().rev().collect::<String>().into()))),
         other => Err(arg_type_error("REVERSE", 1, "an aggregate or a string", &other).into()),
     }
 }
 
 pub(crate) fn concat(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let mut args = args.into_iter();
-    let (a, b) = (
-        args.next().unwrap_or(Value::Int(0)),
-        args.next().unwrap_or(Value::Int(0)),
-    );
+    let (a, b) = (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)));
     Ok(Some(arith::concat(a, b, interp.limits.max_agg_len)?))
 }
 
@@ -320,17 +263,11 @@ fn callable(name: &str, value: &Value) -> Result<(), RuntimeError> {
 
 pub(crate) fn each(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let mut args = args.into_iter();
-    let (function, items) = (
-        args.next().unwrap_or(Value::Int(0)),
-        args.next().unwrap_or(Value::Int(0)),
-    );
+    let (function, items) = (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)));
     callable("EACH", &function)?;
     let elements: Vec<Value> = match &items {
         Value::Agg(agg) => agg.items().to_vec(),
-        Value::Str(text) => text
-            .chars()
-            .map(|c| Value::Str(String::from(c).into()))
-            .collect(),
+        Value::Str(text) => text.chars().map(|c| Value::Str(String::from(c).into())).collect(),
         other => return Err(arg_type_error("EACH", 2, "an aggregate or a string", other).into()),
     };
     let span = interp.call_span;
@@ -339,11 +276,7 @@ pub(crate) fn each(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value
         match interp.call_value(&function, vec![element], span)? {
             Some(value) => results.push(value),
             None => {
-                let message = format!(
-                    "{} returned no value for element {}",
-                    function.repr(),
-                    idx + 1
-                );
+                let message = format!("{} returned no value for element {}", function.repr(), idx + 1);
                 return Err(RuntimeError::new(ErrorKind::NoValue, message).into());
             }
         }
@@ -353,10 +286,7 @@ pub(crate) fn each(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value
 
 pub(crate) fn apply(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let mut args = args.into_iter();
-    let (function, call_args) = (
-        args.next().unwrap_or(Value::Int(0)),
-        args.next().unwrap_or(Value::Int(0)),
-    );
+    let (function, call_args) = (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)));
     callable("APPLY", &function)?;
     let call_args = match call_args {
         Value::Agg(agg) => agg.items().to_vec(),

@@ -22,9 +22,7 @@ pub fn binary(op: BinOp, a: Value, b: Value, limits: &Limits) -> Result<Value, R
         BinOp::And | BinOp::Or => {
             let truth = |v: &Value| v.as_f64().map(|x| x != 0.0);
             match (truth(&a), truth(&b)) {
-                (Some(x), Some(y)) => {
-                    Ok(Value::bool(if op == BinOp::And { x && y } else { x || y }))
-                }
+                (Some(x), Some(y)) => Ok(Value::bool(if op == BinOp::And { x && y } else { x || y })),
                 _ => Err(type_error(op, if truth(&a).is_none() { &a } else { &b })),
             }
         }
@@ -35,26 +33,21 @@ pub fn binary(op: BinOp, a: Value, b: Value, limits: &Limits) -> Result<Value, R
 /// Unary minus, element-wise.
 pub fn negate(value: Value) -> Result<Value, RuntimeError> {
     match value {
-        Value::Int(v) => v.checked_neg().map(Value::Int).ok_or_else(|| {
-            RuntimeError::new(ErrorKind::Arith, format!("integer overflow in -({v})"))
-        }),
+        Value::Int(v) => v
+            .checked_neg()
+            .map(Value::Int)
+            .ok_or_else(|| RuntimeError::new(ErrorKind::Arith, format!("integer overflow in -({v})"))),
         Value::Real(v) => Ok(Value::Real(-v)),
         Value::Agg(agg) => map_agg(agg, negate),
         other => Err(RuntimeError::new(
             ErrorKind::Type,
-            format!(
-                "unary '-' needs a number or an aggregate of numbers, found {}",
-                other.describe()
-            ),
+            format!("unary '-' needs a number or an aggregate of numbers, found {}", other.describe()),
         )),
     }
 }
 
 /// Maps `f` over an aggregate's elements, reusing its storage when nothing else holds it.
-pub(crate) fn map_agg<E>(
-    agg: Arc<Agg>,
-    mut f: impl FnMut(Value) -> Result<Value, E>,
-) -> Result<Value, E> {
+pub(crate) fn map_agg<E>(agg: Arc<Agg>, mut f: impl FnMut(Value) -> Result<Value, E>) -> Result<Value, E> {
     match Arc::try_unwrap(agg) {
         Ok(owned) => {
             let like = owned.clone_shell();
@@ -95,12 +88,7 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
         Ok(value) => Ok(value),
         Err(Failure::Shape) => Err(RuntimeError::new(
             ErrorKind::Shape,
-            format!(
-                "'{}' needs aggregates of the same shape, found {} and {}",
-                op.as_str(),
-                shape_a,
-                shape_b
-            ),
+            format!("'{}' needs aggregates of the same shape, found {} and {}", op.as_str(), shape_a, shape_b),
         )),
         Err(Failure::Other(err)) => Err(err),
     }
@@ -108,18 +96,12 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
 
 fn elementwise_rec(op: BinOp, a: Value, b: Value) -> Result<Value, Failure> {
     match (a, b) {
-        (a @ (Value::Int(_) | Value::Real(_)), b @ (Value::Int(_) | Value::Real(_))) => {
-            Ok(scalar(op, &a, &b)?)
-        }
+        (a @ (Value::Int(_) | Value::Real(_)), b @ (Value::Int(_) | Value::Real(_))) => Ok(scalar(op, &a, &b)?),
         (Value::Agg(x), Value::Agg(y)) => {
             if x.items().len() != y.items().len() {
                 return Err(Failure::Shape);
             }
-            let like = if x.depth() >= y.depth() {
-                x.clone_shell()
-            } else {
-                y.clone_shell()
-            };
+            let like = if x.depth() >= y.depth() { x.clone_shell() } else { y.clone_shell() };
             let mut items = Vec::with_capacity(x.items().len());
             let ys: Vec<Value> = match Arc::try_unwrap(y) {
                 Ok(owned) => owned.into_items(),
@@ -142,11 +124,7 @@ fn elementwise_rec(op: BinOp, a: Value, b: Value) -> Result<Value, Failure> {
         (Value::Agg(x), b) if b.is_number() => map_agg(x, |xi| elementwise_rec(op, xi, b.clone())),
         (a, Value::Agg(y)) if a.is_number() => map_agg(y, |yi| elementwise_rec(op, a.clone(), yi)),
         (a, b) => {
-            let bad = if a.is_number() || matches!(a, Value::Agg(_)) {
-                b
-            } else {
-                a
-            };
+            let bad = if a.is_number() || matches!(a, Value::Agg(_)) { b } else { a };
             Err(Failure::Other(type_error(op, &bad)))
         }
     }
@@ -155,11 +133,7 @@ fn elementwise_rec(op: BinOp, a: Value, b: Value) -> Result<Value, Failure> {
 fn type_error(op: BinOp, bad: &Value) -> RuntimeError {
     RuntimeError::new(
         ErrorKind::Type,
-        format!(
-            "'{}' needs numbers or aggregates of numbers, found {}",
-            op.as_str(),
-            bad.describe()
-        ),
+        format!("'{}' needs numbers or aggregates of numbers, found {}", op.as_str(), bad.describe()),
     )
 }
 
@@ -197,20 +171,15 @@ pub(crate) fn scalar(op: BinOp, a: &Value, b: &Value) -> Result<Value, RuntimeEr
                     }
                     return finite((x as f64).powf(y as f64), describe);
                 }
-                u32::try_from(y)
-                    .ok()
-                    .and_then(|e| x.checked_pow(e))
-                    .or(match x {
-                        0 | 1 => Some(x),
-                        -1 => Some(if y % 2 == 0 { 1 } else { -1 }),
-                        _ => None,
-                    })
+                u32::try_from(y).ok().and_then(|e| x.checked_pow(e)).or(match x {
+                    0 | 1 => Some(x),
+                    -1 => Some(if y % 2 == 0 { 1 } else { -1 }),
+                    _ => None,
+                })
             }
             _ => None,
         };
-        return result
-            .map(Value::Int)
-            .ok_or_else(|| arith_error(format!("integer overflow in {}", describe())));
+        return result.map(Value::Int).ok_or_else(|| arith_error(format!("integer overflow in {}", describe())));
     }
     let (Some(x), Some(y)) = (a.as_f64(), b.as_f64()) else {
         return Err(type_error(op, if a.is_number() { b } else { a }));
@@ -240,18 +209,13 @@ fn compare(op: BinOp, a: &Value, b: &Value) -> Result<Value, RuntimeError> {
             x.partial_cmp(&y).unwrap_or(std::cmp::Ordering::Equal)
         }
         _ => {
-            let bad = if a.is_number() || matches!(a, Value::Str(_)) {
-                b
-            } else {
-                a
-            };
             return Err(RuntimeError::new(
                 ErrorKind::Type,
                 format!(
                     "{} compares two numbers or two strings, found {} and {}",
                     op.as_str(),
-                    a.type_name(),
-                    bad.describe()
+                    a.describe(),
+                    b.describe()
                 ),
             ));
         }

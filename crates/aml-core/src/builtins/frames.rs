@@ -27,11 +27,7 @@ pub(crate) fn vector3_of(value: &Value) -> Option<Vector3<f64>> {
 
 /// A matrix given by rows of numbers, all of the same length (at least one row).
 fn rows_of(value: &Value) -> Option<Vec<Vec<f64>>> {
-    let rows: Vec<Vec<f64>> = value
-        .as_agg()?
-        .iter()
-        .map(numbers_of)
-        .collect::<Option<_>>()?;
+    let rows: Vec<Vec<f64>> = value.as_agg()?.iter().map(numbers_of).collect::<Option<_>>()?;
     let width = rows.first()?.len();
     (width > 0 && rows.iter().all(|r| r.len() == width)).then_some(rows)
 }
@@ -47,10 +43,7 @@ fn matrix3_of(value: &Value) -> Option<Matrix3<f64>> {
 /// A frame aggregate.
 pub fn frame_of(value: &Value) -> Option<Frame> {
     match value.as_agg()? {
-        [position, rotation] => Some(Frame {
-            position: vector3_of(position)?,
-            rotation: matrix3_of(rotation)?,
-        }),
+        [position, rotation] => Some(Frame { position: vector3_of(position)?, rotation: matrix3_of(rotation)? }),
         _ => None,
     }
 }
@@ -62,25 +55,18 @@ pub fn vector3_value(v: &Vector3<f64>) -> Value {
 
 /// A 3×3 matrix as an aggregate of rows.
 pub fn matrix3_value(m: &Matrix3<f64>) -> Value {
-    let rows = (0..3)
-        .map(|r| Value::reals([m[(r, 0)], m[(r, 1)], m[(r, 2)]]))
-        .collect();
+    let rows = (0..3).map(|r| Value::reals([m[(r, 0)], m[(r, 1)], m[(r, 2)]])).collect();
     Value::agg(rows).unwrap_or_else(|_| Value::empty_agg())
 }
 
 /// A frame as an aggregate.
 pub fn frame_value(frame: &Frame) -> Value {
-    Value::agg(vec![
-        vector3_value(&frame.position),
-        matrix3_value(&frame.rotation),
-    ])
-    .unwrap_or_else(|_| Value::empty_agg())
+    Value::agg(vec![vector3_value(&frame.position), matrix3_value(&frame.rotation)])
+        .unwrap_or_else(|_| Value::empty_agg())
 }
 
 fn rows_value(rows: &DMatrix<f64>) -> Value {
-    let items = (0..rows.nrows())
-        .map(|r| Value::reals((0..rows.ncols()).map(|c| rows[(r, c)])))
-        .collect();
+    let items = (0..rows.nrows()).map(|r| Value::reals((0..rows.ncols()).map(|c| rows[(r, c)]))).collect();
     Value::agg(items).unwrap_or_else(|_| Value::empty_agg())
 }
 
@@ -106,39 +92,28 @@ fn type_error(message: String) -> Box<crate::eval::exec::Exc> {
 pub(crate) fn eulerrot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let angles = args.first().cloned().unwrap_or(Value::Int(0));
     let Some(v) = vector3_of(&angles) else {
-        return Err(type_error(format!(
-            "EULERROT needs <rx, ry, rz> in degrees, found {}",
-            angles.describe()
-        )));
+        return Err(type_error(format!("EULERROT needs <rx, ry, rz> in degrees, found {}", angles.describe())));
     };
     Ok(Some(matrix3_value(&euler_rotation(v.x, v.y, v.z))))
 }
 
 fn two(args: Vec<Value>) -> (Value, Value) {
     let mut args = args.into_iter();
-    (
-        args.next().unwrap_or(Value::Int(0)),
-        args.next().unwrap_or(Value::Int(0)),
-    )
+    (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)))
 }
 
 pub(crate) fn dot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let (a, b) = two(args);
     if let Some(fa) = frame_of(&a) {
         if let Some(fb) = frame_of(&b) {
-            let composed = Frame {
-                position: fa.rotation * fb.position + fa.position,
-                rotation: fa.rotation * fb.rotation,
-            };
+            let composed =
+                Frame { position: fa.rotation * fb.position + fa.position, rotation: fa.rotation * fb.rotation };
             return Ok(Some(frame_value(&composed)));
         }
         if let Some(v) = vector3_of(&b) {
             return Ok(Some(vector3_value(&(fa.rotation * v + fa.position))));
         }
-        return Err(type_error(format!(
-            "DOT of a frame needs a frame or a point <x, y, z>, found {}",
-            b.describe()
-        )));
+        return Err(type_error(format!("DOT of a frame needs a frame or a point <x, y, z>, found {}", b.describe())));
     }
     if let Some(rows_a) = rows_of(&a) {
         let ma = DMatrix::from_fn(rows_a.len(), rows_a[0].len(), |r, c| rows_a[r][c]);
@@ -164,10 +139,7 @@ pub(crate) fn dot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
             let product = ma * nalgebra::DVector::from_vec(v);
             return Ok(Some(Value::reals(product.iter().copied())));
         }
-        return Err(type_error(format!(
-            "DOT of a matrix needs a matrix or a vector, found {}",
-            b.describe()
-        )));
+        return Err(type_error(format!("DOT of a matrix needs a matrix or a vector, found {}", b.describe())));
     }
     if let Some(u) = numbers_of(&a) {
         if let Some(v) = numbers_of(&b) {
@@ -178,9 +150,7 @@ pub(crate) fn dot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
                     b.shape()
                 )));
             }
-            return Ok(Some(Value::Real(
-                u.iter().zip(&v).map(|(x, y)| x * y).sum(),
-            )));
+            return Ok(Some(Value::Real(u.iter().zip(&v).map(|(x, y)| x * y).sum())));
         }
         if let Some(rows_b) = rows_of(&b) {
             if rows_b.len() != u.len() {
@@ -191,24 +161,12 @@ pub(crate) fn dot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
                 )));
             }
             let width = rows_b[0].len();
-            let product = (0..width).map(|c| {
-                u.iter()
-                    .zip(&rows_b)
-                    .map(|(x, row)| x * row[c])
-                    .sum::<f64>()
-            });
+            let product = (0..width).map(|c| u.iter().zip(&rows_b).map(|(x, row)| x * row[c]).sum::<f64>());
             return Ok(Some(Value::reals(product)));
         }
-        return Err(type_error(format!(
-            "DOT of a vector needs a vector or a matrix, found {}",
-            b.describe()
-        )));
+        return Err(type_error(format!("DOT of a vector needs a vector or a matrix, found {}", b.describe())));
     }
-    Err(type_error(format!(
-        "DOT takes frames, matrices or vectors, found {} and {}",
-        a.describe(),
-        b.describe()
-    )))
+    Err(type_error(format!("DOT takes frames, matrices or vectors, found {} and {}", a.describe(), b.describe())))
 }
 
 pub(crate) fn inverse(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -216,59 +174,38 @@ pub(crate) fn inverse(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>>
     if let Some(frame) = frame_of(&value) {
         let rotation = frame.rotation;
         // A rotation's inverse is its transpose, exactly; anything else needs a real inverse.
-        let inverse_rotation = if (rotation * rotation.transpose() - Matrix3::identity())
-            .abs()
-            .max()
-            < 1e-9
-        {
+        let inverse_rotation = if (rotation * rotation.transpose() - Matrix3::identity()).abs().max() < 1e-9 {
             rotation.transpose()
         } else {
-            rotation.try_inverse().ok_or_else(|| {
-                RuntimeError::new(ErrorKind::Arith, "the frame's matrix is singular")
-            })?
+            rotation
+                .try_inverse()
+                .ok_or_else(|| RuntimeError::new(ErrorKind::Arith, "the frame's matrix is singular"))?
         };
-        let inverted = Frame {
-            position: -(inverse_rotation * frame.position),
-            rotation: inverse_rotation,
-        };
+        let inverted = Frame { position: -(inverse_rotation * frame.position), rotation: inverse_rotation };
         return Ok(Some(frame_value(&inverted)));
     }
     if let Some(rows) = rows_of(&value)
         && rows.len() == rows[0].len()
     {
         let m = DMatrix::from_fn(rows.len(), rows.len(), |r, c| rows[r][c]);
-        let inv = m
-            .try_inverse()
-            .ok_or_else(|| RuntimeError::new(ErrorKind::Arith, "the matrix is singular"))?;
+        let inv = m.try_inverse().ok_or_else(|| RuntimeError::new(ErrorKind::Arith, "the matrix is singular"))?;
         return Ok(Some(rows_value(&inv)));
     }
-    Err(type_error(format!(
-        "INVERSE needs a frame or a square matrix, found {}",
-        value.describe()
-    )))
+    Err(type_error(format!("INVERSE needs a frame or a square matrix, found {}", value.describe())))
 }
 
 pub(crate) fn cross(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let (a, b) = two(args);
     match (vector3_of(&a), vector3_of(&b)) {
         (Some(u), Some(v)) => Ok(Some(vector3_value(&u.cross(&v)))),
-        _ => Err(type_error(format!(
-            "CROSS needs two vectors <x, y, z>, found {} and {}",
-            a.describe(),
-            b.describe()
-        ))),
+        _ => Err(type_error(format!("CROSS needs two vectors <x, y, z>, found {} and {}", a.describe(), b.describe()))),
     }
 }
 
 pub(crate) fn norm(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let value = args.into_iter().next().unwrap_or(Value::Int(0));
     match numbers_of(&value) {
-        Some(v) => Ok(Some(Value::Real(
-            v.iter().map(|x| x * x).sum::<f64>().sqrt(),
-        ))),
-        None => Err(type_error(format!(
-            "NORM needs a vector of numbers, found {}",
-            value.describe()
-        ))),
+        Some(v) => Ok(Some(Value::Real(v.iter().map(|x| x * x).sum::<f64>().sqrt()))),
+        None => Err(type_error(format!("NORM needs a vector of numbers, found {}", value.describe()))),
     }
 }

@@ -39,19 +39,13 @@ fn number(name: &str, value: &Value) -> Result<f64, RuntimeError> {
     value.as_f64().ok_or_else(|| {
         RuntimeError::new(
             ErrorKind::Type,
-            format!(
-                "{name} needs numbers or aggregates of numbers, found {}",
-                value.describe()
-            ),
+            format!("{name} needs numbers or aggregates of numbers, found {}", value.describe()),
         )
     })
 }
 
 /// Applies `f` to a number, or to every number of a (nested) aggregate.
-fn unary(
-    value: Value,
-    f: &dyn Fn(&Value) -> Result<Value, RuntimeError>,
-) -> Result<Value, RuntimeError> {
+fn unary(value: Value, f: &dyn Fn(&Value) -> Result<Value, RuntimeError>) -> Result<Value, RuntimeError> {
     match value {
         Value::Agg(agg) => map_agg(agg, |item| unary(item, f)),
         other => f(&other),
@@ -62,10 +56,7 @@ fn real_result(name: &str, input: &Value, result: f64) -> Result<Value, RuntimeE
     if result.is_finite() {
         Ok(Value::Real(result))
     } else {
-        Err(RuntimeError::new(
-            ErrorKind::Arith,
-            format!("{name}({}) is not a finite number", input.repr()),
-        ))
+        Err(RuntimeError::new(ErrorKind::Arith, format!("{name}({}) is not a finite number", input.repr())))
     }
 }
 
@@ -75,9 +66,10 @@ fn first(args: Vec<Value>) -> Value {
 
 pub(crate) fn abs(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     Ok(Some(unary(first(args), &|v| match v {
-        Value::Int(i) => i.checked_abs().map(Value::Int).ok_or_else(|| {
-            RuntimeError::new(ErrorKind::Arith, format!("integer overflow in ABS({i})"))
-        }),
+        Value::Int(i) => i
+            .checked_abs()
+            .map(Value::Int)
+            .ok_or_else(|| RuntimeError::new(ErrorKind::Arith, format!("integer overflow in ABS({i})"))),
         other => Ok(Value::Real(number("ABS", other)?.abs())),
     })?))
 }
@@ -86,25 +78,18 @@ pub(crate) fn sqrt(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     Ok(Some(unary(first(args), &|v| {
         let x = number("SQRT", v)?;
         if x < 0.0 {
-            return Err(RuntimeError::new(
-                ErrorKind::Arith,
-                format!("SQRT of a negative number ({})", v.repr()),
-            ));
+            return Err(RuntimeError::new(ErrorKind::Arith, format!("SQRT of a negative number ({})", v.repr())));
         }
         Ok(Value::Real(x.sqrt()))
     })?))
 }
 
 pub(crate) fn sin(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    Ok(Some(unary(first(args), &|v| {
-        real_result("SIN", v, sin_deg(number("SIN", v)?))
-    })?))
+    Ok(Some(unary(first(args), &|v| real_result("SIN", v, sin_deg(number("SIN", v)?)))?))
 }
 
 pub(crate) fn cos(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    Ok(Some(unary(first(args), &|v| {
-        real_result("COS", v, cos_deg(number("COS", v)?))
-    })?))
+    Ok(Some(unary(first(args), &|v| real_result("COS", v, cos_deg(number("COS", v)?)))?))
 }
 
 pub(crate) fn tan(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -116,10 +101,7 @@ pub(crate) fn tan(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
             45.0 => 1.0,
             135.0 => -1.0,
             90.0 => {
-                return Err(RuntimeError::new(
-                    ErrorKind::Arith,
-                    format!("TAN({}) is infinite", v.repr()),
-                ));
+                return Err(RuntimeError::new(ErrorKind::Arith, format!("TAN({}) is infinite", v.repr())));
             }
             _ => angle.to_radians().tan(),
         };
@@ -127,10 +109,7 @@ pub(crate) fn tan(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     })?))
 }
 
-fn inverse_trig(
-    name: &'static str,
-    f: fn(f64) -> f64,
-) -> impl Fn(&Value) -> Result<Value, RuntimeError> {
+fn inverse_trig(name: &'static str, f: fn(f64) -> f64) -> impl Fn(&Value) -> Result<Value, RuntimeError> {
     move |v| {
         let x = number(name, v)?;
         if !(-1.0..=1.0).contains(&x) {
@@ -155,10 +134,7 @@ fn to_int(name: &str, input: &Value, value: f64) -> Result<Value, RuntimeError> 
     if value.is_finite() && value.abs() < 9.2e18 {
         Ok(Value::Int(value as i64))
     } else {
-        Err(RuntimeError::new(
-            ErrorKind::Arith,
-            format!("{name}({}) does not fit in an integer", input.repr()),
-        ))
+        Err(RuntimeError::new(ErrorKind::Arith, format!("{name}({}) does not fit in an integer", input.repr())))
     }
 }
 
@@ -209,10 +185,7 @@ fn binary(
 
 fn two(args: Vec<Value>) -> (Value, Value) {
     let mut args = args.into_iter();
-    (
-        args.next().unwrap_or(Value::Int(0)),
-        args.next().unwrap_or(Value::Int(0)),
-    )
+    (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)))
 }
 
 pub(crate) fn atan2(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -228,33 +201,19 @@ pub(crate) fn modulo(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> 
     Ok(Some(binary("MOD", a, b, &|a, b| match (a, b) {
         (Value::Int(x), Value::Int(y)) => {
             if *y == 0 {
-                return Err(RuntimeError::new(
-                    ErrorKind::Arith,
-                    format!("MOD({x}, 0): division by zero"),
-                ));
+                return Err(RuntimeError::new(ErrorKind::Arith, format!("MOD({x}, 0): division by zero")));
             }
             // The result takes the sign of the divisor, as in APL and Python.
             let r = x.wrapping_rem(*y);
-            Ok(Value::Int(if r != 0 && ((r < 0) != (*y < 0)) {
-                r + y
-            } else {
-                r
-            }))
+            Ok(Value::Int(if r != 0 && ((r < 0) != (*y < 0)) { r + y } else { r }))
         }
         _ => {
             let (x, y) = (number("MOD", a)?, number("MOD", b)?);
             if y == 0.0 {
-                return Err(RuntimeError::new(
-                    ErrorKind::Arith,
-                    format!("MOD({}, 0): division by zero", a.repr()),
-                ));
+                return Err(RuntimeError::new(ErrorKind::Arith, format!("MOD({}, 0): division by zero", a.repr())));
             }
             let r = x % y;
-            Ok(Value::Real(if r != 0.0 && ((r < 0.0) != (y < 0.0)) {
-                r + y
-            } else {
-                r
-            }))
+            Ok(Value::Real(if r != 0.0 && ((r < 0.0) != (y < 0.0)) { r + y } else { r }))
         }
     })?))
 }

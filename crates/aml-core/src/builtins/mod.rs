@@ -41,15 +41,7 @@ const fn def(
     signature: &'static str,
     doc: &'static str,
 ) -> Def {
-    Def {
-        name,
-        min,
-        max,
-        robot: false,
-        function,
-        signature,
-        doc,
-    }
+    Def { name, min, max, robot: false, function, signature, doc }
 }
 
 const fn robot_def(
@@ -60,15 +52,7 @@ const fn robot_def(
     signature: &'static str,
     doc: &'static str,
 ) -> Def {
-    Def {
-        name,
-        min,
-        max,
-        robot: true,
-        function,
-        signature,
-        doc,
-    }
+    Def { name, min, max, robot: true, function, signature, doc }
 }
 
 static TABLE: &[Def] = &[
@@ -81,38 +65,10 @@ static TABLE: &[Def] = &[
         "SIZE(a)",
         "number of elements of an aggregate, or characters of a string",
     ),
-    def(
-        "SHAPE",
-        1,
-        Some(1),
-        aggregates::size,
-        "SHAPE(a)",
-        "the same as SIZE",
-    ),
-    def(
-        "IOTA",
-        1,
-        Some(1),
-        aggregates::iota,
-        "IOTA(n)",
-        "the aggregate <1, 2, ..., n>",
-    ),
-    def(
-        "SUM",
-        1,
-        Some(1),
-        aggregates::sum,
-        "SUM(a)",
-        "sum of the elements (element-wise for nested aggregates)",
-    ),
-    def(
-        "PROD",
-        1,
-        Some(1),
-        aggregates::prod,
-        "PROD(a)",
-        "product of the elements",
-    ),
+    def("SHAPE", 1, Some(1), aggregates::size, "SHAPE(a)", "the same as SIZE"),
+    def("IOTA", 1, Some(1), aggregates::iota, "IOTA(n)", "the aggregate <1, 2, ..., n>"),
+    def("SUM", 1, Some(1), aggregates::sum, "SUM(a)", "sum of the elements (element-wise for nested aggregates)"),
+    def("PROD", 1, Some(1), aggregates::prod, "PROD(a)", "product of the elements"),
     def(
         "MIN",
         1,
@@ -129,30 +85,9 @@ static TABLE: &[Def] = &[
         "MAX(a) or MAX(x, y, ...)",
         "largest element of an aggregate, or of the arguments",
     ),
-    def(
-        "REVERSE",
-        1,
-        Some(1),
-        aggregates::reverse,
-        "REVERSE(a)",
-        "the elements (or characters) in reverse order",
-    ),
-    def(
-        "CONCAT",
-        2,
-        Some(2),
-        aggregates::concat,
-        "CONCAT(a, b)",
-        "a joined with b, the same as a | b",
-    ),
-    def(
-        "EACH",
-        2,
-        Some(2),
-        aggregates::each,
-        "EACH($F, a)",
-        "F applied to every element of a",
-    ),
+    def("REVERSE", 1, Some(1), aggregates::reverse, "REVERSE(a)", "the elements (or characters) in reverse order"),
+    def("CONCAT", 2, Some(2), aggregates::concat, "CONCAT(a, b)", "a joined with b, the same as a | b"),
+    def("EACH", 2, Some(2), aggregates::each, "EACH($F, a)", "F applied to every element of a"),
     def(
         "APPLY",
         2,
@@ -162,94 +97,17 @@ static TABLE: &[Def] = &[
         "F called with the elements of args as its arguments",
     ),
     // Arithmetic.
-    def(
-        "ABS",
-        1,
-        Some(1),
-        math::abs,
-        "ABS(x)",
-        "absolute value (element-wise)",
-    ),
-    def(
-        "SQRT",
-        1,
-        Some(1),
-        math::sqrt,
-        "SQRT(x)",
-        "square root (element-wise)",
-    ),
-    def(
-        "SIN",
-        1,
-        Some(1),
-        math::sin,
-        "SIN(deg)",
-        "sine of an angle in degrees (element-wise)",
-    ),
-    def(
-        "COS",
-        1,
-        Some(1),
-        math::cos,
-        "COS(deg)",
-        "cosine of an angle in degrees (element-wise)",
-    ),
-    def(
-        "TAN",
-        1,
-        Some(1),
-        math::tan,
-        "TAN(deg)",
-        "tangent of an angle in degrees (element-wise)",
-    ),
-    def(
-        "ASIN",
-        1,
-        Some(1),
-        math::asin,
-        "ASIN(x)",
-        "arc sine, in degrees (element-wise)",
-    ),
-    def(
-        "ACOS",
-        1,
-        Some(1),
-        math::acos,
-        "ACOS(x)",
-        "arc cosine, in degrees (element-wise)",
-    ),
-    def(
-        "ATAN2",
-        2,
-        Some(2),
-        math::atan2,
-        "ATAN2(y, x)",
-        "the angle of the point (x, y), in degrees (element-wise)",
-    ),
-    def(
-        "FLOOR",
-        1,
-        Some(1),
-        math::floor,
-        "FLOOR(x)",
-        "largest integer not above x (element-wise)",
-    ),
-    def(
-        "ROUND",
-        1,
-        Some(1),
-        math::round,
-        "ROUND(x)",
-        "nearest integer, halves away from zero (element-wise)",
-    ),
-    def(
-        "MOD",
-        2,
-        Some(2),
-        math::modulo,
-        "MOD(a, b)",
-        "remainder of a / b with the sign of b (element-wise)",
-    ),
+    def("ABS", 1, Some(1), math::abs, "ABS(x)", "absolute value (element-wise)"),
+    def("SQRT", 1, Some(1), math::sqrt, "SQRT(x)", "square root (element-wise)"),
+    def("SIN", 1, Some(1), math::sin, "SIN(deg)", "sine of an angle in degrees (element-wise)"),
+    def("COS", 1, Some(1), math::cos, "COS(deg)", "cosine of an angle in degrees (element-wise)"),
+    def("TAN", 1, Some(1), math::tan, "TAN(deg)", "tangent of an angle in degrees (element-wise)"),
+    def("ASIN", 1, Some(1), math::asin, "ASIN(x)", "arc sine, in degrees (element-wise)"),
+    def("ACOS", 1, Some(1), math::acos, "ACOS(x)", "arc cosine, in degrees (element-wise)"),
+    def("ATAN2", 2, Some(2), math::atan2, "ATAN2(y, x)", "the angle of the point (x, y), in degrees (element-wise)"),
+    def("FLOOR", 1, Some(1), math::floor, "FLOOR(x)", "largest integer not above x (element-wise)"),
+    def("ROUND", 1, Some(1), math::round, "ROUND(x)", "nearest integer, halves away from zero (element-wise)"),
+    def("MOD", 2, Some(2), math::modulo, "MOD(a, b)", "remainder of a / b with the sign of b (element-wise)"),
     // Frames.
     def(
         "EULERROT",
@@ -267,30 +125,9 @@ static TABLE: &[Def] = &[
         "DOT(a, b)",
         "frame composition, frame times point, matrix products, or scalar product",
     ),
-    def(
-        "INVERSE",
-        1,
-        Some(1),
-        frames::inverse,
-        "INVERSE(f)",
-        "inverse of a frame or of a square matrix",
-    ),
-    def(
-        "CROSS",
-        2,
-        Some(2),
-        frames::cross,
-        "CROSS(u, v)",
-        "cross product of two 3-vectors",
-    ),
-    def(
-        "NORM",
-        1,
-        Some(1),
-        frames::norm,
-        "NORM(v)",
-        "Euclidean length of a vector",
-    ),
+    def("INVERSE", 1, Some(1), frames::inverse, "INVERSE(f)", "inverse of a frame or of a square matrix"),
+    def("CROSS", 2, Some(2), frames::cross, "CROSS(u, v)", "cross product of two 3-vectors"),
+    def("NORM", 1, Some(1), frames::norm, "NORM(v)", "Euclidean length of a vector"),
     // Output and control.
     def(
         "DISPLAY",
@@ -308,14 +145,7 @@ static TABLE: &[Def] = &[
         "WRITE(e1, e2, ...)",
         "prints the values separated by spaces, without a newline",
     ),
-    def(
-        "STRING",
-        1,
-        Some(1),
-        output::string,
-        "STRING(x)",
-        "the value as text, as DISPLAY would print it",
-    ),
+    def("STRING", 1, Some(1), output::string, "STRING(x)", "the value as text, as DISPLAY would print it"),
     def(
         "ABORT",
         0,
@@ -332,14 +162,7 @@ static TABLE: &[Def] = &[
         "RAISE('message') or RAISE(ERR)",
         "raises a catchable 'USER' error, or re-raises a caught one",
     ),
-    def(
-        "TIME",
-        0,
-        Some(0),
-        output::time,
-        "TIME()",
-        "simulated seconds since the start (0 without a robot)",
-    ),
+    def("TIME", 0, Some(0), output::time, "TIME()", "simulated seconds since the start (0 without a robot)"),
     // Robot motion and sensing.
     robot_def(
         "MOVE",
@@ -373,14 +196,7 @@ static TABLE: &[Def] = &[
         "QPOSITION(joints) or QPOSITION()",
         "current position of joints (all joints without an argument)",
     ),
-    robot_def(
-        "QFRAME",
-        0,
-        Some(0),
-        robot::qframe,
-        "QFRAME()",
-        "the current tool frame in world coordinates",
-    ),
+    robot_def("QFRAME", 0, Some(0), robot::qframe, "QFRAME()", "the current tool frame in world coordinates"),
     robot_def(
         "JOINTS",
         1,
@@ -389,14 +205,7 @@ static TABLE: &[Def] = &[
         "JOINTS(frame)",
         "joint values that put the tool frame at frame, or a 'REACH' error",
     ),
-    robot_def(
-        "DELAY",
-        1,
-        Some(1),
-        robot::delay,
-        "DELAY(seconds)",
-        "lets simulated time pass with the arm still",
-    ),
+    robot_def("DELAY", 1, Some(1), robot::delay, "DELAY(seconds)", "lets simulated time pass with the arm still"),
     robot_def(
         "MONITOR",
         4,
@@ -473,24 +282,13 @@ impl BuiltinId {
 
 /// The system subroutine with this (upper-case) name.
 pub fn lookup(name: &str) -> Option<BuiltinId> {
-    TABLE
-        .iter()
-        .position(|d| d.name == name)
-        .map(|idx| BuiltinId(idx as u16))
+    TABLE.iter().position(|d| d.name == name).map(|idx| BuiltinId(idx as u16))
 }
 
 /// A `'TYPE'` error for argument `n` (1-based) of `name`.
-pub(crate) fn arg_type_error(
-    name: &str,
-    n: usize,
-    expected: &str,
-    found: &Value,
-) -> crate::diagnostics::RuntimeError {
+pub(crate) fn arg_type_error(name: &str, n: usize, expected: &str, found: &Value) -> crate::diagnostics::RuntimeError {
     crate::diagnostics::RuntimeError::new(
         crate::diagnostics::ErrorKind::Type,
-        format!(
-            "argument {n} of {name} must be {expected}, found {}",
-            found.describe()
-        ),
+        format!("argument {n} of {name} must be {expected}, found {}", found.describe()),
     )
 }

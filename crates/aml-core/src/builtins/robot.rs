@@ -6,21 +6,17 @@ use super::frames::{frame_of, frame_value};
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
-use crate::robot::{
-    MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, Robot, RobotInfo,
-};
+use crate::robot::{MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, Robot, RobotInfo};
 use crate::value::Value;
 
 /// Tolerance on travel limits, so a target computed as 40.000000000001 is still 40.
 const LIMIT_EPS: f64 = 1e-9;
 
 fn robot_of(interp: &Interpreter) -> Result<&dyn Robot, RuntimeError> {
-    interp.robot.as_deref().ok_or_else(|| {
-        RuntimeError::new(
-            ErrorKind::NoRobot,
-            "this call needs a robot, and no robot is attached",
-        )
-    })
+    interp
+        .robot
+        .as_deref()
+        .ok_or_else(|| RuntimeError::new(ErrorKind::NoRobot, "this call needs a robot, and no robot is attached"))
 }
 
 fn joint_number(info: &RobotInfo, value: &Value) -> Result<usize, RuntimeError> {
@@ -30,10 +26,7 @@ fn joint_number(info: &RobotInfo, value: &Value) -> Result<usize, RuntimeError> 
         other => {
             return Err(RuntimeError::new(
                 ErrorKind::Type,
-                format!(
-                    "a joint is given by its number or name, found {}",
-                    other.describe()
-                ),
+                format!("a joint is given by its number or name, found {}", other.describe()),
             ));
         }
     };
@@ -52,19 +45,13 @@ fn joint_list(info: &RobotInfo, value: &Value) -> Result<(Vec<usize>, bool), Run
     match value {
         Value::Agg(agg) => {
             if agg.items().is_empty() {
-                return Err(RuntimeError::new(
-                    ErrorKind::Value,
-                    "the joint list is empty",
-                ));
+                return Err(RuntimeError::new(ErrorKind::Value, "the joint list is empty"));
             }
             let mut joints = Vec::with_capacity(agg.items().len());
             for item in agg.items() {
                 let joint = joint_number(info, item)?;
                 if joints.contains(&joint) {
-                    return Err(RuntimeError::new(
-                        ErrorKind::Value,
-                        format!("joint {} is named twice", joint + 1),
-                    ));
+                    return Err(RuntimeError::new(ErrorKind::Value, format!("joint {} is named twice", joint + 1)));
                 }
                 joints.push(joint);
             }
@@ -74,32 +61,20 @@ fn joint_list(info: &RobotInfo, value: &Value) -> Result<(Vec<usize>, bool), Run
     }
 }
 
-fn goal_list(
-    value: &Value,
-    n_joints: usize,
-    single: bool,
-    what: &str,
-) -> Result<Vec<f64>, RuntimeError> {
+fn goal_list(value: &Value, n_joints: usize, single: bool, what: &str) -> Result<Vec<f64>, RuntimeError> {
     if single && let Some(goal) = value.as_f64() {
         return Ok(vec![goal]);
     }
     let Some(items) = value.as_agg() else {
         return Err(RuntimeError::new(
             ErrorKind::Type,
-            format!(
-                "the {what} must be a number or an aggregate of numbers, found {}",
-                value.describe()
-            ),
+            format!("the {what} must be a number or an aggregate of numbers, found {}", value.describe()),
         ));
     };
     if items.len() != n_joints {
         return Err(RuntimeError::new(
             ErrorKind::Shape,
-            format!(
-                "{n_joints} joint{} but {} {what}",
-                if n_joints == 1 { "" } else { "s" },
-                items.len()
-            ),
+            format!("{n_joints} joint{} but {} {what}", if n_joints == 1 { "" } else { "s" }, items.len()),
         ));
     }
     items
@@ -108,10 +83,7 @@ fn goal_list(
             item.as_f64().ok_or_else(|| {
                 RuntimeError::new(
                     ErrorKind::Type,
-                    format!(
-                        "each of the {what} must be a number, found {}",
-                        item.describe()
-                    ),
+                    format!("each of the {what} must be a number, found {}", item.describe()),
                 )
             })
         })
@@ -120,10 +92,7 @@ fn goal_list(
 
 /// The optional arguments of a move, told apart by type: a profile `<speed, accel, decel>`
 /// and monitors (one, or an aggregate of them), in either order.
-fn move_options(
-    name: &str,
-    extra: &[Value],
-) -> Result<(Option<Profile>, Vec<MonitorHandle>), RuntimeError> {
+fn move_options(name: &str, extra: &[Value]) -> Result<(Option<Profile>, Vec<MonitorHandle>), RuntimeError> {
     let mut profile = None;
     let mut monitors = Vec::new();
     for (idx, arg) in extra.iter().enumerate() {
@@ -136,14 +105,9 @@ fn move_options(
                     _ => None,
                 }));
             }
-            Value::Agg(agg)
-                if agg.items().len() == 3 && agg.items().iter().all(Value::is_number) =>
-            {
+            Value::Agg(agg) if agg.items().len() == 3 && agg.items().iter().all(Value::is_number) => {
                 if profile.is_some() {
-                    return Err(RuntimeError::new(
-                        ErrorKind::Value,
-                        format!("{name} was given two profiles"),
-                    ));
+                    return Err(RuntimeError::new(ErrorKind::Value, format!("{name} was given two profiles")));
                 }
                 let v: Vec<f64> = agg.items().iter().filter_map(Value::as_f64).collect();
                 if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
@@ -155,11 +119,7 @@ fn move_options(
                         ),
                     ));
                 }
-                profile = Some(Profile {
-                    speed: v[0],
-                    accel: v[1],
-                    decel: v[2],
-                });
+                profile = Some(Profile { speed: v[0], accel: v[1], decel: v[2] });
             }
             other => {
                 return Err(RuntimeError::new(
@@ -181,24 +141,14 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
         let robot = robot_of(interp)?;
         let info = robot.info();
         let (joints, single) = joint_list(info, &args[0])?;
-        let goals = goal_list(
-            &args[1],
-            joints.len(),
-            single,
-            if relative { "deltas" } else { "goals" },
-        )?;
+        let goals = goal_list(&args[1], joints.len(), single, if relative { "deltas" } else { "goals" })?;
         let (profile, monitors) = move_options(name, &args[2..])?;
         let current = robot.positions();
         let mut targets = Vec::with_capacity(joints.len());
         for (&joint, &goal) in joints.iter().zip(&goals) {
-            let target = if relative {
-                current.get(joint).copied().unwrap_or(0.0) + goal
-            } else {
-                goal
-            };
+            let target = if relative { current.get(joint).copied().unwrap_or(0.0) + goal } else { goal };
             let spec = &info.joints[joint];
-            if !target.is_finite() || target < spec.min - LIMIT_EPS || target > spec.max + LIMIT_EPS
-            {
+            if !target.is_finite() || target < spec.min - LIMIT_EPS || target > spec.max + LIMIT_EPS {
                 let unit = spec.kind.unit();
                 return Err(RuntimeError::new(
                     ErrorKind::Limit,
@@ -216,16 +166,7 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
             targets.push(target.clamp(spec.min, spec.max));
         }
         let specs = monitors.iter().map(MonitorHandle::spec).collect();
-        (
-            MoveRequest {
-                joints,
-                targets,
-                profile,
-                speed: interp.speed,
-                monitors: specs,
-            },
-            monitors,
-        )
+        (MoveRequest { joints, targets, profile, speed: interp.speed, monitors: specs }, monitors)
     };
     for monitor in &monitors {
         monitor.arm();
@@ -265,10 +206,7 @@ pub(crate) fn speed(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
         }
         Some(_) => Err(RuntimeError::new(
             ErrorKind::Value,
-            format!(
-                "SPEED needs a fraction above 0 and at most 1, found {}",
-                value.repr()
-            ),
+            format!("SPEED needs a fraction above 0 and at most 1, found {}", value.repr()),
         )
         .into()),
         None => Err(super::arg_type_error("SPEED", 1, "a number", value).into()),
@@ -282,15 +220,8 @@ pub(crate) fn qposition(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<
         return Ok(Some(Value::reals(positions)));
     };
     let (joints, single) = joint_list(robot.info(), which)?;
-    let values: Vec<f64> = joints
-        .iter()
-        .map(|&j| positions.get(j).copied().unwrap_or(0.0))
-        .collect();
-    Ok(Some(if single {
-        Value::Real(values[0])
-    } else {
-        Value::reals(values)
-    }))
+    let values: Vec<f64> = joints.iter().map(|&j| positions.get(j).copied().unwrap_or(0.0)).collect();
+    Ok(Some(if single { Value::Real(values[0]) } else { Value::reals(values) }))
 }
 
 pub(crate) fn qframe(interp: &mut Interpreter, _: Vec<Value>) -> R<Option<Value>> {
@@ -300,13 +231,7 @@ pub(crate) fn qframe(interp: &mut Interpreter, _: Vec<Value>) -> R<Option<Value>
 pub(crate) fn joints(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let frame_arg = &args[0];
     let Some(frame) = frame_of(frame_arg) else {
-        return Err(super::arg_type_error(
-            "JOINTS",
-            1,
-            "a frame <<x, y, z>, rotation matrix>",
-            frame_arg,
-        )
-        .into());
+        return Err(super::arg_type_error("JOINTS", 1, "a frame <<x, y, z>, rotation matrix>", frame_arg).into());
     };
     let robot = robot_of(interp)?;
     match robot.solve(&frame) {
@@ -333,54 +258,33 @@ pub(crate) fn delay(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
     let Some(robot) = interp.robot.as_deref_mut() else {
         return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
     };
-    robot
-        .delay(seconds, &stop)
-        .map_err(|fault| fault.into_runtime_error(&stop))?;
+    robot.delay(seconds, &stop).map_err(|fault| fault.into_runtime_error(&stop))?;
     Ok(None)
 }
 
 /// Sensor indices from a name (`SLP` is bound to `'SLP'`) or an aggregate of names.
-fn sensor_list(
-    info: &RobotInfo,
-    value: &Value,
-    name: &str,
-) -> Result<(Vec<usize>, bool), RuntimeError> {
+fn sensor_list(info: &RobotInfo, value: &Value, name: &str) -> Result<(Vec<usize>, bool), RuntimeError> {
     let one = |v: &Value| -> Result<usize, RuntimeError> {
         let Value::Str(sensor) = v else {
             return Err(RuntimeError::new(
                 ErrorKind::Type,
-                format!(
-                    "{name} takes sensor names (like SLP or 'SLP'), found {}",
-                    v.describe()
-                ),
+                format!("{name} takes sensor names (like SLP or 'SLP'), found {}", v.describe()),
             ));
         };
-        info.sensors
-            .iter()
-            .position(|s| s.name.eq_ignore_ascii_case(sensor))
-            .ok_or_else(|| {
-                let known: Vec<&str> = info.sensors.iter().map(|s| s.name.as_str()).collect();
-                RuntimeError::new(
-                    ErrorKind::Value,
-                    format!(
-                        "there is no sensor {sensor}; the robot has {}",
-                        known.join(" ")
-                    ),
-                )
-            })
+        info.sensors.iter().position(|s| s.name.eq_ignore_ascii_case(sensor)).ok_or_else(|| {
+            let known: Vec<&str> = info.sensors.iter().map(|s| s.name.as_str()).collect();
+            RuntimeError::new(
+                ErrorKind::Value,
+                format!("there is no sensor {sensor}; the robot has {}", known.join(" ")),
+            )
+        })
     };
     match value {
         Value::Agg(agg) => {
             if agg.items().is_empty() {
-                return Err(RuntimeError::new(
-                    ErrorKind::Value,
-                    format!("{name} was given no sensors"),
-                ));
+                return Err(RuntimeError::new(ErrorKind::Value, format!("{name} was given no sensors")));
             }
-            Ok((
-                agg.items().iter().map(one).collect::<Result<_, _>>()?,
-                false,
-            ))
+            Ok((agg.items().iter().map(one).collect::<Result<_, _>>()?, false))
         }
         single => Ok((vec![one(single)?], true)),
     }
@@ -390,11 +294,7 @@ pub(crate) fn sensor(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Val
     let robot = robot_of(interp)?;
     let (sensors, single) = sensor_list(robot.info(), &args[0], "SENSOR")?;
     let readings: Vec<f64> = sensors.iter().map(|&s| robot.read_sensor(s)).collect();
-    Ok(Some(if single {
-        Value::Real(readings[0])
-    } else {
-        Value::reals(readings)
-    }))
+    Ok(Some(if single { Value::Real(readings[0]) } else { Value::reals(readings) }))
 }
 
 pub(crate) fn monitor(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -407,26 +307,16 @@ pub(crate) fn monitor(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Va
         _ => {
             return Err(RuntimeError::new(
                 ErrorKind::Value,
-                format!(
-                    "the test of MONITOR is 1 (OUTSIDE) or 2 (INSIDE), found {}",
-                    args[1].repr()
-                ),
+                format!("the test of MONITOR is 1 (OUTSIDE) or 2 (INSIDE), found {}", args[1].repr()),
             )
             .into());
         }
     };
     let (Some(low), Some(high)) = (args[2].as_f64(), args[3].as_f64()) else {
-        let bad = if args[2].is_number() {
-            &args[3]
-        } else {
-            &args[2]
-        };
+        let bad = if args[2].is_number() { &args[3] } else { &args[2] };
         return Err(RuntimeError::new(
             ErrorKind::Type,
-            format!(
-                "the limits of MONITOR must be numbers, found {}",
-                bad.describe()
-            ),
+            format!("the limits of MONITOR must be numbers, found {}", bad.describe()),
         )
         .into());
     };
@@ -441,37 +331,19 @@ pub(crate) fn monitor(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Va
         )
         .into());
     }
-    let names = sensors
-        .iter()
-        .map(|&s| info.sensors[s].name.clone())
-        .collect();
-    Ok(Some(Value::Monitor(MonitorHandle::new(
-        MonitorSpec {
-            sensors,
-            test,
-            low,
-            high,
-        },
-        names,
-    ))))
+    let names = sensors.iter().map(|&s| info.sensors[s].name.clone()).collect();
+    Ok(Some(Value::Monitor(MonitorHandle::new(MonitorSpec { sensors, test, low, high }, names))))
 }
 
 fn monitor_arg<'a>(name: &str, value: &'a Value) -> Result<&'a MonitorHandle, RuntimeError> {
     match value {
         Value::Monitor(handle) => Ok(handle),
-        other => Err(super::arg_type_error(
-            name,
-            1,
-            "a monitor (made by MONITOR)",
-            other,
-        )),
+        other => Err(super::arg_type_error(name, 1, "a monitor (made by MONITOR)", other)),
     }
 }
 
 pub(crate) fn qmonitor(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    Ok(Some(Value::bool(
-        monitor_arg("QMONITOR", &args[0])?.tripped(),
-    )))
+    Ok(Some(Value::bool(monitor_arg("QMONITOR", &args[0])?.tripped())))
 }
 
 pub(crate) fn qtrip(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -480,10 +352,7 @@ pub(crate) fn qtrip(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
         return Ok(Some(Value::empty_agg()));
     };
     let info = robot_of(interp)?.info();
-    let sensor = info
-        .sensors
-        .get(trip.sensor)
-        .map_or("?", |s| s.name.as_str());
+    let sensor = info.sensors.get(trip.sensor).map_or("?", |s| s.name.as_str());
     let value = Value::agg(vec![
         Value::str(sensor),
         Value::Real(trip.value),

@@ -12,19 +12,13 @@ use super::{GlobalKind, Interpreter, Unit, UserSubr, compile_error, finding};
 use crate::builtins::BuiltinId;
 use crate::diagnostics::Diagnostic;
 use crate::source::{FileId, Span};
-use crate::syntax::ast::{
-    self, BinOp, DeclKind, ExprKind as AstExpr, Ident, StmtKind as AstStmt, UnOp,
-};
+use crate::syntax::ast::{self, BinOp, DeclKind, ExprKind as AstExpr, Ident, StmtKind as AstStmt, UnOp};
 use crate::value::Value;
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 /// Compiles a parsed source. Returns the unit (with its findings) and the compile errors.
-pub(super) fn compile(
-    interp: &mut Interpreter,
-    file: FileId,
-    program: &ast::Program,
-) -> (Unit, Vec<Diagnostic>) {
+pub(super) fn compile(interp: &mut Interpreter, file: FileId, program: &ast::Program) -> (Unit, Vec<Diagnostic>) {
     let mut compiler = Compiler {
         interp,
         file,
@@ -48,27 +42,19 @@ pub(super) fn compile(
         }
     }
     compiler.body = Body::default();
+    let top_level: Vec<ast::Stmt> =
+        program.stmts.iter().filter(|s| !matches!(s.kind, AstStmt::Subr { .. })).cloned().collect();
+    compiler.collect_labels(&top_level);
     let labels = compiler.open_block(&program.stmts);
     for stmt in &program.stmts {
         if matches!(stmt.kind, AstStmt::Subr { .. }) {
-            main.push(Stmt {
-                kind: StmtKind::Nop,
-                span: stmt.span,
-            });
+            main.push(Stmt { kind: StmtKind::Nop, span: stmt.span });
         } else {
             main.push(compiler.block_stmt(stmt));
         }
     }
     compiler.body.open_blocks.pop();
-    let unit = Unit {
-        file,
-        subrs,
-        main: Block {
-            stmts: main,
-            labels,
-        },
-        findings: compiler.findings,
-    };
+    let unit = Unit { file, subrs, main: Block { stmts: main, labels }, findings: compiler.findings };
     (unit, compiler.errors)
 }
 
@@ -119,8 +105,7 @@ impl Compiler<'_> {
             match &stmt.kind {
                 AstStmt::Subr { name, params, .. } => {
                     let required = params.iter().take_while(|p| p.default.is_none()).count();
-                    self.unit_subrs
-                        .insert(name.name.clone(), (required, params.len()));
+                    self.unit_subrs.insert(name.name.clone(), (required, params.len()));
                 }
                 _ => self.survey_vars(stmt),
             }
@@ -138,11 +123,7 @@ impl Compiler<'_> {
                 self.unit_vars.insert(name.name.clone());
             }
             AstStmt::Label { stmt, .. } => self.survey_vars(stmt),
-            AstStmt::If {
-                then_branch,
-                else_branch,
-                ..
-            } => {
+            AstStmt::If { then_branch, else_branch, .. } => {
                 self.survey_vars(then_branch);
                 if let Some(else_branch) = else_branch {
                     self.survey_vars(else_branch);
@@ -175,10 +156,7 @@ impl Compiler<'_> {
         if self.unit_subrs.contains_key(name) || self.unit_vars.contains(name) {
             return true;
         }
-        self.interp
-            .global_index
-            .get(name)
-            .is_some_and(|&id| self.interp.globals[id as usize].value.is_some())
+        self.interp.global_index.get(name).is_some_and(|&id| self.interp.globals[id as usize].value.is_some())
     }
 
     fn global_kind(&self, name: &str) -> Option<GlobalKind> {
@@ -189,72 +167,42 @@ impl Compiler<'_> {
 
     fn note_global_use(&mut self, ident: &Ident) {
         if !self.is_known(&ident.name) && self.reported_unknown.insert(ident.name.clone()) {
-            let message = format!(
-                "unknown name {}: it is not a variable, a subroutine or a constant",
-                ident.name
-            );
-            self.findings
-                .push(finding(self.file, ident.span, "NAME", message));
+            let message = format!("unknown name {}: it is not a variable, a subroutine or a constant", ident.name);
+            self.findings.push(finding(self.file, ident.span, "NAME", message));
         }
     }
 
     // ---- subroutines ----
 
-    fn subr(
-        &mut self,
-        name: &Ident,
-        params: &[ast::Param],
-        body: &[ast::Stmt],
-        span: Span,
-    ) -> Option<Arc<UserSubr>> {
+    fn subr(&mut self, name: &Ident, params: &[ast::Param], body: &[ast::Stmt], span: Span) -> Option<Arc<UserSubr>> {
         if let Some(GlobalKind::Constant) = self.global_kind(&name.name) {
-            self.error(
-                name.span,
-                format!(
-                    "cannot define SUBR {}: {} is a constant",
-                    name.name, name.name
-                ),
-            );
+            self.error(name.span, format!("cannot define SUBR {}: {} is a constant", name.name, name.name));
             return None;
         }
-        self.body = Body {
-            scope: Some(Scope::default()),
-            subr_name: Some(name.name.clone()),
-            ..Body::default()
-        };
+        self.body = Body { scope: Some(Scope::default()), subr_name: Some(name.name.clone()), ..Body::default() };
         let mut seen_optional = false;
         for param in params {
             let scope = self.body.scope.get_or_insert_with(Scope::default);
             if scope.names.contains_key(&param.name.name) {
-                let message = format!(
-                    "parameter {} appears twice in SUBR {}",
-                    param.name.name, name.name
-                );
+                let message = format!("parameter {} appears twice in SUBR {}", param.name.name, name.name);
                 self.error(param.name.span, message);
                 continue;
             }
             let slot = scope.n_slots;
             scope.n_slots += 1;
-            scope
-                .names
-                .insert(param.name.name.clone(), Binding::Local(slot));
+            scope.names.insert(param.name.name.clone(), Binding::Local(slot));
             if param.default.is_some() {
                 seen_optional = true;
             } else if seen_optional {
-                let message = format!(
-                    "required parameter {} follows an optional one",
-                    param.name.name
-                );
+                let message = format!("required parameter {} follows an optional one", param.name.name);
                 self.error(param.name.span, message);
             }
         }
         for stmt in body {
             self.declare_locals(stmt);
         }
-        let defaults = params
-            .iter()
-            .map(|p| p.default.as_ref().map(|d| self.expr(d)))
-            .collect();
+        let defaults = params.iter().map(|p| p.default.as_ref().map(|d| self.expr(d))).collect();
+        self.collect_labels(body);
         let labels = self.open_block(body);
         let mut stmts = Vec::with_capacity(body.len());
         for stmt in body {
@@ -287,11 +235,7 @@ impl Compiler<'_> {
     fn declare_locals(&mut self, stmt: &ast::Stmt) {
         match &stmt.kind {
             AstStmt::Decl { name, kind, .. } => {
-                let existing = self
-                    .body
-                    .scope
-                    .as_ref()
-                    .and_then(|s| s.names.get(&name.name).copied());
+                let existing = self.body.scope.as_ref().and_then(|s| s.names.get(&name.name).copied());
                 match (existing, kind) {
                     (None, DeclKind::New) => self.new_local(&name.name),
                     (None, DeclKind::Static) => {
@@ -301,13 +245,9 @@ impl Compiler<'_> {
                             scope.names.insert(name.name.clone(), Binding::Static(id));
                         }
                     }
-                    (Some(Binding::Local(_)), DeclKind::New)
-                    | (Some(Binding::Static(_)), DeclKind::Static) => {}
+                    (Some(Binding::Local(_)), DeclKind::New) | (Some(Binding::Static(_)), DeclKind::Static) => {}
                     (Some(_), _) => {
-                        let message = format!(
-                            "{} is declared both NEW and STATIC, or is also a parameter",
-                            name.name
-                        );
+                        let message = format!("{} is declared both NEW and STATIC, or is also a parameter", name.name);
                         self.error(name.span, message);
                     }
                 }
@@ -325,11 +265,7 @@ impl Compiler<'_> {
                 }
             }
             AstStmt::Label { stmt, .. } => self.declare_locals(stmt),
-            AstStmt::If {
-                then_branch,
-                else_branch,
-                ..
-            } => {
+            AstStmt::If { then_branch, else_branch, .. } => {
                 self.declare_locals(then_branch);
                 if let Some(else_branch) = else_branch {
                     self.declare_locals(else_branch);
@@ -354,11 +290,7 @@ impl Compiler<'_> {
     }
 
     fn local_if_new(&mut self, name: &str) {
-        let exists = self
-            .body
-            .scope
-            .as_ref()
-            .is_some_and(|s| s.names.contains_key(name));
+        let exists = self.body.scope.as_ref().is_some_and(|s| s.names.contains_key(name));
         if !exists {
             self.new_local(name);
         }
@@ -366,18 +298,50 @@ impl Compiler<'_> {
 
     // ---- statements ----
 
-    /// Registers the labels standing on a block's statements and opens the block.
+    /// Gives every label of a body an id, so a `BRANCH` can name a label that comes later.
+    fn collect_labels(&mut self, stmts: &[ast::Stmt]) {
+        for stmt in stmts {
+            self.collect_labels_in(stmt);
+        }
+    }
+
+    fn collect_labels_in(&mut self, stmt: &ast::Stmt) {
+        match &stmt.kind {
+            AstStmt::Label { name, stmt } => {
+                if self.body.labels.contains_key(&name.name) {
+                    self.error(name.span, format!("label {} is defined twice", name.name));
+                } else {
+                    let id = self.body.labels.len() as u32;
+                    self.body.labels.insert(name.name.clone(), id);
+                }
+                self.collect_labels_in(stmt);
+            }
+            AstStmt::If { then_branch, else_branch, .. } => {
+                self.collect_labels_in(then_branch);
+                if let Some(else_branch) = else_branch {
+                    self.collect_labels_in(else_branch);
+                }
+            }
+            AstStmt::While { body, .. } | AstStmt::For { body, .. } => self.collect_labels_in(body),
+            AstStmt::Repeat { body, .. } | AstStmt::Block(body) => self.collect_labels(body),
+            AstStmt::Try { body, handler, .. } => {
+                self.collect_labels(body);
+                self.collect_labels(handler);
+            }
+            _ => {}
+        }
+    }
+
+    /// Opens a block: the labels standing on its own statements become reachable.
     fn open_block(&mut self, stmts: &[ast::Stmt]) -> Vec<(u32, usize)> {
         let mut labels = Vec::new();
         let mut ids = Vec::new();
         for (idx, stmt) in stmts.iter().enumerate() {
             let mut current = stmt;
             while let AstStmt::Label { name, stmt } = &current.kind {
-                if self.body.labels.contains_key(&name.name) {
-                    self.error(name.span, format!("label {} is defined twice", name.name));
-                } else {
-                    let id = self.body.labels.len() as u32;
-                    self.body.labels.insert(name.name.clone(), id);
+                if let Some(&id) = self.body.labels.get(&name.name)
+                    && !labels.iter().any(|&(known, _)| known == id)
+                {
                     labels.push((id, idx));
                     ids.push(id);
                 }
@@ -402,10 +366,7 @@ impl Compiler<'_> {
             current = stmt;
         }
         let compiled = self.stmt(current);
-        Stmt {
-            kind: compiled.kind,
-            span: stmt.span,
-        }
+        Stmt { kind: compiled.kind, span: stmt.span }
     }
 
     fn boxed(&mut self, stmt: &ast::Stmt) -> Box<Stmt> {
@@ -416,37 +377,19 @@ impl Compiler<'_> {
         let kind = match &stmt.kind {
             AstStmt::Expr(expr) => {
                 let expr = self.expr(expr);
-                if self.body.scope.is_none() {
-                    StmtKind::TopExpr(expr)
-                } else {
-                    StmtKind::Expr(expr)
-                }
+                if self.body.scope.is_none() { StmtKind::TopExpr(expr) } else { StmtKind::Expr(expr) }
             }
             AstStmt::Assign { target, value } => self.assign(target, value),
             AstStmt::Subr { name, .. } => {
-                self.error(
-                    name.span,
-                    format!(
-                        "SUBR {} must be declared at the top level of a file",
-                        name.name
-                    ),
-                );
+                self.error(name.span, format!("SUBR {} must be declared at the top level of a file", name.name));
                 StmtKind::Nop
             }
             AstStmt::Decl { name, kind, init } => {
                 let init = self.expr(init);
-                let place = match self
-                    .body
-                    .scope
-                    .as_ref()
-                    .and_then(|s| s.names.get(&name.name).copied())
-                {
+                let place = match self.body.scope.as_ref().and_then(|s| s.names.get(&name.name).copied()) {
                     Some(Binding::Local(slot)) => Place::Local(slot),
                     Some(Binding::Static(id)) => Place::Static(id),
-                    None => Place::Global {
-                        id: self.interp.intern(&name.name),
-                        create: true,
-                    },
+                    None => Place::Global { id: self.interp.intern(&name.name), create: true },
                 };
                 match kind {
                     DeclKind::New => StmtKind::InitNew(place, init),
@@ -461,34 +404,18 @@ impl Compiler<'_> {
                 self.error(name.span, message);
                 StmtKind::Nop
             }
-            AstStmt::If {
-                cond,
-                then_branch,
-                else_branch,
-            } => StmtKind::If {
+            AstStmt::If { cond, then_branch, else_branch } => StmtKind::If {
                 cond: self.expr(cond),
                 then_branch: self.boxed(then_branch),
                 else_branch: else_branch.as_ref().map(|s| self.boxed(s)),
             },
-            AstStmt::While { cond, body } => StmtKind::While {
-                cond: self.expr(cond),
-                body: self.boxed(body),
-            },
+            AstStmt::While { cond, body } => StmtKind::While { cond: self.expr(cond), body: self.boxed(body) },
             AstStmt::Repeat { body, cond } => {
                 let body = self.block(body);
-                StmtKind::Repeat {
-                    body,
-                    cond: self.expr(cond),
-                }
+                StmtKind::Repeat { body, cond: self.expr(cond) }
             }
             AstStmt::Block(body) => StmtKind::Block(self.block(body)),
-            AstStmt::For {
-                var,
-                first,
-                last,
-                step,
-                body,
-            } => {
+            AstStmt::For { var, first, last, step, body } => {
                 let var_place = self.place(var);
                 StmtKind::For {
                     var: var_place,
@@ -500,9 +427,7 @@ impl Compiler<'_> {
             }
             AstStmt::Return(value) => StmtKind::Return(value.as_ref().map(|v| self.expr(v))),
             AstStmt::Branch(label) => match self.body.labels.get(&label.name).copied() {
-                Some(id) if self.body.open_blocks.iter().any(|ids| ids.contains(&id)) => {
-                    StmtKind::Branch(id)
-                }
+                Some(id) if self.body.open_blocks.iter().any(|ids| ids.contains(&id)) => StmtKind::Branch(id),
                 Some(_) => {
                     let message = format!(
                         "BRANCH({}) jumps into a block; a label can only be reached from its own block or one inside it",
@@ -516,28 +441,18 @@ impl Compiler<'_> {
                         Some(name) => format!("SUBR {name}"),
                         None => "this file's top level".to_string(),
                     };
-                    self.error(
-                        label.span,
-                        format!("BRANCH to {}, which is not a label of {place}", label.name),
-                    );
+                    self.error(label.span, format!("BRANCH to {}, which is not a label of {place}", label.name));
                     StmtKind::Nop
                 }
             },
             AstStmt::Try { body, var, handler } => {
                 let body = self.block(body);
                 let var = var.as_ref().map(|v| self.place(v));
-                StmtKind::Try {
-                    body,
-                    var,
-                    handler: self.block(handler),
-                }
+                StmtKind::Try { body, var, handler: self.block(handler) }
             }
             AstStmt::Error => StmtKind::Nop,
         };
-        Stmt {
-            kind,
-            span: stmt.span,
-        }
+        Stmt { kind, span: stmt.span }
     }
 
     fn assign(&mut self, target: &ast::Expr, value: &ast::Expr) -> StmtKind {
@@ -551,10 +466,7 @@ impl Compiler<'_> {
             current = base;
         }
         let AstExpr::Name(ident) = &current.kind else {
-            self.error(
-                target.span,
-                "only a name or an indexed name can be assigned to".to_string(),
-            );
+            self.error(target.span, "only a name or an indexed name can be assigned to".to_string());
             return StmtKind::Nop;
         };
         let place = self.place(ident);
@@ -562,11 +474,7 @@ impl Compiler<'_> {
             StmtKind::Assign(place, value)
         } else {
             let indices = indices.into_iter().rev().map(|e| self.expr(e)).collect();
-            StmtKind::AssignIndex {
-                place,
-                indices,
-                value,
-            }
+            StmtKind::AssignIndex { place, indices, value }
         }
     }
 
@@ -586,8 +494,7 @@ impl Compiler<'_> {
                     _ => "a subroutine",
                 };
                 let message = format!("cannot assign to {}: it is {what}", ident.name);
-                self.findings
-                    .push(finding(self.file, ident.span, "NAME", message));
+                self.findings.push(finding(self.file, ident.span, "NAME", message));
             }
             _ => {}
         }
@@ -600,8 +507,7 @@ impl Compiler<'_> {
                  declare it with '{}: NEW ...;'",
                 ident.name, ident.name
             );
-            self.findings
-                .push(finding(self.file, ident.span, "NAME", message));
+            self.findings.push(finding(self.file, ident.span, "NAME", message));
         }
         Place::Global { id, create }
     }
@@ -646,17 +552,9 @@ impl Compiler<'_> {
                     (UnOp::Neg, ExprKind::Const(Value::Int(value))) if value != i64::MIN => {
                         ExprKind::Const(Value::Int(-value))
                     }
-                    (UnOp::Neg, ExprKind::Const(Value::Real(value))) => {
-                        ExprKind::Const(Value::Real(-value))
-                    }
-                    (UnOp::Neg, kind) => ExprKind::Neg(Box::new(Expr {
-                        kind,
-                        span: operand.span,
-                    })),
-                    (UnOp::Not, kind) => ExprKind::Not(Box::new(Expr {
-                        kind,
-                        span: operand.span,
-                    })),
+                    (UnOp::Neg, ExprKind::Const(Value::Real(value))) => ExprKind::Const(Value::Real(-value)),
+                    (UnOp::Neg, kind) => ExprKind::Neg(Box::new(Expr { kind, span: operand.span })),
+                    (UnOp::Not, kind) => ExprKind::Not(Box::new(Expr { kind, span: operand.span })),
                 }
             }
             AstExpr::Binary(op, lhs, rhs) => {
@@ -690,10 +588,7 @@ impl Compiler<'_> {
     }
 
     fn is_local(&self, name: &str) -> bool {
-        self.body
-            .scope
-            .as_ref()
-            .is_some_and(|s| s.names.contains_key(name))
+        self.body.scope.as_ref().is_some_and(|s| s.names.contains_key(name))
     }
 
     fn name(&mut self, ident: &Ident) -> ExprKind {
@@ -729,9 +624,7 @@ impl Compiler<'_> {
                         return;
                     };
                     match &self.interp.globals[*id as usize].value {
-                        Some(Value::Subr(subr)) => {
-                            (subr.n_required, Some(subr.params.len()), "SUBR")
-                        }
+                        Some(Value::Subr(subr)) => (subr.n_required, Some(subr.params.len()), "SUBR"),
                         _ => return,
                     }
                 }
@@ -741,17 +634,8 @@ impl Compiler<'_> {
         if n_args >= min && max.is_none_or(|max| n_args <= max) {
             return;
         }
-        let expected = match max {
-            Some(max) if max == min => format!("{min}"),
-            Some(max) => format!("{min} to {max}"),
-            None => format!("at least {min}"),
-        };
-        let message = format!(
-            "{what} {} takes {expected} arguments, found {n_args}",
-            ident.name
-        );
-        self.findings
-            .push(finding(self.file, span, "ARITY", message));
+        let message = format!("{what} {}", super::exec::arity_message(&ident.name, min, max, n_args));
+        self.findings.push(finding(self.file, span, "ARITY", message));
     }
 }
 

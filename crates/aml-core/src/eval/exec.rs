@@ -52,11 +52,7 @@ impl Exc {
 
 impl From<RuntimeError> for Box<Exc> {
     fn from(err: RuntimeError) -> Box<Exc> {
-        Box::new(Exc {
-            err,
-            resume_loc: None,
-            hooked: false,
-        })
+        Box::new(Exc { err, resume_loc: None, hooked: false })
     }
 }
 
@@ -81,9 +77,7 @@ pub(crate) struct FrameInfo {
 
 impl Interpreter {
     pub(crate) fn fail(&self, span: Span, kind: ErrorKind, message: impl Into<String>) -> Box<Exc> {
-        RuntimeError::new(kind, message)
-            .at(self.location(span))
-            .into()
+        RuntimeError::new(kind, message).at(self.location(span)).into()
     }
 
     /// Runs a unit's top-level statements.
@@ -103,10 +97,7 @@ impl Interpreter {
                 if !exc.err.stack.is_empty()
                     && let Some(location) = exc.resume_loc.take()
                 {
-                    exc.err.stack.push(StackEntry {
-                        subr: "<top level>".to_string(),
-                        location,
-                    });
+                    exc.err.stack.push(StackEntry { subr: "<top level>".to_string(), location });
                 }
                 Err(exc.err)
             }
@@ -121,11 +112,7 @@ impl Interpreter {
         if let Some(max) = self.limits.max_steps {
             self.steps += 1;
             if self.steps > max {
-                return Err(self.fail(
-                    span,
-                    ErrorKind::StepLimit,
-                    format!("the program ran more than {max} steps"),
-                ));
+                return Err(self.fail(span, ErrorKind::StepLimit, format!("the program ran more than {max} steps")));
             }
         }
         Ok(())
@@ -201,11 +188,7 @@ impl Interpreter {
                 let value = self.eval(expr)?;
                 self.store(*place, value, stmt.span)?;
             }
-            StmtKind::AssignIndex {
-                place,
-                indices,
-                value,
-            } => {
+            StmtKind::AssignIndex { place, indices, value } => {
                 let value = self.eval(value)?;
                 let mut index_values = Vec::with_capacity(indices.len());
                 for index in indices {
@@ -213,8 +196,7 @@ impl Interpreter {
                 }
                 let location = self.location(stmt.span);
                 let target = self.place_mut(*place, stmt.span)?;
-                builtins::aggregates::assign_in(target, &index_values, value)
-                    .map_err(|e| e.at(location))?;
+                builtins::aggregates::assign_in(target, &index_values, value).map_err(|e| e.at(location))?;
             }
             StmtKind::InitNew(place, expr) => {
                 let value = self.eval(expr)?;
@@ -226,11 +208,7 @@ impl Interpreter {
                     self.store(*place, value, stmt.span)?;
                 }
             }
-            StmtKind::If {
-                cond,
-                then_branch,
-                else_branch,
-            } => {
+            StmtKind::If { cond, then_branch, else_branch } => {
                 let value = self.eval(cond)?;
                 if self.truthy(&value, cond.span)? {
                     return self.exec(then_branch);
@@ -261,13 +239,7 @@ impl Interpreter {
                 }
             },
             StmtKind::Block(block) => return self.exec_block(block),
-            StmtKind::For {
-                var,
-                first,
-                last,
-                step,
-                body,
-            } => {
+            StmtKind::For { var, first, last, step, body } => {
                 return self.exec_for(*var, first, last, step.as_ref(), body, stmt.span);
             }
             StmtKind::Return(value) => {
@@ -303,15 +275,9 @@ impl Interpreter {
 
     /// `<'KIND', 'message', line>` for `CATCH(ERR)`.
     fn error_value(&self, err: &RuntimeError) -> Value {
-        let line = err.location.map_or(0, |loc| {
-            self.sources.line_col(loc.file, loc.span.start).line
-        });
-        Value::agg(vec![
-            Value::str(err.kind.code()),
-            Value::str(&err.message),
-            Value::Int(line as i64),
-        ])
-        .unwrap_or_else(|_| Value::empty_agg())
+        let line = err.location.map_or(0, |loc| self.sources.line_col(loc.file, loc.span.start).line);
+        Value::agg(vec![Value::str(err.kind.code()), Value::str(&err.message), Value::Int(line as i64)])
+            .unwrap_or_else(|_| Value::empty_agg())
     }
 
     fn exec_for(
@@ -329,11 +295,7 @@ impl Interpreter {
             Some(expr) => self.eval(expr)?,
             None => Value::Int(1),
         };
-        for (value, expr) in [
-            (&first_value, first),
-            (&last_value, last),
-            (&step_value, step.unwrap_or(first)),
-        ] {
+        for (value, expr) in [(&first_value, first), (&last_value, last), (&step_value, step.unwrap_or(first))] {
             if !value.is_number() {
                 return Err(self.fail(
                     expr.span,
@@ -345,9 +307,7 @@ impl Interpreter {
         if step_value.as_f64() == Some(0.0) {
             return Err(self.fail(span, ErrorKind::Value, "the step of a FOR loop cannot be 0"));
         }
-        if let (Value::Int(first), Value::Int(last), Value::Int(step)) =
-            (&first_value, &last_value, &step_value)
-        {
+        if let (Value::Int(first), Value::Int(last), Value::Int(step)) = (&first_value, &last_value, &step_value) {
             let (mut current, last, step) = (*first, *last, *step);
             while (step > 0 && current <= last) || (step < 0 && current >= last) {
                 self.tick(span)?;
@@ -397,9 +357,7 @@ impl Interpreter {
             Place::Global { id, create } => {
                 let global = &mut self.globals[id as usize];
                 match global.kind {
-                    GlobalKind::Variable if create || global.value.is_some() => {
-                        global.value = Some(value)
-                    }
+                    GlobalKind::Variable if create || global.value.is_some() => global.value = Some(value),
                     GlobalKind::Variable => {
                         let name = global.name.clone();
                         return Err(self.fail(
@@ -416,8 +374,7 @@ impl Interpreter {
                         return Err(self.fail(span, ErrorKind::Name, message));
                     }
                     GlobalKind::Subr | GlobalKind::Builtin => {
-                        let message =
-                            format!("cannot assign to {}: it is a subroutine", global.name);
+                        let message = format!("cannot assign to {}: it is a subroutine", global.name);
                         return Err(self.fail(span, ErrorKind::Name, message));
                     }
                 }
@@ -437,22 +394,16 @@ impl Interpreter {
     fn place_mut(&mut self, place: Place, span: Span) -> R<&mut Value> {
         let location = self.location(span);
         let unset = |name: &str| -> Box<Exc> {
-            RuntimeError::new(ErrorKind::Name, format!("{name} has no value yet"))
-                .at(location)
-                .into()
+            RuntimeError::new(ErrorKind::Name, format!("{name} has no value yet")).at(location).into()
         };
         match place {
             Place::Local(slot) => {
                 let name = self.slot_name(slot);
-                self.stack[self.base + slot as usize]
-                    .as_mut()
-                    .ok_or_else(|| unset(&name))
+                self.stack[self.base + slot as usize].as_mut().ok_or_else(|| unset(&name))
             }
             Place::Static(id) => {
                 let name = format!("static #{id}");
-                self.statics[id as usize]
-                    .as_mut()
-                    .ok_or_else(|| unset(&name))
+                self.statics[id as usize].as_mut().ok_or_else(|| unset(&name))
             }
             Place::Global { id, .. } => {
                 let global = &mut self.globals[id as usize];
@@ -462,13 +413,8 @@ impl Interpreter {
                         global.value.as_mut().ok_or_else(|| unset(&name))
                     }
                     _ => {
-                        let message = format!(
-                            "cannot assign to an element of {}: it is not a variable",
-                            global.name
-                        );
-                        Err(RuntimeError::new(ErrorKind::Name, message)
-                            .at(location)
-                            .into())
+                        let message = format!("cannot assign to an element of {}: it is not a variable", global.name);
+                        Err(RuntimeError::new(ErrorKind::Name, message).at(location).into())
                     }
                 }
             }
@@ -490,11 +436,9 @@ impl Interpreter {
             ExprKind::Const(value) => Ok(value.clone()),
             ExprKind::Local(slot) => match &self.stack[self.base + *slot as usize] {
                 Some(value) => Ok(value.clone()),
-                None => Err(self.fail(
-                    expr.span,
-                    ErrorKind::Name,
-                    format!("{} has no value yet", self.slot_name(*slot)),
-                )),
+                None => {
+                    Err(self.fail(expr.span, ErrorKind::Name, format!("{} has no value yet", self.slot_name(*slot))))
+                }
             },
             ExprKind::Binary(op, lhs, rhs) => {
                 let a = self.eval(lhs)?;
@@ -518,16 +462,13 @@ impl Interpreter {
                     (BinOp::Eq, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x == y)),
                     _ => {}
                 }
-                builtins::arith::binary(*op, a, b, &self.limits)
-                    .map_err(|e| e.at(self.location(expr.span)).into())
+                builtins::arith::binary(*op, a, b, &self.limits).map_err(|e| e.at(self.location(expr.span)).into())
             }
             ExprKind::Static(id) => match &self.statics[*id as usize] {
                 Some(value) => Ok(value.clone()),
-                None => Err(self.fail(
-                    expr.span,
-                    ErrorKind::Name,
-                    "a STATIC variable was read before its declaration ran",
-                )),
+                None => {
+                    Err(self.fail(expr.span, ErrorKind::Name, "a STATIC variable was read before its declaration ran"))
+                }
             },
             ExprKind::Global(id) => {
                 let global = &self.globals[*id as usize];
@@ -547,12 +488,7 @@ impl Interpreter {
                     (_, Some(value)) => Err(self.fail(
                         expr.span,
                         ErrorKind::Type,
-                        format!(
-                            "${} quotes a subroutine, but {} is {}",
-                            global.name,
-                            global.name,
-                            value.describe()
-                        ),
+                        format!("${} quotes a subroutine, but {} is {}", global.name, global.name, value.describe()),
                     )),
                     (_, None) => Err(self.unknown(*id, expr.span)),
                 }
@@ -590,11 +526,7 @@ impl Interpreter {
             }
             ExprKind::If(cond, then_value, else_value) => {
                 let c = self.eval(cond)?;
-                if self.truthy(&c, cond.span)? {
-                    self.eval(then_value)
-                } else {
-                    self.eval(else_value)
-                }
+                if self.truthy(&c, cond.span)? { self.eval(then_value) } else { self.eval(else_value) }
             }
             ExprKind::CallGlobal(id, args) => {
                 let result = self.call_global(*id, args, expr.span)?;
@@ -604,13 +536,7 @@ impl Interpreter {
                 let callee_value = self.eval(callee)?;
                 let name = callee_value.repr();
                 let result = self.apply(callee_value, args, expr.span)?;
-                result.ok_or_else(|| {
-                    self.fail(
-                        expr.span,
-                        ErrorKind::NoValue,
-                        format!("{name} returned no value"),
-                    )
-                })
+                result.ok_or_else(|| self.fail(expr.span, ErrorKind::NoValue, format!("{name} returned no value")))
             }
         }
     }
@@ -636,20 +562,12 @@ impl Interpreter {
 
     fn unknown(&self, id: GlobalId, span: Span) -> Box<Exc> {
         let name = self.global_name(id);
-        self.fail(
-            span,
-            ErrorKind::Name,
-            format!("unknown name {name}: it has not been assigned or defined"),
-        )
+        self.fail(span, ErrorKind::Name, format!("unknown name {name}: it has not been assigned or defined"))
     }
 
     fn no_value(&self, id: GlobalId, span: Span) -> Box<Exc> {
         let name = self.global_name(id);
-        self.fail(
-            span,
-            ErrorKind::NoValue,
-            format!("{name} returned no value, but a value is needed here"),
-        )
+        self.fail(span, ErrorKind::NoValue, format!("{name} returned no value, but a value is needed here"))
     }
 
     // ---- calls ----
@@ -684,29 +602,21 @@ impl Interpreter {
                     return Err(self.fail(
                         span,
                         ErrorKind::Type,
-                        format!(
-                            "{} cannot be called; an index needs at least one argument",
-                            base.describe()
-                        ),
+                        format!("{} cannot be called; an index needs at least one argument", base.describe()),
                     ));
                 }
                 let mut current = base;
                 for arg in args {
                     let index = self.eval(arg)?;
-                    current = builtins::aggregates::index(&current, &index)
-                        .map_err(|e| e.at(self.location(arg.span)))?;
+                    current =
+                        builtins::aggregates::index(&current, &index).map_err(|e| e.at(self.location(arg.span)))?;
                 }
                 Ok(Some(current))
             }
         }
     }
 
-    fn call_builtin_exprs(
-        &mut self,
-        builtin: BuiltinId,
-        args: &[Expr],
-        span: Span,
-    ) -> R<Option<Value>> {
+    fn call_builtin_exprs(&mut self, builtin: BuiltinId, args: &[Expr], span: Span) -> R<Option<Value>> {
         self.check_builtin(builtin, args.len(), span)?;
         let mut values = Vec::with_capacity(args.len());
         for arg in args {
@@ -728,21 +638,12 @@ impl Interpreter {
         }
         let (min, max) = builtin.arity();
         if n_args < min || max.is_some_and(|max| n_args > max) {
-            return Err(self.fail(
-                span,
-                ErrorKind::Arity,
-                arity_message(builtin.name(), min, max, n_args),
-            ));
+            return Err(self.fail(span, ErrorKind::Arity, arity_message(builtin.name(), min, max, n_args)));
         }
         Ok(())
     }
 
-    fn invoke_builtin(
-        &mut self,
-        builtin: BuiltinId,
-        args: Vec<Value>,
-        span: Span,
-    ) -> R<Option<Value>> {
+    fn invoke_builtin(&mut self, builtin: BuiltinId, args: Vec<Value>, span: Span) -> R<Option<Value>> {
         let location = self.location(span);
         self.call_span = span;
         (builtin.function())(self, args).map_err(|mut exc| {
@@ -751,19 +652,9 @@ impl Interpreter {
         })
     }
 
-    fn call_user_exprs(
-        &mut self,
-        subr: &Arc<UserSubr>,
-        args: &[Expr],
-        span: Span,
-    ) -> R<Option<Value>> {
+    fn call_user_exprs(&mut self, subr: &Arc<UserSubr>, args: &[Expr], span: Span) -> R<Option<Value>> {
         if args.len() < subr.n_required || args.len() > subr.params.len() {
-            let message = arity_message(
-                &subr.name,
-                subr.n_required,
-                Some(subr.params.len()),
-                args.len(),
-            );
+            let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), args.len());
             return Err(self.fail(span, ErrorKind::Arity, message));
         }
         let base = self.stack.len();
@@ -780,21 +671,11 @@ impl Interpreter {
     }
 
     /// Calls any subroutine value with evaluated arguments (for `APPLY`, `EACH` and hosts).
-    pub(crate) fn call_value(
-        &mut self,
-        callee: &Value,
-        args: Vec<Value>,
-        span: Span,
-    ) -> R<Option<Value>> {
+    pub(crate) fn call_value(&mut self, callee: &Value, args: Vec<Value>, span: Span) -> R<Option<Value>> {
         match callee {
             Value::Subr(subr) => {
                 if args.len() < subr.n_required || args.len() > subr.params.len() {
-                    let message = arity_message(
-                        &subr.name,
-                        subr.n_required,
-                        Some(subr.params.len()),
-                        args.len(),
-                    );
+                    let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), args.len());
                     return Err(self.fail(span, ErrorKind::Arity, message));
                 }
                 let base = self.stack.len();
@@ -806,28 +687,17 @@ impl Interpreter {
                 self.check_builtin(*builtin, args.len(), span)?;
                 self.invoke_builtin(*builtin, args, span)
             }
-            other => Err(self.fail(
-                span,
-                ErrorKind::Type,
-                format!("expected a subroutine, found {}", other.describe()),
-            )),
+            other => {
+                Err(self.fail(span, ErrorKind::Type, format!("expected a subroutine, found {}", other.describe())))
+            }
         }
     }
 
     /// Runs a subroutine whose first `n_args` arguments are on the stack from `base`.
-    fn enter(
-        &mut self,
-        subr: &Arc<UserSubr>,
-        base: usize,
-        n_args: usize,
-        span: Span,
-    ) -> R<Option<Value>> {
+    fn enter(&mut self, subr: &Arc<UserSubr>, base: usize, n_args: usize, span: Span) -> R<Option<Value>> {
         if self.depth >= self.limits.max_call_depth {
             self.stack.truncate(base);
-            let message = format!(
-                "more than {} nested calls (in {})",
-                self.limits.max_call_depth, subr.name
-            );
+            let message = format!("more than {} nested calls (in {})", self.limits.max_call_depth, subr.name);
             return Err(self.fail(span, ErrorKind::Recursion, message));
         }
         if let Err(exc) = self.tick(span) {
@@ -839,9 +709,7 @@ impl Interpreter {
         self.file = subr.file;
         self.depth += 1;
         self.frames.push(FrameInfo { subr: subr.clone() });
-        let result = stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || {
-            self.run_body(subr, n_args)
-        });
+        let result = stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || self.run_body(subr, n_args));
         self.frames.pop();
         self.depth -= 1;
         self.stack.truncate(base);
@@ -850,22 +718,10 @@ impl Interpreter {
             Ok(Flow::Return(value)) => Ok(value),
             Ok(_) => Ok(None),
             Err(mut exc) => {
-                let location = exc
-                    .resume_loc
-                    .take()
-                    .or(exc.err.location)
-                    .unwrap_or(Location {
-                        file: subr.file,
-                        span: subr.span,
-                    });
-                exc.err.stack.push(StackEntry {
-                    subr: subr.name.clone(),
-                    location,
-                });
-                exc.resume_loc = Some(Location {
-                    file: caller.1,
-                    span,
-                });
+                let location =
+                    exc.resume_loc.take().or(exc.err.location).unwrap_or(Location { file: subr.file, span: subr.span });
+                exc.err.stack.push(StackEntry { subr: subr.name.clone(), location });
+                exc.resume_loc = Some(Location { file: caller.1, span });
                 Err(exc)
             }
         }
@@ -890,7 +746,7 @@ impl Interpreter {
     }
 }
 
-fn arity_message(name: &str, min: usize, max: Option<usize>, found: usize) -> String {
+pub(crate) fn arity_message(name: &str, min: usize, max: Option<usize>, found: usize) -> String {
     let expected = match max {
         Some(max) if max == min => format!("{min} argument{}", if min == 1 { "" } else { "s" }),
         Some(max) => format!("{min} to {max} arguments"),

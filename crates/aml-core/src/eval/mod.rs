@@ -52,10 +52,7 @@ impl CaptureOutput {
 
 impl Output for CaptureOutput {
     fn write(&mut self, text: &str) {
-        self.0
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .push_str(text);
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).push_str(text);
     }
 }
 
@@ -73,11 +70,7 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Limits {
-        Limits {
-            max_call_depth: 10_000,
-            max_agg_len: 1 << 24,
-            max_steps: None,
-        }
+        Limits { max_call_depth: 10_000, max_agg_len: 1 << 24, max_steps: None }
     }
 }
 
@@ -179,9 +172,7 @@ pub struct Interpreter {
 
 impl std::fmt::Debug for Interpreter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Interpreter")
-            .field("globals", &self.globals.len())
-            .finish_non_exhaustive()
+        f.debug_struct("Interpreter").field("globals", &self.globals.len()).finish_non_exhaustive()
     }
 }
 
@@ -253,11 +244,7 @@ impl Interpreter {
     pub fn attach_robot(&mut self, robot: Box<dyn Robot>) {
         let info = robot.info().clone();
         for (idx, joint) in info.joints.iter().enumerate() {
-            self.bind(
-                &joint.name,
-                GlobalKind::Constant,
-                Value::Int(idx as i64 + 1),
-            );
+            self.bind(&joint.name, GlobalKind::Constant, Value::Int(idx as i64 + 1));
         }
         for (name, joints) in &info.groups {
             let numbers = joints.iter().map(|&j| Value::Int(j as i64)).collect();
@@ -290,11 +277,7 @@ impl Interpreter {
     pub fn compile(&mut self, name: &str, text: &str) -> Result<Unit, Vec<Diagnostic>> {
         let file = self.sources.add(name, text);
         let parsed = syntax::parse(text);
-        let mut errors: Vec<Diagnostic> = parsed
-            .errors
-            .iter()
-            .map(|e| Diagnostic::syntax(file, e))
-            .collect();
+        let mut errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
         let (unit, compile_errors) = compile::compile(self, file, &parsed.program);
         errors.extend(compile_errors);
         if errors.is_empty() {
@@ -350,10 +333,7 @@ impl Interpreter {
                 global.value = Some(value);
                 Ok(())
             }
-            _ => Err(RuntimeError::new(
-                ErrorKind::Name,
-                format!("{} is not a variable", global.name),
-            )),
+            _ => Err(RuntimeError::new(ErrorKind::Name, format!("{} is not a variable", global.name))),
         }
     }
 
@@ -385,24 +365,15 @@ impl Interpreter {
 
     /// Every name bound to something (for completion).
     pub fn bound_names(&self) -> Vec<String> {
-        let mut names: Vec<String> = self
-            .globals
-            .iter()
-            .filter(|g| g.value.is_some())
-            .map(|g| g.name.to_string())
-            .collect();
+        let mut names: Vec<String> =
+            self.globals.iter().filter(|g| g.value.is_some()).map(|g| g.name.to_string()).collect();
         names.sort();
         names
     }
 
     /// Calls a subroutine value (user or system) with arguments.
-    pub fn call(
-        &mut self,
-        callee: &Value,
-        args: Vec<Value>,
-    ) -> Result<Option<Value>, RuntimeError> {
-        self.call_value(callee, args, Span::default())
-            .map_err(|exc| exc.into_error())
+    pub fn call(&mut self, callee: &Value, args: Vec<Value>) -> Result<Option<Value>, RuntimeError> {
+        self.call_value(callee, args, Span::default()).map_err(|exc| exc.into_error())
     }
 
     /// The global `SPEED` fraction.
@@ -412,9 +383,7 @@ impl Interpreter {
 
     /// Renders an error with its source line and caret.
     pub fn render_error(&self, error: &RuntimeError, color: bool) -> String {
-        error
-            .to_diagnostic(&self.sources)
-            .render(&self.sources, color)
+        error.to_diagnostic(&self.sources).render(&self.sources, color)
     }
 
     /// Renders any diagnostic against this interpreter's sources.
@@ -438,20 +407,13 @@ impl Interpreter {
         }
         let name: Arc<str> = Arc::from(name);
         let id = self.globals.len() as ir::GlobalId;
-        self.globals.push(Global {
-            name: name.clone(),
-            kind: GlobalKind::Variable,
-            value: None,
-        });
+        self.globals.push(Global { name: name.clone(), kind: GlobalKind::Variable, value: None });
         self.global_index.insert(name, id);
         id
     }
 
     pub(crate) fn location(&self, span: Span) -> Location {
-        Location {
-            file: self.file,
-            span,
-        }
+        Location { file: self.file, span }
     }
 }
 
@@ -471,7 +433,7 @@ pub(crate) fn finding(file: FileId, span: Span, code: &'static str, message: Str
         code,
         message,
         location: Some(Location { file, span }),
-        label: None,
+        label: Some("here".to_string()),
         notes: Vec::new(),
     }
 }
@@ -482,7 +444,7 @@ pub(crate) fn compile_error(file: FileId, span: Span, message: String) -> Diagno
         code: "SYNTAX",
         message,
         location: Some(Location { file, span }),
-        label: None,
+        label: Some("here".to_string()),
         notes: Vec::new(),
     }
 }

@@ -38,34 +38,25 @@ impl Parsed {
 /// Parses a whole source.
 pub fn parse(text: &str) -> Parsed {
     let (tokens, open_string) = lex(text);
-    let mut errors = Vec::new();
-    let mut kept = Vec::with_capacity(tokens.len());
-    for token in tokens {
-        if let TokenKind::Error(message) = &token.kind {
-            let incomplete = open_string && token.span.end as usize == text.len();
-            errors.push(SyntaxError {
+    // Lexical errors are reported here, once; the parser then treats their tokens as
+    // already-reported failures.
+    let errors = tokens
+        .iter()
+        .filter_map(|token| match &token.kind {
+            TokenKind::Error(message) => Some(SyntaxError {
                 span: token.span,
                 message: format!("found {message}"),
-                incomplete,
-            });
-        } else {
-            kept.push(token);
-        }
-    }
-    let mut parser = Parser {
-        tokens: kept,
-        pos: 0,
-        errors,
-        depth: 0,
-    };
+                incomplete: open_string && token.span.end as usize == text.len(),
+            }),
+            _ => None,
+        })
+        .collect();
+    let mut parser = Parser { tokens, pos: 0, errors, depth: 0 };
     let stmts = parser.stmt_list(&[]);
     let mut errors = parser.errors;
     errors.sort_by_key(|e| (e.span.start, e.span.end));
     errors.truncate(MAX_ERRORS);
-    Parsed {
-        program: Program { stmts },
-        errors,
-    }
+    Parsed { program: Program { stmts }, errors }
 }
 
 /// Marks a failure whose error has already been recorded.
@@ -126,11 +117,7 @@ impl Parser {
     }
 
     fn prev_end(&self) -> u32 {
-        if self.pos == 0 {
-            0
-        } else {
-            self.tokens[self.pos - 1].span.end
-        }
+        if self.pos == 0 { 0 } else { self.tokens[self.pos - 1].span.end }
     }
 
     fn bump(&mut self) -> Token {
@@ -167,9 +154,19 @@ impl Parser {
 
     fn error_here(&mut self, expected: &str) -> Failed {
         let token = self.current().clone();
+        if matches!(token.kind, TokenKind::Error(_)) {
+            // Reported by the lexer already.
+            return Failed;
+        }
         let incomplete = token.kind == TokenKind::Eof;
+        // A missing ';' is reported where it belongs, right after the previous token.
+        let span = if expected.starts_with("';'") && self.pos > 0 {
+            Span::new(self.prev_end(), self.prev_end())
+        } else {
+            token.span
+        };
         self.errors.push(SyntaxError {
-            span: token.span,
+            span,
             message: format!("expected {expected}, found {}", token.kind.describe()),
             incomplete,
         });
@@ -177,28 +174,16 @@ impl Parser {
     }
 
     fn error_at(&mut self, span: Span, message: impl Into<String>) -> Failed {
-        self.errors.push(SyntaxError {
-            span,
-            message: message.into(),
-            incomplete: false,
-        });
+        self.errors.push(SyntaxError { span, message: message.into(), incomplete: false });
         Failed
     }
 
     fn expect(&mut self, kind: &TokenKind, expected: &str) -> PResult<Span> {
-        if self.kind() == kind {
-            Ok(self.bump().span)
-        } else {
-            Err(self.error_here(expected))
-        }
+        if self.kind() == kind { Ok(self.bump().span) } else { Err(self.error_here(expected)) }
     }
 
     fn expect_keyword(&mut self, keyword: Keyword, expected: &str) -> PResult<Span> {
-        if self.at_keyword(keyword) {
-            Ok(self.bump().span)
-        } else {
-            Err(self.error_here(expected))
-        }
+        if self.at_keyword(keyword) { Ok(self.bump().span) } else { Err(self.error_here(expected)) }
     }
 
     fn ident(&mut self, expected: &str) -> PResult<Ident> {
@@ -222,9 +207,7 @@ impl Parser {
                     self.bump();
                     return;
                 }
-                TokenKind::Keyword(
-                    Keyword::Begin | Keyword::Repeat | Keyword::Try | Keyword::Subr,
-                ) => nesting += 1,
+                TokenKind::Keyword(Keyword::Begin | Keyword::Repeat | Keyword::Try | Keyword::Subr) => nesting += 1,
                 TokenKind::Keyword(Keyword::End | Keyword::Until) => {
                     if nesting == 0 {
                         return;
@@ -240,10 +223,7 @@ impl Parser {
 
     fn nested<T>(&mut self, span: Span, f: impl FnOnce(&mut Self) -> PResult<T>) -> PResult<T> {
         if self.depth >= MAX_NESTING {
-            return Err(self.error_at(
-                span,
-                format!("nesting too deep (more than {MAX_NESTING} levels)"),
-            ));
+            return Err(self.error_at(span, format!("nesting too deep (more than {MAX_NESTING} levels)")));
         }
         self.depth += 1;
         let result = f(self);
@@ -265,9 +245,10 @@ impl Parser {
                     self.bump();
                     continue;
                 }
-                TokenKind::Keyword(
-                    k @ (Keyword::End | Keyword::Until | Keyword::Catch | Keyword::Else),
-                ) => {
+                // Inside a block, a closing keyword that is not its own ends it; the block
+                // then reports what it expected.
+                TokenKind::Keyword(Keyword::End | Keyword::Until | Keyword::Catch) if !terminators.is_empty() => break,
+                TokenKind::Keyword(k @ (Keyword::End | Keyword::Until | Keyword::Catch | Keyword::Else)) => {
                     let k = *k;
                     let span = self.span();
                     let message = match k {
@@ -305,10 +286,7 @@ impl Parser {
             Ok(stmt) => stmt,
             Err(Failed) => {
                 self.recover();
-                Stmt {
-                    kind: StmtKind::Error,
-                    span: start.to(Span::new(start.start, self.prev_end())),
-                }
+                Stmt { kind: StmtKind::Error, span: start.to(Span::new(start.start, self.prev_end())) }
             }
         }
     }
@@ -324,9 +302,7 @@ impl Parser {
     fn stmt_body(&mut self) -> PResult<Stmt> {
         let start = self.span();
         let kind = match self.kind().clone() {
-            TokenKind::Ident(_) if self.peek_kind(1) == &TokenKind::Colon => {
-                self.declaration_or_label()?
-            }
+            TokenKind::Ident(_) if self.peek_kind(1) == &TokenKind::Colon => self.declaration_or_label()?,
             TokenKind::Keyword(Keyword::If) => self.if_stmt()?,
             TokenKind::Keyword(Keyword::While) => {
                 self.bump();
@@ -351,10 +327,7 @@ impl Parser {
             TokenKind::Keyword(Keyword::For) => self.for_stmt()?,
             TokenKind::Keyword(Keyword::Return) => {
                 self.bump();
-                let value = if matches!(
-                    self.kind(),
-                    TokenKind::Semi | TokenKind::Keyword(Keyword::Else)
-                ) {
+                let value = if matches!(self.kind(), TokenKind::Semi | TokenKind::Keyword(Keyword::Else)) {
                     None
                 } else {
                     Some(self.expr()?)
@@ -386,16 +359,11 @@ impl Parser {
                 StmtKind::Try { body, var, handler }
             }
             TokenKind::Keyword(Keyword::Subr | Keyword::New | Keyword::Static) => {
-                return Err(self.error_here(
-                    "a name and ':' before the declaration (for example 'X: NEW 0;')",
-                ));
+                return Err(self.error_here("a name and ':' before the declaration (for example 'X: NEW 0;')"));
             }
             _ => self.expr_or_assign()?,
         };
-        Ok(Stmt {
-            kind,
-            span: start.to(Span::new(start.start, self.prev_end())),
-        })
+        Ok(Stmt { kind, span: start.to(Span::new(start.start, self.prev_end())) })
     }
 
     fn nested_body(&mut self) -> PResult<Box<Stmt>> {
@@ -409,22 +377,14 @@ impl Parser {
         match self.kind() {
             TokenKind::Keyword(Keyword::Subr) => {
                 self.bump();
-                let params = if self.eat(&TokenKind::LParen) {
-                    self.params()?
-                } else {
-                    Vec::new()
-                };
+                let params = if self.eat(&TokenKind::LParen) { self.params()? } else { Vec::new() };
                 self.expect(&TokenKind::Semi, "';' after the SUBR heading")?;
                 let body = self.stmt_list(&[Keyword::End]);
                 self.expect_keyword(Keyword::End, &format!("'END' to close SUBR {}", name.name))?;
                 Ok(StmtKind::Subr { name, params, body })
             }
             TokenKind::Keyword(k @ (Keyword::New | Keyword::Static)) => {
-                let kind = if *k == Keyword::New {
-                    DeclKind::New
-                } else {
-                    DeclKind::Static
-                };
+                let kind = if *k == Keyword::New { DeclKind::New } else { DeclKind::Static };
                 self.bump();
                 let init = self.expr()?;
                 Ok(StmtKind::Decl { name, kind, init })
@@ -446,11 +406,7 @@ impl Parser {
         }
         loop {
             let name = self.ident("a parameter name")?;
-            let default = if self.eat_keyword(Keyword::Opt) {
-                Some(self.expr()?)
-            } else {
-                None
-            };
+            let default = if self.eat_keyword(Keyword::Opt) { Some(self.expr()?) } else { None };
             params.push(Param { name, default });
             if self.eat(&TokenKind::Comma) {
                 continue;
@@ -469,16 +425,8 @@ impl Parser {
         if self.kind() == &TokenKind::Semi && self.peek_kind(1).is_keyword(Keyword::Else) {
             self.bump();
         }
-        let else_branch = if self.eat_keyword(Keyword::Else) {
-            Some(self.nested_body()?)
-        } else {
-            None
-        };
-        Ok(StmtKind::If {
-            cond,
-            then_branch,
-            else_branch,
-        })
+        let else_branch = if self.eat_keyword(Keyword::Else) { Some(self.nested_body()?) } else { None };
+        Ok(StmtKind::If { cond, then_branch, else_branch })
     }
 
     fn for_stmt(&mut self) -> PResult<StmtKind> {
@@ -488,20 +436,10 @@ impl Parser {
         let first = self.expr()?;
         self.expect_keyword(Keyword::To, "'TO' in FOR")?;
         let last = self.expr()?;
-        let step = if self.eat_keyword(Keyword::By) {
-            Some(self.expr()?)
-        } else {
-            None
-        };
+        let step = if self.eat_keyword(Keyword::By) { Some(self.expr()?) } else { None };
         self.expect_keyword(Keyword::Do, "'DO' in FOR")?;
         let body = self.nested_body()?;
-        Ok(StmtKind::For {
-            var,
-            first,
-            last,
-            step,
-            body,
-        })
+        Ok(StmtKind::For { var, first, last, step, body })
     }
 
     fn expr_or_assign(&mut self) -> PResult<StmtKind> {
@@ -511,10 +449,7 @@ impl Parser {
         let target = self.postfix()?;
         if self.kind() == &TokenKind::Eq {
             if !is_assignable(&target) {
-                return Err(self.error_at(
-                    target.span,
-                    "only a name or an indexed name can be assigned to",
-                ));
+                return Err(self.error_at(target.span, "only a name or an indexed name can be assigned to"));
             }
             self.bump();
             let value = self.expr()?;
@@ -542,16 +477,10 @@ impl Parser {
         let cond = self.expr()?;
         self.expect_keyword(Keyword::Then, "'THEN' after the condition of IF")?;
         let then_value = self.expr()?;
-        self.expect_keyword(
-            Keyword::Else,
-            "'ELSE' (an IF expression needs both branches)",
-        )?;
+        self.expect_keyword(Keyword::Else, "'ELSE' (an IF expression needs both branches)")?;
         let else_value = self.expr()?;
         let span = start.to(else_value.span);
-        Ok(Expr {
-            kind: ExprKind::If(Box::new(cond), Box::new(then_value), Box::new(else_value)),
-            span,
-        })
+        Ok(Expr { kind: ExprKind::If(Box::new(cond), Box::new(then_value), Box::new(else_value)), span })
     }
 
     fn binary_rest(&mut self, mut lhs: Expr, min_prec: u8) -> PResult<Expr> {
@@ -564,19 +493,12 @@ impl Parser {
             // `**` is right-associative; the others group to the left.
             let next_min = if op == BinOp::Pow { prec } else { prec + 1 };
             let rhs = self.nested(op_span, |p| p.binary_rest(rhs, next_min))?;
-            if prec == COMPARISON_PREC
-                && binop_of(self.kind()).is_some_and(|(_, p)| p == COMPARISON_PREC)
-            {
+            if prec == COMPARISON_PREC && binop_of(self.kind()).is_some_and(|(_, p)| p == COMPARISON_PREC) {
                 let span = self.span();
-                return Err(
-                    self.error_at(span, "comparisons cannot be chained; combine them with AND")
-                );
+                return Err(self.error_at(span, "comparisons cannot be chained; combine them with AND"));
             }
             let span = lhs.span.to(rhs.span);
-            lhs = Expr {
-                kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
-                span,
-            };
+            lhs = Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span };
         }
         Ok(lhs)
     }
@@ -590,10 +512,7 @@ impl Parser {
         let start = self.bump().span;
         let operand = self.nested(start, |p| p.unary())?;
         let span = start.to(operand.span);
-        Ok(Expr {
-            kind: ExprKind::Unary(op, Box::new(operand)),
-            span,
-        })
+        Ok(Expr { kind: ExprKind::Unary(op, Box::new(operand)), span })
     }
 
     fn postfix(&mut self) -> PResult<Expr> {
@@ -602,10 +521,7 @@ impl Parser {
             self.bump();
             let args = self.comma_list(&TokenKind::RParen, "')' to close the argument list")?;
             let span = expr.span.to(Span::new(expr.span.start, self.prev_end()));
-            expr = Expr {
-                kind: ExprKind::Call(Box::new(expr), args),
-                span,
-            };
+            expr = Expr { kind: ExprKind::Call(Box::new(expr), args), span };
         }
         Ok(expr)
     }
@@ -645,19 +561,13 @@ impl Parser {
             }
             TokenKind::Ident(name) => {
                 self.bump();
-                ExprKind::Name(Ident {
-                    name,
-                    span: token.span,
-                })
+                ExprKind::Name(Ident { name, span: token.span })
             }
             TokenKind::Dollar => {
                 self.bump();
                 let name = self.ident("a subroutine name after '$'")?;
                 let span = token.span.to(name.span);
-                return Ok(Expr {
-                    kind: ExprKind::Quote(name),
-                    span,
-                });
+                return Ok(Expr { kind: ExprKind::Quote(name), span });
             }
             TokenKind::Lt => {
                 self.bump();
@@ -669,17 +579,16 @@ impl Parser {
                 let inner = self.expr()?;
                 self.expect(&TokenKind::RParen, "')'")?;
                 let span = token.span.to(Span::new(token.span.start, self.prev_end()));
-                return Ok(Expr {
-                    kind: inner.kind,
-                    span,
-                });
+                return Ok(Expr { kind: inner.kind, span });
+            }
+            TokenKind::Error(_) => {
+                // Already reported by the lexer; stand in for the bad token and go on.
+                self.bump();
+                ExprKind::Error
             }
             _ => return Err(self.error_here("an expression")),
         };
-        Ok(Expr {
-            kind,
-            span: token.span.to(Span::new(token.span.start, self.prev_end())),
-        })
+        Ok(Expr { kind, span: token.span.to(Span::new(token.span.start, self.prev_end())) })
     }
 }
 

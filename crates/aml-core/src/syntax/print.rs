@@ -64,11 +64,7 @@ fn stmt_sexpr(stmt: &Stmt, out: &mut String) {
             stmt_sexpr(stmt, out);
             out.push(')');
         }
-        StmtKind::If {
-            cond,
-            then_branch,
-            else_branch,
-        } => {
+        StmtKind::If { cond, then_branch, else_branch } => {
             out.push_str("(if ");
             expr_sexpr(cond, out);
             out.push(' ');
@@ -98,13 +94,7 @@ fn stmt_sexpr(stmt: &Stmt, out: &mut String) {
             stmts(body, out);
             out.push(')');
         }
-        StmtKind::For {
-            var,
-            first,
-            last,
-            step,
-            body,
-        } => {
+        StmtKind::For { var, first, last, step, body } => {
             let _ = write!(out, "(for {} ", var.name);
             expr_sexpr(first, out);
             out.push(' ');
@@ -132,11 +122,7 @@ fn stmt_sexpr(stmt: &Stmt, out: &mut String) {
         StmtKind::Try { body, var, handler } => {
             out.push_str("(try");
             stmts(body, out);
-            let _ = write!(
-                out,
-                " (catch {}",
-                var.as_ref().map_or("_", |v| v.name.as_str())
-            );
+            let _ = write!(out, " (catch {}", var.as_ref().map_or("_", |v| v.name.as_str()));
             stmts(handler, out);
             out.push_str("))");
         }

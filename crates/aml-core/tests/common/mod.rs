@@ -1,0 +1,181 @@
+//! A small kinematic robot for the language tests: RS-1 joint names and travel, motion that
+//! interpolates joint positions at the 1 ms tick, and sensors computed from positions so
+//! that guarded moves and monitors can be exercised without a simulator.
+//!
+//! Its world: a table whose top the fingertips touch when JZ is at 2 in (pressing lower
+//! raises FZ by 100 ozf per inch; above 80 ozf an unguarded move is a protective stop), and a part 1 in wide between the fingers (closing the
+//! gripper below 1 in raises SLP and SRP by 50 ozf per inch).
+
+#![allow(dead_code)]
+
+use aml_core::robot::{
+    Frame, JointInfo, JointKind, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, SensorInfo, StopFlag, Trip,
+};
+use nalgebra::{Matrix3, Vector3};
+
+pub const TICK_S: f64 = 0.001;
+pub const TABLE_Z_IN: f64 = 2.0;
+pub const PART_WIDTH_IN: f64 = 1.0;
+
+pub struct TestRobot {
+    info: RobotInfo,
+    positions: Vec<f64>,
+    time_s: f64,
+}
+
+const SENSORS: [&str; 20] = [
+    "SLP", "SRP", "SLT", "SRT", "SLS", "SRS", "LED", "FX", "FY", "FZ", "TX", "TY", "TZ", "J1", "J2", "J3", "J4", "J5",
+    "J6", "J7",
+];
+
+impl TestRobot {
+    pub fn new() -> TestRobot {
+        let joint = |name: &str, kind, min, max, max_speed, max_accel| JointInfo {
+            name: name.to_string(),
+            kind,
+            min,
+            max,
+            max_speed,
+            max_accel,
+        };
+        let info = RobotInfo {
+            name: "test RS-1".to_string(),
+            joints: vec![
+                joint("JX", JointKind::Linear, 0.0, 40.0, 20.0, 40.0),
+                joint("JY", JointKind::Linear, 0.0, 30.0, 20.0, 40.0),
+                joint("JZ", JointKind::Linear, 0.0, 24.0, 20.0, 40.0),
+                joint("JYAW", JointKind::Angular, -180.0, 180.0, 180.0, 360.0),
+                joint("JPITCH", JointKind::Angular, -90.0, 90.0, 180.0, 360.0),
+                joint("JROLL", JointKind::Angular, -180.0, 180.0, 180.0, 360.0),
+                joint("GRIPPER", JointKind::Linear, 0.0, 3.0, 2.0, 10.0),
+            ],
+            groups: vec![
+                ("XYZ".to_string(), vec![1, 2, 3]),
+                ("WRIST".to_string(), vec![4, 5, 6]),
+                ("ARM".to_string(), vec![1, 2, 3, 4, 5, 6]),
+            ],
+            sensors: SENSORS
+                .iter()
+                .map(|name| SensorInfo { name: name.to_string(), unit: "ozf".to_string() })
+                .collect(),
+        };
+        TestRobot { info, positions: vec![10.0, 10.0, 10.0, 0.0, 0.0, 0.0, 2.0], time_s: 0.0 }
+    }
+
+    fn sensor_at(&self, positions: &[f64], index: usize) -> f64 {
+        match SENSORS[index] {
+            "SLP" | "SRP" => ((PART_WIDTH_IN - positions[6]) * 50.0).max(0.0),
+            "FZ" => ((TABLE_Z_IN - positions[2]) * 100.0).max(0.0),
+            "LED" => f64::from(positions[6] >= PART_WIDTH_IN && positions[6] <= PART_WIDTH_IN + 0.5),
+            name if name.starts_with('J') => positions[name[1..].parse::<usize>().unwrap_or(1) - 1],
+            _ => 0.0,
+        }
+    }
+
+    /// Time for one joint to travel `distance` with a trapezoidal profile.
+    fn travel_time(distance: f64, speed: f64, accel: f64) -> f64 {
+        let distance = distance.abs();
+        if distance == 0.0 {
+            return 0.0;
+        }
+        let ramp = speed * speed / accel;
+        if distance >= ramp { distance / speed + speed / accel } else { 2.0 * (distance / accel).sqrt() }
+    }
+}
+
+impl Robot for TestRobot {
+    fn info(&self) -> &RobotInfo {
+        &self.info
+    }
+
+    fn positions(&self) -> Vec<f64> {
+        self.positions.clone()
+    }
+
+    fn read_sensor(&self, index: usize) -> f64 {
+        self.sensor_at(&self.positions, index)
+    }
+
+    fn tool_frame(&self) -> Frame {
+        let p = &self.positions;
+        let yaw = p[3].to_radians();
+        let rotation = Matrix3::new(yaw.cos(), -yaw.sin(), 0.0, yaw.sin(), yaw.cos(), 0.0, 0.0, 0.0, 1.0)
+            * Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
+        Frame { position: Vector3::new(p[0], p[1], p[2] - 5.0), rotation }
+    }
+
+    fn solve(&self, frame: &Frame) -> Result<Vec<f64>, RobotFault> {
+        let z = frame.position.z + 5.0;
+        let yaw = frame.rotation[(1, 0)].atan2(frame.rotation[(0, 0)]).to_degrees();
+        let solution = vec![frame.position.x, frame.position.y, z, yaw, 0.0, 0.0];
+        for (idx, value) in solution.iter().enumerate() {
+            let joint = &self.info.joints[idx];
+            if *value < joint.min - 1e-9 || *value > joint.max + 1e-9 {
+                return Err(RobotFault::Reach { reason: format!("joint {} would be at {value:.3}", idx + 1) });
+            }
+        }
+        Ok(solution)
+    }
+
+    fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
+        let start = self.positions.clone();
+        let mut duration: f64 = 0.0;
+        for (&joint, &target) in request.joints.iter().zip(&request.targets) {
+            let spec = &self.info.joints[joint];
+            let (speed, accel) = match request.profile {
+                Some(profile) => (profile.speed, profile.accel),
+                None => (spec.max_speed * request.speed, spec.max_accel * request.speed),
+            };
+            duration = duration.max(Self::travel_time(target - start[joint], speed, accel));
+        }
+        let n_ticks = (duration / TICK_S).ceil().max(1.0) as u64;
+        for tick in 1..=n_ticks {
+            if stop.is_set() {
+                return Err(RobotFault::Stopped);
+            }
+            let fraction = tick as f64 / n_ticks as f64;
+            let mut positions = start.clone();
+            for (&joint, &target) in request.joints.iter().zip(&request.targets) {
+                positions[joint] = start[joint] + (target - start[joint]) * fraction;
+            }
+            self.time_s += TICK_S;
+            let table_force = self.sensor_at(&positions, 9);
+            if request.monitors.is_empty() && table_force > 80.0 {
+                self.positions = positions;
+                return Err(RobotFault::Collision {
+                    bodies: vec!["fingers".to_string(), "table".to_string()],
+                    force: table_force,
+                });
+            }
+            for (monitor_idx, monitor) in request.monitors.iter().enumerate() {
+                for &sensor in &monitor.sensors {
+                    let value = self.sensor_at(&positions, sensor);
+                    if monitor.trips(value) {
+                        self.positions = positions.clone();
+                        return Ok(MoveOutcome::Tripped(Trip {
+                            monitor: monitor_idx,
+                            sensor,
+                            value,
+                            time: self.time_s,
+                            positions,
+                        }));
+                    }
+                }
+            }
+            self.positions = positions;
+        }
+        Ok(MoveOutcome::Done)
+    }
+
+    fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault> {
+        if stop.is_set() {
+            return Err(RobotFault::Stopped);
+        }
+        self.time_s += seconds;
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.time_s
+    }
+}
