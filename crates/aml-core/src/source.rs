@@ -141,7 +141,7 @@ mod tests {
         assert_eq!(map.line_col(file, 0), LineCol { line: 1, column: 1 });
         assert_eq!(map.line_col(file, 3), LineCol { line: 2, column: 1 });
         // 'é' is two bytes; 'f' follows the newline after it.
-        assert_eq!(map.line_col(file, 9), LineCol { line: 3, column: 1 });
+        assert_eq!(map.line_col(file, 8), LineCol { line: 3, column: 1 });
         assert_eq!(map.line_col(file, 7), LineCol { line: 2, column: 4 });
         assert_eq!(map.get(file).map(|s| s.line_text(2)), Some("cdé"));
     }

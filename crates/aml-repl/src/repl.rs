@@ -22,6 +22,7 @@ pub fn run() -> Status {
     let mut pending = String::new();
     let mut status = Status::Success;
     let mut n_entry = 0;
+    let mut line_no = 0;
     let stdin = std::io::stdin();
     let mut lines = stdin.lock().lines();
     loop {
@@ -36,8 +37,15 @@ pub fn run() -> Status {
             continue;
         }
         n_entry += 1;
-        let source = std::mem::take(&mut pending);
-        let name = if interactive { format!("<repl {n_entry}>") } else { "<stdin>".to_string() };
+        let entry = std::mem::take(&mut pending);
+        let n_lines = entry.matches('\n').count();
+        // Piped input is one stream: pad each entry so its line numbers are the stream's.
+        let (name, source) = if interactive {
+            (format!("<repl {n_entry}>"), entry)
+        } else {
+            ("<stdin>".to_string(), "\n".repeat(line_no) + &entry)
+        };
+        line_no += n_lines;
         match interp.compile(&name, &source) {
             Err(errors) => {
                 session::report(&interp, &errors);

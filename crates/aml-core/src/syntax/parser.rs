@@ -293,8 +293,16 @@ impl Parser {
 
     fn statement_inner(&mut self) -> PResult<Stmt> {
         let mut stmt = self.stmt_body()?;
-        let semi = self.expect(&TokenKind::Semi, "';' at the end of the statement")?;
-        stmt.span = stmt.span.to(semi);
+        if self.kind() == &TokenKind::Semi {
+            stmt.span = stmt.span.to(self.bump().span);
+        } else if matches!(self.kind(), TokenKind::Error(_)) {
+            // A bad token (reported by the lexer) in the middle: skip the rest.
+            return Err(Failed);
+        } else {
+            // A statement that is whole but for its ';' is kept, and parsing goes on at the
+            // next token, so the statement after it is checked too.
+            let _ = self.error_here("';' at the end of the statement");
+        }
         Ok(stmt)
     }
 

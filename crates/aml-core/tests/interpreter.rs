@@ -1,0 +1,150 @@
+//! Behaviour of the interpreter as a host sees it: redefinition, the error hook, stopping a
+//! runaway program, static checks, and the "no robot" contract of LANGUAGE.md section 1.
+
+mod common;
+
+use aml_core::diagnostics::{ErrorKind, RuntimeError};
+use aml_core::eval::{CaptureOutput, ErrorHook, Interpreter, Resume};
+use aml_core::robot::StopReason;
+use aml_core::syntax;
+use std::time::Duration;
+
+fn run(interp: &mut Interpreter, text: &str) -> Result<Option<aml_core::Value>, RuntimeError> {
+    let unit = interp.compile("<test>", text).unwrap_or_else(|e| panic!("compile failed: {e:?}"));
+    interp.run(&unit)
+}
+
+#[test]
+fn interpreter_is_send() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Interpreter>();
+}
+
+#[test]
+fn redefinition_takes_effect_at_the_next_call() {
+    let mut interp = Interpreter::new();
+    run(&mut interp, "STEP: SUBR; RETURN(1); END; CALLER: SUBR; RETURN(STEP * 10); END;").ok();
+    assert_eq!(run(&mut interp, "CALLER;").ok().flatten().map(|v| v.repr()), Some("10".into()));
+    run(&mut interp, "STEP: SUBR; RETURN(2); END;").ok();
+    assert_eq!(run(&mut interp, "CALLER;").ok().flatten().map(|v| v.repr()), Some("20".into()));
+}
+
+/// An error hook that redefines a subroutine the failed statement calls and retries it, as
+/// the REPL's on-line modification will. Retrying runs the failed statement again in its own
+/// frame, so the redefinition must be of something that statement calls.
+struct FixAndRetry {
+    calls: usize,
+}
+
+impl ErrorHook for FixAndRetry {
+    fn on_error(&mut self, interp: &mut Interpreter, error: &RuntimeError) -> Resume {
+        self.calls += 1;
+        assert_eq!(error.kind, ErrorKind::Arith);
+        let fixed = interp.eval_source("<fix>", "DENOM: SUBR(B); RETURN(IF B = 0 THEN 1 ELSE B); END;");
+        assert!(fixed.is_ok());
+        Resume::Retry
+    }
+}
+
+#[test]
+fn error_hook_can_redefine_and_retry_a_paused_program() {
+    let mut interp = Interpreter::new();
+    let output = CaptureOutput::default();
+    interp.set_output(Box::new(output.clone()));
+    interp.set_error_hook(Some(Box::new(FixAndRetry { calls: 0 })));
+    let result = run(
+        &mut interp,
+        "DENOM: SUBR(B); RETURN(B); END;\nDIVIDE: SUBR(A, B); RETURN(A / DENOM(B)); END;\n\
+         TOTAL = 0;\nFOR I = 0 TO 2 DO TOTAL = TOTAL + DIVIDE(6, I);\nDISPLAY(TOTAL);",
+    );
+    assert!(result.is_ok(), "{result:?}");
+    // I = 0 failed inside DIVIDE; DENOM was redefined and the statement retried (6 / 1),
+    // then 6 / 1 and 6 / 2 ran with the new definition.
+    assert_eq!(output.take(), "15.0\n");
+}
+
+#[test]
+fn a_runaway_loop_stops_when_the_flag_is_raised() {
+    let mut interp = Interpreter::new();
+    let stop = interp.stop_flag();
+    let timer = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(50));
+        stop.request(StopReason::Timeout);
+    });
+    let error = run(&mut interp, "X = 0; WHILE 1 DO X = X + 1;").err();
+    let _ = timer.join();
+    assert_eq!(error.map(|e| e.kind), Some(ErrorKind::Timeout));
+    // An interrupt cannot be caught by TRY either.
+    interp.stop_flag().clear();
+    interp.stop_flag().request(StopReason::Interrupt);
+    let error = run(&mut interp, "TRY WHILE 1 DO X = 1; CATCH(E) DISPLAY(E); END;").err();
+    assert_eq!(error.map(|e| e.kind), Some(ErrorKind::Interrupt));
+}
+
+#[test]
+fn deep_recursion_is_an_error_not_a_stack_overflow() {
+    // The default limit of 10,000 nested calls fits on a test thread's small stack because
+    // calls grow the stack on demand.
+    let mut interp = Interpreter::new();
+    let value = run(&mut interp, "D: SUBR(N); IF N EQ 0 THEN RETURN(0); RETURN(1 + D(N - 1)); END; D(9000);");
+    assert_eq!(value.ok().flatten().map(|v| v.repr()), Some("9000".into()));
+    let error = run(&mut interp, "D(20000);").err();
+    assert_eq!(error.map(|e| e.kind), Some(ErrorKind::Recursion));
+}
+
+#[test]
+fn check_reports_unknown_names_and_arity_without_running() {
+    let mut interp = Interpreter::new();
+    let output = CaptureOutput::default();
+    interp.set_output(Box::new(output.clone()));
+    let findings = interp.check(
+        "<check>",
+        "DISPLAY('ran');\nF: SUBR(A); RETURN(A); END;\nX = F(1, 2);\nY = SQRT(1, 2);\nZ = NOPE + 1;\nW = X;",
+    );
+    let messages: Vec<String> = findings.iter().map(|d| d.message.clone()).collect();
+    assert_eq!(messages.len(), 3, "{messages:?}");
+    assert!(messages[0].contains("F takes 1 argument, found 2"));
+    assert!(messages[1].contains("SQRT takes 1 argument, found 2"));
+    assert!(messages[2].contains("unknown name NOPE"));
+    assert_eq!(output.take(), "");
+}
+
+#[test]
+fn section1_robot_statements_fail_only_for_want_of_a_robot() {
+    let spec = include_str!("../../../../shared/spec/LANGUAGE.md");
+    let program = spec.split("```").nth(1).expect("section 1 has a program block");
+    let mut n_robot_statements = 0;
+    let mut interp = Interpreter::new();
+    for line in program.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with("--")) {
+        let result = interp.eval_source("<section 1>", line);
+        let robot_call = ["MOVE", "DMOVE", "MONITOR"].iter().any(|name| line.contains(name));
+        match result {
+            Ok(_) => assert!(!robot_call, "{line} ran without a robot"),
+            Err(aml_core::EvalError::Runtime(error)) => {
+                assert!(robot_call, "{line} failed: {error}");
+                assert_eq!(error.kind, ErrorKind::NoRobot, "{line}");
+                n_robot_statements += 1;
+            }
+            Err(aml_core::EvalError::Syntax(errors)) => panic!("{line} did not parse: {errors:?}"),
+        }
+    }
+    assert_eq!(n_robot_statements, 6);
+}
+
+#[test]
+fn incomplete_input_is_told_apart_from_errors() {
+    for text in ["F: SUBR(A);\n RETURN(A);", "X = <1, 2", "BEGIN X = 1;", "DISPLAY('abc", "IF X THEN"] {
+        assert!(syntax::parse(text).is_incomplete(), "{text:?} should be incomplete");
+    }
+    for text in ["X = 1;", "X = ;", "END;", "X = 1 Y"] {
+        assert!(!syntax::parse(text).is_incomplete(), "{text:?} should not be incomplete");
+    }
+}
+
+#[test]
+fn monitors_report_their_trips_to_every_copy() {
+    let mut interp = Interpreter::new();
+    interp.attach_robot(Box::new(common::TestRobot::new()));
+    let value = run(&mut interp, "M = MONITOR(SLP, 1, 0, 10);\nCOPY = <M>;\nMOVE(GRIPPER, 0, M);\nQMONITOR(COPY(1));");
+    assert_eq!(value.ok().flatten().map(|v| v.repr()), Some("1".into()));
+}

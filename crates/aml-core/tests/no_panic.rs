@@ -1,0 +1,145 @@
+//! Property tests: whatever a user types, the lexer, parser, compiler and evaluator return
+//! a result and never panic, overflow the stack or run without bound.
+
+mod common;
+
+use aml_core::eval::{Interpreter, Limits};
+use aml_core::syntax;
+use proptest::prelude::*;
+
+/// Words and symbols of AML, so random programs get past the lexer and exercise the parser
+/// and evaluator.
+const VOCABULARY: &[&str] = &[
+    "X",
+    "Y",
+    "F",
+    "A",
+    "N",
+    "ERR",
+    "L",
+    "1",
+    "0",
+    "2.5",
+    "-",
+    "+",
+    "*",
+    "/",
+    "**",
+    "|",
+    "=",
+    "<",
+    ">",
+    "<=",
+    ">=",
+    "(",
+    ")",
+    ",",
+    ";",
+    ":",
+    "$",
+    "'s'",
+    "EQ",
+    "NE",
+    "LT",
+    "LE",
+    "GT",
+    "GE",
+    "AND",
+    "OR",
+    "NOT",
+    "IF",
+    "THEN",
+    "ELSE",
+    "WHILE",
+    "DO",
+    "REPEAT",
+    "UNTIL",
+    "BEGIN",
+    "END",
+    "FOR",
+    "TO",
+    "BY",
+    "RETURN",
+    "BRANCH",
+    "TRY",
+    "CATCH",
+    "SUBR",
+    "NEW",
+    "STATIC",
+    "OPT",
+    "DISPLAY",
+    "IOTA",
+    "SUM",
+    "EACH",
+    "APPLY",
+    "DOT",
+    "EULERROT",
+    "INVERSE",
+    "SIZE",
+    "MOVE",
+    "DMOVE",
+    "MONITOR",
+    "QMONITOR",
+    "QPOSITION",
+    "GRIPPER",
+    "SLP",
+    "SENSOR",
+    "RAISE",
+    "ABORT",
+    "MOD",
+    "SQRT",
+    "X = X | X;",
+    "F: SUBR(N); RETURN(F(N)); END;",
+    "WHILE 1 DO",
+    "<1, 2, 3>",
+    "<<1, 0, 0>, EULERROT(<0, 0, 90>)>",
+];
+
+fn program() -> impl Strategy<Value = String> {
+    prop::collection::vec(prop::sample::select(VOCABULARY), 0..60).prop_map(|words| words.join(" "))
+}
+
+fn run_bounded(text: &str) {
+    let mut interp = Interpreter::new();
+    interp.set_limits(Limits { max_call_depth: 200, max_agg_len: 10_000, max_steps: Some(20_000) });
+    interp.attach_robot(Box::new(common::TestRobot::new()));
+    if let Ok(unit) = interp.compile("<prop>", text) {
+        if let Err(error) = interp.run(&unit) {
+            // Rendering must not panic either.
+            let _ = interp.render_error(&error, false);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn parsing_any_text_never_panics(text in "\\PC{0,200}") {
+        let parsed = syntax::parse(&text);
+        let mut interp = Interpreter::new();
+        let _ = interp.check("<prop>", &text);
+        let _ = parsed.is_incomplete();
+    }
+
+    #[test]
+    fn running_random_programs_never_panics(text in program()) {
+        run_bounded(&text);
+    }
+}
+
+#[test]
+fn pathological_inputs_are_errors() {
+    for text in [
+        "X = ".to_string() + &"<".repeat(10_000),
+        "X = ".to_string() + &"(".repeat(10_000) + &")".repeat(10_000) + ";",
+        "X = ".to_string() + &"-".repeat(10_000) + "1;",
+        "IF 1 THEN ".repeat(5_000) + "X = 1;",
+        "X = <>; FOR I = 1 TO 300 DO X = <X>;".to_string(),
+        "X = <1>; WHILE 1 DO X = X | X;".to_string(),
+        "'".to_string(),
+        "\u{0}\u{feff}é€𝄞".to_string(),
+    ] {
+        run_bounded(&text);
+    }
+}

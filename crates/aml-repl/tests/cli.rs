@@ -1,0 +1,116 @@
+//! The real `aml` binary against golden files: each `cli/NAME.aml` is run as its first line
+//! says (`-- aml run`, `-- aml check`, or `-- aml < stdin` to pipe it into the REPL) and its
+//! exit status, standard output and standard error are compared with `cli/NAME.golden`.
+//! Regenerate with `UPDATE_GOLDEN=1`. Stopping a runaway program (time limit, Ctrl-C) is
+//! tested by the functions below.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const HEADER: &str = "-- golden output; regenerate with: UPDATE_GOLDEN=1 cargo test -p aml-repl --test cli\n";
+
+fn aml() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_aml"));
+    command.env("NO_COLOR", "1").current_dir(cli_dir());
+    command
+}
+
+fn cli_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("cli")
+}
+
+fn run_case(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let first = text.lines().next().unwrap_or("");
+    let (shown, output) = if first.starts_with("-- aml < stdin") {
+        let mut child = aml()
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start aml: {e}"));
+        if let Some(mut stdin) = child.stdin.take() {
+            let _ = stdin.write_all(text.as_bytes());
+        }
+        ("aml < stdin".to_string(), child.wait_with_output().unwrap_or_else(|e| panic!("aml failed: {e}")))
+    } else {
+        let args: Vec<String> = first.trim_start_matches("-- aml").split_whitespace().map(String::from).collect();
+        let args: Vec<String> = args.into_iter().map(|a| if a == "FILE" { name.clone() } else { a }).collect();
+        let output = aml().args(&args).output().unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+        (format!("aml {}", args.join(" ")), output)
+    };
+    format!(
+        "$ {shown}\nexit: {}\n--- stdout\n{}--- stderr\n{}",
+        output.status.code().map_or("signal".to_string(), |c| c.to_string()),
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+#[test]
+fn golden_cli_cases() {
+    let update = std::env::var_os("UPDATE_GOLDEN").is_some();
+    let mut cases: Vec<PathBuf> = std::fs::read_dir(cli_dir())
+        .unwrap_or_else(|e| panic!("cannot read the cli cases: {e}"))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "aml"))
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 10, "expected the CLI cases, found {}", cases.len());
+    let mut failures = Vec::new();
+    for case in &cases {
+        let actual = format!("{HEADER}{}", run_case(case));
+        let golden = case.with_extension("golden");
+        if update {
+            std::fs::write(&golden, &actual).unwrap_or_else(|e| panic!("cannot write {}: {e}", golden.display()));
+            continue;
+        }
+        match std::fs::read_to_string(&golden) {
+            Ok(expected) if expected == actual => {}
+            Ok(expected) => {
+                failures.push(format!("{}:\n--- expected\n{expected}\n--- actual\n{actual}", case.display()))
+            }
+            Err(_) => failures.push(format!("{}: no golden file (run with UPDATE_GOLDEN=1)", case.display())),
+        }
+    }
+    assert!(failures.is_empty(), "{} CLI cases failed:\n\n{}", failures.len(), failures.join("\n\n"));
+}
+
+fn runaway_program() -> PathBuf {
+    let path = std::env::temp_dir().join(format!("aml-runaway-{}.aml", std::process::id()));
+    std::fs::write(&path, "X = 0;\nWHILE 1 DO X = X + 1;\n").unwrap_or_else(|e| panic!("cannot write: {e}"));
+    path
+}
+
+#[test]
+fn max_time_stops_a_runaway_loop_with_status_4() {
+    let path = runaway_program();
+    let start = Instant::now();
+    let output = aml().arg("run").arg(&path).arg("--max-time").arg("0.3").output().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(output.status.code(), Some(4), "stderr: {}", String::from_utf8_lossy(&output.stderr));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("[TIMEOUT]"));
+    // Generous: this only guards against the limit being ignored.
+    assert!(start.elapsed() < Duration::from_secs(30));
+}
+
+#[test]
+fn ctrl_c_stops_a_runaway_loop_with_status_130() {
+    let path = runaway_program();
+    let mut child = aml().arg("run").arg(&path).stderr(Stdio::piped()).spawn().unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(300));
+    let status = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
+    assert!(status.is_ok_and(|s| s.success()));
+    let output = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(output.status.code(), Some(130), "stderr: {}", String::from_utf8_lossy(&output.stderr));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("[INTERRUPT]"));
+}
+
+#[test]
+fn a_missing_file_is_a_clear_error() {
+    let output = aml().args(["run", "no-such-file.aml"]).output().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("cannot read no-such-file.aml"));
+}
