@@ -103,11 +103,11 @@ fn run_bounded(text: &str) {
     let mut interp = Interpreter::new();
     interp.set_limits(Limits { max_call_depth: 200, max_agg_len: 10_000, max_steps: Some(20_000) });
     interp.attach_robot(Box::new(common::TestRobot::new()));
-    if let Ok(unit) = interp.compile("<prop>", text) {
-        if let Err(error) = interp.run(&unit) {
-            // Rendering must not panic either.
-            let _ = interp.render_error(&error, false);
-        }
+    if let Ok(unit) = interp.compile("<prop>", text)
+        && let Err(error) = interp.run(&unit)
+    {
+        // Rendering must not panic either.
+        let _ = interp.render_error(&error, false);
     }
 }
 

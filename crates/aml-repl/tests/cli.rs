@@ -99,7 +99,7 @@ fn max_time_stops_a_runaway_loop_with_status_4() {
 #[test]
 fn ctrl_c_stops_a_runaway_loop_with_status_130() {
     let path = runaway_program();
-    let mut child = aml().arg("run").arg(&path).stderr(Stdio::piped()).spawn().unwrap_or_else(|e| panic!("{e}"));
+    let child = aml().arg("run").arg(&path).stderr(Stdio::piped()).spawn().unwrap_or_else(|e| panic!("{e}"));
     std::thread::sleep(Duration::from_millis(300));
     let status = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
     assert!(status.is_ok_and(|s| s.success()));

@@ -68,8 +68,10 @@ pub(crate) fn map_agg<E>(agg: Arc<Agg>, mut f: impl FnMut(Value) -> Result<Value
     }
 }
 
+/// Why an element-wise operation failed: the shapes of the two aggregates that did not
+/// match (at the level where they did not), or another error.
 enum Failure {
-    Shape,
+    Shape(String, String),
     Other(RuntimeError),
 }
 
@@ -83,10 +85,9 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
     if a.is_number() && b.is_number() {
         return scalar(op, &a, &b);
     }
-    let (shape_a, shape_b) = (a.shape(), b.shape());
     match elementwise_rec(op, a, b) {
         Ok(value) => Ok(value),
-        Err(Failure::Shape) => Err(RuntimeError::new(
+        Err(Failure::Shape(shape_a, shape_b)) => Err(RuntimeError::new(
             ErrorKind::Shape,
             format!("'{}' needs aggregates of the same shape, found {} and {}", op.as_str(), shape_a, shape_b),
         )),
@@ -99,7 +100,7 @@ fn elementwise_rec(op: BinOp, a: Value, b: Value) -> Result<Value, Failure> {
         (a @ (Value::Int(_) | Value::Real(_)), b @ (Value::Int(_) | Value::Real(_))) => Ok(scalar(op, &a, &b)?),
         (Value::Agg(x), Value::Agg(y)) => {
             if x.items().len() != y.items().len() {
-                return Err(Failure::Shape);
+                return Err(Failure::Shape(Value::Agg(x).shape(), Value::Agg(y).shape()));
             }
             let like = if x.depth() >= y.depth() { x.clone_shell() } else { y.clone_shell() };
             let mut items = Vec::with_capacity(x.items().len());

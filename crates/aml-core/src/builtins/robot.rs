@@ -302,8 +302,8 @@ pub(crate) fn monitor(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Va
     let info = robot.info();
     let (sensors, _) = sensor_list(info, &args[0], "MONITOR")?;
     let test = match args[1].as_f64() {
-        Some(t) if t == 1.0 => MonitorTest::Outside,
-        Some(t) if t == 2.0 => MonitorTest::Inside,
+        Some(1.0) => MonitorTest::Outside,
+        Some(2.0) => MonitorTest::Inside,
         _ => {
             return Err(RuntimeError::new(
                 ErrorKind::Value,

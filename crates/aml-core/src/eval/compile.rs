@@ -487,16 +487,12 @@ impl Compiler<'_> {
                 None => {}
             }
         }
-        match self.global_kind(&ident.name) {
-            Some(kind @ (GlobalKind::Constant | GlobalKind::Builtin | GlobalKind::Subr)) => {
-                let what = match kind {
-                    GlobalKind::Constant => "a constant",
-                    _ => "a subroutine",
-                };
-                let message = format!("cannot assign to {}: it is {what}", ident.name);
-                self.findings.push(finding(self.file, ident.span, "NAME", message));
-            }
-            _ => {}
+        if let Some(kind @ (GlobalKind::Constant | GlobalKind::Builtin | GlobalKind::Subr)) =
+            self.global_kind(&ident.name)
+        {
+            let what = if kind == GlobalKind::Constant { "a constant" } else { "a subroutine" };
+            let message = format!("cannot assign to {}: it is {what}", ident.name);
+            self.findings.push(finding(self.file, ident.span, "NAME", message));
         }
         let id = self.interp.intern(&ident.name);
         let create = self.body.scope.is_none();

@@ -45,7 +45,7 @@ pub(crate) struct Exc {
 }
 
 impl Exc {
-    pub fn into_error(self: Box<Self>) -> RuntimeError {
+    pub fn into_error(self) -> RuntimeError {
         self.err
     }
 }
@@ -76,6 +76,8 @@ pub(crate) struct FrameInfo {
 }
 
 impl Interpreter {
+    #[cold]
+    #[inline(never)]
     pub(crate) fn fail(&self, span: Span, kind: ErrorKind, message: impl Into<String>) -> Box<Exc> {
         RuntimeError::new(kind, message).at(self.location(span)).into()
     }
@@ -464,6 +466,19 @@ impl Interpreter {
                 }
                 builtins::arith::binary(*op, a, b, &self.limits).map_err(|e| e.at(self.location(expr.span)).into())
             }
+            ExprKind::CallGlobal(id, args) => {
+                let result = self.call_global(*id, args, expr.span)?;
+                result.ok_or_else(|| self.no_value(*id, expr.span))
+            }
+            _ => self.eval_other(expr),
+        }
+    }
+
+    /// The less frequent expression kinds, kept out of [`Interpreter::eval`] so that its
+    /// stack frame stays small on the hot path of every call and loop.
+    #[inline(never)]
+    fn eval_other(&mut self, expr: &Expr) -> R<Value> {
+        match &expr.kind {
             ExprKind::Static(id) => match &self.statics[*id as usize] {
                 Some(value) => Ok(value.clone()),
                 None => {
@@ -528,15 +543,14 @@ impl Interpreter {
                 let c = self.eval(cond)?;
                 if self.truthy(&c, cond.span)? { self.eval(then_value) } else { self.eval(else_value) }
             }
-            ExprKind::CallGlobal(id, args) => {
-                let result = self.call_global(*id, args, expr.span)?;
-                result.ok_or_else(|| self.no_value(*id, expr.span))
-            }
             ExprKind::CallValue(callee, args) => {
                 let callee_value = self.eval(callee)?;
                 let name = callee_value.repr();
                 let result = self.apply(callee_value, args, expr.span)?;
                 result.ok_or_else(|| self.fail(expr.span, ErrorKind::NoValue, format!("{name} returned no value")))
+            }
+            ExprKind::Const(_) | ExprKind::Local(_) | ExprKind::Binary(..) | ExprKind::CallGlobal(..) => {
+                self.eval(expr)
             }
         }
     }
