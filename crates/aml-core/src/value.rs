@@ -9,8 +9,13 @@
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::UserSubr;
 use crate::robot::MonitorHandle;
+use smallvec::SmallVec;
 use std::fmt::{self, Write};
 use std::sync::Arc;
+
+/// The storage of an aggregate's elements: up to four (a vector, a matrix row, a frame) are
+/// kept inline, so a small aggregate is a single allocation.
+pub(crate) type AggItems = SmallVec<[Value; 4]>;
 
 /// The deepest nesting of aggregates a value may have.
 pub const MAX_AGG_DEPTH: u16 = 200;
@@ -38,7 +43,7 @@ pub enum Value {
 #[derive(Clone, Debug, Default)]
 pub struct Agg {
     depth: u16,
-    items: Vec<Value>,
+    items: AggItems,
 }
 
 impl Agg {
@@ -54,16 +59,16 @@ impl Agg {
 
     /// An empty aggregate with the same depth bound, to pair with new items of the same shape.
     pub(crate) fn clone_shell(&self) -> Agg {
-        Agg { depth: self.depth, items: Vec::new() }
+        Agg { depth: self.depth, items: AggItems::new() }
     }
 
     /// The elements, by value.
-    pub(crate) fn into_items(self) -> Vec<Value> {
+    pub(crate) fn into_items(self) -> AggItems {
         self.items
     }
 
     /// The elements, mutably, for element assignment (the caller keeps `depth` an upper bound).
-    pub(crate) fn items_mut(&mut self) -> &mut Vec<Value> {
+    pub(crate) fn items_mut(&mut self) -> &mut [Value] {
         &mut self.items
     }
 
@@ -83,7 +88,7 @@ fn depth_of(value: &Value) -> u16 {
 impl Value {
     /// The empty aggregate `<>`.
     pub fn empty_agg() -> Value {
-        Value::Agg(Arc::new(Agg { depth: 1, items: Vec::new() }))
+        Value::Agg(Arc::new(Agg { depth: 1, items: AggItems::new() }))
     }
 
     /// An aggregate of `items`, or a `VALUE` error when it would nest too deeply.
@@ -95,7 +100,7 @@ impl Value {
                 format!("aggregates may nest at most {MAX_AGG_DEPTH} levels deep"),
             ));
         }
-        Ok(Value::Agg(Arc::new(Agg { depth, items })))
+        Ok(Value::Agg(Arc::new(Agg { depth, items: AggItems::from_vec(items) })))
     }
 
     /// An aggregate of numbers (always within the depth limit).
@@ -103,10 +108,15 @@ impl Value {
         Value::Agg(Arc::new(Agg { depth: 1, items: items.into_iter().map(Value::Real).collect() }))
     }
 
+    /// An aggregate of items whose nesting the caller knows (`depth`, counting this level).
+    pub(crate) fn agg_of_depth(depth: u16, items: impl IntoIterator<Item = Value>) -> Value {
+        Value::Agg(Arc::new(Agg { depth, items: items.into_iter().collect() }))
+    }
+
     /// An aggregate with the same depth bound as `like`, for element-wise results that keep
     /// the shape of their operand.
-    pub(crate) fn agg_like(like: &Agg, items: Vec<Value>) -> Value {
-        Value::Agg(Arc::new(Agg { depth: like.depth, items }))
+    pub(crate) fn agg_like(like: &Agg, items: impl Into<AggItems>) -> Value {
+        Value::Agg(Arc::new(Agg { depth: like.depth, items: items.into() }))
     }
 
     /// A string value.

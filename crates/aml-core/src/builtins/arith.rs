@@ -9,7 +9,7 @@
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Limits;
 use crate::syntax::ast::BinOp;
-use crate::value::{Agg, Value};
+use crate::value::{Agg, AggItems, Value};
 use std::sync::Arc;
 
 /// Applies a binary operator (any but `AND`/`OR`, which the evaluator short-circuits).
@@ -59,7 +59,7 @@ pub(crate) fn map_agg<E>(agg: Arc<Agg>, mut f: impl FnMut(Value) -> Result<Value
             Ok(Value::agg_like(&like, items))
         }
         Err(shared) => {
-            let mut items = Vec::with_capacity(shared.items().len());
+            let mut items = AggItems::with_capacity(shared.items().len());
             for item in shared.items() {
                 items.push(f(item.clone())?);
             }
@@ -85,6 +85,59 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
     if a.is_number() && b.is_number() {
         return scalar(op, &a, &b);
     }
+    // Flat aggregates of numbers (vectors, the common case) take a direct loop, computing
+    // into an operand's own storage when nothing else holds it (a temporary): that is
+    // unobservable, since no variable can see a value only this operation holds.
+    let (a, b) = match (a, b) {
+        (Value::Agg(mut x), Value::Agg(mut y))
+            if x.depth() == 1 && y.depth() == 1 && x.items().len() == y.items().len() =>
+        {
+            if let Some(xs) = Arc::get_mut(&mut x) {
+                for (p, q) in xs.items_mut().iter_mut().zip(y.items()) {
+                    *p = scalar(op, p, q)?;
+                }
+                return Ok(Value::Agg(x));
+            }
+            if let Some(ys) = Arc::get_mut(&mut y) {
+                for (q, p) in ys.items_mut().iter_mut().zip(x.items()) {
+                    *q = scalar(op, p, q)?;
+                }
+                return Ok(Value::Agg(y));
+            }
+            let mut items = AggItems::with_capacity(x.items().len());
+            for (p, q) in x.items().iter().zip(y.items()) {
+                items.push(scalar(op, p, q)?);
+            }
+            return Ok(Value::agg_like(&x, items));
+        }
+        (Value::Agg(mut x), s) if x.depth() == 1 && s.is_number() => {
+            if let Some(xs) = Arc::get_mut(&mut x) {
+                for p in xs.items_mut().iter_mut() {
+                    *p = scalar(op, p, &s)?;
+                }
+                return Ok(Value::Agg(x));
+            }
+            let mut items = AggItems::with_capacity(x.items().len());
+            for p in x.items() {
+                items.push(scalar(op, p, &s)?);
+            }
+            return Ok(Value::agg_like(&x, items));
+        }
+        (s, Value::Agg(mut y)) if y.depth() == 1 && s.is_number() => {
+            if let Some(ys) = Arc::get_mut(&mut y) {
+                for q in ys.items_mut().iter_mut() {
+                    *q = scalar(op, &s, q)?;
+                }
+                return Ok(Value::Agg(y));
+            }
+            let mut items = AggItems::with_capacity(y.items().len());
+            for q in y.items() {
+                items.push(scalar(op, &s, q)?);
+            }
+            return Ok(Value::agg_like(&y, items));
+        }
+        other => other,
+    };
     match elementwise_rec(op, a, b) {
         Ok(value) => Ok(value),
         Err(Failure::Shape(shape_a, shape_b)) => Err(RuntimeError::new(
@@ -103,10 +156,10 @@ fn elementwise_rec(op: BinOp, a: Value, b: Value) -> Result<Value, Failure> {
                 return Err(Failure::Shape(Value::Agg(x).shape(), Value::Agg(y).shape()));
             }
             let like = if x.depth() >= y.depth() { x.clone_shell() } else { y.clone_shell() };
-            let mut items = Vec::with_capacity(x.items().len());
-            let ys: Vec<Value> = match Arc::try_unwrap(y) {
+            let mut items = AggItems::with_capacity(x.items().len());
+            let ys: AggItems = match Arc::try_unwrap(y) {
                 Ok(owned) => owned.into_items(),
-                Err(shared) => shared.items().to_vec(),
+                Err(shared) => shared.items().iter().cloned().collect(),
             };
             match Arc::try_unwrap(x) {
                 Ok(owned) => {
@@ -252,7 +305,7 @@ pub fn concat(a: Value, b: Value, max_len: usize) -> Result<Value, RuntimeError>
             let take = |v: Value| -> Vec<Value> {
                 match v {
                     Value::Agg(agg) => match Arc::try_unwrap(agg) {
-                        Ok(owned) => owned.into_items(),
+                        Ok(owned) => owned.into_items().into_vec(),
                         Err(shared) => shared.items().to_vec(),
                     },
                     other => vec![other],

@@ -55,8 +55,8 @@ pub fn vector3_value(v: &Vector3<f64>) -> Value {
 
 /// A 3×3 matrix as an aggregate of rows.
 pub fn matrix3_value(m: &Matrix3<f64>) -> Value {
-    let rows = (0..3).map(|r| Value::reals([m[(r, 0)], m[(r, 1)], m[(r, 2)]])).collect();
-    Value::agg(rows).unwrap_or_else(|_| Value::empty_agg())
+    let rows = (0..3).map(|r| Value::reals([m[(r, 0)], m[(r, 1)], m[(r, 2)]]));
+    Value::agg_of_depth(2, rows)
 }
 
 /// A frame as an aggregate.

@@ -218,7 +218,9 @@ impl Compiler<'_> {
                 }
             }
         }
-        Some(Arc::new(UserSubr {
+        let def_id = self.interp.defs.len() as u32;
+        let subr = Arc::new(UserSubr {
+            def_id,
             name: name.name.clone(),
             params: params.iter().map(|p| p.name.name.clone()).collect(),
             defaults,
@@ -228,7 +230,9 @@ impl Compiler<'_> {
             body: Block { stmts, labels },
             file: self.file,
             span,
-        }))
+        });
+        self.interp.defs.push(subr.clone());
+        Some(subr)
     }
 
     /// Gives a slot to every name a subroutine body declares.

@@ -65,14 +65,18 @@ pub(crate) enum Flow {
     Branch(u32),
 }
 
-/// The native stack kept free before a call, and the size of each extra segment.
-const STACK_RED_ZONE: usize = 1024 * 1024;
-const STACK_SEGMENT: usize = 8 * 1024 * 1024;
+/// Calls check the native stack every `STACK_CHECK_EVERY` levels of nesting; the red zone
+/// must hold that many levels (with their deepest expressions) in a debug build, and each
+/// extra segment is mapped lazily, so both are generous.
+const STACK_CHECK_EVERY: usize = 16;
+const STACK_RED_ZONE: usize = 4 * 1024 * 1024;
+const STACK_SEGMENT: usize = 32 * 1024 * 1024;
 
-/// Information about an active call, for stack traces and the debugger.
-#[derive(Clone, Debug)]
+/// An active call, for messages and the debugger: the index of the running definition in
+/// `Interpreter::defs` (a plain index, so a call costs no reference counting for it).
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct FrameInfo {
-    pub subr: Arc<UserSubr>,
+    pub def: u32,
 }
 
 impl Interpreter {
@@ -426,7 +430,8 @@ impl Interpreter {
     fn slot_name(&self, slot: u32) -> String {
         self.frames
             .last()
-            .and_then(|frame| frame.subr.slot_names.get(slot as usize).cloned())
+            .and_then(|frame| self.defs.get(frame.def as usize))
+            .and_then(|subr| subr.slot_names.get(slot as usize).cloned())
             .unwrap_or_else(|| format!("local #{slot}"))
     }
 
@@ -722,8 +727,12 @@ impl Interpreter {
         self.base = base;
         self.file = subr.file;
         self.depth += 1;
-        self.frames.push(FrameInfo { subr: subr.clone() });
-        let result = stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || self.run_body(subr, n_args));
+        self.frames.push(FrameInfo { def: subr.def_id });
+        let result = if self.depth.is_multiple_of(STACK_CHECK_EVERY) {
+            stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || self.run_body(subr, n_args))
+        } else {
+            self.run_body(subr, n_args)
+        };
         self.frames.pop();
         self.depth -= 1;
         self.stack.truncate(base);
@@ -742,20 +751,18 @@ impl Interpreter {
     }
 
     fn run_body(&mut self, subr: &UserSubr, n_args: usize) -> R<Flow> {
-        for default in subr.defaults.iter().skip(n_args) {
+        // Every slot exists before any default runs, so a default that names a parameter
+        // without a value yet is a 'NAME' error, not a read past the frame.
+        self.stack.resize(self.base + subr.n_slots, None);
+        for (idx, default) in subr.defaults.iter().enumerate().skip(n_args) {
             let value = match default {
                 Some(expr) => self.eval(expr)?,
                 None => {
-                    return Err(self.fail(
-                        subr.span,
-                        ErrorKind::Arity,
-                        format!("{} is missing an argument", subr.name),
-                    ));
+                    return Err(self.fail(subr.span, ErrorKind::Arity, format!("{} is missing an argument", subr.name)));
                 }
             };
-            self.stack.push(Some(value));
+            self.stack[self.base + idx] = Some(value);
         }
-        self.stack.resize(self.base + subr.n_slots, None);
         self.exec_block(&subr.body)
     }
 }

@@ -84,6 +84,8 @@ pub struct UserSubr {
     pub(crate) defaults: Vec<Option<ir::Expr>>,
     pub(crate) n_required: usize,
     pub(crate) n_slots: usize,
+    /// This definition's index in the interpreter's list of definitions.
+    pub(crate) def_id: u32,
     /// The name of each frame slot (parameters first), for messages and the debugger.
     pub slot_names: Vec<String>,
     pub(crate) body: ir::Block,
@@ -166,6 +168,8 @@ pub struct Interpreter {
     pub(crate) try_depth: usize,
     /// The active user calls, innermost last.
     pub(crate) frames: Vec<exec::FrameInfo>,
+    /// Every subroutine definition compiled so far, by `UserSubr::def_id`.
+    pub(crate) defs: Vec<Arc<UserSubr>>,
     /// The span of the system subroutine call running now (for calls it makes back).
     pub(crate) call_span: Span,
 }
@@ -207,6 +211,7 @@ impl Interpreter {
             error_hook: None,
             try_depth: 0,
             frames: Vec::new(),
+            defs: Vec::new(),
             call_span: Span::default(),
         };
         for id in BuiltinId::all() {
