@@ -78,7 +78,8 @@ impl Agg {
     }
 }
 
-fn depth_of(value: &Value) -> u16 {
+/// The nesting depth bound of a value (0 for anything but an aggregate).
+pub(crate) fn depth_of(value: &Value) -> u16 {
     match value {
         Value::Agg(agg) => agg.depth,
         _ => 0,

@@ -1,13 +1,13 @@
 //! Aggregates: indexing and element assignment, and the system subroutines over aggregates
 //! (`SIZE`, `IOTA`, `SUM`, `PROD`, `MIN`, `MAX`, `REVERSE`, `CONCAT`, `EACH`, `APPLY`).
 
-use super::arg_type_error;
 use super::arith;
+use super::{arg_type_error, one_arg as first, two_args};
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
 use crate::syntax::ast::BinOp;
-use crate::value::{MAX_AGG_DEPTH, Value};
+use crate::value::{MAX_AGG_DEPTH, Value, depth_of};
 use std::sync::Arc;
 
 /// The 0-based position of a 1-based AML index into something of `len` elements.
@@ -59,13 +59,6 @@ pub(crate) fn index(base: &Value, index: &Value) -> Result<Value, RuntimeError> 
             Ok(Value::Str(text.chars().nth(pos).map(String::from).unwrap_or_default().into()))
         }
         (other, _) => Err(RuntimeError::new(ErrorKind::Type, format!("cannot index {}", other.describe()))),
-    }
-}
-
-fn depth_of(value: &Value) -> u16 {
-    match value {
-        Value::Agg(agg) => agg.depth(),
-        _ => 0,
     }
 }
 
@@ -144,10 +137,6 @@ pub(crate) fn assign_in(target: &mut Value, indices: &[Value], new: Value) -> Re
             Err(RuntimeError::new(ErrorKind::Type, format!("cannot assign to an element of {}", other.describe())))
         }
     }
-}
-
-fn first(args: Vec<Value>) -> Value {
-    args.into_iter().next().unwrap_or(Value::Int(0))
 }
 
 pub(crate) fn size(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -249,8 +238,7 @@ pub(crate) fn reverse(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>>
 }
 
 pub(crate) fn concat(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    let mut args = args.into_iter();
-    let (a, b) = (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)));
+    let (a, b) = two_args(args);
     Ok(Some(arith::concat(a, b, interp.limits.max_agg_len)?))
 }
 
@@ -262,8 +250,7 @@ fn callable(name: &str, value: &Value) -> Result<(), RuntimeError> {
 }
 
 pub(crate) fn each(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    let mut args = args.into_iter();
-    let (function, items) = (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)));
+    let (function, items) = two_args(args);
     callable("EACH", &function)?;
     let elements: Vec<Value> = match &items {
         Value::Agg(agg) => agg.items().to_vec(),
@@ -285,8 +272,7 @@ pub(crate) fn each(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value
 }
 
 pub(crate) fn apply(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    let mut args = args.into_iter();
-    let (function, call_args) = (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)));
+    let (function, call_args) = two_args(args);
     callable("APPLY", &function)?;
     let call_args = match call_args {
         Value::Agg(agg) => agg.items().to_vec(),

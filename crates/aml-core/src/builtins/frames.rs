@@ -5,6 +5,7 @@
 //! functions only convert between aggregates and its types.
 
 use super::math::{cos_deg, sin_deg};
+use super::two_args as two;
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
@@ -95,11 +96,6 @@ pub(crate) fn eulerrot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>
         return Err(type_error(format!("EULERROT needs <rx, ry, rz> in degrees, found {}", angles.describe())));
     };
     Ok(Some(matrix3_value(&euler_rotation(v.x, v.y, v.z))))
-}
-
-fn two(args: Vec<Value>) -> (Value, Value) {
-    let mut args = args.into_iter();
-    (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)))
 }
 
 pub(crate) fn dot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {

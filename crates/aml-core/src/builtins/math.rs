@@ -4,6 +4,7 @@
 //! from right angles come out clean.
 
 use super::arith::map_agg;
+use super::{one_arg as first, two_args as two};
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
@@ -58,10 +59,6 @@ fn real_result(name: &str, input: &Value, result: f64) -> Result<Value, RuntimeE
     } else {
         Err(RuntimeError::new(ErrorKind::Arith, format!("{name}({}) is not a finite number", input.repr())))
     }
-}
-
-fn first(args: Vec<Value>) -> Value {
-    args.into_iter().next().unwrap_or(Value::Int(0))
 }
 
 pub(crate) fn abs(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -181,11 +178,6 @@ fn binary(
         (a, Value::Agg(y)) => map_agg(y, |yi| binary(name, a.clone(), yi, f)),
         (a, b) => f(&a, &b),
     }
-}
-
-fn two(args: Vec<Value>) -> (Value, Value) {
-    let mut args = args.into_iter();
-    (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)))
 }
 
 pub(crate) fn atan2(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {

@@ -285,6 +285,18 @@ pub fn lookup(name: &str) -> Option<BuiltinId> {
     TABLE.iter().position(|d| d.name == name).map(|idx| BuiltinId(idx as u16))
 }
 
+/// The first argument. The arity check runs before any builtin, so it is there; the
+/// fallback only keeps this total.
+pub(crate) fn one_arg(args: Vec<Value>) -> Value {
+    args.into_iter().next().unwrap_or(Value::Int(0))
+}
+
+/// The first two arguments (see [`one_arg`]).
+pub(crate) fn two_args(args: Vec<Value>) -> (Value, Value) {
+    let mut args = args.into_iter();
+    (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)))
+}
+
 /// A `'TYPE'` error for argument `n` (1-based) of `name`.
 pub(crate) fn arg_type_error(name: &str, n: usize, expected: &str, found: &Value) -> crate::diagnostics::RuntimeError {
     crate::diagnostics::RuntimeError::new(

@@ -758,7 +758,11 @@ impl Interpreter {
             let value = match default {
                 Some(expr) => self.eval(expr)?,
                 None => {
-                    return Err(self.fail(subr.span, ErrorKind::Arity, format!("{} is missing an argument", subr.name)));
+                    return Err(self.fail(
+                        subr.span,
+                        ErrorKind::Arity,
+                        format!("{} is missing an argument", subr.name),
+                    ));
                 }
             };
             self.stack[self.base + idx] = Some(value);
