@@ -111,8 +111,8 @@ fn check_reports_unknown_names_and_arity_without_running() {
 
 #[test]
 fn section1_robot_statements_fail_only_for_want_of_a_robot() {
-    let spec = include_str!("../../../../shared/spec/LANGUAGE.md");
-    let program = spec.split("```").nth(1).expect("section 1 has a program block");
+    // The program of LANGUAGE.md section 1, as written (also a parse golden test).
+    let program = include_str!("../test_data/parse/ok/section1_program.aml");
     let mut n_robot_statements = 0;
     let mut interp = Interpreter::new();
     for line in program.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with("--")) {
