@@ -31,6 +31,9 @@ enum Command {
     Check {
         /// The program file.
         file: PathBuf,
+        /// Check against this robot's names (a URDF or a companion .toml) instead of the RS-1.
+        #[arg(long, value_name = "FILE")]
+        robot: Option<PathBuf>,
     },
 }
 
@@ -38,7 +41,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let status = match cli.command {
         Some(Command::Run { file, max_time }) => session::run_file(&file, max_time),
-        Some(Command::Check { file }) => session::check_file(&file),
+        Some(Command::Check { file, robot }) => session::check_file(&file, robot.as_deref()),
         None => repl::run(),
     };
     ExitCode::from(status.code())

@@ -16,6 +16,9 @@ use std::io::{BufRead, IsTerminal, Write};
 pub fn run() -> Status {
     let interactive = std::io::stdin().is_terminal();
     let mut interp = Interpreter::new();
+    if let Ok(info) = session::robot_info(None) {
+        interp.bind_robot_names(&info);
+    }
     interp.set_output(Box::new(StdoutOutput));
     let stop = interp.stop_flag();
     session::install_interrupt(&stop);

@@ -3,7 +3,8 @@
 
 use aml_core::diagnostics::{Diagnostic, ErrorKind, RuntimeError};
 use aml_core::eval::{Interpreter, Output};
-use aml_core::robot::{StopFlag, StopReason};
+use aml_core::robot::{RobotInfo, StopFlag, StopReason};
+use aml_sim::RobotModel;
 use std::io::{IsTerminal, Write};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -107,6 +108,19 @@ pub fn interrupt_handled() {
     STOP_REQUESTED.store(false, Ordering::SeqCst);
 }
 
+/// The names of the robot a program is written for: the file given, or the embedded RS-1.
+pub fn robot_info(robot: Option<&Path>) -> Result<RobotInfo, Status> {
+    let model = match robot {
+        Some(path) => RobotModel::load_file(path),
+        None => RobotModel::rs1(),
+    };
+    model.map(|m| m.info()).map_err(|err| {
+        let what = robot.map_or("the built-in RS-1".to_string(), |p| p.display().to_string());
+        eprintln!("error: the robot description {what} is not usable: {err}");
+        Status::Syntax
+    })
+}
+
 fn read_source(path: &Path) -> Result<String, Status> {
     std::fs::read_to_string(path).map_err(|err| {
         eprintln!("error: cannot read {}: {err}", path.display());
@@ -119,7 +133,13 @@ pub fn run_file(path: &Path, max_time: Option<f64>) -> Status {
     let Ok(text) = read_source(path) else {
         return Status::Syntax;
     };
+    let Ok(info) = robot_info(None) else {
+        return Status::Syntax;
+    };
     let mut interp = Interpreter::new();
+    // The RS-1's names are bound, so programs read as written; with no simulator attached
+    // yet, robot calls fail with 'NOROBOT'.
+    interp.bind_robot_names(&info);
     interp.set_output(Box::new(StdoutOutput));
     let stop = interp.stop_flag();
     install_interrupt(&stop);
@@ -154,11 +174,15 @@ pub fn run_file(path: &Path, max_time: Option<f64>) -> Status {
 }
 
 /// `aml check FILE`.
-pub fn check_file(path: &Path) -> Status {
+pub fn check_file(path: &Path, robot: Option<&Path>) -> Status {
     let Ok(text) = read_source(path) else {
         return Status::Syntax;
     };
+    let Ok(info) = robot_info(robot) else {
+        return Status::Syntax;
+    };
     let mut interp = Interpreter::new();
+    interp.bind_robot_names(&info);
     let name = path.display().to_string();
     match interp.compile(&name, &text) {
         Err(errors) => {

@@ -1,10 +1,19 @@
 //! The simulated RS-1 and its workcell, and the traces of runs on it.
 //!
-//! This crate will hold (issues "The simulated RS-1" and "Traces"): the robot description
-//! loader (URDF through urdf-rs plus the companion sensor and gripper file), the world file
-//! loader, the rapier simulation stepped at the 1 kHz control tick with trapezoidal motion
-//! profiles, the sensors computed from the contact solver, and the implementation of
-//! [`aml_core::robot::Robot`] on top of them; and the MCAP trace writer and reader.
+//! Built so far: robot descriptions ([`description`]: URDF through urdf-rs plus the
+//! companion file, checked, with the language's view as [`aml_core::robot::RobotInfo`]),
+//! kinematics ([`kinematics`]: forward kinematics of the URDF tree, closed-form and
+//! numerical inverse kinematics), and motion planning ([`trajectory`]: synchronised
+//! trapezoidal profiles that can stop early at the deceleration limit).
 //!
-//! Today it holds nothing yet: the language core and the `aml` binary run without a robot,
-//! and robot calls fail with a `'NOROBOT'` error.
+//! Still to come (issue "The simulated RS-1"): the world file loader, the rapier simulation
+//! stepped at the 1 kHz control tick, the sensors from the contact solver, and the
+//! implementation of [`aml_core::robot::Robot`] on top of them; then (issue "Traces") the
+//! MCAP trace writer and reader. Until then the `aml` binary runs without a robot and robot
+//! calls fail with `'NOROBOT'`.
+
+pub mod description;
+pub mod kinematics;
+pub mod trajectory;
+
+pub use description::{DescriptionError, RobotModel};

@@ -6,8 +6,8 @@
 
 pub(crate) mod aggregates;
 pub(crate) mod arith;
-pub(crate) mod frames;
-pub(crate) mod math;
+pub mod frames;
+pub mod math;
 pub(crate) mod output;
 pub(crate) mod robot;
 

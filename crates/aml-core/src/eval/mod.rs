@@ -248,6 +248,13 @@ impl Interpreter {
     /// (joints as their numbers, groups as aggregates of numbers, sensors as name strings).
     pub fn attach_robot(&mut self, robot: Box<dyn Robot>) {
         let info = robot.info().clone();
+        self.bind_robot_names(&info);
+        self.robot = Some(robot);
+    }
+
+    /// Binds a robot's joint, group and sensor names as constants without attaching it, so
+    /// a program can be checked (or run up to its first robot call) against that robot.
+    pub fn bind_robot_names(&mut self, info: &crate::robot::RobotInfo) {
         for (idx, joint) in info.joints.iter().enumerate() {
             self.bind(&joint.name, GlobalKind::Constant, Value::Int(idx as i64 + 1));
         }
@@ -259,7 +266,6 @@ impl Interpreter {
         for sensor in &info.sensors {
             self.bind(&sensor.name, GlobalKind::Constant, Value::str(&sensor.name));
         }
-        self.robot = Some(robot);
     }
 
     /// The attached robot, if any.

@@ -1,0 +1,820 @@
+//! Robot descriptions: a URDF (read with urdf-rs) and the companion TOML file that says how
+//! AML sees it (joint numbering and names, accelerations, gripper, sensors).
+//!
+//! [`RobotModel::load`] checks the structure once: every joint's links exist, each link has
+//! at most one parent (no closed chains), one root, only joint kinds the simulator supports
+//! (revolute, continuous, prismatic, fixed), finite limits where a joint needs them, and a
+//! companion that names only what the URDF has. Each problem is a [`DescriptionError`] that
+//! names the element. Without a companion, every movable joint that mimics no other becomes
+//! an AML joint in document order, named after the URDF joint.
+//!
+//! Inside the model everything is SI (m, rad, s) as in the URDF; [`RobotModel::info`] gives
+//! the language its view in AML units.
+
+use aml_core::robot::{JointInfo, JointKind, RobotInfo, SensorInfo};
+use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+/// Metres per inch.
+pub const M_PER_IN: f64 = 0.0254;
+
+/// The default robot, embedded so `aml` runs from any directory.
+pub const RS1_URDF: &str = include_str!("../../../robots/rs1.urdf");
+/// The default robot's companion file.
+pub const RS1_TOML: &str = include_str!("../../../robots/rs1.toml");
+
+/// What is wrong with a robot description.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum DescriptionError {
+    /// A file could not be read.
+    #[error("cannot read {path}: {reason}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What the system said.
+        reason: String,
+    },
+    /// The URDF is not well-formed or not a URDF.
+    #[error("the URDF does not parse: {0}")]
+    Urdf(String),
+    /// The companion file is not valid TOML of the expected shape.
+    #[error("the companion file does not parse: {0}")]
+    Companion(String),
+    /// A joint kind the simulator does not support.
+    #[error("joint '{joint}' is {kind}; only revolute, continuous, prismatic and fixed joints are supported")]
+    UnsupportedJoint {
+        /// The joint's name.
+        joint: String,
+        /// Its URDF type.
+        kind: String,
+    },
+    /// A joint names a link that does not exist.
+    #[error("joint '{joint}' names link '{link}', which the URDF does not define")]
+    MissingLink {
+        /// The joint's name.
+        joint: String,
+        /// The missing link.
+        link: String,
+    },
+    /// A link is the child of two joints: a closed chain.
+    #[error("link '{link}' is the child of both '{first}' and '{second}': closed chains are not supported")]
+    ClosedChain {
+        /// The link.
+        link: String,
+        /// One joint.
+        first: String,
+        /// The other.
+        second: String,
+    },
+    /// The links do not form one tree.
+    #[error("the links do not form one tree: {0}")]
+    NotATree(String),
+    /// A value that must be a finite number, or positive, is not.
+    #[error("{element}: {problem}")]
+    BadValue {
+        /// Which element and attribute.
+        element: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The companion names a URDF joint or link that does not exist.
+    #[error("the companion file names {what} '{name}', which the URDF does not define")]
+    UnknownName {
+        /// "joint" or "link".
+        what: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// Two AML joints or sensors have the same name, or a name is not an AML identifier.
+    #[error("{0}")]
+    BadName(String),
+    /// Nothing to move.
+    #[error("the robot has no movable joints")]
+    NoJoints,
+}
+
+/// A URDF joint's kind, among those supported.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UrdfJointKind {
+    /// Turns about its axis within limits.
+    Revolute,
+    /// Turns about its axis without limits.
+    Continuous,
+    /// Slides along its axis.
+    Prismatic,
+    /// Does not move.
+    Fixed,
+}
+
+/// A collision or visual shape of a link, in the link's frame (m).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// A box with these full side lengths.
+    Box { size: Vector3<f64> },
+    /// A cylinder along its Z axis.
+    Cylinder { radius: f64, length: f64 },
+    /// A capsule along its Z axis.
+    Capsule { radius: f64, length: f64 },
+    /// A sphere.
+    Sphere { radius: f64 },
+    /// A mesh file (resolved relative to the URDF) with a scale.
+    Mesh { path: PathBuf, scale: Vector3<f64> },
+}
+
+/// A link: its shapes and mass properties.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkModel {
+    /// The URDF name.
+    pub name: String,
+    /// Collision shapes with their poses in the link frame.
+    pub collisions: Vec<(Isometry3<f64>, Shape)>,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the link frame (m).
+    pub local_com: Vector3<f64>,
+    /// Principal moments of inertia about the centre of mass (kg·m²), from the URDF's
+    /// diagonal (off-diagonal terms are ignored).
+    pub inertia_diagonal: Vector3<f64>,
+}
+
+/// A URDF joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointModel {
+    /// The URDF name.
+    pub name: String,
+    /// Its kind.
+    pub kind: UrdfJointKind,
+    /// Index of the parent link.
+    pub parent: usize,
+    /// Index of the child link.
+    pub child: usize,
+    /// Pose of the joint frame in the parent link frame (the URDF `origin`).
+    pub origin: Isometry3<f64>,
+    /// Unit axis in the joint frame (the URDF `axis`).
+    pub axis: Unit<Vector3<f64>>,
+    /// Lowest position (m or rad); `-inf` for a continuous joint.
+    pub lower: f64,
+    /// Highest position (m or rad); `+inf` for a continuous joint.
+    pub upper: f64,
+    /// Top speed (m/s or rad/s).
+    pub velocity: f64,
+    /// `(master joint index, multiplier, offset)` when it mimics another joint.
+    pub mimic: Option<(usize, f64, f64)>,
+}
+
+/// An AML joint: which URDF joint it drives and how AML measures it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AmlJoint {
+    /// The name bound as a constant.
+    pub name: String,
+    /// Index into [`RobotModel::joints`].
+    pub urdf_joint: usize,
+    /// AML position = `scale` × URDF position, converted to in or deg.
+    pub scale: f64,
+    /// Acceleration limit in AML units (in/s² or deg/s²).
+    pub max_accel: f64,
+}
+
+/// What a sensor measures.
+#[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorKind {
+    /// Normal force on a finger's inside face.
+    Pinch,
+    /// Force along a finger, on its tip.
+    Tip,
+    /// Force across a finger.
+    Side,
+    /// The light beam between the fingertips.
+    Beam,
+    /// Wrist force along a tool-frame axis.
+    WristForce,
+    /// Wrist torque about a tool-frame axis.
+    WristTorque,
+    /// A joint's measured position.
+    Joint,
+}
+
+/// One sensor channel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorSpec {
+    /// Its AML name.
+    pub name: String,
+    /// What it measures.
+    pub kind: SensorKind,
+    /// `left` or `right` for finger sensors.
+    pub finger: Option<String>,
+    /// `x`, `y` or `z` for wrist sensors.
+    pub axis: Option<String>,
+    /// For joint sensors, the AML joint index (0-based).
+    pub joint: Option<usize>,
+    /// Standard deviation of Gaussian noise (ozf, or the joint's unit).
+    pub noise: f64,
+    /// Constant offset (same unit).
+    pub bias: f64,
+}
+
+/// The gripper: the finger links and the protective-stop force.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GripperSpec {
+    /// Index of the left finger link.
+    pub left_finger: usize,
+    /// Index of the right finger link.
+    pub right_finger: usize,
+    /// Contact force above which an unguarded move stops (ozf).
+    pub safety_force_ozf: f64,
+}
+
+/// A loaded, checked robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotModel {
+    /// The robot's name.
+    pub name: String,
+    /// The URDF text (recorded in traces).
+    pub urdf_text: String,
+    /// Links; `links[root]` is fixed to the world.
+    pub links: Vec<LinkModel>,
+    /// URDF joints, parents before children.
+    pub joints: Vec<JointModel>,
+    /// The root link.
+    pub root: usize,
+    /// AML joints in AML order.
+    pub aml_joints: Vec<AmlJoint>,
+    /// Named groups of AML joint numbers.
+    pub groups: Vec<(String, Vec<usize>)>,
+    /// Sensor channels in order, joint sensors last.
+    pub sensors: Vec<SensorSpec>,
+    /// The link whose frame is the tool frame.
+    pub tool_link: usize,
+    /// The gripper, if the robot has one.
+    pub gripper: Option<GripperSpec>,
+}
+
+// ---- the companion file ----
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Companion {
+    urdf: Option<String>,
+    tool_link: Option<String>,
+    #[serde(default)]
+    groups: BTreeMap<String, Vec<usize>>,
+    #[serde(default)]
+    joints: Vec<CompanionJoint>,
+    gripper: Option<CompanionGripper>,
+    #[serde(default)]
+    sensors: Vec<CompanionSensor>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CompanionJoint {
+    name: String,
+    urdf: String,
+    #[serde(default = "one")]
+    scale: f64,
+    max_accel: Option<f64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CompanionGripper {
+    left_finger: String,
+    right_finger: String,
+    #[serde(default = "default_safety_force")]
+    safety_force_ozf: f64,
+}
+
+fn default_safety_force() -> f64 {
+    80.0
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CompanionSensor {
+    name: String,
+    kind: SensorKind,
+    finger: Option<String>,
+    axis: Option<String>,
+    #[serde(default)]
+    noise_ozf: f64,
+    #[serde(default)]
+    bias_ozf: f64,
+}
+
+fn finite(element: impl Into<String>, value: f64) -> Result<f64, DescriptionError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(DescriptionError::BadValue { element: element.into(), problem: format!("{value} is not a finite number") })
+    }
+}
+
+fn pose(element: &str, origin: &urdf_rs::Pose) -> Result<Isometry3<f64>, DescriptionError> {
+    let [x, y, z] = origin.xyz.0;
+    let [roll, pitch, yaw] = origin.rpy.0;
+    for value in [x, y, z, roll, pitch, yaw] {
+        finite(format!("{element} origin"), value)?;
+    }
+    // URDF rpy: fixed-axis roll about X, then pitch about Y, then yaw about Z.
+    Ok(Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(roll, pitch, yaw)))
+}
+
+/// Whether `name` can be an AML name (a letter, then letters, digits and `_`), and is not
+/// a keyword.
+fn is_aml_name(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars.next().is_some_and(|c| c.is_ascii_alphabetic())
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && aml_core::lexer::Keyword::from_word(&name.to_ascii_uppercase()).is_none()
+}
+
+/// An AML name made from a URDF joint name (`elbow-joint` becomes `ELBOW_JOINT`).
+fn aml_name_from(urdf_name: &str) -> String {
+    let mut name: String =
+        urdf_name.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_uppercase() } else { '_' }).collect();
+    if !name.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) || !is_aml_name(&name) {
+        name.insert_str(0, "J_");
+    }
+    name
+}
+
+impl RobotModel {
+    /// The default RS-1.
+    pub fn rs1() -> Result<RobotModel, DescriptionError> {
+        RobotModel::load(RS1_URDF, Some(RS1_TOML), Path::new("robots"))
+    }
+
+    /// Loads a robot from a file: a companion `.toml` (which names its URDF), or a `.urdf`
+    /// (with the companion of the same name beside it, if there is one).
+    pub fn load_file(path: &Path) -> Result<RobotModel, DescriptionError> {
+        let read = |p: &Path| {
+            std::fs::read_to_string(p)
+                .map_err(|e| DescriptionError::Io { path: p.display().to_string(), reason: e.to_string() })
+        };
+        let dir = path.parent().unwrap_or(Path::new("."));
+        if path.extension().is_some_and(|e| e == "toml") {
+            let companion_text = read(path)?;
+            let companion: Companion =
+                toml::from_str(&companion_text).map_err(|e| DescriptionError::Companion(e.to_string()))?;
+            let Some(urdf) = companion.urdf else {
+                return Err(DescriptionError::Companion("it does not name its URDF (urdf = \"...\")".to_string()));
+            };
+            let urdf_text = read(&dir.join(urdf))?;
+            return RobotModel::load(&urdf_text, Some(&companion_text), dir);
+        }
+        let urdf_text = read(path)?;
+        let companion_path = path.with_extension("toml");
+        let companion_text = if companion_path.exists() { Some(read(&companion_path)?) } else { None };
+        RobotModel::load(&urdf_text, companion_text.as_deref(), dir)
+    }
+
+    /// Loads a robot from URDF text and optional companion text; meshes resolve from `dir`.
+    pub fn load(urdf_text: &str, companion_text: Option<&str>, dir: &Path) -> Result<RobotModel, DescriptionError> {
+        let urdf = urdf_rs::read_from_string(urdf_text).map_err(|e| DescriptionError::Urdf(e.to_string()))?;
+        let companion: Option<Companion> = match companion_text {
+            Some(text) => Some(toml::from_str(text).map_err(|e| DescriptionError::Companion(e.to_string()))?),
+            None => None,
+        };
+        let mut links = Vec::with_capacity(urdf.links.len());
+        let mut link_index = HashMap::new();
+        for link in &urdf.links {
+            if link_index.insert(link.name.clone(), links.len()).is_some() {
+                return Err(DescriptionError::BadName(format!("link '{}' is defined twice", link.name)));
+            }
+            links.push(link_model(link, dir)?);
+        }
+        // Joints, checked and indexed.
+        let mut joints = Vec::with_capacity(urdf.joints.len());
+        let mut parent_of: HashMap<usize, String> = HashMap::new();
+        let mut joint_index = HashMap::new();
+        for joint in &urdf.joints {
+            let kind = match joint.joint_type {
+                urdf_rs::JointType::Revolute => UrdfJointKind::Revolute,
+                urdf_rs::JointType::Continuous => UrdfJointKind::Continuous,
+                urdf_rs::JointType::Prismatic => UrdfJointKind::Prismatic,
+                urdf_rs::JointType::Fixed => UrdfJointKind::Fixed,
+                ref other => {
+                    return Err(DescriptionError::UnsupportedJoint {
+                        joint: joint.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                    });
+                }
+            };
+            let find = |link: &str| {
+                link_index
+                    .get(link)
+                    .copied()
+                    .ok_or_else(|| DescriptionError::MissingLink { joint: joint.name.clone(), link: link.to_string() })
+            };
+            let (parent, child) = (find(&joint.parent.link)?, find(&joint.child.link)?);
+            if let Some(first) = parent_of.insert(child, joint.name.clone()) {
+                return Err(DescriptionError::ClosedChain {
+                    link: joint.child.link.clone(),
+                    first,
+                    second: joint.name.clone(),
+                });
+            }
+            let element = format!("joint '{}'", joint.name);
+            let axis_vector = Vector3::from(joint.axis.xyz.0);
+            let axis = Unit::try_new(axis_vector, 1e-9).ok_or_else(|| DescriptionError::BadValue {
+                element: format!("{element} axis"),
+                problem: "the axis has no direction".to_string(),
+            })?;
+            let (lower, upper, velocity) = match kind {
+                UrdfJointKind::Fixed => (0.0, 0.0, 0.0),
+                UrdfJointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY, joint.limit.velocity),
+                _ => (
+                    finite(format!("{element} lower limit"), joint.limit.lower)?,
+                    finite(format!("{element} upper limit"), joint.limit.upper)?,
+                    joint.limit.velocity,
+                ),
+            };
+            if kind != UrdfJointKind::Fixed && !(velocity.is_finite() && velocity > 0.0) {
+                return Err(DescriptionError::BadValue {
+                    element: format!("{element} velocity limit"),
+                    problem: format!("the top speed must be above 0, found {velocity}"),
+                });
+            }
+            if lower > upper {
+                return Err(DescriptionError::BadValue {
+                    element: format!("{element} limits"),
+                    problem: format!("lower {lower} is above upper {upper}"),
+                });
+            }
+            joint_index.insert(joint.name.clone(), joints.len());
+            joints.push(JointModel {
+                name: joint.name.clone(),
+                kind,
+                parent,
+                child,
+                origin: pose(&element, &joint.origin)?,
+                axis,
+                lower,
+                upper,
+                velocity,
+                mimic: None,
+            });
+        }
+        for (idx, joint) in urdf.joints.iter().enumerate() {
+            if let Some(mimic) = &joint.mimic {
+                let master = joint_index
+                    .get(&mimic.joint)
+                    .copied()
+                    .ok_or_else(|| DescriptionError::UnknownName { what: "joint", name: mimic.joint.clone() })?;
+                let element = format!("joint '{}' mimic", joint.name);
+                let multiplier = finite(element.clone(), mimic.multiplier.unwrap_or(1.0))?;
+                let offset = finite(element, mimic.offset.unwrap_or(0.0))?;
+                joints[idx].mimic = Some((master, multiplier, offset));
+            }
+        }
+        let roots: Vec<usize> = (0..links.len()).filter(|idx| !parent_of.contains_key(idx)).collect();
+        let root = match roots.as_slice() {
+            [root] => *root,
+            [] => return Err(DescriptionError::NotATree("every link has a parent (a cycle)".to_string())),
+            many => {
+                let names: Vec<&str> = many.iter().map(|&i| links[i].name.as_str()).collect();
+                return Err(DescriptionError::NotATree(format!("several links have no parent: {}", names.join(", "))));
+            }
+        };
+        let joints = order_from_root(joints, root, links.len())?;
+        let joint_index: HashMap<String, usize> = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
+        let mut joints = joints;
+        // Mimic indices refer to the order before sorting: remap by name.
+        let names_before: Vec<String> = urdf.joints.iter().map(|j| j.name.clone()).collect();
+        for joint in &mut joints {
+            if let Some((master, multiplier, offset)) = joint.mimic {
+                let master = joint_index.get(&names_before[master]).copied().unwrap_or(master);
+                joint.mimic = Some((master, multiplier, offset));
+            }
+        }
+
+        let mut model = RobotModel {
+            name: urdf.name.clone(),
+            urdf_text: urdf_text.to_string(),
+            links,
+            joints,
+            root,
+            aml_joints: Vec::new(),
+            groups: Vec::new(),
+            sensors: Vec::new(),
+            tool_link: 0,
+            gripper: None,
+        };
+        model.apply_companion(companion, &link_index)?;
+        Ok(model)
+    }
+
+    fn apply_companion(
+        &mut self,
+        companion: Option<Companion>,
+        link_index: &HashMap<String, usize>,
+    ) -> Result<(), DescriptionError> {
+        let joint_index: HashMap<String, usize> =
+            self.joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
+        let companion = companion.unwrap_or(Companion {
+            urdf: None,
+            tool_link: None,
+            groups: BTreeMap::new(),
+            joints: Vec::new(),
+            gripper: None,
+            sensors: Vec::new(),
+        });
+        let find_link = |name: &str| {
+            link_index
+                .get(name)
+                .copied()
+                .ok_or_else(|| DescriptionError::UnknownName { what: "link", name: name.to_string() })
+        };
+        let mut aml_joints = Vec::new();
+        if companion.joints.is_empty() {
+            for (idx, joint) in self.joints.iter().enumerate() {
+                if joint.kind != UrdfJointKind::Fixed && joint.mimic.is_none() {
+                    aml_joints.push(AmlJoint {
+                        name: aml_name_from(&joint.name),
+                        urdf_joint: idx,
+                        scale: 1.0,
+                        max_accel: 0.0,
+                    });
+                }
+            }
+        } else {
+            for joint in &companion.joints {
+                let urdf_joint = joint_index
+                    .get(&joint.urdf)
+                    .copied()
+                    .ok_or_else(|| DescriptionError::UnknownName { what: "joint", name: joint.urdf.clone() })?;
+                if self.joints[urdf_joint].kind == UrdfJointKind::Fixed {
+                    return Err(DescriptionError::BadName(format!(
+                        "AML joint {} drives '{}', which is a fixed joint",
+                        joint.name, joint.urdf
+                    )));
+                }
+                let element = format!("AML joint {}", joint.name);
+                let scale = finite(format!("{element} scale"), joint.scale)?;
+                if scale == 0.0 {
+                    return Err(DescriptionError::BadValue { element, problem: "the scale cannot be 0".to_string() });
+                }
+                aml_joints.push(AmlJoint {
+                    name: joint.name.to_ascii_uppercase(),
+                    urdf_joint,
+                    scale,
+                    max_accel: match joint.max_accel {
+                        None => 0.0,
+                        Some(a) if a.is_finite() && a > 0.0 => a,
+                        Some(a) => {
+                            return Err(DescriptionError::BadValue {
+                                element: format!("{element} max_accel"),
+                                problem: format!("must be above 0, found {a}"),
+                            });
+                        }
+                    },
+                });
+            }
+        }
+        if aml_joints.is_empty() {
+            return Err(DescriptionError::NoJoints);
+        }
+        self.aml_joints = aml_joints;
+        // Defaults: an acceleration limit of twice the top speed per second, so a full-speed
+        // move ramps in half a second.
+        for idx in 0..self.aml_joints.len() {
+            if self.aml_joints[idx].max_accel <= 0.0 {
+                let speed = self.joint_info(idx).max_speed;
+                self.aml_joints[idx].max_accel = 2.0 * speed;
+            }
+        }
+        self.groups = companion.groups.into_iter().map(|(name, joints)| (name.to_ascii_uppercase(), joints)).collect();
+        for (name, joints) in &self.groups {
+            if let Some(bad) = joints.iter().find(|&&j| j == 0 || j > self.aml_joints.len()) {
+                return Err(DescriptionError::BadName(format!(
+                    "group {name} names joint {bad}, but the robot has joints 1 to {}",
+                    self.aml_joints.len()
+                )));
+            }
+        }
+        self.tool_link = match &companion.tool_link {
+            Some(name) => find_link(name)?,
+            None => self.last_link(),
+        };
+        self.gripper = match &companion.gripper {
+            Some(gripper) => Some(GripperSpec {
+                left_finger: find_link(&gripper.left_finger)?,
+                right_finger: find_link(&gripper.right_finger)?,
+                safety_force_ozf: finite("gripper safety_force_ozf", gripper.safety_force_ozf)?,
+            }),
+            None => None,
+        };
+        let mut sensors = Vec::new();
+        for sensor in &companion.sensors {
+            let element = format!("sensor {}", sensor.name);
+            sensors.push(SensorSpec {
+                name: sensor.name.to_ascii_uppercase(),
+                kind: sensor.kind.clone(),
+                finger: sensor.finger.clone(),
+                axis: sensor.axis.clone(),
+                joint: None,
+                noise: finite(format!("{element} noise_ozf"), sensor.noise_ozf)?.abs(),
+                bias: finite(format!("{element} bias_ozf"), sensor.bias_ozf)?,
+            });
+        }
+        for idx in 0..self.aml_joints.len() {
+            sensors.push(SensorSpec {
+                name: format!("J{}", idx + 1),
+                kind: SensorKind::Joint,
+                finger: None,
+                axis: None,
+                joint: Some(idx),
+                noise: 0.0,
+                bias: 0.0,
+            });
+        }
+        self.sensors = sensors;
+        // Every name the language will bind must be an AML name and unique.
+        let mut seen = HashMap::new();
+        let names = self
+            .aml_joints
+            .iter()
+            .map(|j| ("joint", &j.name))
+            .chain(self.groups.iter().map(|(n, _)| ("group", n)))
+            .chain(self.sensors.iter().map(|s| ("sensor", &s.name)));
+        for (what, name) in names {
+            if !is_aml_name(name) {
+                return Err(DescriptionError::BadName(format!("{what} name '{name}' is not an AML name")));
+            }
+            if let Some(previous) = seen.insert(name.clone(), what) {
+                let whom = if previous == what { format!("two {what}s") } else { format!("a {previous} and a {what}") };
+                return Err(DescriptionError::BadName(format!("the name {name} is given to {whom}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The default tool link: the end of the longest chain from the root, not counting links
+    /// hung on mimic joints (a second finger); ties go to the first in the URDF.
+    fn last_link(&self) -> usize {
+        let mut depth = vec![0usize; self.links.len()];
+        let mut on_mimic = vec![false; self.links.len()];
+        for joint in &self.joints {
+            depth[joint.child] = depth[joint.parent] + 1;
+            on_mimic[joint.child] = on_mimic[joint.parent] || joint.mimic.is_some();
+        }
+        let mut best = self.root;
+        for idx in 0..self.links.len() {
+            if !on_mimic[idx] && depth[idx] > depth[best] {
+                best = idx;
+            }
+        }
+        best
+    }
+
+    /// How the language sees AML joint `idx` (0-based), in AML units.
+    pub fn joint_info(&self, idx: usize) -> JointInfo {
+        let aml = &self.aml_joints[idx];
+        let joint = &self.joints[aml.urdf_joint];
+        let (kind, unit) = match joint.kind {
+            UrdfJointKind::Prismatic => (JointKind::Linear, 1.0 / M_PER_IN),
+            _ => (JointKind::Angular, 180.0 / std::f64::consts::PI),
+        };
+        let factor = aml.scale * unit;
+        let (a, b) = (joint.lower * factor, joint.upper * factor);
+        JointInfo {
+            name: aml.name.clone(),
+            kind,
+            min: a.min(b),
+            max: a.max(b),
+            max_speed: joint.velocity * factor.abs(),
+            max_accel: aml.max_accel,
+        }
+    }
+
+    /// The language's view of the robot: joints, groups and sensors in AML units.
+    pub fn info(&self) -> RobotInfo {
+        RobotInfo {
+            name: self.name.clone(),
+            joints: (0..self.aml_joints.len()).map(|i| self.joint_info(i)).collect(),
+            groups: self.groups.clone(),
+            sensors: self
+                .sensors
+                .iter()
+                .map(|s| SensorInfo {
+                    name: s.name.clone(),
+                    unit: match s.kind {
+                        SensorKind::Joint => s.joint.map_or("", |j| self.joint_info(j).kind.unit()).to_string(),
+                        SensorKind::Beam => String::new(),
+                        SensorKind::WristTorque => "ozf*in".to_string(),
+                        _ => "ozf".to_string(),
+                    },
+                })
+                .collect(),
+        }
+    }
+
+    /// Converts AML joint positions (in, deg) to every URDF joint's position (m, rad), with
+    /// mimic joints following their masters and unnamed joints at 0.
+    pub fn urdf_positions(&self, aml_positions: &[f64]) -> Vec<f64> {
+        let mut positions = vec![0.0; self.joints.len()];
+        for (aml, &value) in self.aml_joints.iter().zip(aml_positions) {
+            let unit = match self.joints[aml.urdf_joint].kind {
+                UrdfJointKind::Prismatic => M_PER_IN,
+                _ => std::f64::consts::PI / 180.0,
+            };
+            positions[aml.urdf_joint] = value * unit / aml.scale;
+        }
+        for idx in 0..self.joints.len() {
+            if let Some((master, multiplier, offset)) = self.joints[idx].mimic {
+                positions[idx] = positions[master] * multiplier + offset;
+            }
+        }
+        positions
+    }
+}
+
+fn link_model(link: &urdf_rs::Link, dir: &Path) -> Result<LinkModel, DescriptionError> {
+    let element = format!("link '{}'", link.name);
+    let mut collisions = Vec::new();
+    for collision in &link.collision {
+        let positive = |what: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(DescriptionError::BadValue {
+                    element: format!("{element} collision {what}"),
+                    problem: format!("must be above 0, found {v}"),
+                })
+            }
+        };
+        let shape = match &collision.geometry {
+            urdf_rs::Geometry::Box { size } => {
+                let [x, y, z] = size.0;
+                Shape::Box {
+                    size: Vector3::new(positive("box size", x)?, positive("box size", y)?, positive("box size", z)?),
+                }
+            }
+            urdf_rs::Geometry::Cylinder { radius, length } => {
+                Shape::Cylinder { radius: positive("radius", *radius)?, length: positive("length", *length)? }
+            }
+            urdf_rs::Geometry::Capsule { radius, length } => {
+                Shape::Capsule { radius: positive("radius", *radius)?, length: positive("length", *length)? }
+            }
+            urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: positive("radius", *radius)? },
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let scale = scale.map_or(Vector3::new(1.0, 1.0, 1.0), |s| Vector3::from(s.0));
+                let path = filename.strip_prefix("file://").unwrap_or(filename);
+                Shape::Mesh { path: dir.join(path), scale }
+            }
+        };
+        collisions.push((pose(&element, &collision.origin)?, shape));
+    }
+    let inertial = &link.inertial;
+    let mass = finite(format!("{element} mass"), inertial.mass.value)?;
+    if mass < 0.0 {
+        return Err(DescriptionError::BadValue {
+            element: format!("{element} mass"),
+            problem: format!("{mass} is negative"),
+        });
+    }
+    let com = pose(&element, &inertial.origin)?.translation.vector;
+    let i = &inertial.inertia;
+    let diagonal = Vector3::new(
+        finite(format!("{element} inertia"), i.ixx)?,
+        finite(format!("{element} inertia"), i.iyy)?,
+        finite(format!("{element} inertia"), i.izz)?,
+    );
+    Ok(LinkModel { name: link.name.clone(), collisions, mass, local_com: com, inertia_diagonal: diagonal })
+}
+
+/// Sorts joints so that every joint comes after the joint of its parent link.
+fn order_from_root(joints: Vec<JointModel>, root: usize, n_links: usize) -> Result<Vec<JointModel>, DescriptionError> {
+    let mut reached = vec![false; n_links];
+    reached[root] = true;
+    let mut remaining = joints;
+    let mut ordered = Vec::with_capacity(remaining.len());
+    while !remaining.is_empty() {
+        let before = remaining.len();
+        let mut rest = Vec::new();
+        for joint in remaining {
+            if reached[joint.parent] {
+                reached[joint.child] = true;
+                ordered.push(joint);
+            } else {
+                rest.push(joint);
+            }
+        }
+        if rest.len() == before {
+            let names: Vec<String> = rest.iter().map(|j| j.name.clone()).collect();
+            return Err(DescriptionError::NotATree(format!(
+                "joints {} are not connected to the root",
+                names.join(", ")
+            )));
+        }
+        remaining = rest;
+    }
+    Ok(ordered)
+}

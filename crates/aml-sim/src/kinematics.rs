@@ -1,0 +1,257 @@
+//! Forward and inverse kinematics on a [`RobotModel`].
+//!
+//! Forward kinematics walks the URDF tree from the root. Inverse kinematics solves for the
+//! AML joints that put the tool link at a frame: for a cartesian arm with a yaw / pitch /
+//! roll wrist (the RS-1) a closed-form solution comes first, and a damped least-squares
+//! iteration on the forward kinematics refines it (or, for any other arm, finds a solution
+//! from the current position). A solution is only returned when the forward kinematics of it
+//! reaches the frame and every joint is within its travel; otherwise the result is `'REACH'`.
+
+use crate::description::{M_PER_IN, RobotModel, UrdfJointKind};
+use aml_core::robot::{Frame, JointKind, RobotFault};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector6};
+
+/// How close a solution must bring the tool: position (m) and rotation (rad).
+const POSITION_TOLERANCE_M: f64 = 1e-7;
+const ROTATION_TOLERANCE_RAD: f64 = 1e-7;
+
+/// The world pose of every link for the given URDF joint positions (m, rad).
+pub fn link_poses(model: &RobotModel, urdf_positions: &[f64]) -> Vec<Isometry3<f64>> {
+    let mut poses = vec![Isometry3::identity(); model.links.len()];
+    for (idx, joint) in model.joints.iter().enumerate() {
+        let q = urdf_positions.get(idx).copied().unwrap_or(0.0);
+        let motion = match joint.kind {
+            UrdfJointKind::Revolute | UrdfJointKind::Continuous => {
+                Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&joint.axis, q))
+            }
+            UrdfJointKind::Prismatic => {
+                Isometry3::from_parts(Translation3::from(joint.axis.into_inner() * q), UnitQuaternion::identity())
+            }
+            UrdfJointKind::Fixed => Isometry3::identity(),
+        };
+        poses[joint.child] = poses[joint.parent] * joint.origin * motion;
+    }
+    poses
+}
+
+/// The tool link's world pose for AML joint positions (in, deg).
+pub fn tool_pose(model: &RobotModel, aml_positions: &[f64]) -> Isometry3<f64> {
+    link_poses(model, &model.urdf_positions(aml_positions))[model.tool_link]
+}
+
+/// A world pose (m) as an AML frame (in).
+pub fn frame_of_pose(pose: &Isometry3<f64>) -> Frame {
+    Frame { position: pose.translation.vector / M_PER_IN, rotation: *pose.rotation.to_rotation_matrix().matrix() }
+}
+
+/// The tool frame in AML units for AML joint positions.
+pub fn tool_frame(model: &RobotModel, aml_positions: &[f64]) -> Frame {
+    frame_of_pose(&tool_pose(model, aml_positions))
+}
+
+/// The pose (m) an AML frame asks for, or a `Reach` fault if its matrix is not a rotation.
+fn target_pose(frame: &Frame) -> Result<Isometry3<f64>, RobotFault> {
+    let m = frame.rotation;
+    if (m * m.transpose() - Matrix3::identity()).abs().max() > 1e-6 || (m.determinant() - 1.0).abs() > 1e-6 {
+        return Err(RobotFault::Reach { reason: "the frame's matrix is not a rotation".to_string() });
+    }
+    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m));
+    Ok(Isometry3::from_parts(Translation3::from(frame.position * M_PER_IN), rotation))
+}
+
+/// The 6-vector error (position in m, rotation as an axis-angle in rad) from `pose` to `target`.
+fn pose_error(pose: &Isometry3<f64>, target: &Isometry3<f64>) -> Vector6<f64> {
+    let dp = target.translation.vector - pose.translation.vector;
+    let dr = (target.rotation * pose.rotation.inverse()).scaled_axis();
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+fn wrap_deg(angle: f64) -> f64 {
+    let wrapped = (angle + 180.0).rem_euclid(360.0) - 180.0;
+    if wrapped == -180.0 && angle > 0.0 { 180.0 } else { wrapped }
+}
+
+/// Whether AML joints 1..6 look like the RS-1: X, Y, Z prismatic, then three revolute joints.
+fn is_cartesian_wrist(model: &RobotModel) -> bool {
+    let info = model.info();
+    info.joints.len() >= 6
+        && info.joints[..3].iter().all(|j| j.kind == JointKind::Linear)
+        && info.joints[3..6].iter().all(|j| j.kind == JointKind::Angular)
+}
+
+/// The closed-form guess for a cartesian arm with a Z-Y-Z (yaw, pitch, roll) wrist.
+fn cartesian_guess(model: &RobotModel, target: &Isometry3<f64>, current: &[f64]) -> Vec<f64> {
+    let mut guess = current.to_vec();
+    let zero = vec![0.0; current.len()];
+    let home = tool_pose(model, &zero);
+    // The wrist's own rotation, without the tool's fixed rotation at home.
+    let wrist = (target.rotation * home.rotation.inverse()).to_rotation_matrix();
+    let m = wrist.matrix();
+    let pitch = m[(2, 2)].clamp(-1.0, 1.0).acos();
+    let (yaw, roll) = if pitch.sin().abs() > 1e-9 {
+        (m[(1, 2)].atan2(m[(0, 2)]), -(m[(2, 1)].atan2(-m[(2, 0)])))
+    } else {
+        // Yaw and roll turn about the same axis: keep the current yaw.
+        let yaw = current.get(3).copied().unwrap_or(0.0).to_radians();
+        let sum = m[(1, 0)].atan2(m[(0, 0)]);
+        (yaw, -(sum - yaw))
+    };
+    // Of the two wrist solutions, prefer the one with the pitch within +-90 degrees.
+    let (yaw, pitch, roll) = if pitch > std::f64::consts::FRAC_PI_2 + 1e-12 {
+        (yaw + std::f64::consts::PI, -pitch, roll + std::f64::consts::PI)
+    } else {
+        (yaw, pitch, roll)
+    };
+    guess[3] = wrap_deg(yaw.to_degrees());
+    guess[4] = pitch.to_degrees();
+    guess[5] = wrap_deg(roll.to_degrees());
+    // With the wrist set, the wrist centre follows from where the tool must be.
+    let mut wrist_only = guess.clone();
+    for value in wrist_only.iter_mut().take(3) {
+        *value = 0.0;
+    }
+    let offset = tool_pose(model, &wrist_only).translation.vector;
+    let centre = (target.translation.vector - offset) / M_PER_IN;
+    guess[0] = centre.x;
+    guess[1] = centre.y;
+    guess[2] = centre.z;
+    guess
+}
+
+/// Joint values (AML units, all AML joints) that put the tool at `frame`, starting from the
+/// `current` positions; joints the tool pose does not depend on (a gripper) keep theirs.
+pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f64>, RobotFault> {
+    let target = target_pose(frame)?;
+    let info = model.info();
+    let n = info.joints.len().min(current.len());
+    let mut q = if is_cartesian_wrist(model) { cartesian_guess(model, &target, current) } else { current.to_vec() };
+    // Damped least squares on a numerical Jacobian, in SI-like units (m and rad per joint
+    // unit) so the joints are weighted evenly.
+    let unit = |j: usize| if info.joints[j].kind == JointKind::Linear { M_PER_IN } else { 1f64.to_radians() };
+    let lambda = 1e-6;
+    for _ in 0..100 {
+        let pose = tool_pose(model, &q);
+        let error = pose_error(&pose, &target);
+        let position_error = error.fixed_rows::<3>(0).norm();
+        let rotation_error = error.fixed_rows::<3>(3).norm();
+        if position_error < POSITION_TOLERANCE_M && rotation_error < ROTATION_TOLERANCE_RAD {
+            break;
+        }
+        let mut jacobian = DMatrix::zeros(6, n);
+        for j in 0..n {
+            let step = 1e-6;
+            let mut moved = q.clone();
+            moved[j] += step / unit(j);
+            let column = pose_error(&pose, &tool_pose(model, &moved)) / step;
+            jacobian.set_column(j, &column);
+        }
+        let jt = jacobian.transpose();
+        let Some(inverse) = (&jacobian * &jt + DMatrix::identity(6, 6) * lambda).try_inverse() else { break };
+        let dq: DVector<f64> = &jt * inverse * DVector::from_column_slice(error.as_slice());
+        for j in 0..n {
+            q[j] += dq[j] / unit(j);
+        }
+    }
+    let pose = tool_pose(model, &q);
+    let error = pose_error(&pose, &target);
+    let position_error_in = error.fixed_rows::<3>(0).norm() / M_PER_IN;
+    if error.fixed_rows::<3>(0).norm() > 1e-6 || error.fixed_rows::<3>(3).norm() > 1e-6 {
+        return Err(RobotFault::Reach {
+            reason: format!("the closest the tool gets is {position_error_in:.4} in away"),
+        });
+    }
+    for (j, joint) in info.joints.iter().enumerate().take(n) {
+        if joint.kind == JointKind::Angular && joint.max - joint.min >= 360.0 {
+            q[j] = wrap_deg(q[j]);
+        }
+        // Snap values a rounding error outside their travel back in.
+        if q[j] < joint.min && q[j] > joint.min - 1e-7 {
+            q[j] = joint.min;
+        }
+        if q[j] > joint.max && q[j] < joint.max + 1e-7 {
+            q[j] = joint.max;
+        }
+        if q[j] < joint.min || q[j] > joint.max {
+            return Err(RobotFault::Reach {
+                reason: format!(
+                    "joint {} ({}) would be at {:.3} {}, outside its travel {} to {}",
+                    j + 1,
+                    joint.name,
+                    q[j],
+                    joint.kind.unit(),
+                    joint.min,
+                    joint.max
+                ),
+            });
+        }
+    }
+    Ok(q)
+}
+
+/// A rotation as an AML-style matrix (for tests and callers building frames).
+pub fn rotation_deg(rx: f64, ry: f64, rz: f64) -> Matrix3<f64> {
+    aml_core::builtins::frames::euler_rotation(rx, ry, rz)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn rs1() -> RobotModel {
+        RobotModel::rs1().unwrap_or_else(|e| panic!("the RS-1 description does not load: {e}"))
+    }
+
+    fn close(a: &Vector3<f64>, b: &Vector3<f64>, tolerance: f64) -> bool {
+        (a - b).norm() < tolerance
+    }
+
+    #[test]
+    fn the_tool_is_five_inches_below_the_wrist_centre_pointing_down() {
+        let model = rs1();
+        let frame = tool_frame(&model, &[10.0, 20.0, 12.0, 0.0, 0.0, 0.0, 2.0]);
+        assert!(close(&frame.position, &Vector3::new(10.0, 20.0, 7.0), 1e-9), "{:?}", frame.position);
+        assert!(close(&(frame.rotation * Vector3::z()), &Vector3::new(0.0, 0.0, -1.0), 1e-9));
+    }
+
+    #[test]
+    fn yaw_turns_the_tool_about_the_vertical() {
+        let model = rs1();
+        let frame = tool_frame(&model, &[10.0, 20.0, 12.0, 90.0, 0.0, 0.0, 2.0]);
+        assert!(close(&frame.position, &Vector3::new(10.0, 20.0, 7.0), 1e-9));
+        // The tool's X axis turns from world X to world Y.
+        assert!(close(&(frame.rotation * Vector3::x()), &Vector3::new(0.0, 1.0, 0.0), 1e-9));
+    }
+
+    #[test]
+    fn inverse_kinematics_inverts_forward_kinematics() {
+        let model = rs1();
+        let gripper = 1.5;
+        for joints in [
+            [10.0, 20.0, 12.0, 0.0, 0.0, 0.0],
+            [25.0, 5.0, 20.0, 45.0, 30.0, -60.0],
+            [1.0, 29.0, 6.0, -170.0, -80.0, 170.0],
+            [30.0, 15.0, 10.0, 90.0, 0.0, 30.0],
+        ] {
+            let mut q = joints.to_vec();
+            q.push(gripper);
+            let frame = tool_frame(&model, &q);
+            let solution = solve(&model, &frame, &[20.0, 15.0, 12.0, 0.0, 0.0, 0.0, gripper])
+                .unwrap_or_else(|e| panic!("no solution for {joints:?}: {e}"));
+            let reached = tool_frame(&model, &solution);
+            assert!(close(&reached.position, &frame.position, 1e-5), "{joints:?} -> {solution:?}");
+            assert!((reached.rotation - frame.rotation).abs().max() < 1e-6, "{joints:?} -> {solution:?}");
+            assert_eq!(solution[6], gripper);
+        }
+    }
+
+    #[test]
+    fn frames_out_of_reach_are_reach_faults() {
+        let model = rs1();
+        let current = [20.0, 15.0, 12.0, 0.0, 0.0, 0.0, 1.0];
+        let far = Frame { position: Vector3::new(100.0, 0.0, 0.0), rotation: rotation_deg(180.0, 0.0, 0.0) };
+        assert!(matches!(solve(&model, &far, &current), Err(RobotFault::Reach { .. })));
+        let skewed = Frame { position: Vector3::new(10.0, 10.0, 5.0), rotation: Matrix3::identity() * 2.0 };
+        assert!(matches!(solve(&model, &skewed, &current), Err(RobotFault::Reach { .. })));
+    }
+}
