@@ -15,5 +15,7 @@
 pub mod description;
 pub mod kinematics;
 pub mod trajectory;
+pub mod world;
 
 pub use description::{DescriptionError, RobotModel};
+pub use world::{World, WorldError};

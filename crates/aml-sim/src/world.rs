@@ -1,0 +1,270 @@
+//! World files: the objects of a workcell, their shapes, poses and materials.
+//!
+//! A world file is TOML. Lengths are in inches and angles in degrees (the units of the AML
+//! programs that refer to these positions), mass in kilograms; every key carries its unit:
+//!
+//! ```toml
+//! name = "example"
+//!
+//! [[objects]]
+//! name = "table"
+//! fixed = true
+//! friction = 0.8
+//! position_in = [20, 15, -0.5]
+//! shapes = [{ kind = "box", size_in = [60, 40, 1] }]
+//!
+//! [[objects]]
+//! name = "bolt"
+//! mass_kg = 0.04
+//! position_in = [25, 20, 0]
+//! rotation_deg = [0, 0, 0]          # EULERROT order: Rz * Ry * Rx
+//! shapes = [
+//!   { kind = "cylinder", radius_in = 0.25, length_in = 1.5, offset_in = [0, 0, 0.75] },
+//!   { kind = "cylinder", radius_in = 0.4, length_in = 0.25, offset_in = [0, 0, 1.625] },
+//! ]
+//! ```
+//!
+//! An object is fixed (part of the cell) or free (moved by contact and gravity); its shapes
+//! form a union, each with an optional `offset_in` and `rotation_deg` in the object's frame.
+//! Shapes are `box` (`size_in`, full sides), `cylinder` (`radius_in`, `length_in`, along
+//! local Z), `sphere` (`radius_in`) and `mesh` (`file`, relative to the world file, and an
+//! optional `scale`). [`World::load`] checks everything once and converts to SI.
+
+use crate::description::{M_PER_IN, Shape};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+/// The default workcell, embedded so `aml` runs from any directory.
+pub const WORKCELL_TOML: &str = include_str!("../../../robots/workcell.toml");
+
+/// What is wrong with a world file.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum WorldError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {reason}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What the system said.
+        reason: String,
+    },
+    /// Not TOML of the expected shape.
+    #[error("the world file does not parse: {0}")]
+    Parse(String),
+    /// A value that cannot be.
+    #[error("object '{object}': {problem}")]
+    BadValue {
+        /// The object.
+        object: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// Two objects with one name.
+    #[error("two objects are named '{0}'")]
+    DuplicateName(String),
+}
+
+/// One object, in SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldObject {
+    /// Its name (for `LOCATE`, collisions, the trace).
+    pub name: String,
+    /// Fixed to the world, or free.
+    pub fixed: bool,
+    /// Mass (kg); 0 for fixed objects.
+    pub mass_kg: f64,
+    /// Coulomb friction coefficient.
+    pub friction: f64,
+    /// Pose of the object's frame in the world (m).
+    pub world_pose: Isometry3<f64>,
+    /// Its shapes with their poses in the object frame (m).
+    pub shapes: Vec<(Isometry3<f64>, Shape)>,
+}
+
+/// A loaded, checked world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct World {
+    /// The world's name.
+    pub name: String,
+    /// The world file's text (recorded in traces).
+    pub source: String,
+    /// The objects.
+    pub objects: Vec<WorldObject>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    #[serde(default)]
+    name: String,
+    #[serde(default)]
+    objects: Vec<ObjectFile>,
+}
+
+fn default_friction() -> f64 {
+    0.6
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectFile {
+    name: String,
+    #[serde(default)]
+    fixed: bool,
+    mass_kg: Option<f64>,
+    #[serde(default = "default_friction")]
+    friction: f64,
+    #[serde(default)]
+    position_in: [f64; 3],
+    #[serde(default)]
+    rotation_deg: [f64; 3],
+    shapes: Vec<ShapeFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum ShapeFile {
+    Box {
+        size_in: [f64; 3],
+        #[serde(default)]
+        offset_in: [f64; 3],
+        #[serde(default)]
+        rotation_deg: [f64; 3],
+    },
+    Cylinder {
+        radius_in: f64,
+        length_in: f64,
+        #[serde(default)]
+        offset_in: [f64; 3],
+        #[serde(default)]
+        rotation_deg: [f64; 3],
+    },
+    Sphere {
+        radius_in: f64,
+        #[serde(default)]
+        offset_in: [f64; 3],
+    },
+    Mesh {
+        file: String,
+        #[serde(default = "unit_scale")]
+        scale: [f64; 3],
+        #[serde(default)]
+        offset_in: [f64; 3],
+        #[serde(default)]
+        rotation_deg: [f64; 3],
+    },
+}
+
+fn unit_scale() -> [f64; 3] {
+    [1.0, 1.0, 1.0]
+}
+
+/// A pose from a position in inches and EULERROT angles in degrees.
+fn pose_in_deg(position_in: [f64; 3], rotation_deg: [f64; 3]) -> Isometry3<f64> {
+    let [rx, ry, rz] = rotation_deg.map(f64::to_radians);
+    // EULERROT is Rz * Ry * Rx, which is nalgebra's roll-pitch-yaw order.
+    let rotation = UnitQuaternion::from_euler_angles(rx, ry, rz);
+    Isometry3::from_parts(Translation3::from(Vector3::from(position_in) * M_PER_IN), rotation)
+}
+
+impl World {
+    /// The default workcell of ROBOT.md.
+    pub fn workcell() -> Result<World, WorldError> {
+        World::load(WORKCELL_TOML, Path::new("robots"))
+    }
+
+    /// Loads a world file.
+    pub fn load_file(path: &Path) -> Result<World, WorldError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| WorldError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        World::load(&text, path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// Loads world text; mesh files resolve from `dir`.
+    pub fn load(text: &str, dir: &Path) -> Result<World, WorldError> {
+        let file: WorldFile = toml::from_str(text).map_err(|e| WorldError::Parse(e.to_string()))?;
+        let mut names = HashSet::new();
+        let mut objects = Vec::with_capacity(file.objects.len());
+        for object in file.objects {
+            if !names.insert(object.name.clone()) {
+                return Err(WorldError::DuplicateName(object.name));
+            }
+            objects.push(object_model(object, dir)?);
+        }
+        Ok(World { name: file.name, source: text.to_string(), objects })
+    }
+
+    /// The object with this name (case-insensitive, as AML names are).
+    pub fn object(&self, name: &str) -> Option<&WorldObject> {
+        self.objects.iter().find(|o| o.name.eq_ignore_ascii_case(name))
+    }
+}
+
+fn object_model(object: ObjectFile, dir: &Path) -> Result<WorldObject, WorldError> {
+    let bad = |problem: String| WorldError::BadValue { object: object.name.clone(), problem };
+    let all_finite = |values: &[f64]| values.iter().all(|v| v.is_finite());
+    if !all_finite(&object.position_in) || !all_finite(&object.rotation_deg) {
+        return Err(bad("the position and rotation must be finite numbers".to_string()));
+    }
+    if !(object.friction.is_finite() && object.friction >= 0.0) {
+        return Err(bad(format!("friction must be 0 or more, found {}", object.friction)));
+    }
+    let mass_kg = match (object.fixed, object.mass_kg) {
+        (true, None) => 0.0,
+        (true, Some(_)) => return Err(bad("a fixed object has no mass_kg".to_string())),
+        (false, Some(m)) if m.is_finite() && m > 0.0 => m,
+        (false, Some(m)) => return Err(bad(format!("mass_kg must be above 0, found {m}"))),
+        (false, None) => return Err(bad("a free object needs mass_kg".to_string())),
+    };
+    if object.shapes.is_empty() {
+        return Err(bad("it has no shapes".to_string()));
+    }
+    let positive = |what: &str, v: f64| {
+        if v.is_finite() && v > 0.0 { Ok(v * M_PER_IN) } else { Err(bad(format!("{what} must be above 0, found {v}"))) }
+    };
+    let mut shapes = Vec::with_capacity(object.shapes.len());
+    for shape in &object.shapes {
+        let (offset, rotation, shape) = match shape {
+            ShapeFile::Box { size_in, offset_in, rotation_deg } => {
+                let [x, y, z] = *size_in;
+                let size = Vector3::new(positive("size_in", x)?, positive("size_in", y)?, positive("size_in", z)?);
+                (*offset_in, *rotation_deg, Shape::Box { size })
+            }
+            ShapeFile::Cylinder { radius_in, length_in, offset_in, rotation_deg } => (
+                *offset_in,
+                *rotation_deg,
+                Shape::Cylinder {
+                    radius: positive("radius_in", *radius_in)?,
+                    length: positive("length_in", *length_in)?,
+                },
+            ),
+            ShapeFile::Sphere { radius_in, offset_in } => {
+                (*offset_in, [0.0; 3], Shape::Sphere { radius: positive("radius_in", *radius_in)? })
+            }
+            ShapeFile::Mesh { file, scale, offset_in, rotation_deg } => {
+                if !scale.iter().all(|s| s.is_finite() && *s > 0.0) {
+                    return Err(bad(format!("the mesh scale must be above 0, found {scale:?}")));
+                }
+                let path: PathBuf = dir.join(file);
+                if !path.is_file() {
+                    return Err(bad(format!("the mesh file '{file}' (relative to the world file) does not exist")));
+                }
+                (*offset_in, *rotation_deg, Shape::Mesh { path, scale: Vector3::from(*scale) })
+            }
+        };
+        if !all_finite(&offset) || !all_finite(&rotation) {
+            return Err(bad("a shape's offset and rotation must be finite numbers".to_string()));
+        }
+        shapes.push((pose_in_deg(offset, rotation), shape));
+    }
+    Ok(WorldObject {
+        name: object.name.clone(),
+        fixed: object.fixed,
+        mass_kg,
+        friction: object.friction,
+        world_pose: pose_in_deg(object.position_in, object.rotation_deg),
+        shapes,
+    })
+}
