@@ -8,8 +8,9 @@
 //! - `eval/err`: must fail (syntax, compile or runtime); the golden file holds the output so
 //!   far and the rendered error.
 //!
-//! Eval cases run with the kinematic test robot attached, unless the file's first line is
-//! `-- norobot`. Regenerate the golden files with `UPDATE_GOLDEN=1`.
+//! Eval cases run with the kinematic test robot attached and the prelude loaded; a first line
+//! `-- norobot` runs without the robot, `-- robot without part` with nothing between its
+//! fingers. Regenerate the golden files with `UPDATE_GOLDEN=1`.
 
 mod common;
 
@@ -54,8 +55,13 @@ fn eval_case(name: &str, text: &str, expect_error: bool) -> Result<String, Strin
     let output = CaptureOutput::default();
     interp.set_output(Box::new(output.clone()));
     interp.set_limits(Limits { max_steps: Some(1_000_000), max_call_depth: 500, ..Limits::default() });
-    if !text.starts_with("-- norobot") {
+    if text.starts_with("-- robot without part") {
+        interp.attach_robot(Box::new(common::TestRobot::without_part()));
+    } else if !text.starts_with("-- norobot") {
         interp.attach_robot(Box::new(common::TestRobot::new()));
+    }
+    if let Err(error) = interp.load_prelude() {
+        return Err(format!("the prelude does not load: {error:?}"));
     }
     let result = match interp.compile(name, text) {
         Err(errors) => Err(errors.iter().map(|d| interp.render(d, false)).collect::<String>()),

@@ -19,6 +19,7 @@ pub fn run() -> Status {
     if let Ok(info) = session::robot_info(None) {
         interp.bind_robot_names(&info);
     }
+    session::load_prelude(&mut interp);
     interp.set_output(Box::new(StdoutOutput));
     let stop = interp.stop_flag();
     session::install_interrupt(&stop);

@@ -121,6 +121,14 @@ pub fn robot_info(robot: Option<&Path>) -> Result<RobotInfo, Status> {
     })
 }
 
+/// Loads the AML prelude. It is part of the binary and tested, so a failure is a bug; it is
+/// reported rather than ignored.
+pub fn load_prelude(interp: &mut Interpreter) {
+    if let Err(error) = interp.load_prelude() {
+        eprintln!("error: the AML prelude did not load: {error:?}");
+    }
+}
+
 fn read_source(path: &Path) -> Result<String, Status> {
     std::fs::read_to_string(path).map_err(|err| {
         eprintln!("error: cannot read {}: {err}", path.display());
@@ -137,9 +145,10 @@ pub fn run_file(path: &Path, max_time: Option<f64>) -> Status {
         return Status::Syntax;
     };
     let mut interp = Interpreter::new();
-    // The RS-1's names are bound, so programs read as written; with no simulator attached
-    // yet, robot calls fail with 'NOROBOT'.
+    // The RS-1's names are bound and the prelude loaded, so programs read as written; with
+    // no simulator attached yet, robot calls fail with 'NOROBOT'.
     interp.bind_robot_names(&info);
+    load_prelude(&mut interp);
     interp.set_output(Box::new(StdoutOutput));
     let stop = interp.stop_flag();
     install_interrupt(&stop);
@@ -183,6 +192,7 @@ pub fn check_file(path: &Path, robot: Option<&Path>) -> Status {
     };
     let mut interp = Interpreter::new();
     interp.bind_robot_names(&info);
+    load_prelude(&mut interp);
     let name = path.display().to_string();
     match interp.compile(&name, &text) {
         Err(errors) => {

@@ -186,6 +186,10 @@ impl Default for Interpreter {
     }
 }
 
+/// The AML prelude (`GRASP`, `RELEASE`, `MOVEF`, `APPROACH`, `DEPART`), AML source that hosts
+/// load with [`Interpreter::load_prelude`].
+pub const PRELUDE: &str = include_str!("../prelude.aml");
+
 /// The predefined constants every interpreter has.
 const BASE_CONSTANTS: &[(&str, i64)] = &[("TRUE", 1), ("FALSE", 0), ("OUTSIDE", 1), ("INSIDE", 2)];
 
@@ -266,6 +270,12 @@ impl Interpreter {
         for sensor in &info.sensors {
             self.bind(&sensor.name, GlobalKind::Constant, Value::str(&sensor.name));
         }
+    }
+
+    /// Defines the prelude's subroutines (see [`PRELUDE`]). It only defines subroutines, so
+    /// it can be loaded with or without a robot.
+    pub fn load_prelude(&mut self) -> Result<(), EvalError> {
+        self.eval_source("<prelude>", PRELUDE).map(|_| ())
     }
 
     /// The attached robot, if any.

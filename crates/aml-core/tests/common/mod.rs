@@ -21,6 +21,8 @@ pub struct TestRobot {
     info: RobotInfo,
     positions: Vec<f64>,
     time_s: f64,
+    /// The width of the part between the fingers, if there is one.
+    part_width_in: Option<f64>,
 }
 
 const SENSORS: [&str; 20] = [
@@ -59,14 +61,24 @@ impl TestRobot {
                 .map(|name| SensorInfo { name: name.to_string(), unit: "ozf".to_string() })
                 .collect(),
         };
-        TestRobot { info, positions: vec![10.0, 10.0, 10.0, 0.0, 0.0, 0.0, 2.0], time_s: 0.0 }
+        TestRobot {
+            info,
+            positions: vec![10.0, 10.0, 10.0, 0.0, 0.0, 0.0, 2.0],
+            time_s: 0.0,
+            part_width_in: Some(PART_WIDTH_IN),
+        }
+    }
+
+    /// The same robot with nothing between its fingers.
+    pub fn without_part() -> TestRobot {
+        TestRobot { part_width_in: None, ..TestRobot::new() }
     }
 
     fn sensor_at(&self, positions: &[f64], index: usize) -> f64 {
         match SENSORS[index] {
-            "SLP" | "SRP" => ((PART_WIDTH_IN - positions[6]) * 50.0).max(0.0),
+            "SLP" | "SRP" => self.part_width_in.map_or(0.0, |width| ((width - positions[6]) * 50.0).max(0.0)),
             "FZ" => ((TABLE_Z_IN - positions[2]) * 100.0).max(0.0),
-            "LED" => f64::from(positions[6] >= PART_WIDTH_IN && positions[6] <= PART_WIDTH_IN + 0.5),
+            "LED" => f64::from(self.part_width_in.is_some_and(|w| positions[6] >= w && positions[6] <= w + 0.5)),
             name if name.starts_with('J') => positions[name[1..].parse::<usize>().unwrap_or(1) - 1],
             _ => 0.0,
         }
