@@ -118,12 +118,24 @@ fn cartesian_guess(model: &RobotModel, target: &Isometry3<f64>, current: &[f64])
     guess
 }
 
-/// Joint values (AML units, all AML joints) that put the tool at `frame`, starting from the
-/// `current` positions; joints the tool pose does not depend on (a gripper) keep theirs.
+/// How many leading AML joints the tool pose depends on (6 on the RS-1, whose 7th joint is
+/// the gripper): the AML joints up to the last one on the chain from the root to the tool.
+pub fn tool_joint_count(model: &RobotModel) -> usize {
+    let mut on_path = vec![false; model.joints.len()];
+    let mut link = model.tool_link;
+    while let Some(idx) = model.joints.iter().position(|j| j.child == link) {
+        on_path[idx] = true;
+        link = model.joints[idx].parent;
+    }
+    model.aml_joints.iter().rposition(|aml| on_path[aml.urdf_joint]).map_or(0, |last| last + 1)
+}
+
+/// Joint values (AML units) for the joints the tool pose depends on (see
+/// [`tool_joint_count`]) that put the tool at `frame`, starting from the `current` positions.
 pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f64>, RobotFault> {
     let target = target_pose(frame)?;
     let info = model.info();
-    let n = info.joints.len().min(current.len());
+    let n = tool_joint_count(model).min(current.len());
     let mut q = if is_cartesian_wrist(model) { cartesian_guess(model, &target, current) } else { current.to_vec() };
     // Damped least squares on a numerical Jacobian, in SI-like units (m and rad per joint
     // unit) so the joints are weighted evenly.
@@ -185,6 +197,7 @@ pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f
             });
         }
     }
+    q.truncate(n);
     Ok(q)
 }
 
@@ -238,10 +251,12 @@ mod tests {
             let frame = tool_frame(&model, &q);
             let solution = solve(&model, &frame, &[20.0, 15.0, 12.0, 0.0, 0.0, 0.0, gripper])
                 .unwrap_or_else(|e| panic!("no solution for {joints:?}: {e}"));
+            assert_eq!(solution.len(), 6);
+            let mut solution = solution;
+            solution.push(gripper);
             let reached = tool_frame(&model, &solution);
             assert!(close(&reached.position, &frame.position, 1e-5), "{joints:?} -> {solution:?}");
             assert!((reached.rotation - frame.rotation).abs().max() < 1e-6, "{joints:?} -> {solution:?}");
-            assert_eq!(solution[6], gripper);
         }
     }
 

@@ -122,5 +122,6 @@ fn the_section1_feature_frame_e_is_reachable() {
     let joints =
         kinematics::solve(&model, &frame, &[20.0, 15.0, 12.0, 0.0, 0.0, 0.0, 1.0]).unwrap_or_else(|e| panic!("{e}"));
     let rounded: Vec<f64> = joints.iter().map(|q| (q * 1e6).round() / 1e6 + 0.0).collect();
-    assert_eq!(rounded, [35.0, 0.0, 15.0, 0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(rounded, [35.0, 0.0, 15.0, 0.0, 0.0, 0.0]);
+    assert_eq!(kinematics::tool_joint_count(&model), 6);
 }
