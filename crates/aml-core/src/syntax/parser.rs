@@ -178,7 +178,7 @@ impl Parser {
         Failed
     }
 
-    fn expect(&mut self, kind: &TokenKind, expected: &str) -> PResult<Span> {
+    fn expect_token(&mut self, kind: &TokenKind, expected: &str) -> PResult<Span> {
         if self.kind() == kind { Ok(self.bump().span) } else { Err(self.error_here(expected)) }
     }
 
@@ -347,7 +347,7 @@ impl Parser {
                 let parens = self.eat(&TokenKind::LParen);
                 let label = self.ident("the label to branch to")?;
                 if parens {
-                    self.expect(&TokenKind::RParen, "')' after the label")?;
+                    self.expect_token(&TokenKind::RParen, "')' after the label")?;
                 }
                 StmtKind::Branch(label)
             }
@@ -357,7 +357,7 @@ impl Parser {
                 self.expect_keyword(Keyword::Catch, "'CATCH' to go with TRY")?;
                 let var = if self.eat(&TokenKind::LParen) {
                     let var = self.ident("the name of the error variable")?;
-                    self.expect(&TokenKind::RParen, "')' after the error variable")?;
+                    self.expect_token(&TokenKind::RParen, "')' after the error variable")?;
                     Some(var)
                 } else {
                     None
@@ -386,7 +386,7 @@ impl Parser {
             TokenKind::Keyword(Keyword::Subr) => {
                 self.bump();
                 let params = if self.eat(&TokenKind::LParen) { self.params()? } else { Vec::new() };
-                self.expect(&TokenKind::Semi, "';' after the SUBR heading")?;
+                self.expect_token(&TokenKind::Semi, "';' after the SUBR heading")?;
                 let body = self.stmt_list(&[Keyword::End]);
                 self.expect_keyword(Keyword::End, &format!("'END' to close SUBR {}", name.name))?;
                 Ok(StmtKind::Subr { name, params, body })
@@ -419,7 +419,7 @@ impl Parser {
             if self.eat(&TokenKind::Comma) {
                 continue;
             }
-            self.expect(&TokenKind::RParen, "',' or ')' in the parameter list")?;
+            self.expect_token(&TokenKind::RParen, "',' or ')' in the parameter list")?;
             return Ok(params);
         }
     }
@@ -440,7 +440,7 @@ impl Parser {
     fn for_stmt(&mut self) -> PResult<StmtKind> {
         self.bump(); // FOR
         let var = self.ident("the loop variable after FOR")?;
-        self.expect(&TokenKind::Eq, "'=' after the loop variable")?;
+        self.expect_token(&TokenKind::Eq, "'=' after the loop variable")?;
         let first = self.expr()?;
         self.expect_keyword(Keyword::To, "'TO' in FOR")?;
         let last = self.expr()?;
@@ -585,7 +585,7 @@ impl Parser {
             TokenKind::LParen => {
                 self.bump();
                 let inner = self.expr()?;
-                self.expect(&TokenKind::RParen, "')'")?;
+                self.expect_token(&TokenKind::RParen, "')'")?;
                 let span = token.span.to(Span::new(token.span.start, self.prev_end()));
                 return Ok(Expr { kind: inner.kind, span });
             }
