@@ -183,6 +183,10 @@ impl Robot for TestRobot {
         if stop.is_set() {
             return Err(RobotFault::Stopped);
         }
+        // A fault of no particular kind, so the 'ROBOT' error kind is exercised too.
+        if seconds > 3600.0 {
+            return Err(RobotFault::Other("the test robot will not wait more than an hour".to_string()));
+        }
         self.time_s += seconds;
         Ok(())
     }
