@@ -150,18 +150,18 @@
   </joint>
   <link name="hand">
     <inertial>
-      <origin xyz="0 0 -0.055" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.035" rpy="0 0 0"/>
       <mass value="0.9"/>
-      <inertia ixx="0.0009375" ixy="0" ixz="0" iyy="0.0003075" iyz="0" izz="0.00087"/>
+      <inertia ixx="0.000757500" ixy="0" ixz="0" iyy="0.000127500" iyz="0" izz="0.000870000"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.04 0.1 0.05"/></geometry>
+      <origin xyz="0 0 -0.035" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.1 0.01"/></geometry>
       <material name="hand_color"><color rgba="0.5 0.5 0.6 1"/></material>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.04 0.1 0.05"/></geometry>
+      <origin xyz="0 0 -0.035" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.1 0.01"/></geometry>
     </collision>
   </link>
   <joint name="wrist_roll" type="revolute">
@@ -173,18 +173,18 @@
   </joint>
   <link name="left_finger">
     <inertial>
-      <origin xyz="0 0.005 -0.1035" rpy="0 0 0"/>
+      <origin xyz="0 0.005 -0.0835" rpy="0 0 0"/>
       <mass value="0.1"/>
-      <inertia ixx="1.92417e-05" ixy="0" ixz="0" iyy="2.17417e-05" iyz="0" izz="4.16667e-06"/>
+      <inertia ixx="6.39083e-05" ixy="0" ixz="0" iyy="6.64083e-05" iyz="0" izz="4.16667e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0 0.005 -0.1035" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.01 0.047"/></geometry>
+      <origin xyz="0 0.005 -0.0835" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.01 0.087"/></geometry>
       <material name="left_finger_color"><color rgba="0.9 0.9 0.9 1"/></material>
     </visual>
     <collision>
-      <origin xyz="0 0.005 -0.1035" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.01 0.047"/></geometry>
+      <origin xyz="0 0.005 -0.0835" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.01 0.087"/></geometry>
     </collision>
   </link>
   <joint name="finger_left" type="prismatic">
@@ -196,18 +196,18 @@
   </joint>
   <link name="right_finger">
     <inertial>
-      <origin xyz="0 -0.005 -0.1035" rpy="0 0 0"/>
+      <origin xyz="0 -0.005 -0.0835" rpy="0 0 0"/>
       <mass value="0.1"/>
-      <inertia ixx="1.92417e-05" ixy="0" ixz="0" iyy="2.17417e-05" iyz="0" izz="4.16667e-06"/>
+      <inertia ixx="6.39083e-05" ixy="0" ixz="0" iyy="6.64083e-05" iyz="0" izz="4.16667e-06"/>
     </inertial>
     <visual>
-      <origin xyz="0 -0.005 -0.1035" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.01 0.047"/></geometry>
+      <origin xyz="0 -0.005 -0.0835" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.01 0.087"/></geometry>
       <material name="right_finger_color"><color rgba="0.9 0.9 0.9 1"/></material>
     </visual>
     <collision>
-      <origin xyz="0 -0.005 -0.1035" rpy="0 0 0"/>
-      <geometry><box size="0.02 0.01 0.047"/></geometry>
+      <origin xyz="0 -0.005 -0.0835" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.01 0.087"/></geometry>
     </collision>
   </link>
   <joint name="finger_right" type="prismatic">

@@ -238,6 +238,10 @@ pub trait Robot: Send {
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault>;
     /// Simulated seconds since the start.
     fn time(&self) -> f64;
+    /// Where a named object of the world is: a simulated vision sensor (`LOCATE`).
+    fn locate(&self, name: &str) -> Result<Frame, RobotFault> {
+        Err(RobotFault::Other(format!("{} has no vision sensor to locate '{name}'", self.info().name)))
+    }
 }
 
 /// Why a run is being stopped from outside.

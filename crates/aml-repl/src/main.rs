@@ -15,6 +15,22 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    #[command(flatten)]
+    cell: CellArgs,
+}
+
+/// The robot and world a program runs on.
+#[derive(clap::Args, Debug, Clone, Default)]
+struct CellArgs {
+    /// The robot: a URDF, or a companion .toml naming one (default: the built-in RS-1).
+    #[arg(long, value_name = "FILE", global = true)]
+    robot: Option<PathBuf>,
+    /// The world file (default: the built-in RS-1 workcell).
+    #[arg(long, value_name = "FILE", global = true)]
+    world: Option<PathBuf>,
+    /// Seed for sensor noise, where the robot's description sets any.
+    #[arg(long, value_name = "N", default_value_t = 0, global = true)]
+    seed: u64,
 }
 
 #[derive(Subcommand, Debug)]
@@ -31,18 +47,16 @@ enum Command {
     Check {
         /// The program file.
         file: PathBuf,
-        /// Check against this robot's names (a URDF or a companion .toml) instead of the RS-1.
-        #[arg(long, value_name = "FILE")]
-        robot: Option<PathBuf>,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let cell = session::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
     let status = match cli.command {
-        Some(Command::Run { file, max_time }) => session::run_file(&file, max_time),
-        Some(Command::Check { file, robot }) => session::check_file(&file, robot.as_deref()),
-        None => repl::run(),
+        Some(Command::Run { file, max_time }) => session::run_file(&file, max_time, &cell),
+        Some(Command::Check { file }) => session::check_file(&file, cell.robot.as_deref()),
+        None => repl::run(&cell),
     };
     ExitCode::from(status.code())
 }

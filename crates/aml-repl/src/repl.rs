@@ -6,21 +6,18 @@
 //! (`echo 'DISPLAY(1+2);' | aml`) runs with no prompt noise. Line editing, history and the
 //! `:` commands come with the REPL issue; this loop is the part they build on.
 
-use crate::session::{self, Status, StdoutOutput};
-use aml_core::eval::Interpreter;
+use crate::session::{self, Status};
 use aml_core::syntax;
 use std::io::{BufRead, IsTerminal, Write};
 
 /// Runs the loop until end of input. The status is that of the last statement that failed
 /// when input is piped (so scripts can tell), and success on a terminal.
-pub fn run() -> Status {
+pub fn run(cell: &session::Cell) -> Status {
     let interactive = std::io::stdin().is_terminal();
-    let mut interp = Interpreter::new();
-    if let Ok(info) = session::robot_info(None) {
-        interp.bind_robot_names(&info);
-    }
-    session::load_prelude(&mut interp);
-    interp.set_output(Box::new(StdoutOutput));
+    let (mut interp, _robot) = match session::interpreter(cell) {
+        Ok(pair) => pair,
+        Err(status) => return status,
+    };
     let stop = interp.stop_flag();
     session::install_interrupt(&stop);
     let mut pending = String::new();

@@ -4,9 +4,9 @@
 use aml_core::diagnostics::{Diagnostic, ErrorKind, RuntimeError};
 use aml_core::eval::{Interpreter, Output};
 use aml_core::robot::{RobotInfo, StopFlag, StopReason};
-use aml_sim::RobotModel;
+use aml_sim::{RobotModel, SimOptions, SimRobot, World};
 use std::io::{IsTerminal, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -121,6 +121,55 @@ pub fn robot_info(robot: Option<&Path>) -> Result<RobotInfo, Status> {
     })
 }
 
+/// Where a run happens: the robot and world files (the embedded RS-1 and workcell when
+/// not given) and the noise seed.
+#[derive(Clone, Debug, Default)]
+pub struct Cell {
+    /// A URDF, or a companion `.toml` naming one.
+    pub robot: Option<PathBuf>,
+    /// A world file.
+    pub world: Option<PathBuf>,
+    /// The sensor-noise seed.
+    pub seed: u64,
+}
+
+/// Builds the simulated cell, or reports why it cannot be built (exit status 2).
+pub fn simulator(cell: &Cell) -> Result<SimRobot, Status> {
+    let model = match &cell.robot {
+        Some(path) => RobotModel::load_file(path),
+        None => RobotModel::rs1(),
+    }
+    .map_err(|err| {
+        let what = cell.robot.as_ref().map_or("the built-in RS-1".to_string(), |p| p.display().to_string());
+        eprintln!("error: the robot description {what} is not usable: {err}");
+        Status::Syntax
+    })?;
+    let world = match &cell.world {
+        Some(path) => World::load_file(path),
+        None => World::workcell(),
+    }
+    .map_err(|err| {
+        let what = cell.world.as_ref().map_or("the built-in workcell".to_string(), |p| p.display().to_string());
+        eprintln!("error: the world {what} is not usable: {err}");
+        Status::Syntax
+    })?;
+    let options = SimOptions { seed: cell.seed, ..SimOptions::default() };
+    SimRobot::new(&model, &world, &options).map_err(|err| {
+        eprintln!("error: cannot simulate {} in {}: {err}", model.name, world.name);
+        Status::Syntax
+    })
+}
+
+/// An interpreter on the simulated cell, with the prelude loaded and output to stdout.
+pub fn interpreter(cell: &Cell) -> Result<(Interpreter, SimRobot), Status> {
+    let robot = simulator(cell)?;
+    let mut interp = Interpreter::new();
+    interp.attach_robot(Box::new(robot.clone()));
+    load_prelude(&mut interp);
+    interp.set_output(Box::new(StdoutOutput));
+    Ok((interp, robot))
+}
+
 /// Loads the AML prelude. It is part of the binary and tested, so a failure is a bug; it is
 /// reported rather than ignored.
 pub fn load_prelude(interp: &mut Interpreter) {
@@ -137,19 +186,14 @@ fn read_source(path: &Path) -> Result<String, Status> {
 }
 
 /// `aml run FILE`.
-pub fn run_file(path: &Path, max_time: Option<f64>) -> Status {
+pub fn run_file(path: &Path, max_time: Option<f64>, cell: &Cell) -> Status {
     let Ok(text) = read_source(path) else {
         return Status::Syntax;
     };
-    let Ok(info) = robot_info(None) else {
-        return Status::Syntax;
+    let (mut interp, _robot) = match interpreter(cell) {
+        Ok(pair) => pair,
+        Err(status) => return status,
     };
-    let mut interp = Interpreter::new();
-    // The RS-1's names are bound and the prelude loaded, so programs read as written; with
-    // no simulator attached yet, robot calls fail with 'NOROBOT'.
-    interp.bind_robot_names(&info);
-    load_prelude(&mut interp);
-    interp.set_output(Box::new(StdoutOutput));
     let stop = interp.stop_flag();
     install_interrupt(&stop);
     if let Some(seconds) = max_time {

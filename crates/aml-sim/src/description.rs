@@ -250,7 +250,17 @@ pub struct RobotModel {
     pub tool_link: usize,
     /// The gripper, if the robot has one.
     pub gripper: Option<GripperSpec>,
+    /// Where the arm starts and `:reset` puts it, in AML units (the companion's `home`, or
+    /// each joint at 0 clamped into its travel).
+    pub home: Vec<f64>,
+    /// The stiffness of a contact between the arm and fixed geometry, as its force sensors
+    /// feel it (ozf per inch of overlap; the companion's `contact_stiffness_ozf_per_in`).
+    pub contact_stiffness_ozf_per_in: f64,
 }
+
+/// The contact stiffness when the companion file gives none (ozf/in): a 16 ozf pinch at
+/// 0.0016 in of squeeze, so a slow grasp stops within 0.01 in of the part's width.
+pub const DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN: f64 = 10_000.0;
 
 // ---- the companion file ----
 
@@ -266,6 +276,8 @@ struct Companion {
     gripper: Option<CompanionGripper>,
     #[serde(default)]
     sensors: Vec<CompanionSensor>,
+    home: Option<Vec<f64>>,
+    contact_stiffness_ozf_per_in: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -506,6 +518,8 @@ impl RobotModel {
             sensors: Vec::new(),
             tool_link: 0,
             gripper: None,
+            home: Vec::new(),
+            contact_stiffness_ozf_per_in: DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
         };
         model.apply_companion(companion, &link_index)?;
         Ok(model)
@@ -525,6 +539,8 @@ impl RobotModel {
             joints: Vec::new(),
             gripper: None,
             sensors: Vec::new(),
+            home: None,
+            contact_stiffness_ozf_per_in: None,
         });
         let find_link = |name: &str| {
             link_index
@@ -636,6 +652,47 @@ impl RobotModel {
             });
         }
         self.sensors = sensors;
+        self.home = match &companion.home {
+            None => (0..self.aml_joints.len())
+                .map(|i| {
+                    let info = self.joint_info(i);
+                    0.0_f64.clamp(info.min, info.max)
+                })
+                .collect(),
+            Some(home) => {
+                if home.len() != self.aml_joints.len() {
+                    return Err(DescriptionError::BadValue {
+                        element: "home".to_string(),
+                        problem: format!("gives {} positions for {} joints", home.len(), self.aml_joints.len()),
+                    });
+                }
+                for (idx, &value) in home.iter().enumerate() {
+                    let info = self.joint_info(idx);
+                    if !(value.is_finite() && value >= info.min && value <= info.max) {
+                        return Err(DescriptionError::BadValue {
+                            element: "home".to_string(),
+                            problem: format!(
+                                "{} at {value} is outside its travel {} to {}",
+                                info.name,
+                                aml_core::value::format_real(info.min),
+                                aml_core::value::format_real(info.max)
+                            ),
+                        });
+                    }
+                }
+                home.clone()
+            }
+        };
+        self.contact_stiffness_ozf_per_in = match companion.contact_stiffness_ozf_per_in {
+            None => DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
+            Some(k) if k.is_finite() && k > 0.0 => k,
+            Some(k) => {
+                return Err(DescriptionError::BadValue {
+                    element: "contact_stiffness_ozf_per_in".to_string(),
+                    problem: format!("must be above 0, found {k}"),
+                });
+            }
+        };
         // Every name the language will bind must be an AML name and unique.
         let mut seen = HashMap::new();
         let names = self

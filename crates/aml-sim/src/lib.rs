@@ -14,8 +14,11 @@
 
 pub mod description;
 pub mod kinematics;
+pub mod physics;
+pub mod sim;
 pub mod trajectory;
 pub mod world;
 
 pub use description::{DescriptionError, RobotModel};
+pub use sim::{Sim, SimOptions, SimRobot};
 pub use world::{World, WorldError};

@@ -228,6 +228,16 @@ pub(crate) fn qframe(interp: &mut Interpreter, _: Vec<Value>) -> R<Option<Value>
     Ok(Some(frame_value(&robot_of(interp)?.tool_frame())))
 }
 
+pub(crate) fn locate(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let Value::Str(name) = &args[0] else {
+        return Err(super::arg_type_error("LOCATE", 1, "an object's name (a string)", &args[0]).into());
+    };
+    match robot_of(interp)?.locate(name) {
+        Ok(frame) => Ok(Some(frame_value(&frame))),
+        Err(fault) => Err(fault.into_runtime_error(&interp.stop).into()),
+    }
+}
+
 pub(crate) fn joints(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let frame_arg = &args[0];
     let Some(frame) = frame_of(frame_arg) else {

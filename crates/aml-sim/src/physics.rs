@@ -1,0 +1,496 @@
+//! The physics of the robot and its workcell, on rapier.
+//!
+//! The arm is an industrial servo: every link is a kinematic body that follows the commanded
+//! joint positions exactly, tick by tick ([`Physics::command`]), while world objects are fixed
+//! or dynamic bodies moved by gravity and contact. Robot links never collide with each
+//! other; they do touch objects, fixed ones included, and [`Physics::contacts`] reports every
+//! touching pair with the solver's force and the deepest penetration, which is what sensors
+//! and protective stops are built from.
+//!
+//! This module works in SI (m, kg, s, N) with nalgebra `f64` types at its interface; rapier
+//! works in `f32` (glam), converted here and nowhere else. Stepping is deterministic: the
+//! same inputs give bit-identical states (rapier's `enhanced-determinism`).
+
+use crate::description::{RobotModel, Shape};
+use crate::kinematics::link_poses;
+use crate::world::World;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rapier3d::math::{Pose, Rotation, Vector};
+use rapier3d::prelude::{
+    ActiveCollisionTypes, ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode,
+    PairContacts, PhysicsWorld, QueryFilter, Ray, RigidBodyBuilder, RigidBodyHandle, SharedShape,
+};
+use std::collections::HashMap;
+
+/// Tunables of the physics, with units and defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhysicsParams {
+    /// The control tick and physics step (s). Default 0.001 (1 kHz).
+    pub dt_s: f64,
+    /// Gravity along -Z (m/s²). Default 9.81.
+    pub gravity_m_s2: f64,
+}
+
+impl Default for PhysicsParams {
+    fn default() -> PhysicsParams {
+        PhysicsParams { dt_s: 0.001, gravity_m_s2: 9.81 }
+    }
+}
+
+/// What cannot be simulated.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PhysicsError {
+    /// A shape the simulator cannot represent yet.
+    #[error("{owner}: {what} shapes are not supported by the simulator yet")]
+    UnsupportedShape {
+        /// The link or object.
+        owner: String,
+        /// The kind of shape.
+        what: &'static str,
+    },
+    /// The wrong number of joint positions.
+    #[error("expected {expected} joint positions, found {found}")]
+    JointCount {
+        /// How many AML joints the robot has.
+        expected: usize,
+        /// How many were given.
+        found: usize,
+    },
+}
+
+/// A body of the simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Body {
+    /// A robot link, by index into [`RobotModel::links`].
+    Link(usize),
+    /// A world object, by index into [`World::objects`].
+    Object(usize),
+}
+
+/// Two bodies touching.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contact {
+    /// One body.
+    pub first: Body,
+    /// The other.
+    pub second: Body,
+    /// The contact force the solver applied on `first`, in world coordinates (N); zero
+    /// between a link and a fixed object, which the solver cannot push apart.
+    pub world_force_n: Vector3<f64>,
+    /// The deepest penetration of the pair (m, positive when overlapping).
+    pub penetration_m: f64,
+}
+
+/// The robot and its workcell in rapier.
+pub struct Physics {
+    world: PhysicsWorld,
+    model: RobotModel,
+    objects: World,
+    link_bodies: Vec<RigidBodyHandle>,
+    object_bodies: Vec<RigidBodyHandle>,
+    owners: HashMap<ColliderHandle, Body>,
+    dt_s: f64,
+    steps: u64,
+    /// The object the hand holds, moved as a kinematic body with the hand.
+    held: Option<usize>,
+}
+
+/// A contact on the robot side (a link, or the object the hand holds) from the world, with
+/// the force the world applies to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotContact {
+    /// The robot-side body: a link, or the held object.
+    pub robot: Body,
+    /// What it touches: a world object (possibly the held object, for the fingers).
+    pub other: Body,
+    /// The deepest point of the contact on the robot-side body (world, m).
+    pub point_m: Vector3<f64>,
+    /// The force on the robot-side body (world, N).
+    pub force_n: Vector3<f64>,
+    /// How deep the bodies overlap (m).
+    pub depth_m: f64,
+}
+
+impl std::fmt::Debug for Physics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Physics").field("robot", &self.model.name).field("steps", &self.steps).finish_non_exhaustive()
+    }
+}
+
+const ROBOT_GROUP: Group = Group::GROUP_1;
+const WORLD_GROUP: Group = Group::GROUP_2;
+
+fn to_pose(iso: &Isometry3<f64>) -> Pose {
+    let t = iso.translation.vector;
+    let q = iso.rotation.quaternion();
+    let rotation = Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize();
+    Pose::from_parts(Vector::new(t.x as f32, t.y as f32, t.z as f32), rotation)
+}
+
+fn from_pose(pose: &Pose) -> Isometry3<f64> {
+    let t = pose.translation;
+    let q = pose.rotation;
+    Isometry3::from_parts(
+        Translation3::new(t.x as f64, t.y as f64, t.z as f64),
+        UnitQuaternion::from_quaternion(Quaternion::new(q.w as f64, q.x as f64, q.y as f64, q.z as f64)),
+    )
+}
+
+/// The rapier shape and the extra rotation that puts its axis along local Z (rapier's
+/// cylinders stand along Y), with its volume (m³) for sharing out an object's mass.
+fn rapier_shape(owner: &str, shape: &Shape) -> Result<(SharedShape, Isometry3<f64>, f64), PhysicsError> {
+    let along_z = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+    );
+    Ok(match shape {
+        Shape::Box { size } => (
+            SharedShape::cuboid(size.x as f32 / 2.0, size.y as f32 / 2.0, size.z as f32 / 2.0),
+            Isometry3::identity(),
+            size.x * size.y * size.z,
+        ),
+        Shape::Cylinder { radius, length } => (
+            SharedShape::cylinder(*length as f32 / 2.0, *radius as f32),
+            along_z,
+            std::f64::consts::PI * radius * radius * length,
+        ),
+        Shape::Capsule { radius, length } => (
+            SharedShape::capsule_z(*length as f32 / 2.0, *radius as f32),
+            Isometry3::identity(),
+            std::f64::consts::PI * radius * radius * (length + 4.0 / 3.0 * radius),
+        ),
+        Shape::Sphere { radius } => {
+            (SharedShape::ball(*radius as f32), Isometry3::identity(), 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3))
+        }
+        Shape::Mesh { .. } => return Err(PhysicsError::UnsupportedShape { owner: owner.to_string(), what: "mesh" }),
+    })
+}
+
+/// The colliders of a world object.
+fn object_colliders(object: &crate::world::WorldObject) -> Result<Vec<ColliderBuilder>, PhysicsError> {
+    let world_groups = InteractionGroups::new(WORLD_GROUP, Group::ALL, InteractionTestMode::And);
+    let owner = format!("object '{}'", object.name);
+    let shapes: Vec<_> =
+        object.shapes.iter().map(|(pose, shape)| rapier_shape(&owner, shape).map(|s| (pose, s))).collect::<Result<_, _>>()?;
+    let total_volume: f64 = shapes.iter().map(|(_, (_, _, volume))| volume).sum();
+    Ok(shapes
+        .into_iter()
+        .map(|(local_pose, (shape, axis_fix, volume))| {
+            let collider = ColliderBuilder::new(shape)
+                .position(to_pose(&(local_pose * axis_fix)))
+                .collision_groups(world_groups)
+                .active_collision_types(ActiveCollisionTypes::all())
+                .friction(object.friction as f32);
+            if !object.fixed && total_volume > 0.0 {
+                collider.mass((object.mass_kg * volume / total_volume) as f32)
+            } else {
+                collider
+            }
+        })
+        .collect())
+}
+
+/// Inserts an object's body and colliders, recording who owns the colliders.
+fn insert_object(
+    world: &mut PhysicsWorld,
+    owners: &mut HashMap<ColliderHandle, Body>,
+    index: usize,
+    body: RigidBodyBuilder,
+    colliders: Vec<ColliderBuilder>,
+) -> RigidBodyHandle {
+    let handle = world.insert_body(body);
+    for collider in colliders {
+        owners.insert(world.insert_collider(collider, Some(handle)), Body::Object(index));
+    }
+    handle
+}
+
+impl Physics {
+    /// Re-creates an object's body as `body` (at the object's current pose). Changing a body's
+    /// type in place confuses rapier's island bookkeeping; a fresh body does not.
+    fn rebuild_object(&mut self, index: usize, body: RigidBodyBuilder) {
+        let (Some(&old), Some(object)) = (self.object_bodies.get(index), self.objects.objects.get(index)) else { return };
+        let Some(pose) = self.world.bodies.get(old).map(|b| *b.position()) else { return };
+        // The colliders were built once already, so they cannot fail now.
+        let Ok(colliders) = object_colliders(object) else { return };
+        if let Some(removed) = self.world.remove_body_with_colliders(old, true) {
+            for collider in removed.colliders() {
+                self.owners.remove(collider);
+            }
+        }
+        self.object_bodies[index] = insert_object(&mut self.world, &mut self.owners, index, body.pose(pose), colliders);
+    }
+}
+
+impl Physics {
+    /// Builds the simulation with the arm at `aml_positions` (in, deg) and the objects where
+    /// the world file puts them.
+    pub fn new(
+        model: &RobotModel,
+        world: &World,
+        aml_positions: &[f64],
+        params: &PhysicsParams,
+    ) -> Result<Physics, PhysicsError> {
+        if aml_positions.len() != model.aml_joints.len() {
+            return Err(PhysicsError::JointCount { expected: model.aml_joints.len(), found: aml_positions.len() });
+        }
+        let mut physics_world = PhysicsWorld::new();
+        physics_world.gravity = Vector::new(0.0, 0.0, -(params.gravity_m_s2 as f32));
+        physics_world.integration_parameters.dt = params.dt_s as f32;
+        // Workcell objects are centimetres across: scale the solver's slop, prediction distance
+        // and contact recycling to that (the defaults suit metre-sized game objects).
+        physics_world.integration_parameters.length_unit = 0.01;
+        let mut owners = HashMap::new();
+        let poses = link_poses(model, &model.urdf_positions(aml_positions));
+        let robot_groups = InteractionGroups::new(ROBOT_GROUP, WORLD_GROUP, InteractionTestMode::And);
+        let mut link_bodies = Vec::with_capacity(model.links.len());
+        for (idx, link) in model.links.iter().enumerate() {
+            let body = physics_world.insert_body(
+                // A servoed link never sleeps: it must take part in every step it moves in.
+                RigidBodyBuilder::kinematic_position_based().can_sleep(false).pose(to_pose(&poses[idx])),
+            );
+            for (local_pose, shape) in &link.collisions {
+                let (shape, axis_fix, _) = rapier_shape(&format!("link '{}'", link.name), shape)?;
+                let collider = ColliderBuilder::new(shape)
+                    .position(to_pose(&(local_pose * axis_fix)))
+                    .collision_groups(robot_groups)
+                    .active_collision_types(ActiveCollisionTypes::all())
+                    .friction(0.8);
+                owners.insert(physics_world.insert_collider(collider, Some(body)), Body::Link(idx));
+            }
+            link_bodies.push(body);
+        }
+        let mut object_bodies = Vec::with_capacity(world.objects.len());
+        for (idx, object) in world.objects.iter().enumerate() {
+            let builder = if object.fixed { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() };
+            let colliders = object_colliders(object)?;
+            object_bodies.push(insert_object(&mut physics_world, &mut owners, idx, builder.pose(to_pose(&object.world_pose)), colliders));
+        }
+        Ok(Physics {
+            world: physics_world,
+            model: model.clone(),
+            objects: world.clone(),
+            link_bodies,
+            object_bodies,
+            owners,
+            dt_s: params.dt_s,
+            steps: 0,
+            held: None,
+        })
+    }
+
+    /// Sets where the arm's links will be at the end of the next step (in, deg), and
+    /// returns those link poses (m).
+    pub fn command(&mut self, aml_positions: &[f64]) -> Vec<Isometry3<f64>> {
+        let poses = link_poses(&self.model, &self.model.urdf_positions(aml_positions));
+        for (handle, pose) in self.link_bodies.iter().zip(&poses) {
+            if let Some(body) = self.world.bodies.get_mut(*handle) {
+                body.set_next_kinematic_position(to_pose(pose));
+            }
+        }
+        poses
+    }
+
+    /// Advances the simulation by one tick.
+    pub fn step(&mut self) {
+        self.world.step();
+        self.steps += 1;
+    }
+
+    /// The object the hand holds.
+    pub fn held(&self) -> Option<usize> {
+        self.held
+    }
+
+    /// Takes hold of an object: from now on it moves rigidly where [`Physics::move_held`]
+    /// puts it, and what it touches is felt by the robot.
+    pub fn hold(&mut self, index: usize) {
+        if self.held.is_none() && self.is_free(index) {
+            self.rebuild_object(index, RigidBodyBuilder::kinematic_position_based());
+            self.held = Some(index);
+        }
+    }
+
+    /// Sets where the held object will be at the end of the next step (m).
+    pub fn move_held(&mut self, pose: &Isometry3<f64>) {
+        if let Some(body) = self.held.and_then(|i| self.object_bodies.get(i)).and_then(|h| self.world.bodies.get_mut(*h)) {
+            body.set_next_kinematic_position(to_pose(pose));
+        }
+    }
+
+    /// Lets go of the held object: it becomes a free body again, moving at `velocity_m_s`.
+    pub fn release(&mut self, velocity_m_s: &Vector3<f64>) {
+        let Some(index) = self.held.take() else { return };
+        let velocity = Vector::new(velocity_m_s.x as f32, velocity_m_s.y as f32, velocity_m_s.z as f32);
+        self.rebuild_object(index, RigidBodyBuilder::dynamic().linvel(velocity));
+    }
+
+    /// The mass of an object (kg; 0 for fixed ones).
+    pub fn object_mass(&self, index: usize) -> f64 {
+        self.objects.objects.get(index).map_or(0.0, |o| if o.fixed { 0.0 } else { o.mass_kg })
+    }
+
+    /// The friction coefficient of an object.
+    pub fn object_friction(&self, index: usize) -> f64 {
+        self.objects.objects.get(index).map_or(0.0, |o| o.friction)
+    }
+
+    /// Whether an object is free (moved by gravity and contact) rather than fixed.
+    pub fn is_free(&self, index: usize) -> bool {
+        self.objects.objects.get(index).is_some_and(|o| !o.fixed)
+    }
+
+    /// Every contact on the robot side after the last step. Against a free object the
+    /// force is the solver's; against a fixed object or the held one (which the solver
+    /// cannot push apart from a servoed arm) it is the compliance of the contact: the exact
+    /// overlap depth from parry times `stiffness_n_per_m`, along the contact normal. This is
+    /// what a strain-gauge sensor in a stiff structure reads.
+    pub fn robot_contacts(&self, stiffness_n_per_m: f64) -> Vec<RobotContact> {
+        let is_robot = |b: Body| match b {
+            Body::Link(_) => true,
+            Body::Object(i) => self.held == Some(i),
+        };
+        let mut found = Vec::new();
+        for pair in self.world.contact_pairs() {
+            let (Some(&a), Some(&b)) = (self.owners.get(&pair.collider1), self.owners.get(&pair.collider2)) else {
+                continue;
+            };
+            // Orient the pair robot-side first; a link touching the held object is a finger
+            // (or the hand) on the part, felt by the link.
+            let (robot, other, robot_collider, other_collider, flip) = match (is_robot(a), is_robot(b)) {
+                (true, true) if matches!(a, Body::Link(_)) => (a, b, pair.collider1, pair.collider2, false),
+                (true, true) => (b, a, pair.collider2, pair.collider1, true),
+                (true, false) => (a, b, pair.collider1, pair.collider2, false),
+                (false, true) => (b, a, pair.collider2, pair.collider1, true),
+                (false, false) => continue,
+            };
+            if matches!((robot, other), (Body::Link(_), Body::Link(_))) {
+                continue;
+            }
+            let (Some(c1), Some(c2)) = (self.world.colliders.get(robot_collider), self.world.colliders.get(other_collider))
+            else {
+                continue;
+            };
+            let Ok(Some(contact)) = rapier3d::parry::query::contact(c1.position(), c1.shape(), c2.position(), c2.shape(), 0.0)
+            else {
+                continue;
+            };
+            if contact.dist >= 0.0 {
+                continue;
+            }
+            let depth = -(contact.dist as f64);
+            let normal = Vector3::new(contact.normal1.x as f64, contact.normal1.y as f64, contact.normal1.z as f64);
+            let point = Vector3::new(contact.point1.x as f64, contact.point1.y as f64, contact.point1.z as f64);
+            let free_other = match other {
+                Body::Object(i) => self.held != Some(i) && self.is_free(i),
+                Body::Link(_) => false,
+            };
+            let force = if free_other {
+                // The impulse acts on collider 2 of the pair; collider 1 feels the opposite.
+                let PairContacts::Rigid(_) = &pair.contacts else { continue };
+                let impulse = pair.total_impulse();
+                let on_second = Vector3::new(impulse.x as f64, impulse.y as f64, impulse.z as f64) / self.dt_s;
+                if flip { on_second } else { -on_second }
+            } else {
+                // normal1 points from the robot-side body into the other: the push is opposite.
+                -normal * stiffness_n_per_m * depth
+            };
+            found.push(RobotContact { robot, other, point_m: point, force_n: force, depth_m: depth });
+        }
+        let key = |b: &Body| match b {
+            Body::Link(i) => (0, *i),
+            Body::Object(i) => (1, *i),
+        };
+        found.sort_by(|x, y| {
+            (key(&x.robot), key(&x.other))
+                .cmp(&(key(&y.robot), key(&y.other)))
+                .then(x.depth_m.total_cmp(&y.depth_m))
+        });
+        found
+    }
+
+    /// The first world object a segment from `from` to `to` (m) passes through, the held
+    /// object included and the robot's links not: the light beam between the fingertips.
+    pub fn segment_hits(&self, from: &Vector3<f64>, to: &Vector3<f64>) -> Option<Body> {
+        let delta = to - from;
+        let length = delta.norm();
+        if length <= 0.0 {
+            return None;
+        }
+        let dir = delta / length;
+        let ray = Ray::new(
+            Vector::new(from.x as f32, from.y as f32, from.z as f32),
+            Vector::new(dir.x as f32, dir.y as f32, dir.z as f32),
+        );
+        let filter = QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
+        let (handle, _) = self.world.cast_ray(&ray, length as f32, true, filter)?;
+        self.owners.get(&handle).copied()
+    }
+
+    /// Simulated seconds since the start.
+    pub fn time_s(&self) -> f64 {
+        self.steps as f64 * self.dt_s
+    }
+
+    /// The world pose of an object (m).
+    pub fn object_pose(&self, index: usize) -> Option<Isometry3<f64>> {
+        let handle = self.object_bodies.get(index)?;
+        self.world.bodies.get(*handle).map(|body| from_pose(body.position()))
+    }
+
+    /// The world pose of a link (m), as the simulation has it.
+    pub fn link_pose(&self, index: usize) -> Option<Isometry3<f64>> {
+        let handle = self.link_bodies.get(index)?;
+        self.world.bodies.get(*handle).map(|body| from_pose(body.position()))
+    }
+
+    /// The name of a body, for messages.
+    pub fn body_name(&self, body: Body) -> &str {
+        match body {
+            Body::Link(idx) => self.model.links.get(idx).map_or("?", |l| l.name.as_str()),
+            Body::Object(idx) => self.objects.objects.get(idx).map_or("?", |o| o.name.as_str()),
+        }
+    }
+
+    /// Every pair of bodies in contact after the last step.
+    pub fn contacts(&self) -> Vec<Contact> {
+        let mut by_pair: HashMap<(Body, Body), Contact> = HashMap::new();
+        for pair in self.world.contact_pairs() {
+            let (Some(&first), Some(&second)) = (self.owners.get(&pair.collider1), self.owners.get(&pair.collider2))
+            else {
+                continue;
+            };
+            let PairContacts::Rigid(rigid) = &pair.contacts else { continue };
+            let mut penetration: f64 = f64::NEG_INFINITY;
+            let mut any_point = false;
+            for manifold in &rigid.manifolds {
+                for point in &manifold.points {
+                    any_point = true;
+                    penetration = penetration.max(-(point.dist as f64));
+                }
+            }
+            if !any_point {
+                continue;
+            }
+            let impulse = pair.total_impulse();
+            // The impulse acts on the second collider; the first feels the opposite.
+            let force = -Vector3::new(impulse.x as f64, impulse.y as f64, impulse.z as f64) / self.dt_s;
+            let entry = by_pair.entry((first, second)).or_insert(Contact {
+                first,
+                second,
+                world_force_n: Vector3::zeros(),
+                penetration_m: 0.0,
+            });
+            entry.world_force_n += force;
+            entry.penetration_m = entry.penetration_m.max(penetration);
+        }
+        let mut contacts: Vec<Contact> = by_pair.into_values().collect();
+        // A stable order, so everything built on contacts stays deterministic.
+        let key = |b: &Body| match b {
+            Body::Link(i) => (0, *i),
+            Body::Object(i) => (1, *i),
+        };
+        contacts.sort_by_key(|c| (key(&c.first), key(&c.second)));
+        contacts
+    }
+}

@@ -1,0 +1,617 @@
+//! The simulated robot: a [`RobotModel`] in a [`World`] on the [`Physics`], driven tick by
+//! tick through [`aml_core::robot::Robot`].
+//!
+//! Every control tick (1 ms of simulated time) the arm's links are put where the move's
+//! trajectory says (the arm is an industrial servo, held rigidly on its path), the physics
+//! steps, and every sensor is computed from what the robot side touches:
+//!
+//! - finger sensors from the contacts on each finger link: pinch along the finger's opening
+//!   direction (positive when something squeezes the finger outwards), tip along the tool
+//!   axis (positive when the fingertip is pressed onto something), side across both;
+//! - the wrist force and torque from every contact on the hand, its fingers and the part it
+//!   holds (the part's weight included), as the force the hand applies to the outside, in the
+//!   tool frame, torques about the tool point: pressing the tool down onto the table reads
+//!   positive `FZ`;
+//! - the LED beam by a ray between the fingertips, 0.2 in up from their ends;
+//! - joint positions from the commanded positions (the servo follows exactly).
+//!
+//! Against fixed geometry (or the held part) a contact's force is its overlap depth times
+//! the robot's contact stiffness; against a free object it is the solver's impulse.
+//!
+//! **Grasping.** When both fingers squeeze the same free object, the hand holds it: the
+//! object then moves rigidly with the tool. It stays held while both fingers press on it
+//! and their friction can carry its weight and inertia (μ·(pinch left + pinch right) ≥
+//! m·|a − g|); when the fingers open, or the grip is too weak for the motion, it becomes free
+//! again with the hand's velocity, and falls and settles.
+//!
+//! **Protective stop.** During a move, before any of its monitors has tripped, a contact
+//! force above the safety force that is still growing halts the arm where it is and the move
+//! fails with `'COLLISION'` naming the two bodies.
+
+use crate::description::{M_PER_IN, RobotModel, SensorKind};
+use crate::kinematics;
+use crate::physics::{Body, Physics, PhysicsError, PhysicsParams, RobotContact};
+use crate::trajectory::{JointMove, Profile};
+use crate::world::World;
+use aml_core::robot::{Frame, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, StopFlag, Trip};
+use nalgebra::{Isometry3, Vector3};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+/// Newtons in one ounce-force.
+pub const N_PER_OZF: f64 = 0.278_013_850_953_781_2;
+
+/// Pinch force on each finger above which the hand takes hold of a free object (ozf).
+const GRASP_PINCH_OZF: f64 = 0.5;
+
+/// How much harder than at the start of a move a contact must press to count as a collision
+/// once it is above the safety force (ozf).
+const PRESSING_HARDER_OZF: f64 = 1.0;
+
+/// How far up from the fingertips the LED beam runs (in).
+const BEAM_HEIGHT_IN: f64 = 0.2;
+
+/// How a simulation is set up.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SimOptions {
+    /// Seeds the sensor noise (only used when the robot's companion file sets noise).
+    pub seed: u64,
+    /// The physics step and gravity.
+    pub physics: PhysicsParams,
+}
+
+/// What a sensor channel is computed from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Source {
+    Pinch(usize),
+    Tip(usize),
+    Side(usize),
+    Beam,
+    Force(usize),
+    Torque(usize),
+    Joint(usize),
+}
+
+/// A small, seeded, portable random generator (SplitMix64) with Gaussian samples.
+#[derive(Clone, Debug)]
+struct Noise(u64);
+
+impl Noise {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform sample in (0, 1].
+    fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+    }
+
+    /// A standard normal sample (Box–Muller).
+    fn gaussian(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// The part the hand holds: which object, and its pose in the tool frame.
+#[derive(Clone, Debug)]
+struct Held {
+    object: usize,
+    in_tool: Isometry3<f64>,
+}
+
+/// The whole simulated cell. Use it through [`SimRobot`].
+#[derive(Debug)]
+pub struct Sim {
+    model: RobotModel,
+    world: World,
+    options: SimOptions,
+    info: RobotInfo,
+    physics: Physics,
+    sources: Vec<Source>,
+    /// Links whose contacts the wrist sensor feels: the hand and everything below it.
+    hand_links: Vec<bool>,
+    stiffness_n_per_m: f64,
+    safety_force_ozf: f64,
+    positions: Vec<f64>,
+    readings: Vec<f64>,
+    contacts: Vec<RobotContact>,
+    held: Option<Held>,
+    /// The tool's position at the last three ticks (m), oldest first, for its velocity and
+    /// acceleration.
+    tool_history: [Vector3<f64>; 3],
+    noise: Noise,
+    ticks: u64,
+}
+
+impl Sim {
+    /// Builds the cell with the arm at its home position.
+    pub fn new(model: &RobotModel, world: &World, options: &SimOptions) -> Result<Sim, PhysicsError> {
+        let physics = Physics::new(model, world, &model.home, &options.physics)?;
+        let sources = model
+            .sensors
+            .iter()
+            .map(|spec| {
+                let finger = || match (spec.finger.as_deref(), &model.gripper) {
+                    (Some("right"), Some(g)) => g.right_finger,
+                    (_, Some(g)) => g.left_finger,
+                    (_, None) => model.tool_link,
+                };
+                let axis = match spec.axis.as_deref() {
+                    Some("y") => 1,
+                    Some("z") => 2,
+                    _ => 0,
+                };
+                match spec.kind {
+                    SensorKind::Pinch => Source::Pinch(finger()),
+                    SensorKind::Tip => Source::Tip(finger()),
+                    SensorKind::Side => Source::Side(finger()),
+                    SensorKind::Beam => Source::Beam,
+                    SensorKind::WristForce => Source::Force(axis),
+                    SensorKind::WristTorque => Source::Torque(axis),
+                    SensorKind::Joint => Source::Joint(spec.joint.unwrap_or(0)),
+                }
+            })
+            .collect();
+        let hand_links = hand_links(model);
+        let tool = kinematics::tool_pose(model, &model.home).translation.vector;
+        let mut sim = Sim {
+            model: model.clone(),
+            world: world.clone(),
+            options: options.clone(),
+            info: model.info(),
+            physics,
+            sources,
+            hand_links,
+            stiffness_n_per_m: model.contact_stiffness_ozf_per_in * N_PER_OZF / M_PER_IN,
+            safety_force_ozf: model.gripper.as_ref().map_or(80.0, |g| g.safety_force_ozf),
+            positions: model.home.clone(),
+            readings: vec![0.0; model.sensors.len()],
+            contacts: Vec::new(),
+            held: None,
+            tool_history: [tool, tool, tool],
+            noise: Noise(options.seed),
+            ticks: 0,
+        };
+        sim.sense();
+        Ok(sim)
+    }
+
+    /// Puts the robot and every object back where they started, time back to 0.
+    pub fn reset(&mut self) -> Result<(), PhysicsError> {
+        *self = Sim::new(&self.model, &self.world, &self.options)?;
+        Ok(())
+    }
+
+    /// The robot description.
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    /// The world as loaded.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The language's view of the robot.
+    pub fn info(&self) -> &RobotInfo {
+        &self.info
+    }
+
+    /// Joint positions (in, deg).
+    pub fn positions(&self) -> &[f64] {
+        &self.positions
+    }
+
+    /// The latest reading of every sensor, in [`RobotInfo::sensors`] order.
+    pub fn readings(&self) -> &[f64] {
+        &self.readings
+    }
+
+    /// Control ticks since the start.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Simulated seconds since the start.
+    pub fn time(&self) -> f64 {
+        self.physics.time_s()
+    }
+
+    /// The contacts on the robot side at the last tick.
+    pub fn contacts(&self) -> &[RobotContact] {
+        &self.contacts
+    }
+
+    /// The name of a body.
+    pub fn body_name(&self, body: Body) -> &str {
+        self.physics.body_name(body)
+    }
+
+    /// The object the hand holds, by name.
+    pub fn held_object(&self) -> Option<&str> {
+        self.held.as_ref().map(|h| self.physics.body_name(Body::Object(h.object)))
+    }
+
+    /// Every object's name and current pose (m).
+    pub fn object_poses(&self) -> Vec<(String, Isometry3<f64>)> {
+        self.world
+            .objects
+            .iter()
+            .enumerate()
+            .filter_map(|(idx, o)| self.physics.object_pose(idx).map(|pose| (o.name.clone(), pose)))
+            .collect()
+    }
+
+    /// One object's current pose (m).
+    pub fn object_pose(&self, name: &str) -> Option<Isometry3<f64>> {
+        let idx = self.world.objects.iter().position(|o| o.name.eq_ignore_ascii_case(name))?;
+        self.physics.object_pose(idx)
+    }
+
+    /// The tool frame (in).
+    pub fn tool_frame(&self) -> Frame {
+        kinematics::tool_frame(&self.model, &self.positions)
+    }
+
+    /// Advances one control tick with the joints commanded to `targets`.
+    pub fn tick(&mut self, targets: &[f64]) {
+        self.positions.copy_from_slice(targets);
+        let poses = self.physics.command(&self.positions);
+        let tool = poses[self.model.tool_link];
+        if let Some(held) = &self.held {
+            self.physics.move_held(&(tool * held.in_tool));
+        }
+        self.physics.step();
+        self.ticks += 1;
+        self.tool_history = [self.tool_history[1], self.tool_history[2], tool.translation.vector];
+        self.sense();
+        self.update_grasp(&tool);
+    }
+
+    /// Lets time pass with the arm still.
+    pub fn hold_still(&mut self) {
+        let positions = self.positions.clone();
+        self.tick(&positions);
+    }
+
+    fn sense(&mut self) {
+        self.contacts = self.physics.robot_contacts(self.stiffness_n_per_m);
+        let urdf = self.model.urdf_positions(&self.positions);
+        let poses = kinematics::link_poses(&self.model, &urdf);
+        let tool = poses[self.model.tool_link];
+        let tool_z = tool.rotation * Vector3::z();
+        let held = self.held.as_ref().map(|h| h.object);
+
+        // The wrist: what the hand and its part feel from outside, as the hand applies it.
+        let mut force = Vector3::zeros();
+        let mut torque = Vector3::zeros();
+        let origin = tool.translation.vector;
+        for contact in &self.contacts {
+            let on_hand = match contact.robot {
+                Body::Link(i) => self.hand_links.get(i).copied().unwrap_or(false),
+                Body::Object(_) => true,
+            };
+            let internal = matches!(contact.other, Body::Object(i) if Some(i) == held);
+            if on_hand && !internal {
+                force -= contact.force_n;
+                torque -= (contact.point_m - origin).cross(&contact.force_n);
+            }
+        }
+        if let Some(idx) = held {
+            let weight = Vector3::new(0.0, 0.0, -self.options.physics.gravity_m_s2 * self.physics.object_mass(idx));
+            let at = self.physics.object_pose(idx).map_or(origin, |p| p.translation.vector);
+            force -= weight;
+            torque -= (at - origin).cross(&weight);
+        }
+        let force_tool = tool.rotation.inverse() * force / N_PER_OZF;
+        let torque_tool = tool.rotation.inverse() * torque / N_PER_OZF / M_PER_IN;
+
+        for (idx, source) in self.sources.iter().enumerate() {
+            let value = match *source {
+                Source::Pinch(link) | Source::Tip(link) | Source::Side(link) => {
+                    let outward = self.finger_outward(link, &poses);
+                    let direction = match *source {
+                        Source::Pinch(_) => outward,
+                        Source::Tip(_) => -tool_z,
+                        _ => tool_z.cross(&outward),
+                    };
+                    let total: Vector3<f64> =
+                        self.contacts.iter().filter(|c| c.robot == Body::Link(link)).map(|c| c.force_n).sum();
+                    total.dot(&direction) / N_PER_OZF
+                }
+                Source::Beam => f64::from(self.beam_broken(&poses)),
+                Source::Force(axis) => force_tool[axis],
+                Source::Torque(axis) => torque_tool[axis],
+                Source::Joint(joint) => self.positions.get(joint).copied().unwrap_or(0.0),
+            };
+            let spec = &self.model.sensors[idx];
+            let noisy = if spec.noise > 0.0 { value + spec.noise * self.noise.gaussian() } else { value };
+            self.readings[idx] = noisy + spec.bias;
+        }
+    }
+
+    /// The direction a finger moves as the gripper opens (world).
+    fn finger_outward(&self, link: usize, poses: &[Isometry3<f64>]) -> Vector3<f64> {
+        match self.model.joints.iter().find(|j| j.child == link) {
+            Some(joint) => {
+                let sign = joint.mimic.map_or(1.0, |(_, multiplier, _)| multiplier.signum());
+                poses[link].rotation * joint.axis.into_inner() * sign
+            }
+            None => Vector3::zeros(),
+        }
+    }
+
+    fn beam_broken(&self, poses: &[Isometry3<f64>]) -> bool {
+        let Some(gripper) = &self.model.gripper else { return false };
+        let tool = poses[self.model.tool_link];
+        let tool_z = tool.rotation * Vector3::z();
+        let origin = tool.translation.vector;
+        let tip = |link: usize| {
+            let offset = poses[link].translation.vector - origin;
+            origin + offset - tool_z * offset.dot(&tool_z) - tool_z * (BEAM_HEIGHT_IN * M_PER_IN)
+        };
+        let (left, right) = (tip(gripper.left_finger), tip(gripper.right_finger));
+        self.physics.segment_hits(&left, &right).is_some()
+    }
+
+    /// The pinch each finger feels from an object (N, positive when squeezing).
+    fn pinch_on(&self, object: usize) -> (f64, f64) {
+        let Some(gripper) = &self.model.gripper else { return (0.0, 0.0) };
+        let urdf = self.model.urdf_positions(&self.positions);
+        let poses = kinematics::link_poses(&self.model, &urdf);
+        let squeeze = |link: usize| {
+            let outward = self.finger_outward(link, &poses);
+            self.contacts
+                .iter()
+                .filter(|c| c.robot == Body::Link(link) && c.other == Body::Object(object))
+                .map(|c| c.force_n.dot(&outward))
+                .sum::<f64>()
+        };
+        (squeeze(gripper.left_finger), squeeze(gripper.right_finger))
+    }
+
+    fn update_grasp(&mut self, tool: &Isometry3<f64>) {
+        if self.model.gripper.is_none() {
+            return;
+        }
+        let dt = self.options.physics.dt_s;
+        match &self.held {
+            Some(held) => {
+                let object = held.object;
+                let (left, right) = self.pinch_on(object);
+                let [a, b, c] = self.tool_history;
+                let velocity = (c - b) / dt;
+                let accel = (c - 2.0 * b + a) / (dt * dt);
+                let friction = self.physics.object_friction(object);
+                // What the fingers must carry: the part's weight and its acceleration with the
+                // hand (from the tool's last three positions).
+                let gravity = Vector3::new(0.0, 0.0, -self.options.physics.gravity_m_s2);
+                let needed = self.physics.object_mass(object) * (accel - gravity).norm();
+                let holds = left > 0.0 && right > 0.0 && friction * (left + right) >= needed;
+                if !holds {
+                    self.physics.release(&velocity);
+                    self.held = None;
+                }
+            }
+            None => {
+                let candidates: Vec<usize> = self
+                    .contacts
+                    .iter()
+                    .filter_map(|c| match c.other {
+                        Body::Object(i) if self.physics.is_free(i) => Some(i),
+                        _ => None,
+                    })
+                    .collect();
+                for object in candidates {
+                    let (left, right) = self.pinch_on(object);
+                    if left / N_PER_OZF >= GRASP_PINCH_OZF && right / N_PER_OZF >= GRASP_PINCH_OZF {
+                        if let Some(pose) = self.physics.object_pose(object) {
+                            // A free part squeezed between two fingers slides to the middle of
+                            // them: shift it so both fingers press into it equally.
+                            let urdf = self.model.urdf_positions(&self.positions);
+                            let poses = kinematics::link_poses(&self.model, &urdf);
+                            let depth = |link: usize| {
+                                self.contacts
+                                    .iter()
+                                    .filter(|c| c.robot == Body::Link(link) && c.other == Body::Object(object))
+                                    .map(|c| c.depth_m)
+                                    .fold(0.0, f64::max)
+                            };
+                            let (gl, gr) = self.model.gripper.as_ref().map_or((0, 0), |g| (g.left_finger, g.right_finger));
+                            let shift = self.finger_outward(gr, &poses) * ((depth(gl) - depth(gr)) / 2.0);
+                            let centred = Isometry3::from_parts((pose.translation.vector + shift).into(), pose.rotation);
+                            self.physics.hold(object);
+                            self.held = Some(Held { object, in_tool: tool.inverse() * centred });
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The contact force between each touching pair of bodies on the robot side (ozf).
+    fn pair_forces(&self) -> Vec<(Body, Body, f64)> {
+        let mut pairs: Vec<(Body, Body, Vector3<f64>)> = Vec::new();
+        for contact in &self.contacts {
+            match pairs.iter_mut().find(|(r, o, _)| *r == contact.robot && *o == contact.other) {
+                Some(pair) => pair.2 += contact.force_n,
+                None => pairs.push((contact.robot, contact.other, contact.force_n)),
+            }
+        }
+        pairs.into_iter().map(|(r, o, f)| (r, o, f.norm() / N_PER_OZF)).collect()
+    }
+
+    /// Carries out a validated move, tick by tick.
+    pub fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
+        let moves: Vec<JointMove> = request
+            .joints
+            .iter()
+            .zip(&request.targets)
+            .map(|(&joint, &target)| {
+                let limits = &self.info.joints[joint];
+                let (speed, accel, decel) = match request.profile {
+                    Some(p) => (p.speed.min(limits.max_speed), p.accel.min(limits.max_accel), p.decel.min(limits.max_accel)),
+                    None => (limits.max_speed * request.speed, limits.max_accel, limits.max_accel),
+                };
+                JointMove { start: self.positions[joint], target, max_speed: speed, max_accel: accel, max_decel: decel }
+            })
+            .collect();
+        let mut profile = Profile::new(&moves);
+        let dt = self.options.physics.dt_s;
+        let mut trip: Option<Trip> = None;
+        let mut interrupted = false;
+        // Forces already there when the move starts (a grip, a contact left pressed by a
+        // guarded move) are not a collision; a pair pressing harder than that is.
+        let baseline = self.pair_forces();
+        let mut k: u64 = 0;
+        let mut targets = self.positions.clone();
+        while (k as f64) * dt < profile.duration() - 1e-9 {
+            k += 1;
+            let t = k as f64 * dt;
+            let finishing = t >= profile.duration() - 1e-9;
+            let sample = profile.positions(t);
+            for (i, &joint) in request.joints.iter().enumerate() {
+                targets[joint] = if finishing && !profile.was_stopped() { request.targets[i] } else { sample[i] };
+            }
+            self.tick(&targets);
+            if trip.is_none() {
+                'monitors: for (m, monitor) in request.monitors.iter().enumerate() {
+                    for &sensor in &monitor.sensors {
+                        let value = self.readings.get(sensor).copied().unwrap_or(0.0);
+                        if monitor.trips(value) {
+                            trip = Some(Trip {
+                                monitor: m,
+                                sensor,
+                                value,
+                                time: self.time(),
+                                positions: self.positions.clone(),
+                            });
+                            profile.stop_from(t);
+                            break 'monitors;
+                        }
+                    }
+                }
+            }
+            if trip.is_none() {
+                for (robot, other, force) in self.pair_forces() {
+                    let before =
+                        baseline.iter().find(|(r, o, _)| *r == robot && *o == other).map_or(0.0, |(_, _, f)| *f);
+                    if force > self.safety_force_ozf && force > before + PRESSING_HARDER_OZF {
+                        return Err(RobotFault::Collision {
+                            bodies: vec![self.body_name(robot).to_string(), self.body_name(other).to_string()],
+                            force,
+                        });
+                    }
+                }
+            }
+            if !interrupted && stop.is_set() {
+                interrupted = true;
+                profile.stop_from(t);
+            }
+        }
+        if interrupted {
+            return Err(RobotFault::Stopped);
+        }
+        Ok(trip.map_or(MoveOutcome::Done, MoveOutcome::Tripped))
+    }
+
+    /// Lets `seconds` pass with the arm still.
+    pub fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault> {
+        let ticks = (seconds / self.options.physics.dt_s).round().max(0.0) as u64;
+        for _ in 0..ticks {
+            if stop.is_set() {
+                return Err(RobotFault::Stopped);
+            }
+            self.hold_still();
+        }
+        Ok(())
+    }
+}
+
+/// The links below the last joint the tool pose depends on: the hand and its fingers.
+fn hand_links(model: &RobotModel) -> Vec<bool> {
+    let mut hand = vec![false; model.links.len()];
+    let count = kinematics::tool_joint_count(model);
+    let Some(last) = count.checked_sub(1).and_then(|i| model.aml_joints.get(i)) else { return hand };
+    hand[model.joints[last.urdf_joint].child] = true;
+    // Joints are in tree order (parents before children).
+    for joint in &model.joints {
+        if hand[joint.parent] {
+            hand[joint.child] = true;
+        }
+    }
+    hand
+}
+
+/// The simulated robot as the language drives it: a shared handle on a [`Sim`], so the
+/// host (the REPL, Python, a test) can look at the world while a program runs on it.
+#[derive(Clone, Debug)]
+pub struct SimRobot {
+    info: RobotInfo,
+    sim: Arc<Mutex<Sim>>,
+}
+
+impl SimRobot {
+    /// A simulated robot in a world.
+    pub fn new(model: &RobotModel, world: &World, options: &SimOptions) -> Result<SimRobot, PhysicsError> {
+        let sim = Sim::new(model, world, options)?;
+        Ok(SimRobot { info: sim.info.clone(), sim: Arc::new(Mutex::new(sim)) })
+    }
+
+    /// The simulation, locked.
+    pub fn lock(&self) -> MutexGuard<'_, Sim> {
+        // Poisoned only if a thread panicked mid-tick; the state is still the last tick's.
+        self.sim.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
+
+impl Robot for SimRobot {
+    fn info(&self) -> &RobotInfo {
+        &self.info
+    }
+
+    fn positions(&self) -> Vec<f64> {
+        self.lock().positions.clone()
+    }
+
+    fn read_sensor(&self, index: usize) -> f64 {
+        self.lock().readings.get(index).copied().unwrap_or(0.0)
+    }
+
+    fn tool_frame(&self) -> Frame {
+        self.lock().tool_frame()
+    }
+
+    fn solve(&self, frame: &Frame) -> Result<Vec<f64>, RobotFault> {
+        let sim = self.lock();
+        kinematics::solve(&sim.model, frame, &sim.positions)
+    }
+
+    fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
+        self.lock().execute_move(request, stop)
+    }
+
+    fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault> {
+        self.lock().delay(seconds, stop)
+    }
+
+    fn time(&self) -> f64 {
+        self.lock().time()
+    }
+
+    fn locate(&self, name: &str) -> Result<Frame, RobotFault> {
+        let sim = self.lock();
+        match sim.object_pose(name) {
+            Some(pose) => Ok(kinematics::frame_of_pose(&pose)),
+            None => {
+                let names: Vec<&str> = sim.world.objects.iter().map(|o| o.name.as_str()).collect();
+                Err(RobotFault::Other(format!("there is no object '{name}' in the world (it has {})", names.join(", "))))
+            }
+        }
+    }
+}

@@ -1,0 +1,122 @@
+//! The physics of the arm and workcell: objects left alone stay put, free objects fall and
+//! settle, the arm touches what it drives into, and runs are bit-for-bit repeatable.
+
+use aml_sim::physics::{Body, Physics, PhysicsParams};
+use aml_sim::trajectory::{JointMove, Profile};
+use aml_sim::{RobotModel, World};
+use nalgebra::Vector3;
+use std::path::Path;
+
+const IN: f64 = 0.0254;
+
+fn rs1() -> RobotModel {
+    RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Home: above everything, fingers open.
+const HOME: [f64; 7] = [20.0, 15.0, 20.0, 0.0, 0.0, 0.0, 3.0];
+
+#[test]
+fn objects_left_alone_keep_their_poses() {
+    let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
+    let mut physics = Physics::new(&rs1(), &world, &HOME, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
+    for _ in 0..2000 {
+        physics.command(&HOME);
+        physics.step();
+    }
+    for (idx, object) in world.objects.iter().enumerate() {
+        let pose = physics.object_pose(idx).unwrap_or_else(|| panic!("no pose for {}", object.name));
+        let moved = (pose.translation.vector - object.world_pose.translation.vector).norm() / IN;
+        let turned = (pose.rotation.inverse() * object.world_pose.rotation).angle().to_degrees();
+        assert!(moved < 0.01, "{} moved {moved:.4} in", object.name);
+        assert!(turned < 0.5, "{} turned {turned:.3} deg", object.name);
+    }
+    assert!(physics.contacts().iter().all(|c| !matches!(c.first, Body::Link(_))), "the arm at home touches nothing");
+}
+
+#[test]
+fn a_dropped_part_falls_and_settles_on_the_table() {
+    let text = "[[objects]]\nname = \"table\"\nfixed = true\nposition_in = [20, 15, -0.5]\n\
+                shapes = [{ kind = \"box\", size_in = [60, 40, 1] }]\n\
+                [[objects]]\nname = \"cube\"\nmass_kg = 0.1\nposition_in = [10, 10, 3]\n\
+                shapes = [{ kind = \"box\", size_in = [1, 1, 1] }]\n";
+    let world = World::load(text, Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
+    let mut physics = Physics::new(&rs1(), &world, &HOME, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
+    for _ in 0..1500 {
+        physics.command(&HOME);
+        physics.step();
+    }
+    let pose = physics.object_pose(1).unwrap_or_else(|| panic!("no cube"));
+    let height_in = pose.translation.vector.z / IN;
+    assert!((height_in - 0.5).abs() < 0.02, "the cube rests at {height_in:.4} in");
+    let resting = physics.contacts().into_iter().find(|c| c.second == Body::Object(1) || c.first == Body::Object(1));
+    let force = resting.map(|c| c.world_force_n.norm()).unwrap_or(0.0);
+    // The table carries the cube's weight, about 0.98 N.
+    assert!((force - 0.981).abs() < 0.1, "contact force {force:.3} N");
+}
+
+#[test]
+fn the_arm_touches_what_it_is_driven_into() {
+    let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
+    let model = rs1();
+    let mut physics = Physics::new(&model, &world, &HOME, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
+    // Down over an empty part of the table until the fingertips are 0.1 in into it.
+    let mut start = HOME;
+    start[0] = 30.0;
+    start[1] = 25.0;
+    let mut target = start;
+    target[2] = 4.9;
+    let profile = Profile::new(
+        &start
+            .iter()
+            .zip(&target)
+            .map(|(&s, &t)| JointMove { start: s, target: t, max_speed: 10.0, max_accel: 40.0, max_decel: 40.0 })
+            .collect::<Vec<_>>(),
+    );
+    let n_ticks = (profile.duration() / 0.001).ceil() as usize + 10;
+    let mut touched = None;
+    for tick in 1..=n_ticks {
+        physics.command(&profile.positions(tick as f64 * 0.001));
+        physics.step();
+        if let Some(contact) = physics.contacts().into_iter().find(|c| matches!(c.first, Body::Link(_))) {
+            touched = Some((tick, contact));
+            break;
+        }
+    }
+    let (_, contact) = touched.unwrap_or_else(|| panic!("the fingers never touched the table"));
+    let names = (physics.body_name(contact.first).to_string(), physics.body_name(contact.second).to_string());
+    assert!(names.0.ends_with("finger"), "{names:?}");
+    assert_eq!(names.1, "table");
+}
+
+#[test]
+fn runs_are_bit_identical() {
+    let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
+    let model = rs1();
+    let run = || {
+        let mut physics = Physics::new(&model, &world, &HOME, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
+        // Sweep the open fingers through the nine parts on the tray, knocking them about.
+        let start = [26.0, 6.0, 5.6, 0.0, 0.0, 0.0, 3.0];
+        let target = [38.0, 6.0, 5.6, 30.0, 0.0, 0.0, 3.0];
+        let moves: Vec<JointMove> = start
+            .iter()
+            .zip(&target)
+            .map(|(&s, &t)| JointMove { start: s, target: t, max_speed: 10.0, max_accel: 40.0, max_decel: 40.0 })
+            .collect();
+        let profile = Profile::new(&moves);
+        for tick in 0..1500 {
+            physics.command(&profile.positions(tick as f64 * 0.001));
+            physics.step();
+        }
+        (0..world.objects.len())
+            .filter_map(|idx| physics.object_pose(idx))
+            .flat_map(|pose| {
+                let t: Vector3<f64> = pose.translation.vector;
+                let q = pose.rotation.quaternion().coords;
+                [t.x, t.y, t.z, q.x, q.y, q.z, q.w].map(f64::to_bits)
+            })
+            .collect::<Vec<u64>>()
+    };
+    let first = run();
+    assert_eq!(first, run());
+}
