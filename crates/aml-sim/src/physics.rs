@@ -87,6 +87,8 @@ pub struct Physics {
     model: RobotModel,
     objects: World,
     link_bodies: Vec<RigidBodyHandle>,
+    /// Every link collider and its link.
+    link_colliders: Vec<(ColliderHandle, usize)>,
     object_bodies: Vec<RigidBodyHandle>,
     owners: HashMap<ColliderHandle, Body>,
     dt_s: f64,
@@ -240,10 +242,13 @@ impl Physics {
         // Workcell objects are centimetres across: scale the solver's slop, prediction distance
         // and contact recycling to that (the defaults suit metre-sized game objects).
         physics_world.integration_parameters.length_unit = 0.01;
+        // Sensors read contacts every tick: recycled (stale) contact points would lag them.
+        physics_world.integration_parameters.contact_recycling = false;
         let mut owners = HashMap::new();
         let poses = link_poses(model, &model.urdf_positions(aml_positions));
         let robot_groups = InteractionGroups::new(ROBOT_GROUP, WORLD_GROUP, InteractionTestMode::And);
         let mut link_bodies = Vec::with_capacity(model.links.len());
+        let mut link_colliders = Vec::new();
         for (idx, link) in model.links.iter().enumerate() {
             let body = physics_world.insert_body(
                 // A servoed link never sleeps: it must take part in every step it moves in.
@@ -256,7 +261,9 @@ impl Physics {
                     .collision_groups(robot_groups)
                     .active_collision_types(ActiveCollisionTypes::all())
                     .friction(0.8);
-                owners.insert(physics_world.insert_collider(collider, Some(body)), Body::Link(idx));
+                let handle = physics_world.insert_collider(collider, Some(body));
+                owners.insert(handle, Body::Link(idx));
+                link_colliders.push((handle, idx));
             }
             link_bodies.push(body);
         }
@@ -271,6 +278,7 @@ impl Physics {
             model: model.clone(),
             objects: world.clone(),
             link_bodies,
+            link_colliders,
             object_bodies,
             owners,
             dt_s: params.dt_s,
@@ -367,20 +375,12 @@ impl Physics {
             if matches!((robot, other), (Body::Link(_), Body::Link(_))) {
                 continue;
             }
-            let (Some(c1), Some(c2)) = (self.world.colliders.get(robot_collider), self.world.colliders.get(other_collider))
-            else {
-                continue;
-            };
-            let Ok(Some(contact)) = rapier3d::parry::query::contact(c1.position(), c1.shape(), c2.position(), c2.shape(), 0.0)
-            else {
-                continue;
-            };
-            if contact.dist >= 0.0 {
+            // Links on the held object are measured directly below: a freshly held object's
+            // pairs are not in the contact graph until the next step.
+            if matches!((robot, other), (Body::Link(_), Body::Object(i)) if self.held == Some(i)) {
                 continue;
             }
-            let depth = -(contact.dist as f64);
-            let normal = Vector3::new(contact.normal1.x as f64, contact.normal1.y as f64, contact.normal1.z as f64);
-            let point = Vector3::new(contact.point1.x as f64, contact.point1.y as f64, contact.point1.z as f64);
+            let Some((depth, normal, point)) = self.overlap(robot_collider, other_collider) else { continue };
             let free_other = match other {
                 Body::Object(i) => self.held != Some(i) && self.is_free(i),
                 Body::Link(_) => false,
@@ -397,6 +397,26 @@ impl Physics {
             };
             found.push(RobotContact { robot, other, point_m: point, force_n: force, depth_m: depth });
         }
+        if let Some(held) = self.held {
+            let held_colliders: Vec<ColliderHandle> =
+                self.owners.iter().filter(|(_, b)| **b == Body::Object(held)).map(|(h, _)| *h).collect();
+            let mut held_colliders = held_colliders;
+            held_colliders.sort_by_key(|h| h.into_raw_parts());
+            for &(link_collider, link) in &self.link_colliders {
+                for &held_collider in &held_colliders {
+                    if let Some((depth, normal, point)) = self.overlap(link_collider, held_collider) {
+                        let force = -normal * stiffness_n_per_m * depth;
+                        found.push(RobotContact {
+                            robot: Body::Link(link),
+                            other: Body::Object(held),
+                            point_m: point,
+                            force_n: force,
+                            depth_m: depth,
+                        });
+                    }
+                }
+            }
+        }
         let key = |b: &Body| match b {
             Body::Link(i) => (0, *i),
             Body::Object(i) => (1, *i),
@@ -407,6 +427,24 @@ impl Physics {
                 .then(x.depth_m.total_cmp(&y.depth_m))
         });
         found
+    }
+
+    /// How deep two colliders overlap (m), the normal from the first into the second and the
+    /// deepest point on the first (world), when they do.
+    fn overlap(&self, first: ColliderHandle, second: ColliderHandle) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        let (c1, c2) = (self.world.colliders.get(first)?, self.world.colliders.get(second)?);
+        // The boolean test first: the penetration query alone can report a spurious overlap
+        // for convex shapes that are close but apart (flat faces parallel).
+        if !rapier3d::parry::query::intersection_test(c1.position(), c1.shape(), c2.position(), c2.shape()).is_ok_and(|i| i.intersecting) {
+            return None;
+        }
+        let contact = rapier3d::parry::query::contact(c1.position(), c1.shape(), c2.position(), c2.shape(), 0.0).ok()??;
+        if contact.dist >= 0.0 {
+            return None;
+        }
+        let normal = Vector3::new(contact.normal1.x as f64, contact.normal1.y as f64, contact.normal1.z as f64);
+        let point = Vector3::new(contact.point1.x as f64, contact.point1.y as f64, contact.point1.z as f64);
+        Some((-(contact.dist as f64), normal, point))
     }
 
     /// The first world object a segment from `from` to `to` (m) passes through, the held

@@ -410,22 +410,8 @@ impl Sim {
                     let (left, right) = self.pinch_on(object);
                     if left / N_PER_OZF >= GRASP_PINCH_OZF && right / N_PER_OZF >= GRASP_PINCH_OZF {
                         if let Some(pose) = self.physics.object_pose(object) {
-                            // A free part squeezed between two fingers slides to the middle of
-                            // them: shift it so both fingers press into it equally.
-                            let urdf = self.model.urdf_positions(&self.positions);
-                            let poses = kinematics::link_poses(&self.model, &urdf);
-                            let depth = |link: usize| {
-                                self.contacts
-                                    .iter()
-                                    .filter(|c| c.robot == Body::Link(link) && c.other == Body::Object(object))
-                                    .map(|c| c.depth_m)
-                                    .fold(0.0, f64::max)
-                            };
-                            let (gl, gr) = self.model.gripper.as_ref().map_or((0, 0), |g| (g.left_finger, g.right_finger));
-                            let shift = self.finger_outward(gr, &poses) * ((depth(gl) - depth(gr)) / 2.0);
-                            let centred = Isometry3::from_parts((pose.translation.vector + shift).into(), pose.rotation);
                             self.physics.hold(object);
-                            self.held = Some(Held { object, in_tool: tool.inverse() * centred });
+                            self.held = Some(Held { object, in_tool: tool.inverse() * pose });
                         }
                         break;
                     }

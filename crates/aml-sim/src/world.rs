@@ -99,9 +99,18 @@ pub struct World {
 struct WorldFile {
     #[serde(default)]
     name: String,
+    /// Another world this one starts from: `"workcell"` for the built-in one, or a path
+    /// relative to this file.
+    base: Option<String>,
+    /// Objects of the base world to leave out.
+    #[serde(default)]
+    without: Vec<String>,
     #[serde(default)]
     objects: Vec<ObjectFile>,
 }
+
+/// How deep `base` worlds may nest (a cycle ends here with an error).
+const MAX_BASE_DEPTH: usize = 8;
 
 fn default_friction() -> f64 {
     0.6
@@ -182,11 +191,34 @@ impl World {
         World::load(&text, path.parent().unwrap_or(Path::new(".")))
     }
 
-    /// Loads world text; mesh files resolve from `dir`.
+    /// Loads world text; mesh files and a `base` world resolve from `dir`.
     pub fn load(text: &str, dir: &Path) -> Result<World, WorldError> {
+        World::load_nested(text, dir, 0)
+    }
+
+    fn load_nested(text: &str, dir: &Path, depth: usize) -> Result<World, WorldError> {
         let file: WorldFile = toml::from_str(text).map_err(|e| WorldError::Parse(e.to_string()))?;
-        let mut names = HashSet::new();
-        let mut objects = Vec::with_capacity(file.objects.len());
+        let mut objects = match &file.base {
+            None => Vec::new(),
+            Some(_) if depth >= MAX_BASE_DEPTH => {
+                return Err(WorldError::Parse(format!("base worlds nest more than {MAX_BASE_DEPTH} deep (a cycle?)")));
+            }
+            Some(base) if base == "workcell" => World::load_nested(WORKCELL_TOML, Path::new("robots"), depth + 1)?.objects,
+            Some(base) => {
+                let path = dir.join(base);
+                let base_text = std::fs::read_to_string(&path)
+                    .map_err(|e| WorldError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+                World::load_nested(&base_text, path.parent().unwrap_or(Path::new(".")), depth + 1)?.objects
+            }
+        };
+        for name in &file.without {
+            let Some(idx) = objects.iter().position(|o: &WorldObject| o.name == *name) else {
+                return Err(WorldError::Parse(format!("'without' names '{name}', which the base world does not have")));
+            };
+            objects.remove(idx);
+        }
+        let mut names: HashSet<String> = objects.iter().map(|o| o.name.clone()).collect();
+        objects.reserve(file.objects.len());
         for object in file.objects {
             if !names.insert(object.name.clone()) {
                 return Err(WorldError::DuplicateName(object.name));
