@@ -95,7 +95,15 @@ pub struct Physics {
     steps: u64,
     /// The object the hand holds, moved as a kinematic body with the hand.
     held: Option<usize>,
+    /// Robot-side overlaps found at the last tick (m), by collider pair.
+    last_depths: HashMap<(ColliderHandle, ColliderHandle), f64>,
+    /// Every collider's pose at the last tick.
+    last_positions: HashMap<ColliderHandle, Pose>,
 }
+
+/// Slack on how far an overlap can grow in one tick beyond the bodies' travel (m): solver
+/// corrections and rounding.
+const TRAVEL_SLACK_M: f64 = 2e-5;
 
 /// A contact on the robot side (a link, or the object the hand holds) from the world, with
 /// the force the world applies to it.
@@ -284,6 +292,8 @@ impl Physics {
             dt_s: params.dt_s,
             steps: 0,
             held: None,
+            last_depths: HashMap::new(),
+            last_positions: HashMap::new(),
         })
     }
 
@@ -353,23 +363,32 @@ impl Physics {
     /// cannot push apart from a servoed arm) it is the compliance of the contact: the exact
     /// overlap depth from parry times `stiffness_n_per_m`, along the contact normal. This is
     /// what a strain-gauge sensor in a stiff structure reads.
-    pub fn robot_contacts(&self, stiffness_n_per_m: f64) -> Vec<RobotContact> {
+    pub fn robot_contacts(&mut self, stiffness_n_per_m: f64) -> Vec<RobotContact> {
         let is_robot = |b: Body| match b {
             Body::Link(_) => true,
             Body::Object(i) => self.held == Some(i),
         };
         let mut found = Vec::new();
-        for pair in self.world.contact_pairs() {
-            let (Some(&a), Some(&b)) = (self.owners.get(&pair.collider1), self.owners.get(&pair.collider2)) else {
+        let mut seen: HashMap<(ColliderHandle, ColliderHandle), f64> = HashMap::new();
+        let pairs: Vec<(ColliderHandle, ColliderHandle, Vector3<f64>)> = self
+            .world
+            .contact_pairs()
+            .map(|p| {
+                let i = p.total_impulse();
+                (p.collider1, p.collider2, Vector3::new(i.x as f64, i.y as f64, i.z as f64))
+            })
+            .collect();
+        for (collider1, collider2, impulse) in pairs {
+            let (Some(&a), Some(&b)) = (self.owners.get(&collider1), self.owners.get(&collider2)) else {
                 continue;
             };
             // Orient the pair robot-side first; a link touching the held object is a finger
             // (or the hand) on the part, felt by the link.
             let (robot, other, robot_collider, other_collider, flip) = match (is_robot(a), is_robot(b)) {
-                (true, true) if matches!(a, Body::Link(_)) => (a, b, pair.collider1, pair.collider2, false),
-                (true, true) => (b, a, pair.collider2, pair.collider1, true),
-                (true, false) => (a, b, pair.collider1, pair.collider2, false),
-                (false, true) => (b, a, pair.collider2, pair.collider1, true),
+                (true, true) if matches!(a, Body::Link(_)) => (a, b, collider1, collider2, false),
+                (true, true) => (b, a, collider2, collider1, true),
+                (true, false) => (a, b, collider1, collider2, false),
+                (false, true) => (b, a, collider2, collider1, true),
                 (false, false) => continue,
             };
             if matches!((robot, other), (Body::Link(_), Body::Link(_))) {
@@ -380,16 +399,16 @@ impl Physics {
             if matches!((robot, other), (Body::Link(_), Body::Object(i)) if self.held == Some(i)) {
                 continue;
             }
-            let Some((depth, normal, point)) = self.overlap(robot_collider, other_collider) else { continue };
+            let Some((depth, normal, point)) = self.checked_overlap(robot_collider, other_collider, &mut seen) else {
+                continue;
+            };
             let free_other = match other {
                 Body::Object(i) => self.held != Some(i) && self.is_free(i),
                 Body::Link(_) => false,
             };
             let force = if free_other {
                 // The impulse acts on collider 2 of the pair; collider 1 feels the opposite.
-                let PairContacts::Rigid(_) = &pair.contacts else { continue };
-                let impulse = pair.total_impulse();
-                let on_second = Vector3::new(impulse.x as f64, impulse.y as f64, impulse.z as f64) / self.dt_s;
+                let on_second = impulse / self.dt_s;
                 if flip { on_second } else { -on_second }
             } else {
                 // normal1 points from the robot-side body into the other: the push is opposite.
@@ -404,7 +423,7 @@ impl Physics {
             held_colliders.sort_by_key(|h| h.into_raw_parts());
             for &(link_collider, link) in &self.link_colliders {
                 for &held_collider in &held_colliders {
-                    if let Some((depth, normal, point)) = self.overlap(link_collider, held_collider) {
+                    if let Some((depth, normal, point)) = self.checked_overlap(link_collider, held_collider, &mut seen) {
                         let force = -normal * stiffness_n_per_m * depth;
                         found.push(RobotContact {
                             robot: Body::Link(link),
@@ -417,6 +436,9 @@ impl Physics {
                 }
             }
         }
+        self.last_depths = seen;
+        self.last_positions =
+            self.world.colliders.iter().map(|(handle, collider)| (handle, *collider.position())).collect();
         let key = |b: &Body| match b {
             Body::Link(i) => (0, *i),
             Body::Object(i) => (1, *i),
@@ -427,6 +449,36 @@ impl Physics {
                 .then(x.depth_m.total_cmp(&y.depth_m))
         });
         found
+    }
+
+    /// [`Physics::overlap`], refusing an overlap deeper than the bodies could have moved into
+    /// each other since the last tick: parry's convex queries can report a spurious deep
+    /// overlap for a cylinder just apart from a box, and real penetration only grows as fast
+    /// as the surfaces approach.
+    fn checked_overlap(
+        &self,
+        first: ColliderHandle,
+        second: ColliderHandle,
+        seen: &mut HashMap<(ColliderHandle, ColliderHandle), f64>,
+    ) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
+        let found = self.overlap(first, second)?;
+        let before = self.last_depths.get(&(first, second)).copied().unwrap_or(0.0);
+        let travel = |handle: ColliderHandle| -> f64 {
+            let (Some(collider), Some(previous)) = (self.world.colliders.get(handle), self.last_positions.get(&handle))
+            else {
+                return f64::INFINITY;
+            };
+            let now = collider.position();
+            let moved = (now.translation - previous.translation).length() as f64;
+            let turned = (now.rotation.inverse() * previous.rotation).to_axis_angle().1.abs() as f64;
+            moved + turned * collider.shape().compute_local_bounding_sphere().radius() as f64
+        };
+        let reachable = before + travel(first) + travel(second) + TRAVEL_SLACK_M;
+        if found.0 > reachable {
+            return None;
+        }
+        seen.insert((first, second), found.0);
+        Some(found)
     }
 
     /// How deep two colliders overlap (m), the normal from the first into the second and the
