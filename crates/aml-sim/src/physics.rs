@@ -17,8 +17,8 @@ use crate::world::World;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::prelude::{
-    ActiveCollisionTypes, ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode,
-    PairContacts, PhysicsWorld, QueryFilter, Ray, RigidBodyBuilder, RigidBodyHandle, SharedShape,
+    ActiveCollisionTypes, ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, PairContacts,
+    PhysicsWorld, QueryFilter, Ray, RigidBodyBuilder, RigidBodyHandle, SharedShape,
 };
 use std::collections::HashMap;
 
@@ -169,9 +169,11 @@ fn rapier_shape(owner: &str, shape: &Shape) -> Result<(SharedShape, Isometry3<f6
             Isometry3::identity(),
             std::f64::consts::PI * radius * radius * (length + 4.0 / 3.0 * radius),
         ),
-        Shape::Sphere { radius } => {
-            (SharedShape::ball(*radius as f32), Isometry3::identity(), 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3))
-        }
+        Shape::Sphere { radius } => (
+            SharedShape::ball(*radius as f32),
+            Isometry3::identity(),
+            4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+        ),
         Shape::Mesh { .. } => return Err(PhysicsError::UnsupportedShape { owner: owner.to_string(), what: "mesh" }),
     })
 }
@@ -180,8 +182,11 @@ fn rapier_shape(owner: &str, shape: &Shape) -> Result<(SharedShape, Isometry3<f6
 fn object_colliders(object: &crate::world::WorldObject) -> Result<Vec<ColliderBuilder>, PhysicsError> {
     let world_groups = InteractionGroups::new(WORLD_GROUP, Group::ALL, InteractionTestMode::And);
     let owner = format!("object '{}'", object.name);
-    let shapes: Vec<_> =
-        object.shapes.iter().map(|(pose, shape)| rapier_shape(&owner, shape).map(|s| (pose, s))).collect::<Result<_, _>>()?;
+    let shapes: Vec<_> = object
+        .shapes
+        .iter()
+        .map(|(pose, shape)| rapier_shape(&owner, shape).map(|s| (pose, s)))
+        .collect::<Result<_, _>>()?;
     let total_volume: f64 = shapes.iter().map(|(_, (_, _, volume))| volume).sum();
     Ok(shapes
         .into_iter()
@@ -219,7 +224,9 @@ impl Physics {
     /// Re-creates an object's body as `body` (at the object's current pose). Changing a body's
     /// type in place confuses rapier's island bookkeeping; a fresh body does not.
     fn rebuild_object(&mut self, index: usize, body: RigidBodyBuilder) {
-        let (Some(&old), Some(object)) = (self.object_bodies.get(index), self.objects.objects.get(index)) else { return };
+        let (Some(&old), Some(object)) = (self.object_bodies.get(index), self.objects.objects.get(index)) else {
+            return;
+        };
         let Some(pose) = self.world.bodies.get(old).map(|b| *b.position()) else { return };
         // The colliders were built once already, so they cannot fail now.
         let Ok(colliders) = object_colliders(object) else { return };
@@ -279,7 +286,13 @@ impl Physics {
         for (idx, object) in world.objects.iter().enumerate() {
             let builder = if object.fixed { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() };
             let colliders = object_colliders(object)?;
-            object_bodies.push(insert_object(&mut physics_world, &mut owners, idx, builder.pose(to_pose(&object.world_pose)), colliders));
+            object_bodies.push(insert_object(
+                &mut physics_world,
+                &mut owners,
+                idx,
+                builder.pose(to_pose(&object.world_pose)),
+                colliders,
+            ));
         }
         Ok(Physics {
             world: physics_world,
@@ -331,7 +344,9 @@ impl Physics {
 
     /// Sets where the held object will be at the end of the next step (m).
     pub fn move_held(&mut self, pose: &Isometry3<f64>) {
-        if let Some(body) = self.held.and_then(|i| self.object_bodies.get(i)).and_then(|h| self.world.bodies.get_mut(*h)) {
+        if let Some(body) =
+            self.held.and_then(|i| self.object_bodies.get(i)).and_then(|h| self.world.bodies.get_mut(*h))
+        {
             body.set_next_kinematic_position(to_pose(pose));
         }
     }
@@ -423,7 +438,8 @@ impl Physics {
             held_colliders.sort_by_key(|h| h.into_raw_parts());
             for &(link_collider, link) in &self.link_colliders {
                 for &held_collider in &held_colliders {
-                    if let Some((depth, normal, point)) = self.checked_overlap(link_collider, held_collider, &mut seen) {
+                    if let Some((depth, normal, point)) = self.checked_overlap(link_collider, held_collider, &mut seen)
+                    {
                         let force = -normal * stiffness_n_per_m * depth;
                         found.push(RobotContact {
                             robot: Body::Link(link),
@@ -444,9 +460,7 @@ impl Physics {
             Body::Object(i) => (1, *i),
         };
         found.sort_by(|x, y| {
-            (key(&x.robot), key(&x.other))
-                .cmp(&(key(&y.robot), key(&y.other)))
-                .then(x.depth_m.total_cmp(&y.depth_m))
+            (key(&x.robot), key(&x.other)).cmp(&(key(&y.robot), key(&y.other))).then(x.depth_m.total_cmp(&y.depth_m))
         });
         found
     }
@@ -487,10 +501,13 @@ impl Physics {
         let (c1, c2) = (self.world.colliders.get(first)?, self.world.colliders.get(second)?);
         // The boolean test first: the penetration query alone can report a spurious overlap
         // for convex shapes that are close but apart (flat faces parallel).
-        if !rapier3d::parry::query::intersection_test(c1.position(), c1.shape(), c2.position(), c2.shape()).is_ok_and(|i| i.intersecting) {
+        if !rapier3d::parry::query::intersection_test(c1.position(), c1.shape(), c2.position(), c2.shape())
+            .is_ok_and(|i| i.intersecting)
+        {
             return None;
         }
-        let contact = rapier3d::parry::query::contact(c1.position(), c1.shape(), c2.position(), c2.shape(), 0.0).ok()??;
+        let contact =
+            rapier3d::parry::query::contact(c1.position(), c1.shape(), c2.position(), c2.shape(), 0.0).ok()??;
         if contact.dist >= 0.0 {
             return None;
         }
@@ -512,7 +529,8 @@ impl Physics {
             Vector::new(from.x as f32, from.y as f32, from.z as f32),
             Vector::new(dir.x as f32, dir.y as f32, dir.z as f32),
         );
-        let filter = QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
+        let filter =
+            QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
         let (handle, _) = self.world.cast_ray(&ray, length as f32, true, filter)?;
         self.owners.get(&handle).copied()
     }

@@ -441,7 +441,9 @@ impl Sim {
             .map(|(&joint, &target)| {
                 let limits = &self.info.joints[joint];
                 let (speed, accel, decel) = match request.profile {
-                    Some(p) => (p.speed.min(limits.max_speed), p.accel.min(limits.max_accel), p.decel.min(limits.max_accel)),
+                    Some(p) => {
+                        (p.speed.min(limits.max_speed), p.accel.min(limits.max_accel), p.decel.min(limits.max_accel))
+                    }
                     None => (limits.max_speed * request.speed, limits.max_accel, limits.max_accel),
                 };
                 JointMove { start: self.positions[joint], target, max_speed: speed, max_accel: accel, max_decel: decel }
@@ -596,7 +598,10 @@ impl Robot for SimRobot {
             Some(pose) => Ok(kinematics::frame_of_pose(&pose)),
             None => {
                 let names: Vec<&str> = sim.world.objects.iter().map(|o| o.name.as_str()).collect();
-                Err(RobotFault::Other(format!("there is no object '{name}' in the world (it has {})", names.join(", "))))
+                Err(RobotFault::Other(format!(
+                    "there is no object '{name}' in the world (it has {})",
+                    names.join(", ")
+                )))
             }
         }
     }

@@ -203,7 +203,9 @@ impl World {
             Some(_) if depth >= MAX_BASE_DEPTH => {
                 return Err(WorldError::Parse(format!("base worlds nest more than {MAX_BASE_DEPTH} deep (a cycle?)")));
             }
-            Some(base) if base == "workcell" => World::load_nested(WORKCELL_TOML, Path::new("robots"), depth + 1)?.objects,
+            Some(base) if base == "workcell" => {
+                World::load_nested(WORKCELL_TOML, Path::new("robots"), depth + 1)?.objects
+            }
             Some(base) => {
                 let path = dir.join(base);
                 let base_text = std::fs::read_to_string(&path)

@@ -94,7 +94,8 @@ fn runs_are_bit_identical() {
     let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
     let model = rs1();
     let run = || {
-        let mut physics = Physics::new(&model, &world, &HOME, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mut physics =
+            Physics::new(&model, &world, &HOME, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
         // Sweep the open fingers through the nine parts on the tray, knocking them about.
         let start = [26.0, 6.0, 5.6, 0.0, 0.0, 0.0, 3.0];
         let target = [38.0, 6.0, 5.6, 30.0, 0.0, 0.0, 3.0];

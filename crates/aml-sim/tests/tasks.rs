@@ -111,3 +111,49 @@ fn runs_are_bit_identical() {
     };
     assert_eq!(fingerprint(), fingerprint());
 }
+
+/// A guarded descent onto the bare table at several speeds: the arm starts decelerating at
+/// the trip tick and stops within v²/(2·a) plus one tick of travel beyond the trip point.
+#[test]
+fn guarded_moves_stop_within_the_deceleration_distance() {
+    use aml_core::robot::{MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, StopFlag};
+    let model = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"));
+    let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
+    let fz = model.sensors.iter().position(|s| s.name == "FZ").unwrap_or_else(|| panic!("no FZ"));
+    let decel = 40.0;
+    let mut report = Vec::new();
+    for speed in [0.5, 1.0, 2.0, 5.0, 10.0] {
+        let robot = SimRobot::new(&model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mut sim = robot.lock();
+        let stop = StopFlag::default();
+        // Over an empty corner of the table, fingers 2 in above it.
+        let over = MoveRequest {
+            joints: vec![0, 1, 2],
+            targets: vec![38.0, 28.0, 7.0],
+            profile: None,
+            speed: 1.0,
+            monitors: Vec::new(),
+        };
+        sim.execute_move(&over, &stop).unwrap_or_else(|e| panic!("{e}"));
+        let feel = MonitorSpec { sensors: vec![fz], test: MonitorTest::Outside, low: -1000.0, high: 8.0 };
+        let down = MoveRequest {
+            joints: vec![2],
+            targets: vec![4.0],
+            profile: Some(Profile { speed, accel: 40.0, decel }),
+            speed: 1.0,
+            monitors: vec![feel],
+        };
+        let outcome = sim.execute_move(&down, &stop).unwrap_or_else(|e| panic!("at {speed} in/s: {e}"));
+        let MoveOutcome::Tripped(trip) = outcome else { panic!("at {speed} in/s the monitor never tripped") };
+        let overshoot = trip.positions[2] - sim.positions()[2];
+        let bound = speed * speed / (2.0 * decel) + speed * 0.001;
+        report.push(format!(
+            "{speed} in/s: trip at JZ {:.4} ({:.1} ozf), stopped {overshoot:.5} in later (bound {bound:.5})",
+            trip.positions[2], trip.value
+        ));
+        assert!(overshoot <= bound + 1e-9, "{}", report.join("\n"));
+        // The fingertips touch the table (Z = 0) at JZ = 5.
+        assert!((trip.positions[2] - 5.0).abs() < 0.02, "{}", report.join("\n"));
+    }
+    eprintln!("{}", report.join("\n"));
+}

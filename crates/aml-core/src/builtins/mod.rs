@@ -197,7 +197,14 @@ static TABLE: &[Def] = &[
         "current position of joints (all joints without an argument)",
     ),
     robot_def("QFRAME", 0, Some(0), robot::qframe, "QFRAME()", "the current tool frame in world coordinates"),
-    robot_def("LOCATE", 1, Some(1), robot::locate, "LOCATE(name)", "where a named object of the world is, as a frame (simulated vision)"),
+    robot_def(
+        "LOCATE",
+        1,
+        Some(1),
+        robot::locate,
+        "LOCATE(name)",
+        "where a named object of the world is, as a frame (simulated vision)",
+    ),
     robot_def(
         "JOINTS",
         1,
