@@ -79,9 +79,9 @@ fn with_no_bolt_the_grasp_retries_then_aborts() {
     assert_eq!(run.output.matches("nothing between the fingers").count(), 3, "{}", run.output);
     let sim = run.robot.lock();
     assert!(sim.held_object().is_none());
-    // The fingers closed on nothing: fully shut, no force.
+    // Each miss closed on nothing (GRASP said so three times) and opened again to 1.2 in.
     let gripper = sim.positions()[6];
-    assert!(gripper.abs() < 1e-9 || (gripper - 1.2).abs() < 1e-9, "gripper at {gripper}");
+    assert!((gripper - 1.2).abs() < 1e-9, "gripper at {gripper}");
 }
 
 #[test]
