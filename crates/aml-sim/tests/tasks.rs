@@ -1,6 +1,6 @@
-//! The classic tasks of `scripts/` (insertion, palletizing, Hanoi) on the simulated RS-1, judged by the simulator's world
-//! state rather than by what the programs print; their failure paths on the worlds in
-//! `tests/worlds/`; the LANGUAGE.md section 1 statements on the arm; determinism.
+//! The classic tasks of `scripts/` (insertion, palletizing, Hanoi) on the simulated RS-1,
+//! judged by the simulator's world state rather than by what the programs print; their
+//! failure paths on the worlds in `tests/worlds/`; determinism; guarded-move overshoot.
 
 use aml_core::diagnostics::ErrorKind;
 use aml_core::eval::{Interpreter, Output};
