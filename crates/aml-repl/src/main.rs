@@ -35,18 +35,22 @@ struct CellArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run an AML program.
+    /// Run an AML program. Several files run in order in one session, as if loaded one
+    /// after the other: a library of subroutines, then the program that uses them.
     Run {
-        /// The program file.
-        file: PathBuf,
+        /// The program file(s).
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<PathBuf>,
         /// Stop the program after this many seconds of wall time (exit status 4).
         #[arg(long, value_name = "SECONDS")]
         max_time: Option<f64>,
     },
-    /// Parse and check a program without running it: syntax, unknown names, arity.
+    /// Parse and check a program without running it: syntax, unknown names, arity. Several
+    /// files are checked in order, each seeing the names the earlier ones define.
     Check {
-        /// The program file.
-        file: PathBuf,
+        /// The program file(s).
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<PathBuf>,
     },
 }
 
@@ -54,8 +58,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let cell = session::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
     let status = match cli.command {
-        Some(Command::Run { file, max_time }) => session::run_file(&file, max_time, &cell),
-        Some(Command::Check { file }) => session::check_file(&file, cell.robot.as_deref()),
+        Some(Command::Run { files, max_time }) => session::run_files(&files, max_time, &cell),
+        Some(Command::Check { files }) => session::check_files(&files, cell.robot.as_deref()),
         None => repl::run(&cell),
     };
     ExitCode::from(status.code())

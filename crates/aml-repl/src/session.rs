@@ -1,4 +1,4 @@
-//! `aml run` and `aml check`: reading the file, wiring the interpreter to standard output,
+//! `aml run` and `aml check`: reading the files, wiring the interpreter to standard output,
 //! Ctrl-C and the wall-time limit, and reporting errors on standard error.
 
 use aml_core::diagnostics::{Diagnostic, ErrorKind, RuntimeError};
@@ -185,73 +185,97 @@ fn read_source(path: &Path) -> Result<String, Status> {
     })
 }
 
-/// `aml run FILE`.
-pub fn run_file(path: &Path, max_time: Option<f64>, cell: &Cell) -> Status {
-    let Ok(text) = read_source(path) else {
+/// `aml run FILE...`: the files run in order in one session; the first that fails ends
+/// the run with its status. Every file is read and compiled before anything runs, so a
+/// syntax error in the last file moves no joint.
+pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, cell: &Cell) -> Status {
+    let mut texts = Vec::with_capacity(paths.len());
+    for path in paths {
+        let Ok(text) = read_source(path) else {
+            return Status::Syntax;
+        };
+        texts.push(text);
+    }
+    if let Some(seconds) = max_time
+        && !(seconds.is_finite() && seconds >= 0.0)
+    {
+        eprintln!("error: --max-time needs a number of seconds of 0 or more, found {seconds}");
         return Status::Syntax;
-    };
+    }
     let (mut interp, _robot) = match interpreter(cell) {
         Ok(pair) => pair,
         Err(status) => return status,
     };
+    let mut units = Vec::with_capacity(paths.len());
+    let mut syntax_errors = false;
+    for (path, text) in paths.iter().zip(&texts) {
+        match interp.compile(&path.display().to_string(), text) {
+            Ok(unit) => units.push(unit),
+            Err(errors) => {
+                report(&interp, &errors);
+                syntax_errors = true;
+            }
+        }
+    }
+    if syntax_errors {
+        return Status::Syntax;
+    }
     let stop = interp.stop_flag();
     install_interrupt(&stop);
     if let Some(seconds) = max_time {
-        if !(seconds.is_finite() && seconds >= 0.0) {
-            eprintln!("error: --max-time needs a number of seconds of 0 or more, found {seconds}");
-            return Status::Syntax;
-        }
         let timer_flag = stop.clone();
         std::thread::spawn(move || {
             std::thread::sleep(Duration::from_secs_f64(seconds));
             timer_flag.request(StopReason::Timeout);
         });
     }
-    let name = path.display().to_string();
-    let unit = match interp.compile(&name, &text) {
-        Ok(unit) => unit,
-        Err(errors) => {
-            report(&interp, &errors);
-            return Status::Syntax;
-        }
-    };
-    let result = interp.run(&unit);
-    let _ = std::io::stdout().flush();
-    match result {
-        Ok(_) => Status::Success,
-        Err(error) => {
+    for unit in &units {
+        let result = interp.run(unit);
+        let _ = std::io::stdout().flush();
+        if let Err(error) = result {
             report_error(&interp, &error);
-            Status::of_error(&error)
+            return Status::of_error(&error);
         }
     }
+    Status::Success
 }
 
-/// `aml check FILE`.
-pub fn check_file(path: &Path, robot: Option<&Path>) -> Status {
-    let Ok(text) = read_source(path) else {
-        return Status::Syntax;
-    };
+/// `aml check FILE...`: each file is checked knowing what the earlier ones define.
+pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
+    let mut texts = Vec::with_capacity(paths.len());
+    for path in paths {
+        let Ok(text) = read_source(path) else {
+            return Status::Syntax;
+        };
+        texts.push(text);
+    }
     let Ok(info) = robot_info(robot) else {
         return Status::Syntax;
     };
     let mut interp = Interpreter::new();
     interp.bind_robot_names(&info);
     load_prelude(&mut interp);
-    let name = path.display().to_string();
-    match interp.compile(&name, &text) {
-        Err(errors) => {
-            report(&interp, &errors);
-            Status::Syntax
-        }
-        Ok(unit) if unit.findings.is_empty() => {
-            println!("{name}: ok");
-            Status::Success
-        }
-        Ok(unit) => {
-            report(&interp, &unit.findings);
-            let n = unit.findings.len();
-            eprintln!("{name}: {n} problem{}", if n == 1 { "" } else { "s" });
-            Status::Runtime
+    let mut status = Status::Success;
+    for (path, text) in paths.iter().zip(&texts) {
+        let name = path.display().to_string();
+        match interp.compile(&name, text) {
+            Err(errors) => {
+                report(&interp, &errors);
+                status = Status::Syntax;
+            }
+            Ok(unit) if unit.findings.is_empty() => {
+                println!("{name}: ok");
+                let _ = std::io::stdout().flush();
+            }
+            Ok(unit) => {
+                report(&interp, &unit.findings);
+                let n = unit.findings.len();
+                eprintln!("{name}: {n} problem{}", if n == 1 { "" } else { "s" });
+                if status == Status::Success {
+                    status = Status::Runtime;
+                }
+            }
         }
     }
+    status
 }

@@ -31,7 +31,17 @@ struct Run {
 }
 
 fn run(script: &str, world: Option<&str>) -> Run {
-    let model = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"));
+    run_on(None, world, &[script])
+}
+
+/// Runs `scripts` in order in one session on `robot` (a companion file; the RS-1 when
+/// `None`) in `world` (the workcell when `None`), all paths relative to the repository.
+fn run_on(robot: Option<&str>, world: Option<&str>, scripts: &[&str]) -> Run {
+    let model = match robot {
+        Some(file) => RobotModel::load_file(&repo().join(file)),
+        None => RobotModel::rs1(),
+    }
+    .unwrap_or_else(|e| panic!("{e}"));
     let world = match world {
         Some(file) => World::load_file(&repo().join(file)),
         None => World::workcell(),
@@ -43,10 +53,16 @@ fn run(script: &str, world: Option<&str>) -> Run {
     interp.load_prelude().unwrap_or_else(|e| panic!("prelude: {e:?}"));
     let captured = Captured::default();
     interp.set_output(Box::new(captured.clone()));
-    let path = repo().join(script);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let unit = interp.compile(script, &text).unwrap_or_else(|e| panic!("{script} does not compile: {e:?}"));
-    let result = interp.run(&unit).map(|_| ()).map_err(|e| e.kind);
+    let mut result = Ok(());
+    for script in scripts {
+        let path = repo().join(script);
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let unit = interp.compile(script, &text).unwrap_or_else(|e| panic!("{script} does not compile: {e:?}"));
+        result = interp.run(&unit).map(|_| ()).map_err(|e| e.kind);
+        if result.is_err() {
+            break;
+        }
+    }
     let output = captured.0.lock().unwrap_or_else(|p| p.into_inner()).clone();
     Run { robot, result, output }
 }
@@ -218,4 +234,30 @@ fn the_tower_of_hanoi_ends_on_the_third_peg_in_order() {
         assert!((z - expected).abs() < 0.02, "disk{} at height {z:.4}, expected {expected}\n{report}", n + 1);
     }
     assert!(run.robot.lock().held_object().is_none());
+}
+
+/// Another arm: the peer benchmark's gantry (robots/bench/), in its own joint numbering
+/// (JZ is a downward stroke, in metres in its URDF), runs the benchmark's grasp-and-carry job:
+/// part0 is lifted 0.30 m, carried to (0.75, 0.15) m while the wrist yaws 90 degrees, and
+/// let go there.
+#[test]
+fn the_gantry_arm_carries_a_part_in_the_benchmark_job() {
+    let run = run_on(
+        Some("robots/bench/gantry.toml"),
+        Some("robots/bench/world.toml"),
+        &["scripts/sim-jobs/keyframes.aml", "scripts/sim-jobs/grasp_carry.aml"],
+    );
+    assert_eq!(run.result, Ok(()), "{}", run.output);
+    let sim = run.robot.lock();
+    assert_eq!(sim.ticks(), 20_000, "{}", run.output);
+    assert!(sim.held_object().is_none(), "{}", run.output);
+    let part = sim.object_pose("part0").unwrap_or_else(|| panic!("no part0"));
+    let at = part.translation.vector;
+    // Released 3 mm above the table, it lies on it (its centre 6.5 mm up), turned 90 degrees
+    // about Z with the wrist.
+    assert!((at.x - 0.75).abs() < 0.005 && (at.y - 0.15).abs() < 0.005, "part0 at {at:?}\n{}", run.output);
+    assert!((at.z - 0.0065).abs() < 0.001, "part0 at {at:?}\n{}", run.output);
+    let long_axis = part.rotation * Vector3::x();
+    assert!(long_axis.y.abs() > 0.999, "part0's long axis is {long_axis:?}\n{}", run.output);
+    assert!(run.output.contains("job B: held"), "{}", run.output);
 }

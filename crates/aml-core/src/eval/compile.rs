@@ -19,17 +19,19 @@ use std::sync::Arc;
 
 /// Compiles a parsed source. Returns the unit (with its findings) and the compile errors.
 pub(super) fn compile(interp: &mut Interpreter, file: FileId, program: &ast::Program) -> (Unit, Vec<Diagnostic>) {
+    let Surveyed { subrs: unit_subrs, vars: unit_vars } = interp.surveyed.clone();
     let mut compiler = Compiler {
         interp,
         file,
         errors: Vec::new(),
         findings: Vec::new(),
         reported_unknown: HashSet::new(),
-        unit_subrs: HashMap::new(),
-        unit_vars: HashSet::new(),
+        unit_subrs,
+        unit_vars,
         body: Body::default(),
     };
     compiler.survey(&program.stmts);
+    compiler.interp.surveyed = Surveyed { subrs: compiler.unit_subrs.clone(), vars: compiler.unit_vars.clone() };
     let mut subrs = Vec::new();
     let mut main = Vec::new();
     // Subroutines first, so their definitions are known; then the top-level statements.
@@ -58,15 +60,23 @@ pub(super) fn compile(interp: &mut Interpreter, file: FileId, program: &ast::Pro
     (unit, compiler.errors)
 }
 
+/// The names the top levels of compiled sources define: subroutines with their arity
+/// (required, total) and variables.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Surveyed {
+    subrs: HashMap<String, (usize, usize)>,
+    vars: HashSet<String>,
+}
+
 struct Compiler<'a> {
     interp: &'a mut Interpreter,
     file: FileId,
     errors: Vec<Diagnostic>,
     findings: Vec<Diagnostic>,
     reported_unknown: HashSet<String>,
-    /// Arity (required, total) of each subroutine this source defines.
+    /// Arity (required, total) of each subroutine this source (or an earlier one) defines.
     unit_subrs: HashMap<String, (usize, usize)>,
-    /// Names this source's top level assigns or declares.
+    /// Names this source's top level (or an earlier one's) assigns or declares.
     unit_vars: HashSet<String>,
     body: Body,
 }

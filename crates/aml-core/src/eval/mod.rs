@@ -172,6 +172,9 @@ pub struct Interpreter {
     pub(crate) defs: Vec<Arc<UserSubr>>,
     /// The span of the system subroutine call running now (for calls it makes back).
     pub(crate) call_span: Span,
+    /// What the top levels of the sources compiled so far define, so that a later source
+    /// (the next file of `aml check a.aml b.aml`) is checked knowing them.
+    pub(crate) surveyed: compile::Surveyed,
 }
 
 impl std::fmt::Debug for Interpreter {
@@ -217,6 +220,7 @@ impl Interpreter {
             frames: Vec::new(),
             defs: Vec::new(),
             call_span: Span::default(),
+            surveyed: compile::Surveyed::default(),
         };
         for id in BuiltinId::all() {
             interp.bind(id.name(), GlobalKind::Builtin, Value::Builtin(id));
