@@ -71,6 +71,9 @@ enum Source {
     Joint(usize),
 }
 
+/// Mixed into the seed for the camera's noise stream.
+const VISION_STREAM: u64 = 0x5649_5349_4F4E_0001;
+
 /// A small, seeded, portable random generator (SplitMix64) with Gaussian samples.
 #[derive(Clone, Debug)]
 struct Noise(u64);
@@ -124,6 +127,8 @@ pub struct Sim {
     /// acceleration.
     tool_history: [Vector3<f64>; 3],
     noise: Noise,
+    /// The camera's noise, a stream of its own.
+    vision_noise: Noise,
     ticks: u64,
 }
 
@@ -174,6 +179,7 @@ impl Sim {
             held: None,
             tool_history: [tool, tool, tool],
             noise: Noise(options.seed),
+            vision_noise: Noise(options.seed ^ VISION_STREAM),
             ticks: 0,
         };
         sim.sense();
@@ -250,6 +256,22 @@ impl Sim {
     pub fn object_pose(&self, name: &str) -> Option<Isometry3<f64>> {
         let idx = self.world.objects.iter().position(|o| o.name.eq_ignore_ascii_case(name))?;
         self.physics.object_pose(idx)
+    }
+
+    /// One object's pose as the world's camera sees it (`LOCATE`): the true pose with the
+    /// world's vision noise, drawn from its own seeded stream so that looking does not
+    /// change what the sensors read.
+    pub fn locate(&mut self, name: &str) -> Option<Isometry3<f64>> {
+        let pose = self.object_pose(name)?;
+        let vision = self.world.vision;
+        if vision.position_noise == 0.0 && vision.rotation_noise == 0.0 {
+            return Some(pose);
+        }
+        let mut draw = |sigma: f64| Vector3::new(0.0, 0.0, 0.0).map(|_| sigma * self.vision_noise.gaussian());
+        let shift = draw(vision.position_noise);
+        let turn = draw(vision.rotation_noise);
+        let rotation = nalgebra::UnitQuaternion::from_scaled_axis(turn) * pose.rotation;
+        Some(Isometry3::from_parts((pose.translation.vector + shift).into(), rotation))
     }
 
     /// The tool frame (in).
@@ -593,8 +615,8 @@ impl Robot for SimRobot {
     }
 
     fn locate(&self, name: &str) -> Result<Frame, RobotFault> {
-        let sim = self.lock();
-        match sim.object_pose(name) {
+        let mut sim = self.lock();
+        match sim.locate(name) {
             Some(pose) => Ok(kinematics::frame_of_pose(&pose)),
             None => {
                 let names: Vec<&str> = sim.world.objects.iter().map(|o| o.name.as_str()).collect();

@@ -28,7 +28,9 @@
 //! form a union, each with an optional `offset_in` and `rotation_deg` in the object's frame.
 //! Shapes are `box` (`size_in`, full sides), `cylinder` (`radius_in`, `length_in`, along
 //! local Z), `sphere` (`radius_in`) and `mesh` (`file`, relative to the world file, and an
-//! optional `scale`). [`World::load`] checks everything once and converts to SI.
+//! optional `scale`). An optional `[vision]` table makes `LOCATE` (the simulated camera)
+//! noisy: `position_noise_in` and `rotation_noise_deg` are standard deviations, seeded per
+//! run. [`World::load`] checks everything once and converts to SI.
 
 use crate::description::{M_PER_IN, Shape};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -92,6 +94,22 @@ pub struct World {
     pub source: String,
     /// The objects.
     pub objects: Vec<WorldObject>,
+    /// How precisely `LOCATE` (the simulated camera) sees them.
+    pub vision: Vision,
+}
+
+/// The simulated camera behind `LOCATE`: Gaussian noise on what it reports, seeded per run
+/// like the sensors' (standard deviations; 0, the default, is a perfect camera).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vision {
+    /// On each coordinate of an object's position (in the file: inches; loaded: metres).
+    #[serde(default, rename = "position_noise_in")]
+    pub position_noise: f64,
+    /// On each angle of a small rotation applied to its orientation (in the file: degrees;
+    /// loaded: radians).
+    #[serde(default, rename = "rotation_noise_deg")]
+    pub rotation_noise: f64,
 }
 
 #[derive(Deserialize)]
@@ -107,6 +125,8 @@ struct WorldFile {
     without: Vec<String>,
     #[serde(default)]
     objects: Vec<ObjectFile>,
+    /// The camera; a world without one keeps its base world's.
+    vision: Option<Vision>,
 }
 
 /// How deep `base` worlds may nest (a cycle ends here with an error).
@@ -198,19 +218,33 @@ impl World {
 
     fn load_nested(text: &str, dir: &Path, depth: usize) -> Result<World, WorldError> {
         let file: WorldFile = toml::from_str(text).map_err(|e| WorldError::Parse(e.to_string()))?;
-        let mut objects = match &file.base {
-            None => Vec::new(),
+        let (mut objects, base_vision) = match &file.base {
+            None => (Vec::new(), Vision::default()),
             Some(_) if depth >= MAX_BASE_DEPTH => {
                 return Err(WorldError::Parse(format!("base worlds nest more than {MAX_BASE_DEPTH} deep (a cycle?)")));
             }
             Some(base) if base == "workcell" => {
-                World::load_nested(WORKCELL_TOML, Path::new("robots"), depth + 1)?.objects
+                let base = World::load_nested(WORKCELL_TOML, Path::new("robots"), depth + 1)?;
+                (base.objects, base.vision)
             }
             Some(base) => {
                 let path = dir.join(base);
                 let base_text = std::fs::read_to_string(&path)
                     .map_err(|e| WorldError::Io { path: path.display().to_string(), reason: e.to_string() })?;
-                World::load_nested(&base_text, path.parent().unwrap_or(Path::new(".")), depth + 1)?.objects
+                let base = World::load_nested(&base_text, path.parent().unwrap_or(Path::new(".")), depth + 1)?;
+                (base.objects, base.vision)
+            }
+        };
+        let vision = match file.vision {
+            None => base_vision,
+            Some(v) => {
+                for (what, value) in [("position_noise_in", v.position_noise), ("rotation_noise_deg", v.rotation_noise)]
+                {
+                    if !(value.is_finite() && value >= 0.0) {
+                        return Err(WorldError::Parse(format!("vision: {what} must be 0 or more, found {value}")));
+                    }
+                }
+                Vision { position_noise: v.position_noise * M_PER_IN, rotation_noise: v.rotation_noise.to_radians() }
             }
         };
         for name in &file.without {
@@ -227,7 +261,7 @@ impl World {
             }
             objects.push(object_model(object, dir)?);
         }
-        Ok(World { name: file.name, source: text.to_string(), objects })
+        Ok(World { name: file.name, source: text.to_string(), objects, vision })
     }
 
     /// The object with this name (case-insensitive, as AML names are).
