@@ -119,8 +119,8 @@ pub enum Shape {
     Capsule { radius: f64, length: f64 },
     /// A sphere.
     Sphere { radius: f64 },
-    /// A mesh file (resolved relative to the URDF) with a scale.
-    Mesh { path: PathBuf, scale: Vector3<f64> },
+    /// A triangle mesh loaded from a file (its path kept for messages), already scaled.
+    Mesh { path: PathBuf, mesh: std::sync::Arc<crate::mesh::MeshData> },
 }
 
 /// A link: its shapes and mass properties.
@@ -793,6 +793,28 @@ impl RobotModel {
     }
 }
 
+/// Where a URDF's mesh file is: a path relative to the URDF (or `file://` absolute), or a ROS
+/// `package://NAME/rest`, looked for as `rest` and `NAME/rest` beside the URDF and in each
+/// folder above it (a package checked out next to its URDF).
+fn mesh_path(filename: &str, dir: &Path) -> Result<PathBuf, String> {
+    if let Some(absolute) = filename.strip_prefix("file://") {
+        return Ok(PathBuf::from(absolute));
+    }
+    let Some(in_package) = filename.strip_prefix("package://") else {
+        return Ok(dir.join(filename));
+    };
+    let (package, rest) = in_package.split_once('/').unwrap_or((in_package, ""));
+    let found = dir
+        .ancestors()
+        .flat_map(|folder| [folder.join(rest), folder.join(package).join(rest)])
+        .find(|candidate| candidate.is_file());
+    found.ok_or_else(|| {
+        format!(
+            "no file {rest} of package '{package}' in the URDF's folder or a folder above it (or give the mesh a path relative to the URDF)"
+        )
+    })
+}
+
 fn link_model(link: &urdf_rs::Link, dir: &Path) -> Result<LinkModel, DescriptionError> {
     let element = format!("link '{}'", link.name);
     let mut collisions = Vec::new();
@@ -823,8 +845,16 @@ fn link_model(link: &urdf_rs::Link, dir: &Path) -> Result<LinkModel, Description
             urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: positive("radius", *radius)? },
             urdf_rs::Geometry::Mesh { filename, scale } => {
                 let scale = scale.map_or(Vector3::new(1.0, 1.0, 1.0), |s| Vector3::from(s.0));
-                let path = filename.strip_prefix("file://").unwrap_or(filename);
-                Shape::Mesh { path: dir.join(path), scale }
+                let bad = |problem: String| DescriptionError::BadValue {
+                    element: format!("{element} collision mesh '{filename}'"),
+                    problem,
+                };
+                if !scale.iter().all(|s| s.is_finite() && *s > 0.0) {
+                    return Err(bad(format!("the scale must be above 0, found {:?}", scale.as_slice())));
+                }
+                let path = mesh_path(filename, dir).map_err(bad)?;
+                let mesh = crate::mesh::load(&path, &scale, 1.0).map_err(bad)?;
+                Shape::Mesh { path, mesh: std::sync::Arc::new(mesh) }
             }
         };
         collisions.push((pose(&element, &collision.origin)?, shape));

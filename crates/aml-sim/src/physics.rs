@@ -40,13 +40,15 @@ impl Default for PhysicsParams {
 /// What cannot be simulated.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PhysicsError {
-    /// A shape the simulator cannot represent yet.
-    #[error("{owner}: {what} shapes are not supported by the simulator yet")]
-    UnsupportedShape {
+    /// A mesh rapier cannot build a collider from.
+    #[error("{owner}: the mesh {path} cannot be simulated: {problem}")]
+    BadMesh {
         /// The link or object.
         owner: String,
-        /// The kind of shape.
-        what: &'static str,
+        /// The mesh file.
+        path: String,
+        /// What rapier or parry said.
+        problem: String,
     },
     /// The wrong number of joint positions.
     #[error("expected {expected} joint positions, found {found}")]
@@ -147,8 +149,9 @@ fn from_pose(pose: &Pose) -> Isometry3<f64> {
 }
 
 /// The rapier shape and the extra rotation that puts its axis along local Z (rapier's
-/// cylinders stand along Y), with its volume (m³) for sharing out an object's mass.
-fn rapier_shape(owner: &str, shape: &Shape) -> Result<(SharedShape, Isometry3<f64>, f64), PhysicsError> {
+/// cylinders stand along Y), with its volume (m³) for sharing out an object's mass. A mesh is
+/// its triangles when `concave` (fixed objects), else its convex hull.
+fn rapier_shape(owner: &str, shape: &Shape, concave: bool) -> Result<(SharedShape, Isometry3<f64>, f64), PhysicsError> {
     let along_z = Isometry3::from_parts(
         Translation3::identity(),
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
@@ -174,7 +177,24 @@ fn rapier_shape(owner: &str, shape: &Shape) -> Result<(SharedShape, Isometry3<f6
             Isometry3::identity(),
             4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
         ),
-        Shape::Mesh { .. } => return Err(PhysicsError::UnsupportedShape { owner: owner.to_string(), what: "mesh" }),
+        Shape::Mesh { path, mesh } => {
+            let bad = |problem: String| PhysicsError::BadMesh {
+                owner: owner.to_string(),
+                path: path.display().to_string(),
+                problem,
+            };
+            let points: Vec<Vector> =
+                mesh.vertices.iter().map(|p| Vector::new(p.x as f32, p.y as f32, p.z as f32)).collect();
+            let hull = SharedShape::convex_hull(&points)
+                .ok_or_else(|| bad("it has no convex hull (too few points off one plane)".to_string()))?;
+            let volume = f64::from(hull.mass_properties(1.0).mass());
+            let shape = if concave {
+                SharedShape::trimesh(points, mesh.triangles.clone()).map_err(|e| bad(e.to_string()))?
+            } else {
+                hull
+            };
+            (shape, Isometry3::identity(), volume)
+        }
     })
 }
 
@@ -185,7 +205,7 @@ fn object_colliders(object: &crate::world::WorldObject) -> Result<Vec<ColliderBu
     let shapes: Vec<_> = object
         .shapes
         .iter()
-        .map(|(pose, shape)| rapier_shape(&owner, shape).map(|s| (pose, s)))
+        .map(|(pose, shape)| rapier_shape(&owner, shape, object.fixed).map(|s| (pose, s)))
         .collect::<Result<_, _>>()?;
     let total_volume: f64 = shapes.iter().map(|(_, (_, _, volume))| volume).sum();
     Ok(shapes
@@ -270,7 +290,7 @@ impl Physics {
                 RigidBodyBuilder::kinematic_position_based().can_sleep(false).pose(to_pose(&poses[idx])),
             );
             for (local_pose, shape) in &link.collisions {
-                let (shape, axis_fix, _) = rapier_shape(&format!("link '{}'", link.name), shape)?;
+                let (shape, axis_fix, _) = rapier_shape(&format!("link '{}'", link.name), shape, false)?;
                 let collider = ColliderBuilder::new(shape)
                     .position(to_pose(&(local_pose * axis_fix)))
                     .collision_groups(robot_groups)

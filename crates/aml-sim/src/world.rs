@@ -27,8 +27,10 @@
 //! An object is fixed (part of the cell) or free (moved by contact and gravity); its shapes
 //! form a union, each with an optional `offset_in` and `rotation_deg` in the object's frame.
 //! Shapes are `box` (`size_in`, full sides), `cylinder` (`radius_in`, `length_in`, along
-//! local Z), `sphere` (`radius_in`) and `mesh` (`file`, relative to the world file, and an
-//! optional `scale`). An optional `[vision]` table makes `LOCATE` (the simulated camera)
+//! local Z), `sphere` (`radius_in`) and `mesh` (`file`, an STL or OBJ relative to the world
+//! file, its coordinates in inches times an optional `scale`: a mesh in millimetres takes
+//! `scale = [0.03937, 0.03937, 0.03937]`). A fixed object's mesh collides as it is (it may
+//! be concave); a free object's as its convex hull. An optional `[vision]` table makes `LOCATE` (the simulated camera)
 //! noisy: `position_noise_in` and `rotation_noise_deg` are standard deviations, seeded per
 //! run. [`World::load`] checks everything once and converts to SI.
 
@@ -319,7 +321,9 @@ fn object_model(object: ObjectFile, dir: &Path) -> Result<WorldObject, WorldErro
                 if !path.is_file() {
                     return Err(bad(format!("the mesh file '{file}' (relative to the world file) does not exist")));
                 }
-                (*offset_in, *rotation_deg, Shape::Mesh { path, scale: Vector3::from(*scale) })
+                let mesh = crate::mesh::load(&path, &Vector3::from(*scale), M_PER_IN)
+                    .map_err(|problem| bad(format!("mesh '{file}': {problem}")))?;
+                (*offset_in, *rotation_deg, Shape::Mesh { path, mesh: std::sync::Arc::new(mesh) })
             }
         };
         if !all_finite(&offset) || !all_finite(&rotation) {

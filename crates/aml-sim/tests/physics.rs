@@ -121,3 +121,84 @@ fn runs_are_bit_identical() {
     let first = run();
     assert_eq!(first, run());
 }
+
+fn meshes() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data/meshes")
+}
+
+/// A fixed object's mesh collides as the triangles themselves (a concave tray holds what is
+/// dropped into its pocket); a free object's as its convex hull (a mesh cube lands flat).
+#[test]
+fn a_mesh_part_dropped_into_a_mesh_tray_settles_in_the_pocket() {
+    let text = "[[objects]]\nname = \"table\"\nfixed = true\nposition_in = [20, 15, -0.5]\n\
+                shapes = [{ kind = \"box\", size_in = [60, 40, 1] }]\n\
+                [[objects]]\nname = \"tray\"\nfixed = true\nposition_in = [10, 10, 0]\n\
+                shapes = [{ kind = \"mesh\", file = \"tray.obj\" }]\n\
+                [[objects]]\nname = \"cube\"\nmass_kg = 0.1\nposition_in = [10.2, 9.9, 2]\n\
+                shapes = [{ kind = \"mesh\", file = \"cube.stl\" }]\n";
+    let world = World::load(text, &meshes()).unwrap_or_else(|e| panic!("{e}"));
+    let mut physics = Physics::new(&rs1(), &world, &HOME, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
+    for _ in 0..2000 {
+        physics.command(&HOME);
+        physics.step();
+    }
+    let pose = physics.object_pose(2).unwrap_or_else(|| panic!("no cube"));
+    let at = pose.translation.vector / IN;
+    // The pocket's floor is 0.25 in up and 2.5 in across: the 1 in cube's centre rests at
+    // 0.75 in, inside the walls, upright.
+    assert!((at.z - 0.75).abs() < 0.02, "the cube rests at {at:?}");
+    assert!((at.x - 10.0).abs() < 0.75 && (at.y - 10.0).abs() < 0.75, "the cube left the pocket: {at:?}");
+    let tilt = (pose.rotation * Vector3::z()).z.clamp(-1.0, 1.0).acos().to_degrees();
+    assert!(tilt < 1.0 || (tilt - 90.0).abs() < 1.0 || (tilt - 180.0).abs() < 1.0, "tilted {tilt:.2} deg");
+}
+
+/// An arm whose finger is a mesh feels the table with it as the box finger does: the RS-1
+/// with its left finger's box replaced by the unit-cube mesh scaled to the same size.
+#[test]
+fn a_mesh_finger_touches_the_table_where_the_box_finger_does() {
+    use aml_core::robot::{MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, StopFlag};
+    use aml_sim::description::{RS1_TOML, RS1_URDF};
+    use aml_sim::{SimOptions, SimRobot};
+    let finger = "<geometry><box size=\"0.02 0.01 0.087\"/></geometry>\n    </collision>";
+    assert!(RS1_URDF.contains(finger), "the RS-1's finger changed; update this test");
+    let cube = meshes().join("cube.stl");
+    let urdf = RS1_URDF.replacen(
+        finger,
+        &format!(
+            "<geometry><mesh filename=\"{}\" scale=\"0.02 0.01 0.087\"/></geometry>\n    </collision>",
+            cube.display()
+        ),
+        1,
+    );
+    let mut trips = Vec::new();
+    for text in [RS1_URDF, urdf.as_str()] {
+        let model = RobotModel::load(text, Some(RS1_TOML), Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
+        let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
+        let tip = model.sensors.iter().position(|s| s.name == "SLT").unwrap_or_else(|| panic!("no SLT"));
+        let robot = SimRobot::new(&model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let mut sim = robot.lock();
+        let stop = StopFlag::default();
+        let over = MoveRequest {
+            joints: vec![0, 1, 2],
+            targets: vec![38.0, 28.0, 7.0],
+            profile: None,
+            speed: 1.0,
+            monitors: vec![],
+        };
+        sim.execute_move(&over, &stop).unwrap_or_else(|e| panic!("{e}"));
+        let feel = MonitorSpec { sensors: vec![tip], test: MonitorTest::Outside, low: -1000.0, high: 4.0 };
+        let down = MoveRequest {
+            joints: vec![2],
+            targets: vec![4.0],
+            profile: Some(Profile { speed: 0.5, accel: 40.0, decel: 40.0 }),
+            speed: 1.0,
+            monitors: vec![feel],
+        };
+        match sim.execute_move(&down, &stop).unwrap_or_else(|e| panic!("{e}")) {
+            MoveOutcome::Tripped(trip) => trips.push(trip.positions[2]),
+            other => panic!("the fingertip never felt the table: {other:?}"),
+        }
+    }
+    // The fingertips are at the table (Z = 0) when JZ is 5.
+    assert!((trips[0] - 5.0).abs() < 0.01 && (trips[1] - trips[0]).abs() < 0.002, "tripped at {trips:?}");
+}
