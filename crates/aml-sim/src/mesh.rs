@@ -34,9 +34,15 @@ pub fn load(path: &Path, scale: &Vector3<f64>, metres_per_unit: f64) -> Result<M
     }
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read it: {e}"))?;
     let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    let (raw, triangles) = match extension.as_str() {
-        "stl" => read_stl(&bytes).map_err(|e| format!("it does not read as STL: {e}"))?,
-        "obj" => read_obj(&bytes).map_err(|e| format!("it does not read as OBJ: {e}"))?,
+    parse(&bytes, &extension, scale, metres_per_unit)
+}
+
+/// Reads mesh file contents of the format its `extension` (lower case, without the dot)
+/// names; what [`load`] does once it has the bytes.
+pub fn parse(bytes: &[u8], extension: &str, scale: &Vector3<f64>, metres_per_unit: f64) -> Result<MeshData, String> {
+    let (raw, triangles) = match extension {
+        "stl" => read_stl(bytes).map_err(|e| format!("it does not read as STL: {e}"))?,
+        "obj" => read_obj(bytes).map_err(|e| format!("it does not read as OBJ: {e}"))?,
         other => {
             let what = if other.is_empty() { "no extension".to_string() } else { format!("the extension '.{other}'") };
             return Err(format!("it has {what}: meshes must be STL (.stl) or OBJ (.obj)"));
