@@ -4,6 +4,7 @@
 
 use aml_core::diagnostics::ErrorKind;
 use aml_core::eval::{Interpreter, Output};
+use aml_core::robot::{MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, StopFlag, Trip};
 use aml_sim::description::M_PER_IN;
 use aml_sim::{RobotModel, SimOptions, SimRobot, World};
 use nalgebra::Vector3;
@@ -128,40 +129,47 @@ fn runs_are_bit_identical() {
     assert_eq!(fingerprint(), fingerprint());
 }
 
+/// Over an empty corner of the table (fingertips 2 in above it), a guarded descent of JZ
+/// at `speed` in/s (decelerating at `decel`) with a monitor tripping when `sensor` reads more
+/// than `high`: the trip, and where JZ stopped.
+fn guarded_descent(model: &RobotModel, sensor: &str, high: f64, speed: f64, decel: f64) -> (Trip, f64) {
+    let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
+    let sensor = model.sensors.iter().position(|s| s.name == sensor).unwrap_or_else(|| panic!("no {sensor}"));
+    let robot = SimRobot::new(model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = robot.lock();
+    let stop = StopFlag::default();
+    let over = MoveRequest {
+        joints: vec![0, 1, 2],
+        targets: vec![38.0, 28.0, 7.0],
+        profile: None,
+        speed: 1.0,
+        monitors: vec![],
+    };
+    sim.execute_move(&over, &stop).unwrap_or_else(|e| panic!("{e}"));
+    let feel = MonitorSpec { sensors: vec![sensor], test: MonitorTest::Outside, low: -1000.0, high };
+    let down = MoveRequest {
+        joints: vec![2],
+        targets: vec![4.0],
+        profile: Some(Profile { speed, accel: 40.0, decel }),
+        speed: 1.0,
+        monitors: vec![feel],
+    };
+    match sim.execute_move(&down, &stop).unwrap_or_else(|e| panic!("at {speed} in/s: {e}")) {
+        MoveOutcome::Tripped(trip) => (trip, sim.positions()[2]),
+        MoveOutcome::Done => panic!("at {speed} in/s the monitor never tripped"),
+    }
+}
+
 /// A guarded descent onto the bare table at several speeds: the arm starts decelerating at
 /// the trip tick and stops within v²/(2·a) plus one tick of travel beyond the trip point.
 #[test]
 fn guarded_moves_stop_within_the_deceleration_distance() {
-    use aml_core::robot::{MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, StopFlag};
     let model = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"));
-    let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
-    let fz = model.sensors.iter().position(|s| s.name == "FZ").unwrap_or_else(|| panic!("no FZ"));
     let decel = 40.0;
     let mut report = Vec::new();
     for speed in [0.5, 1.0, 2.0, 5.0, 10.0] {
-        let robot = SimRobot::new(&model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-        let mut sim = robot.lock();
-        let stop = StopFlag::default();
-        // Over an empty corner of the table, fingers 2 in above it.
-        let over = MoveRequest {
-            joints: vec![0, 1, 2],
-            targets: vec![38.0, 28.0, 7.0],
-            profile: None,
-            speed: 1.0,
-            monitors: Vec::new(),
-        };
-        sim.execute_move(&over, &stop).unwrap_or_else(|e| panic!("{e}"));
-        let feel = MonitorSpec { sensors: vec![fz], test: MonitorTest::Outside, low: -1000.0, high: 8.0 };
-        let down = MoveRequest {
-            joints: vec![2],
-            targets: vec![4.0],
-            profile: Some(Profile { speed, accel: 40.0, decel }),
-            speed: 1.0,
-            monitors: vec![feel],
-        };
-        let outcome = sim.execute_move(&down, &stop).unwrap_or_else(|e| panic!("at {speed} in/s: {e}"));
-        let MoveOutcome::Tripped(trip) = outcome else { panic!("at {speed} in/s the monitor never tripped") };
-        let overshoot = trip.positions[2] - sim.positions()[2];
+        let (trip, stopped) = guarded_descent(&model, "FZ", 8.0, speed, decel);
+        let overshoot = trip.positions[2] - stopped;
         let bound = speed * speed / (2.0 * decel) + speed * 0.001;
         report.push(format!(
             "{speed} in/s: trip at JZ {:.4} ({:.1} ozf), stopped {overshoot:.5} in later (bound {bound:.5})",
@@ -172,6 +180,31 @@ fn guarded_moves_stop_within_the_deceleration_distance() {
         assert!((trip.positions[2] - 5.0).abs() < 0.02, "{}", report.join("\n"));
     }
     eprintln!("{}", report.join("\n"));
+}
+
+/// An arm whose finger is a mesh feels the table with it as the box finger does: the RS-1
+/// with its left finger's box replaced by the unit-cube mesh (test_data/meshes/cube.stl)
+/// scaled to the same size.
+#[test]
+fn a_mesh_finger_touches_the_table_where_the_box_finger_does() {
+    use aml_sim::description::{RS1_TOML, RS1_URDF};
+    let finger = "<geometry><box size=\"0.02 0.01 0.087\"/></geometry>\n    </collision>";
+    assert!(RS1_URDF.contains(finger), "the RS-1's finger changed; update this test");
+    let cube = Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data/meshes/cube.stl");
+    let mesh = format!(
+        "<geometry><mesh filename=\"{}\" scale=\"0.02 0.01 0.087\"/></geometry>\n    </collision>",
+        cube.display()
+    );
+    let urdf = RS1_URDF.replacen(finger, &mesh, 1);
+    let trips: Vec<f64> = [RS1_URDF, urdf.as_str()]
+        .iter()
+        .map(|text| {
+            let model = RobotModel::load(text, Some(RS1_TOML), Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
+            guarded_descent(&model, "SLT", 4.0, 0.5, 40.0).0.positions[2]
+        })
+        .collect();
+    // The fingertips are at the table (Z = 0) when JZ is 5.
+    assert!((trips[0] - 5.0).abs() < 0.01 && (trips[1] - trips[0]).abs() < 0.002, "tripped at {trips:?}");
 }
 
 /// The bin of the pallet (row, column, each 1..=3) whose inside holds the point, if any:
