@@ -127,7 +127,7 @@ impl MonitorSpec {
 }
 
 /// A validated move: absolute targets for some joints.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct MoveRequest {
     /// Joint indices (0-based: joint 1 is 0), no duplicates.
     pub joints: Vec<usize>,
@@ -241,6 +241,11 @@ pub trait Robot: Send {
     /// Where a named object of the world is: a simulated vision sensor (`LOCATE`).
     fn locate(&self, name: &str) -> Result<Frame, RobotFault> {
         Err(RobotFault::Other(format!("{} has no vision sensor to locate '{name}'", self.info().name)))
+    }
+    /// A move to `goals` (as given, absolute or relative) of `joints` was refused before any
+    /// motion (`'LIMIT'`), with this message. For a recorder; nothing to do by default.
+    fn move_refused(&mut self, joints: &[usize], goals: &[f64], message: &str) {
+        let _ = (joints, goals, message);
     }
 }
 

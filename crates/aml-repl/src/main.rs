@@ -44,6 +44,9 @@ enum Command {
         /// Stop the program after this many seconds of wall time (exit status 4).
         #[arg(long, value_name = "SECONDS")]
         max_time: Option<f64>,
+        /// Record the run to this MCAP trace (see `aml replay`).
+        #[arg(long, value_name = "FILE")]
+        trace: Option<PathBuf>,
     },
     /// Parse and check a program without running it: syntax, unknown names, arity. Several
     /// files are checked in order, each seeing the names the earlier ones define.
@@ -58,7 +61,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let cell = session::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
     let status = match cli.command {
-        Some(Command::Run { files, max_time }) => session::run_files(&files, max_time, &cell),
+        Some(Command::Run { files, max_time, trace }) => session::run_files(&files, max_time, trace.as_deref(), &cell),
         Some(Command::Check { files }) => session::check_files(&files, cell.robot.as_deref()),
         None => repl::run(&cell),
     };

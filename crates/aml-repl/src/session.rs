@@ -25,6 +25,8 @@ pub enum Status {
     TimeLimit,
     /// 130: interrupted by Ctrl-C.
     Interrupted,
+    /// 101: a bug in aml (a panic), reported and the trace finished.
+    Internal,
 }
 
 impl Status {
@@ -37,6 +39,7 @@ impl Status {
             Status::Runtime => 3,
             Status::TimeLimit => 4,
             Status::Interrupted => 130,
+            Status::Internal => 101,
         }
     }
 
@@ -188,7 +191,7 @@ fn read_source(path: &Path) -> Result<String, Status> {
 /// `aml run FILE...`: the files run in order in one session; the first that fails ends
 /// the run with its status. Every file is read and compiled before anything runs, so a
 /// syntax error in the last file moves no joint.
-pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, cell: &Cell) -> Status {
+pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>, cell: &Cell) -> Status {
     let mut texts = Vec::with_capacity(paths.len());
     for path in paths {
         let Ok(text) = read_source(path) else {
@@ -202,10 +205,16 @@ pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, cell: &Cell) -> Statu
         eprintln!("error: --max-time needs a number of seconds of 0 or more, found {seconds}");
         return Status::Syntax;
     }
-    let (mut interp, _robot) = match interpreter(cell) {
+    let (mut interp, robot) = match interpreter(cell) {
         Ok(pair) => pair,
         Err(status) => return status,
     };
+    if let Some(trace) = trace {
+        let sources = paths.iter().map(|p| p.display().to_string()).zip(texts.iter().cloned()).collect();
+        if let Err(status) = start_trace(&mut interp, &robot, trace, sources) {
+            return status;
+        }
+    }
     let mut units = Vec::with_capacity(paths.len());
     let mut syntax_errors = false;
     for (path, text) in paths.iter().zip(&texts) {
@@ -218,7 +227,7 @@ pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, cell: &Cell) -> Statu
         }
     }
     if syntax_errors {
-        return Status::Syntax;
+        return finish_trace(&robot, Some("syntax errors: nothing ran"), Status::Syntax);
     }
     let stop = interp.stop_flag();
     install_interrupt(&stop);
@@ -229,15 +238,68 @@ pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, cell: &Cell) -> Statu
             timer_flag.request(StopReason::Timeout);
         });
     }
-    for unit in &units {
-        let result = interp.run(unit);
-        let _ = std::io::stdout().flush();
-        if let Err(error) = result {
-            report_error(&interp, &error);
-            return Status::of_error(&error);
+    // A panic (a bug) inside the run is reported and still leaves a finished trace.
+    let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        for unit in &units {
+            let result = interp.run(unit);
+            let _ = std::io::stdout().flush();
+            if let Err(error) = result {
+                report_error(&interp, &error);
+                return Err((interp.render_error(&error, false), Status::of_error(&error)));
+            }
+        }
+        Ok(())
+    }));
+    match ran {
+        Ok(Ok(())) => finish_trace(&robot, None, Status::Success),
+        Ok(Err((message, status))) => finish_trace(&robot, Some(&message), status),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic".to_string());
+            eprintln!("error: internal error in aml (a bug; please report it): {what}");
+            finish_trace(&robot, Some(&format!("internal error in aml: {what}")), Status::Internal)
         }
     }
-    Status::Success
+}
+
+/// Starts recording the run to `path`: program events and output go to the trace too.
+pub fn start_trace(
+    interp: &mut Interpreter,
+    robot: &SimRobot,
+    path: &Path,
+    sources: Vec<(String, String)>,
+) -> Result<(), Status> {
+    let info = aml_sim::trace::TraceInfo {
+        sources,
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        aml_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    if let Err(err) = robot.lock().start_trace(path, &info) {
+        eprintln!("error: {err}");
+        return Err(Status::Syntax);
+    }
+    interp.set_observer(Some(Box::new(aml_sim::trace::ProgramTracer(robot.clone()))));
+    interp.set_output(Box::new(aml_sim::trace::TracedOutput { inner: StdoutOutput, robot: robot.clone() }));
+    Ok(())
+}
+
+/// Finishes the trace being recorded, if any, with `error` logged as the run's end; a
+/// trace that could not be written is reported (and makes a successful run fail with 3).
+pub fn finish_trace(robot: &SimRobot, error: Option<&str>, status: Status) -> Status {
+    let mut sim = robot.lock();
+    if let (Some(message), Some(recorder)) = (error, sim.recorder()) {
+        recorder.error(message);
+    }
+    match sim.finish_trace() {
+        Some(Err(err)) => {
+            eprintln!("error: {err}");
+            if status == Status::Success { Status::Runtime } else { status }
+        }
+        _ => status,
+    }
 }
 
 /// `aml check FILE...`: each file is checked knowing what the earlier ones define.

@@ -234,6 +234,8 @@ pub struct RobotModel {
     pub name: String,
     /// The URDF text (recorded in traces).
     pub urdf_text: String,
+    /// The companion file's text, if there was one (recorded in traces).
+    pub companion_text: Option<String>,
     /// Links; `links[root]` is fixed to the world.
     pub links: Vec<LinkModel>,
     /// URDF joints, parents before children.
@@ -510,6 +512,7 @@ impl RobotModel {
         let mut model = RobotModel {
             name: urdf.name.clone(),
             urdf_text: urdf_text.to_string(),
+            companion_text: companion_text.map(str::to_string),
             links,
             joints,
             root,

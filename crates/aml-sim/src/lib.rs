@@ -11,14 +11,14 @@
 //! - [`physics`]: the rapier world, the servoed links, exact contacts on the robot side;
 //! - [`sim`]: the simulated cell at the 1 kHz control tick (moves, sensors, monitors,
 //!   grasping, protective stops) and [`SimRobot`], its [`aml_core::robot::Robot`].
-//!
-//! Still to come (issue "Traces"): the MCAP trace writer and reader.
+//! - [`trace`]: every run recorded to MCAP, and read back.
 
 pub mod description;
 pub mod kinematics;
 pub mod mesh;
 pub mod physics;
 pub mod sim;
+pub mod trace;
 pub mod trajectory;
 pub mod world;
 

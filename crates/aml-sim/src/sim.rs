@@ -31,6 +31,8 @@
 use crate::description::{M_PER_IN, RobotModel, SensorKind};
 use crate::kinematics;
 use crate::physics::{Body, Physics, PhysicsError, PhysicsParams, RobotContact};
+use crate::trace::record::MoveEnd;
+use crate::trace::{RecordError, Recorder, TraceInfo, TraceSummary};
 use crate::trajectory::{JointMove, Profile};
 use crate::world::World;
 use aml_core::robot::{Frame, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, StopFlag, Trip};
@@ -130,6 +132,10 @@ pub struct Sim {
     /// The camera's noise, a stream of its own.
     vision_noise: Noise,
     ticks: u64,
+    /// Every link's world pose at this tick (m).
+    link_poses: Vec<Isometry3<f64>>,
+    /// The trace being written, if any.
+    recorder: Option<Recorder>,
 }
 
 impl Sim {
@@ -181,6 +187,8 @@ impl Sim {
             noise: Noise(options.seed),
             vision_noise: Noise(options.seed ^ VISION_STREAM),
             ticks: 0,
+            link_poses: kinematics::link_poses(model, &model.urdf_positions(&model.home)),
+            recorder: None,
         };
         sim.sense();
         Ok(sim)
@@ -188,8 +196,47 @@ impl Sim {
 
     /// Puts the robot and every object back where they started, time back to 0.
     pub fn reset(&mut self) -> Result<(), PhysicsError> {
+        let recorder = self.recorder.take();
         *self = Sim::new(&self.model, &self.world, &self.options)?;
+        if let Some(mut recorder) = recorder {
+            recorder.restarted(self);
+            self.recorder = Some(recorder);
+        }
         Ok(())
+    }
+
+    /// How the simulation was set up.
+    pub fn options(&self) -> &SimOptions {
+        &self.options
+    }
+
+    /// Every link's world pose at this tick (m), in [`RobotModel::links`] order.
+    pub fn link_poses(&self) -> &[Isometry3<f64>] {
+        &self.link_poses
+    }
+
+    /// An object's pose by its index in the world (m).
+    pub fn object_pose_at(&self, index: usize) -> Option<Isometry3<f64>> {
+        self.physics.object_pose(index)
+    }
+
+    /// Starts recording this run to a trace (replacing, and finishing, any trace already
+    /// being written).
+    pub fn start_trace(&mut self, path: &std::path::Path, info: &TraceInfo) -> Result<(), RecordError> {
+        self.recorder = None;
+        self.recorder = Some(Recorder::create(path, self, info)?);
+        Ok(())
+    }
+
+    /// The trace being written, if any.
+    pub fn recorder(&mut self) -> Option<&mut Recorder> {
+        self.recorder.as_mut()
+    }
+
+    /// Finishes the trace being written, if any.
+    pub fn finish_trace(&mut self) -> Option<Result<TraceSummary, RecordError>> {
+        let mut recorder = self.recorder.take()?;
+        Some(recorder.finish())
     }
 
     /// The robot description.
@@ -290,8 +337,13 @@ impl Sim {
         self.physics.step();
         self.ticks += 1;
         self.tool_history = [self.tool_history[1], self.tool_history[2], tool.translation.vector];
+        self.link_poses = poses;
         self.sense();
         self.update_grasp(&tool);
+        if let Some(mut recorder) = self.recorder.take() {
+            recorder.tick(self);
+            self.recorder = Some(recorder);
+        }
     }
 
     /// Lets time pass with the arm still.
@@ -302,8 +354,7 @@ impl Sim {
 
     fn sense(&mut self) {
         self.contacts = self.physics.robot_contacts(self.stiffness_n_per_m);
-        let urdf = self.model.urdf_positions(&self.positions);
-        let poses = kinematics::link_poses(&self.model, &urdf);
+        let poses = std::mem::take(&mut self.link_poses);
         let tool = poses[self.model.tool_link];
         let tool_z = tool.rotation * Vector3::z();
         let held = self.held.as_ref().map(|h| h.object);
@@ -354,6 +405,7 @@ impl Sim {
             let noisy = if spec.noise > 0.0 { value + spec.noise * self.noise.gaussian() } else { value };
             self.readings[idx] = noisy + spec.bias;
         }
+        self.link_poses = poses;
     }
 
     /// The direction a finger moves as the gripper opens (world).
@@ -383,10 +435,8 @@ impl Sim {
     /// The pinch each finger feels from an object (N, positive when squeezing).
     fn pinch_on(&self, object: usize) -> (f64, f64) {
         let Some(gripper) = &self.model.gripper else { return (0.0, 0.0) };
-        let urdf = self.model.urdf_positions(&self.positions);
-        let poses = kinematics::link_poses(&self.model, &urdf);
         let squeeze = |link: usize| {
-            let outward = self.finger_outward(link, &poses);
+            let outward = self.finger_outward(link, &self.link_poses);
             self.contacts
                 .iter()
                 .filter(|c| c.robot == Body::Link(link) && c.other == Body::Object(object))
@@ -472,6 +522,31 @@ impl Sim {
             })
             .collect();
         let mut profile = Profile::new(&moves);
+        if let Some(mut recorder) = self.recorder.take() {
+            recorder.move_started(self, request);
+            self.recorder = Some(recorder);
+        }
+        let result = self.run_move(request, &mut profile, stop);
+        if let Some(mut recorder) = self.recorder.take() {
+            let (end, message) = match &result {
+                Ok(MoveOutcome::Done) => (MoveEnd::Done, None),
+                Ok(MoveOutcome::Tripped(_)) => (MoveEnd::Monitor, None),
+                Err(RobotFault::Stopped) => (MoveEnd::Interrupt, None),
+                Err(fault) => (MoveEnd::Collision, Some(fault.to_string())),
+            };
+            recorder.move_ended(self, end, message.as_deref());
+            self.recorder = Some(recorder);
+        }
+        result
+    }
+
+    /// The ticks of a planned move, with its monitors and the protective stop.
+    fn run_move(
+        &mut self,
+        request: &MoveRequest,
+        profile: &mut Profile,
+        stop: &StopFlag,
+    ) -> Result<MoveOutcome, RobotFault> {
         let dt = self.options.physics.dt_s;
         let mut trip: Option<Trip> = None;
         let mut interrupted = false;
@@ -494,13 +569,17 @@ impl Sim {
                     for &sensor in &monitor.sensors {
                         let value = self.readings.get(sensor).copied().unwrap_or(0.0);
                         if monitor.trips(value) {
-                            trip = Some(Trip {
+                            let tripped = Trip {
                                 monitor: m,
                                 sensor,
                                 value,
                                 time: self.time(),
                                 positions: self.positions.clone(),
-                            });
+                            };
+                            if let Some(recorder) = self.recorder.as_mut() {
+                                recorder.monitor_tripped(request, &tripped);
+                            }
+                            trip = Some(tripped);
                             profile.stop_from(t);
                             break 'monitors;
                         }
@@ -612,6 +691,14 @@ impl Robot for SimRobot {
 
     fn time(&self) -> f64 {
         self.lock().time()
+    }
+
+    fn move_refused(&mut self, joints: &[usize], goals: &[f64], message: &str) {
+        let mut sim = self.lock();
+        if let Some(mut recorder) = sim.recorder.take() {
+            recorder.move_refused(&sim, joints, goals, message);
+            sim.recorder = Some(recorder);
+        }
     }
 
     fn locate(&self, name: &str) -> Result<Frame, RobotFault> {

@@ -137,7 +137,8 @@ fn move_options(name: &str, extra: &[Value]) -> Result<(Option<Profile>, Vec<Mon
 
 fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Option<Value>> {
     let name = if relative { "DMOVE" } else { "MOVE" };
-    let (request, monitors) = {
+    let mut refused = None;
+    let (request, monitors) = 'checked: {
         let robot = robot_of(interp)?;
         let info = robot.info();
         let (joints, single) = joint_list(info, &args[0])?;
@@ -150,7 +151,7 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
             let spec = &info.joints[joint];
             if !target.is_finite() || target < spec.min - LIMIT_EPS || target > spec.max + LIMIT_EPS {
                 let unit = spec.kind.unit();
-                return Err(RuntimeError::new(
+                let error = RuntimeError::new(
                     ErrorKind::Limit,
                     format!(
                         "joint {} ({}) target {} {unit} is outside its travel {} to {} {unit}",
@@ -160,14 +161,21 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
                         crate::value::format_real(spec.min),
                         crate::value::format_real(spec.max),
                     ),
-                )
-                .into());
+                );
+                refused = Some((joints.clone(), goals.clone(), error));
+                break 'checked (MoveRequest::default(), Vec::new());
             }
             targets.push(target.clamp(spec.min, spec.max));
         }
         let specs = monitors.iter().map(MonitorHandle::spec).collect();
         (MoveRequest { joints, targets, profile, speed: interp.speed, monitors: specs }, monitors)
     };
+    if let Some((joints, goals, error)) = refused {
+        if let Some(robot) = interp.robot.as_deref_mut() {
+            robot.move_refused(&joints, &goals, &error.message);
+        }
+        return Err(error.into());
+    }
     for monitor in &monitors {
         monitor.arm();
     }

@@ -7,7 +7,7 @@
 //! recursion ends in a `'RECURSION'` error at `Limits::max_call_depth`, never an overflow.
 
 use super::ir::{Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
-use super::{GlobalKind, Interpreter, Unit, UserSubr};
+use super::{GlobalKind, Interpreter, ProgramEvent, ProgramEventKind, Unit, UserSubr};
 use crate::builtins::{self, BuiltinId};
 use crate::diagnostics::{ErrorKind, Location, RuntimeError, StackEntry};
 use crate::source::Span;
@@ -183,6 +183,36 @@ impl Interpreter {
     }
 
     fn exec(&mut self, stmt: &Stmt) -> R<Flow> {
+        if self.observer.is_none() || matches!(stmt.kind, StmtKind::Nop) {
+            return self.exec_stmt(stmt);
+        }
+        self.observe(ProgramEventKind::StatementStart, stmt.span, None);
+        let flow = self.exec_stmt(stmt);
+        self.observe(ProgramEventKind::StatementEnd, stmt.span, None);
+        flow
+    }
+
+    /// Tells the observer (there is one) about a statement of the running code, or a call of
+    /// `subr` at `span`.
+    #[cold]
+    #[inline(never)]
+    fn observe(&mut self, kind: ProgramEventKind, span: Span, subr: Option<&str>) {
+        let Some(mut observer) = self.observer.take() else { return };
+        let running = self.frames.last().and_then(|frame| self.defs.get(frame.def as usize)).map(|s| s.name.as_str());
+        let source = self.sources.get(self.file);
+        let event = ProgramEvent {
+            kind,
+            file: source.map_or("", |s| s.name.as_str()),
+            at: self.sources.line_col(self.file, span.start),
+            text: self.sources.snippet(self.file, span),
+            depth: self.depth,
+            subr: subr.or(running).unwrap_or("<top level>"),
+        };
+        observer.program_event(&event);
+        self.observer = Some(observer);
+    }
+
+    fn exec_stmt(&mut self, stmt: &Stmt) -> R<Flow> {
         match &stmt.kind {
             StmtKind::Expr(expr) => {
                 self.eval_opt(expr)?;
@@ -723,6 +753,9 @@ impl Interpreter {
             self.stack.truncate(base);
             return Err(exc);
         }
+        if self.observer.is_some() {
+            self.observe(ProgramEventKind::Call, span, Some(&subr.name));
+        }
         let caller = (self.base, self.file);
         self.base = base;
         self.file = subr.file;
@@ -737,6 +770,9 @@ impl Interpreter {
         self.depth -= 1;
         self.stack.truncate(base);
         (self.base, self.file) = caller;
+        if self.observer.is_some() {
+            self.observe(ProgramEventKind::Return, span, Some(&subr.name));
+        }
         match result {
             Ok(Flow::Return(value)) => Ok(value),
             Ok(_) => Ok(None),

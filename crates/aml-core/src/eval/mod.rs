@@ -31,6 +31,56 @@ pub trait Output: Send {
     fn write(&mut self, text: &str);
 }
 
+/// What a program event is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProgramEventKind {
+    /// A statement is about to run.
+    StatementStart,
+    /// A statement has finished (normally or with an error).
+    StatementEnd,
+    /// A user subroutine is called (after its arguments are evaluated).
+    Call,
+    /// A user subroutine returns (or its call ends in an error).
+    Return,
+}
+
+impl ProgramEventKind {
+    /// The name traces use: `statement_start`, `statement_end`, `call`, `return`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ProgramEventKind::StatementStart => "statement_start",
+            ProgramEventKind::StatementEnd => "statement_end",
+            ProgramEventKind::Call => "call",
+            ProgramEventKind::Return => "return",
+        }
+    }
+}
+
+/// One step of the program as an [`Observer`] sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct ProgramEvent<'a> {
+    /// What happened.
+    pub kind: ProgramEventKind,
+    /// The source's display name.
+    pub file: &'a str,
+    /// Where: the statement, or for a call and its return the call expression.
+    pub at: crate::source::LineCol,
+    /// The source text of the statement or call.
+    pub text: &'a str,
+    /// Call depth: 0 at top level, 1 inside a subroutine called from it, ...
+    pub depth: usize,
+    /// For a statement, the subroutine it is in (`<top level>` outside any); for a call
+    /// and its return, the subroutine called.
+    pub subr: &'a str,
+}
+
+/// Watches a program run (a trace recorder). Called at every statement and user call when
+/// installed, so it must be quick; with none installed the interpreter pays one branch.
+pub trait Observer: Send {
+    /// One event of the program.
+    fn program_event(&mut self, event: &ProgramEvent<'_>);
+}
+
 /// Output that is thrown away (the default: the core does no I/O of its own).
 #[derive(Debug, Default)]
 pub struct DiscardOutput;
@@ -175,6 +225,8 @@ pub struct Interpreter {
     /// What the top levels of the sources compiled so far define, so that a later source
     /// (the next file of `aml check a.aml b.aml`) is checked knowing them.
     pub(crate) surveyed: compile::Surveyed,
+    /// Who watches the program run, if anyone.
+    pub(crate) observer: Option<Box<dyn Observer>>,
 }
 
 impl std::fmt::Debug for Interpreter {
@@ -221,6 +273,7 @@ impl Interpreter {
             defs: Vec::new(),
             call_span: Span::default(),
             surveyed: compile::Surveyed::default(),
+            observer: None,
         };
         for id in BuiltinId::all() {
             interp.bind(id.name(), GlobalKind::Builtin, Value::Builtin(id));
@@ -239,6 +292,12 @@ impl Interpreter {
     /// Where `DISPLAY` and `WRITE` write.
     pub fn set_output(&mut self, output: Box<dyn Output>) {
         self.output = output;
+    }
+
+    /// Installs (or with `None` removes) the observer of program events; returns the one
+    /// it replaces.
+    pub fn set_observer(&mut self, observer: Option<Box<dyn Observer>>) -> Option<Box<dyn Observer>> {
+        std::mem::replace(&mut self.observer, observer)
     }
 
     /// Installs a hook called where an uncaught runtime error happens, with the program's

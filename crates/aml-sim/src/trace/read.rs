@@ -1,0 +1,366 @@
+//! Reading a trace back, for `aml replay` and `aml plot`: everything needed is in the file.
+//!
+//! The file is read from the start record by record (chunks decompressed as they come), so a
+//! trace cut short (a killed process, a truncated copy) gives everything before the damage,
+//! and says so.
+
+use super::FORMAT_VERSION;
+use mcap::records::Record;
+use serde::Deserialize;
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+/// Why a trace cannot be read.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TraceError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {reason}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What the system said.
+        reason: String,
+    },
+    /// Not an MCAP file at all.
+    #[error("{path} is not an MCAP file (it does not start with the MCAP magic bytes)")]
+    NotMcap {
+        /// The file.
+        path: String,
+    },
+    /// An MCAP file, but not one `aml` wrote.
+    #[error("{path} is an MCAP file but not an aml trace (it has no 'aml' metadata)")]
+    NotATrace {
+        /// The file.
+        path: String,
+    },
+    /// A trace from a newer `aml`.
+    #[error("{path} is a trace of format {found}, newer than this aml reads ({FORMAT_VERSION}); use a newer aml")]
+    Newer {
+        /// The file.
+        path: String,
+        /// Its format version.
+        found: String,
+    },
+    /// Damaged before anything useful.
+    #[error("{path} is damaged: {reason}")]
+    Damaged {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Joint positions at one tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointSample {
+    /// Simulated time (ns).
+    pub t_ns: u64,
+    /// Positions in [`TraceFile::joint_names`] order.
+    pub position: Vec<f64>,
+    /// Velocities, likewise.
+    pub velocity: Vec<f64>,
+}
+
+/// Sensor readings at one tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorSample {
+    /// Simulated time (ns).
+    pub t_ns: u64,
+    /// Readings in [`TraceFile::sensor_names`] order.
+    pub values: Vec<f64>,
+}
+
+/// One `/program` event.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct ProgramStep {
+    /// Simulated time (ns).
+    #[serde(skip)]
+    pub t_ns: u64,
+    /// `statement_start`, `statement_end`, `call` or `return`.
+    pub event: String,
+    /// The source's name.
+    pub file: String,
+    /// Line (1-based).
+    pub line: u32,
+    /// Column (1-based).
+    pub column: u32,
+    /// The source text.
+    pub text: String,
+    /// Call depth.
+    pub depth: usize,
+    /// The subroutine (see `aml.ProgramEvent`).
+    pub subr: String,
+}
+
+/// One `/motion` event.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct Motion {
+    /// Simulated time (ns).
+    #[serde(skip)]
+    pub t_ns: u64,
+    /// `start`, `end` or `refused`.
+    pub event: String,
+    /// The move's number (0 for a refused one).
+    #[serde(rename = "move")]
+    pub number: u32,
+    /// The joints moved.
+    pub joints: Vec<String>,
+    /// Targets (start), or the goals as given (refused).
+    #[serde(default)]
+    pub goals: Vec<f64>,
+    /// Why it ended (end, refused).
+    #[serde(default)]
+    pub reason: Option<String>,
+    /// What was said (collision, refusal).
+    #[serde(default)]
+    pub message: Option<String>,
+    /// Its length (end).
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+}
+
+/// One `/monitor` event.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct MonitorTrip {
+    /// Simulated time (ns).
+    #[serde(skip)]
+    pub t_ns: u64,
+    /// The move it guarded.
+    #[serde(rename = "move")]
+    pub number: u32,
+    /// Its position among the move's monitors (1-based).
+    pub monitor: usize,
+    /// The sensor that tripped it.
+    pub sensor: String,
+    /// Its reading.
+    pub value: f64,
+    /// `inside` or `outside`.
+    pub test: String,
+    /// Lower limit.
+    pub low: f64,
+    /// Upper limit.
+    pub high: f64,
+    /// Every joint's position at the trip.
+    pub positions: Vec<f64>,
+}
+
+/// One `/log` line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogLine {
+    /// Simulated time (ns).
+    pub t_ns: u64,
+    /// Foxglove level: 2 INFO, 3 WARNING, 4 ERROR.
+    pub level: u8,
+    /// The text.
+    pub message: String,
+    /// The statement's file.
+    pub file: String,
+    /// The statement's line.
+    pub line: u32,
+}
+
+/// A trace read into memory.
+#[derive(Clone, Debug, Default)]
+pub struct TraceFile {
+    /// The `aml` metadata (format, version, seed, command line, ...).
+    pub metadata: BTreeMap<String, String>,
+    /// Attachments by name: `program/NAME`, `robot.urdf`, `robot.toml`, `world.toml`.
+    pub attachments: BTreeMap<String, Vec<u8>>,
+    /// Why the file stops early, when it does (a killed run, a truncated copy).
+    pub cut_short: Option<String>,
+    /// How many messages each topic has.
+    pub counts: BTreeMap<String, u64>,
+    /// AML joint names, in AML order.
+    pub joint_names: Vec<String>,
+    /// Each joint's unit.
+    pub joint_units: Vec<String>,
+    /// Sensor names, in the robot's order.
+    pub sensor_names: Vec<String>,
+    /// `/joints`, in time order.
+    pub joints: Vec<JointSample>,
+    /// `/sensors`, in time order.
+    pub sensors: Vec<SensorSample>,
+    /// `/program`, in time order.
+    pub program: Vec<ProgramStep>,
+    /// `/motion`, in time order.
+    pub motions: Vec<Motion>,
+    /// `/monitor`, in time order.
+    pub trips: Vec<MonitorTrip>,
+    /// `/log`, in time order.
+    pub log: Vec<LogLine>,
+    /// The last message's time (ns).
+    pub end_ns: u64,
+}
+
+#[derive(Deserialize)]
+struct JointJson {
+    names: Vec<String>,
+    units: Vec<String>,
+    position: Vec<f64>,
+    velocity: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+struct SensorsJson {
+    values: BTreeMap<String, f64>,
+}
+
+#[derive(Deserialize)]
+struct LogJson {
+    level: u8,
+    message: String,
+    file: String,
+    line: u32,
+}
+
+impl TraceFile {
+    /// Reads a trace file.
+    pub fn open(path: &Path) -> Result<TraceFile, TraceError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| TraceError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        TraceFile::from_bytes(&bytes, &path.display().to_string())
+    }
+
+    /// Reads a trace from its bytes (`name` is for messages).
+    pub fn from_bytes(bytes: &[u8], name: &str) -> Result<TraceFile, TraceError> {
+        if !bytes.starts_with(mcap::MAGIC) {
+            return Err(TraceError::NotMcap { path: name.to_string() });
+        }
+        let damaged = |reason: String| TraceError::Damaged { path: name.to_string(), reason };
+        let reader = mcap::read::ChunkFlattener::new(bytes).map_err(|e| damaged(e.to_string()))?;
+        let mut trace = TraceFile::default();
+        let mut topics: HashMap<u16, String> = HashMap::new();
+        let mut finished = false;
+        let mut seen_aml = false;
+        for record in reader {
+            let record = match record {
+                Ok(record) => record,
+                Err(e) => {
+                    trace.cut_short = Some(format!("the file ends in the middle of a record ({e})"));
+                    break;
+                }
+            };
+            match record {
+                Record::Channel(channel) => {
+                    topics.insert(channel.id, channel.topic);
+                }
+                Record::Metadata(metadata) if metadata.name == "aml" => {
+                    let version = metadata.metadata.get("trace_format").cloned().unwrap_or_default();
+                    if version.parse::<u32>().map_or(true, |v| v > FORMAT_VERSION) {
+                        return Err(TraceError::Newer { path: name.to_string(), found: version });
+                    }
+                    trace.metadata = metadata.metadata;
+                    seen_aml = true;
+                }
+                Record::Attachment { header, data, .. } => {
+                    trace.attachments.insert(header.name, data.into_owned());
+                }
+                Record::Message { header, data } => {
+                    let Some(topic) = topics.get(&header.channel_id) else {
+                        return Err(damaged(format!(
+                            "a message on channel {} that was never declared",
+                            header.channel_id
+                        )));
+                    };
+                    trace.end_ns = trace.end_ns.max(header.log_time);
+                    *trace.counts.entry(topic.clone()).or_insert(0) += 1;
+                    trace
+                        .take(topic, header.log_time, &data)
+                        .map_err(|reason| damaged(format!("a {topic} message: {reason}")))?;
+                }
+                Record::Footer(_) => finished = true,
+                _ => {}
+            }
+        }
+        if !seen_aml {
+            return Err(TraceError::NotATrace { path: name.to_string() });
+        }
+        if !finished && trace.cut_short.is_none() {
+            trace.cut_short = Some("the file ends before its summary: the run was cut short".to_string());
+        }
+        Ok(trace)
+    }
+
+    fn take(&mut self, topic: &str, t_ns: u64, data: &[u8]) -> Result<(), String> {
+        let json = |e: serde_json::Error| e.to_string();
+        match topic {
+            "/joints" => {
+                let message: JointJson = serde_json::from_slice(data).map_err(json)?;
+                if self.joint_names.is_empty() {
+                    self.joint_names = message.names;
+                    self.joint_units = message.units;
+                }
+                self.joints.push(JointSample { t_ns, position: message.position, velocity: message.velocity });
+            }
+            "/sensors" => {
+                let message: SensorsJson = serde_json::from_slice(data).map_err(json)?;
+                if self.sensor_names.is_empty() {
+                    self.sensor_names = self.sensor_order(&message.values);
+                }
+                let values =
+                    self.sensor_names.iter().map(|n| message.values.get(n).copied().unwrap_or(f64::NAN)).collect();
+                self.sensors.push(SensorSample { t_ns, values });
+            }
+            "/program" => {
+                let mut step: ProgramStep = serde_json::from_slice(data).map_err(json)?;
+                step.t_ns = t_ns;
+                self.program.push(step);
+            }
+            "/motion" => {
+                let mut motion: Motion = serde_json::from_slice(data).map_err(json)?;
+                motion.t_ns = t_ns;
+                self.motions.push(motion);
+            }
+            "/monitor" => {
+                let mut trip: MonitorTrip = serde_json::from_slice(data).map_err(json)?;
+                trip.t_ns = t_ns;
+                self.trips.push(trip);
+            }
+            "/log" => {
+                let line: LogJson = serde_json::from_slice(data).map_err(json)?;
+                self.log.push(LogLine {
+                    t_ns,
+                    level: line.level,
+                    message: line.message,
+                    file: line.file,
+                    line: line.line,
+                });
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The sensors' names in the robot's order (the metadata's `sensor_names`), those the
+    /// metadata does not list after them in alphabetical order.
+    fn sensor_order(&self, values: &BTreeMap<String, f64>) -> Vec<String> {
+        let listed = self.metadata.get("sensor_names").map(String::as_str).unwrap_or("");
+        let mut names: Vec<String> = listed.lines().filter(|n| values.contains_key(*n)).map(str::to_string).collect();
+        for name in values.keys() {
+            if !names.contains(name) {
+                names.push(name.clone());
+            }
+        }
+        names
+    }
+
+    /// The program's source files as recorded: (name, text).
+    pub fn sources(&self) -> Vec<(String, String)> {
+        self.attachments
+            .iter()
+            .filter_map(|(name, data)| {
+                Some((name.strip_prefix("program/")?.to_string(), String::from_utf8_lossy(data).into_owned()))
+            })
+            .collect()
+    }
+
+    /// The index of the last sample at or before `t_ns` (the first if none is).
+    pub fn sample_at<T>(samples: &[T], t_ns: u64, time: impl Fn(&T) -> u64) -> Option<usize> {
+        if samples.is_empty() {
+            return None;
+        }
+        let after = samples.partition_point(|s| time(s) <= t_ns);
+        Some(after.saturating_sub(1))
+    }
+}
