@@ -2,9 +2,10 @@
 //!
 //! [`Recorder`] writes as the run goes: the channels of TRACE.md, JSON-encoded with JSON
 //! schemas (Foxglove's well-known ones by their exact names, our `aml.*` ones from
-//! `crates/aml-sim/schemas/`), zstd-compressed chunks flushed every [`FLUSH_EVERY_NS`] of
-//! simulated time so that a killed process loses at most that much, and the summary section
-//! when it finishes. Message times are simulated nanoseconds from the start of the run, so
+//! `crates/aml-sim/schemas/`), in zstd-compressed chunks flushed every [`FLUSH_EVERY_NS`] of
+//! simulated time so that a killed process loses less than 100 ms of it, and the summary
+//! section when it finishes. `/tf` carries, each tick, the frames that moved since the tick
+//! before (and every frame at least once a second), its poses rounded to 0.1 µm. Message times are simulated nanoseconds from the start of the run, so
 //! two runs of the same program, world and seed give identical messages.
 //!
 //! [`TraceFile`] reads a trace back (also one cut short) for `aml replay` and `aml plot`.
@@ -23,7 +24,7 @@ pub const FORMAT_VERSION: u32 = 1;
 
 /// How often the recorder finishes a chunk and flushes the file (simulated ns): a process
 /// killed outright loses at most this much of the run.
-pub const FLUSH_EVERY_NS: u64 = 50_000_000;
+pub const FLUSH_EVERY_NS: u64 = 25_000_000;
 
 /// The `aml.*` schemas, by name.
 pub const AML_SCHEMAS: [(&str, &str); 5] = [

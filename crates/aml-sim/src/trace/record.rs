@@ -12,6 +12,8 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender};
+use std::thread::JoinHandle;
 
 /// What a trace records about the run besides what the simulation knows.
 #[derive(Clone, Debug, Default)]
@@ -47,6 +49,7 @@ pub struct RecordError {
     pub reason: String,
 }
 
+#[derive(Clone, Copy)]
 struct Channels {
     tf: u16,
     tf_static: u16,
@@ -67,37 +70,64 @@ enum Moving {
 }
 
 /// Writes one run's trace. The simulation calls [`Recorder::tick`] every control tick; the
-/// host reports program events, output and errors. Writing errors do not stop the run: the
-/// first one is kept, recording stops, and [`Recorder::finish`] reports it.
+/// host reports program events, output and errors. The simulation's side only copies the
+/// tick's numbers and queues them; a writer thread formats, compresses and writes, so a
+/// trace costs the run little on a machine with a second core. Writing errors do not stop
+/// the run: recording stops, and [`Recorder::finish`] reports the error.
 pub struct Recorder {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    sender: Option<SyncSender<Event>>,
+    thread: Option<JoinHandle<Result<u64, String>>>,
     channels: Channels,
-    sequence: u32,
-    messages: u64,
+    dt_ns: u64,
     ticks: u64,
     /// Added to the simulation's time (a reset starts it again from 0).
     offset_ns: u64,
     now_ns: u64,
     last_flush_ns: u64,
     joint_names: Vec<String>,
-    joint_units: Vec<&'static str>,
     sensor_names: Vec<String>,
-    frame_names: Vec<String>,
-    moving: Vec<(Moving, usize)>,
-    previous: Vec<f64>,
+    moving: Vec<Moving>,
     moves: u32,
     current_move: Option<(u32, u64, Vec<usize>)>,
     /// Where the statement running now is, for log lines.
     statement: (String, u32),
     partial_line: String,
-    buffer: Vec<u8>,
-    error: Option<String>,
+    /// The next state has no previous one to take velocities from.
+    fresh: bool,
+    /// States gathered for the writer, sent every [`BATCH`] ticks or before any other message.
+    pending: Vec<(u64, bool)>,
+    pending_values: Vec<f64>,
+    failed: Option<String>,
 }
+
+/// What the writer thread is given.
+enum Event {
+    /// A message serialised already.
+    Message { channel: u16, ns: u64, data: Vec<u8> },
+    /// The states at the end of some ticks, each its time, whether it starts afresh (no
+    /// velocity from the one before), and a stride of values: joint positions, sensor
+    /// readings, then each moving frame's pose (x, y, z, qx, qy, qz, qw). The writer formats
+    /// them.
+    States { ticks: Vec<(u64, bool)>, values: Vec<f64> },
+    /// Finish the chunk and flush the file.
+    Flush,
+}
+
+/// How many events may wait for the writer, and how many ticks' states go in one: with the
+/// flush schedule ([`FLUSH_EVERY_NS`]), what a killed process can lose stays under 100 ms of
+/// simulated time: 4 × 10 ticks queued, 10 being written, 10 being gathered, and the 25 ms
+/// since the last flush: 85 ms.
+const QUEUE: usize = 4;
+const BATCH: usize = 10;
+
+/// Every frame is in `/tf` at least this often (ns), moved or not, so that a viewer that
+/// seeks into the middle of a trace finds every frame within a second before.
+const TF_KEYFRAME_NS: u64 = 1_000_000_000;
 
 impl std::fmt::Debug for Recorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Recorder").field("path", &self.path).field("messages", &self.messages).finish_non_exhaustive()
+        f.debug_struct("Recorder").field("path", &self.path).field("ticks", &self.ticks).finish_non_exhaustive()
     }
 }
 
@@ -152,20 +182,6 @@ fn transform<'a>(ns: u64, child: &'a str, pose: &Isometry3<f64>) -> Transform<'a
 #[derive(Serialize)]
 struct Transforms<'a> {
     transforms: Vec<Transform<'a>>,
-}
-
-#[derive(Serialize)]
-struct JointState<'a> {
-    names: &'a [String],
-    units: &'a [&'static str],
-    position: &'a [f64],
-    velocity: &'a [f64],
-    commanded: &'a [f64],
-}
-
-#[derive(Serialize)]
-struct Sensors<'a> {
-    values: BTreeMap<&'a str, f64>,
 }
 
 #[derive(Serialize)]
@@ -341,45 +357,76 @@ impl Recorder {
             moves_with_joints[joint.child] =
                 moves_with_joints[joint.parent] || joint.kind != crate::description::UrdfJointKind::Fixed;
         }
-        let n_links = model.links.len();
-        let mut moving = Vec::new();
-        for (idx, moves) in moves_with_joints.iter().enumerate() {
-            if *moves {
-                moving.push((Moving::Link(idx), idx));
-            }
-        }
+        let mut moving: Vec<Moving> =
+            (0..model.links.len()).filter(|&i| moves_with_joints[i]).map(Moving::Link).collect();
+        moving.extend(world.objects.iter().enumerate().filter(|(_, o)| !o.fixed).map(|(i, _)| Moving::Object(i)));
+        let moving_names: Vec<&str> = moving
+            .iter()
+            .map(|m| match m {
+                Moving::Link(i) => frame_names[*i].as_str(),
+                Moving::Object(i) => frame_names[model.links.len() + i].as_str(),
+            })
+            .collect();
+
+        // What does not change, at time 0.
+        let poses = sim.link_poses();
+        let mut statics: Vec<Transform<'_>> = (0..model.links.len())
+            .filter(|&i| !moves_with_joints[i])
+            .map(|i| transform(0, &frame_names[i], &poses[i]))
+            .collect();
         for (idx, object) in world.objects.iter().enumerate() {
-            if !object.fixed {
-                moving.push((Moving::Object(idx), n_links + idx));
+            if object.fixed {
+                statics.push(transform(0, &frame_names[model.links.len() + idx], &object.world_pose));
             }
         }
+        let scene = scene_update(world, &frame_names[model.links.len()..]);
+        let mut sequence = 0;
+        let mut put = |writer: &mut mcap::Writer<BufWriter<File>>, channel: u16, data: Vec<u8>| {
+            let header = MessageHeader { channel_id: channel, sequence, log_time: 0, publish_time: 0 };
+            sequence += 1;
+            writer.write_to_known_channel(&header, &data)
+        };
+        let statics = serde_json::to_vec(&Transforms { transforms: statics }).map_err(|e| fail(e.to_string()))?;
+        put(&mut writer, channels.tf_static, statics).map_err(|e| fail(e.to_string()))?;
+        let urdf = serde_json::to_vec(&StringJson { data: &model.urdf_text }).map_err(|e| fail(e.to_string()))?;
+        put(&mut writer, channels.robot_description, urdf).map_err(|e| fail(e.to_string()))?;
+        let scene = serde_json::to_vec(&scene).map_err(|e| fail(e.to_string()))?;
+        put(&mut writer, channels.scene, scene).map_err(|e| fail(e.to_string()))?;
+
         let info_joints = &sim.info().joints;
+        let joint_names: Vec<String> = info_joints.iter().map(|j| j.name.clone()).collect();
+        let joint_units: Vec<&str> = info_joints.iter().map(|j| j.kind.unit()).collect();
+        let sensor_names: Vec<String> = sim.info().sensors.iter().map(|s| s.name.clone()).collect();
+        let layout = Layout::new(&joint_names, &joint_units, &sensor_names, &moving_names, sim.options().physics.dt_s);
+        let (sender, receiver) = std::sync::mpsc::sync_channel(QUEUE);
+        let thread = std::thread::Builder::new()
+            .name("aml-trace".to_string())
+            .spawn(move || write_loop(writer, channels, layout, sequence, &receiver))
+            .map_err(|e| fail(format!("cannot start the trace writer: {e}")))?;
         let mut recorder = Recorder {
             path: path.to_path_buf(),
-            writer: Some(writer),
+            sender: Some(sender),
+            thread: Some(thread),
             channels,
-            sequence: 0,
-            messages: 0,
+            dt_ns: (sim.options().physics.dt_s * 1e9).round() as u64,
             ticks: 0,
             offset_ns: 0,
             now_ns: 0,
             last_flush_ns: 0,
-            joint_names: info_joints.iter().map(|j| j.name.clone()).collect(),
-            joint_units: info_joints.iter().map(|j| j.kind.unit()).collect(),
-            sensor_names: sim.info().sensors.iter().map(|s| s.name.clone()).collect(),
-            frame_names,
+            joint_names,
+            sensor_names,
             moving,
-            previous: sim.positions().to_vec(),
             moves: 0,
             current_move: None,
             statement: (String::new(), 0),
             partial_line: String::new(),
-            buffer: Vec::with_capacity(4096),
-            error: None,
+            fresh: true,
+            pending: Vec::with_capacity(BATCH),
+            pending_values: Vec::new(),
+            failed: None,
         };
-        recorder.write_static(sim);
         recorder.write_state(sim, 0);
-        recorder.flush();
+        recorder.send(Event::Flush);
         Ok(recorder)
     }
 
@@ -388,121 +435,74 @@ impl Recorder {
         &self.path
     }
 
-    fn write<T: Serialize>(&mut self, channel: u16, message: &T) {
-        self.buffer.clear();
-        let result = serde_json::to_writer(&mut self.buffer, message);
-        self.write_buffered(channel, result);
+    fn send(&mut self, event: Event) {
+        if !self.pending.is_empty() {
+            self.send_states();
+        }
+        self.send_now(event);
     }
 
-    /// Finishes the chunk and flushes it to the file.
-    fn flush(&mut self) {
-        if self.error.is_some() {
+    fn send_states(&mut self) {
+        let ticks = std::mem::replace(&mut self.pending, Vec::with_capacity(BATCH));
+        let capacity = self.stride() * BATCH;
+        let values = std::mem::replace(&mut self.pending_values, Vec::with_capacity(capacity));
+        self.send_now(Event::States { ticks, values });
+    }
+
+    /// Values per state.
+    fn stride(&self) -> usize {
+        self.joint_names.len() + self.sensor_names.len() + 7 * self.moving.len()
+    }
+
+    fn send_now(&mut self, event: Event) {
+        if let Some(sender) = &self.sender
+            && sender.send(event).is_err()
+        {
+            // The writer stopped (a write failed): `finish` says why.
+            self.sender = None;
+        }
+    }
+
+    fn write<T: Serialize>(&mut self, channel: u16, message: &T) {
+        if self.sender.is_none() {
             return;
         }
-        if let Some(writer) = self.writer.as_mut()
-            && let Err(e) = writer.flush()
-        {
-            self.error = Some(e.to_string());
+        match serde_json::to_vec(message) {
+            Ok(data) => self.send(Event::Message { channel, ns: self.now_ns, data }),
+            Err(e) => self.failed = Some(e.to_string()),
         }
-        self.last_flush_ns = self.now_ns;
     }
 
-    fn write_static(&mut self, sim: &Sim) {
-        let model = sim.model();
-        let world = sim.world();
-        let poses = sim.link_poses();
-        let moving_links: Vec<usize> =
-            self.moving.iter().filter_map(|(m, _)| if let Moving::Link(i) = m { Some(*i) } else { None }).collect();
-        let names = std::mem::take(&mut self.frame_names);
-        let mut transforms: Vec<Transform<'_>> = (0..model.links.len())
-            .filter(|idx| !moving_links.contains(idx))
-            .map(|idx| transform(0, &names[idx], &poses[idx]))
-            .collect();
-        for (idx, object) in world.objects.iter().enumerate() {
-            if object.fixed {
-                transforms.push(transform(0, &names[model.links.len() + idx], &object.world_pose));
-            }
-        }
-        self.write(self.channels.tf_static, &Transforms { transforms });
-        self.write(self.channels.robot_description, &StringJson { data: &model.urdf_text });
-        let scene = scene_update(world, &names[model.links.len()..]);
-        self.write(self.channels.scene, &scene);
-        self.frame_names = names;
-    }
-
-    /// Records the state at the end of a tick: `/joints`, `/sensors`, `/tf`.
+    /// Queues the state at the end of a tick: `/joints`, `/sensors`, `/tf`.
     fn write_state(&mut self, sim: &Sim, ns: u64) {
         self.now_ns = ns;
-        let positions = sim.positions();
-        let dt = sim.options().physics.dt_s;
-        let velocity: Vec<f64> = if ns == 0 {
-            vec![0.0; positions.len()]
-        } else {
-            positions.iter().zip(&self.previous).map(|(p, q)| (p - q) / dt).collect()
-        };
-        let joints = JointState {
-            names: &self.joint_names,
-            units: &self.joint_units,
-            position: positions,
-            velocity: &velocity,
-            commanded: positions,
-        };
-        let channel = self.channels.joints;
-        // `write` borrows self mutably; the message borrows fields: serialise first.
-        self.buffer.clear();
-        let result = serde_json::to_writer(&mut self.buffer, &joints);
-        self.write_buffered(channel, result);
-        let values: BTreeMap<&str, f64> =
-            self.sensor_names.iter().map(String::as_str).zip(sim.readings().iter().copied()).collect();
-        self.buffer.clear();
-        let result = serde_json::to_writer(&mut self.buffer, &Sensors { values });
-        self.write_buffered(self.channels.sensors, result);
+        if self.sender.is_none() {
+            return;
+        }
+        let values = &mut self.pending_values;
+        values.extend_from_slice(sim.positions());
+        values.extend_from_slice(sim.readings());
         let poses = sim.link_poses();
-        let transforms: Vec<Transform<'_>> = self
-            .moving
-            .iter()
-            .filter_map(|(which, frame)| {
-                let pose = match which {
-                    Moving::Link(idx) => poses.get(*idx).copied(),
-                    Moving::Object(idx) => sim.object_pose_at(*idx),
-                }?;
-                Some(transform(ns, &self.frame_names[*frame], &pose))
-            })
-            .collect();
-        self.buffer.clear();
-        let result = serde_json::to_writer(&mut self.buffer, &Transforms { transforms });
-        self.write_buffered(self.channels.tf, result);
-        self.previous.clear();
-        self.previous.extend_from_slice(positions);
-    }
-
-    /// Writes what is in the buffer (serialised by the caller) to `channel`.
-    fn write_buffered(&mut self, channel: u16, serialised: serde_json::Result<()>) {
-        if self.error.is_some() {
-            return;
+        for which in &self.moving {
+            let pose = match which {
+                Moving::Link(idx) => poses.get(*idx).copied(),
+                Moving::Object(idx) => sim.object_pose_at(*idx),
+            }
+            .unwrap_or_else(Isometry3::identity);
+            let t = pose.translation.vector;
+            let q = pose.rotation.quaternion().coords;
+            values.extend_from_slice(&[t.x, t.y, t.z, q.x, q.y, q.z, q.w]);
         }
-        if let Err(e) = serialised {
-            self.error = Some(e.to_string());
-            return;
-        }
-        let Some(writer) = self.writer.as_mut() else { return };
-        let header = MessageHeader {
-            channel_id: channel,
-            sequence: self.sequence,
-            log_time: self.now_ns,
-            publish_time: self.now_ns,
-        };
-        self.sequence = self.sequence.wrapping_add(1);
-        match writer.write_to_known_channel(&header, &self.buffer) {
-            Ok(()) => self.messages += 1,
-            Err(e) => self.error = Some(e.to_string()),
+        let fresh = std::mem::replace(&mut self.fresh, false);
+        self.pending.push((ns, fresh));
+        if self.pending.len() >= BATCH {
+            self.send_states();
         }
     }
 
     /// The simulation's time now, as the trace counts it (ns).
     fn time_of(&self, sim: &Sim) -> u64 {
-        let dt_ns = (sim.options().physics.dt_s * 1e9).round() as u64;
-        self.offset_ns + sim.ticks() * dt_ns
+        self.offset_ns + sim.ticks() * self.dt_ns
     }
 
     /// Records the tick that just ended. Flushes the file every [`FLUSH_EVERY_NS`].
@@ -511,15 +511,16 @@ impl Recorder {
         self.ticks += 1;
         self.write_state(sim, ns);
         if ns.saturating_sub(self.last_flush_ns) >= FLUSH_EVERY_NS {
-            self.flush();
+            self.last_flush_ns = ns;
+            self.send(Event::Flush);
         }
     }
 
     /// The simulation started again from time 0 (`:reset`): the trace's clock goes on from
     /// where it was, and the new starting state is recorded.
     pub fn restarted(&mut self, sim: &Sim) {
-        self.offset_ns = self.now_ns + (sim.options().physics.dt_s * 1e9).round() as u64;
-        self.previous = sim.positions().to_vec();
+        self.offset_ns = self.now_ns + self.dt_ns;
+        self.fresh = true;
         let ns = self.time_of(sim);
         self.write_state(sim, ns);
     }
@@ -574,6 +575,13 @@ impl Recorder {
         self.log_line(LOG_ERROR, message);
     }
 
+    fn write_serialised(&mut self, channel: u16, data: serde_json::Result<Vec<u8>>) {
+        match data {
+            Ok(data) => self.send(Event::Message { channel, ns: self.now_ns, data }),
+            Err(e) => self.failed = Some(e.to_string()),
+        }
+    }
+
     pub(crate) fn move_started(&mut self, sim: &Sim, request: &MoveRequest) {
         self.moves += 1;
         let number = self.moves;
@@ -600,9 +608,8 @@ impl Recorder {
             monitors: Some(monitors),
             ..MotionJson::default()
         };
-        self.buffer.clear();
-        let result = serde_json::to_writer(&mut self.buffer, &message);
-        self.write_buffered(self.channels.motion, result);
+        let data = serde_json::to_vec(&message);
+        self.write_serialised(self.channels.motion, data);
         self.current_move = Some((number, self.now_ns, request.joints.clone()));
     }
 
@@ -626,9 +633,8 @@ impl Recorder {
             end: Some(joints.iter().map(|&j| sim.positions()[j]).collect()),
             ..MotionJson::default()
         };
-        self.buffer.clear();
-        let result = serde_json::to_writer(&mut self.buffer, &json);
-        self.write_buffered(self.channels.motion, result);
+        let data = serde_json::to_vec(&json);
+        self.write_serialised(self.channels.motion, data);
     }
 
     /// A move refused before it started (`'LIMIT'`).
@@ -644,9 +650,8 @@ impl Recorder {
             message: Some(message),
             ..MotionJson::default()
         };
-        self.buffer.clear();
-        let result = serde_json::to_writer(&mut self.buffer, &json);
-        self.write_buffered(self.channels.motion, result);
+        let data = serde_json::to_vec(&json);
+        self.write_serialised(self.channels.motion, data);
     }
 
     pub(crate) fn monitor_tripped(&mut self, request: &MoveRequest, trip: &Trip) {
@@ -673,28 +678,225 @@ impl Recorder {
             let rest = std::mem::take(&mut self.partial_line);
             self.log_line(LOG_INFO, &rest);
         }
-        if let Some(mut writer) = self.writer.take()
-            && let Err(e) = writer.finish()
-            && self.error.is_none()
-        {
-            self.error = Some(e.to_string());
+        if !self.pending.is_empty() {
+            self.send_states();
         }
-        match &self.error {
-            Some(reason) => Err(RecordError { path: self.path.display().to_string(), reason: reason.clone() }),
-            None => Ok(TraceSummary {
-                path: self.path.clone(),
-                messages: self.messages,
-                ticks: self.ticks,
-                end_ns: self.now_ns,
-            }),
+        self.sender = None;
+        let written = match self.thread.take() {
+            Some(thread) => match thread.join() {
+                Ok(result) => result,
+                Err(_) => Err("the trace writer failed".to_string()),
+            },
+            None => Err("the trace was finished already".to_string()),
+        };
+        let fail = |reason: String| RecordError { path: self.path.display().to_string(), reason };
+        if let Some(reason) = self.failed.clone() {
+            return Err(fail(reason));
         }
+        let messages = written.map_err(fail)?;
+        Ok(TraceSummary { path: self.path.clone(), messages, ticks: self.ticks, end_ns: self.now_ns })
     }
 }
 
 impl Drop for Recorder {
     fn drop(&mut self) {
-        let _ = self.finish();
+        if self.thread.is_some() {
+            let _ = self.finish();
+        }
     }
+}
+
+/// The fixed parts of the per-tick messages, JSON-escaped once.
+struct Layout {
+    joints: usize,
+    sensors: usize,
+    dt_s: f64,
+    joints_head: Vec<u8>,
+    sensor_keys: Vec<Vec<u8>>,
+    frame_heads: Vec<Vec<u8>>,
+}
+
+fn quoted(name: &str) -> String {
+    serde_json::to_string(name).unwrap_or_else(|_| "\"?\"".to_string())
+}
+
+impl Layout {
+    fn new(joint_names: &[String], units: &[&str], sensor_names: &[String], frames: &[&str], dt_s: f64) -> Layout {
+        let list = |items: &mut dyn Iterator<Item = String>| items.collect::<Vec<_>>().join(",");
+        let joints_head = format!(
+            "{{\"names\":[{}],\"units\":[{}],\"position\":[",
+            list(&mut joint_names.iter().map(|n| quoted(n))),
+            list(&mut units.iter().map(|u| quoted(u)))
+        );
+        let sensor_keys = sensor_names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| format!("{}{}:", if i == 0 { "" } else { "," }, quoted(n)).into_bytes())
+            .collect();
+        let frame_heads = frames
+            .iter()
+            .map(|f| {
+                format!("}},\"parent_frame_id\":\"world\",\"child_frame_id\":{},\"translation\":{{\"x\":", quoted(f))
+                    .into_bytes()
+            })
+            .collect();
+        Layout {
+            joints: joint_names.len(),
+            sensors: sensor_names.len(),
+            dt_s,
+            joints_head: joints_head.into_bytes(),
+            sensor_keys,
+            frame_heads,
+        }
+    }
+}
+
+/// A number as JSON (a non-finite one, which no sensor should give, as null).
+fn number(out: &mut Vec<u8>, value: f64, buffer: &mut zmij::Buffer) {
+    if value.is_finite() {
+        out.extend_from_slice(buffer.format_finite(value).as_bytes());
+    } else {
+        out.extend_from_slice(b"null");
+    }
+}
+
+/// `value` rounded to a multiple of `1 / scale`: `/tf` poses are written to 0.1 µm and
+/// quaternions to 1e-9, which keeps their text (and the time to write it) half as long; the
+/// joints and sensors are written exactly.
+fn round_to(value: f64, scale: f64) -> f64 {
+    (value * scale).round() / scale
+}
+
+fn numbers(out: &mut Vec<u8>, values: impl Iterator<Item = f64>, buffer: &mut zmij::Buffer) {
+    for (i, value) in values.enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        number(out, value, buffer);
+    }
+}
+
+/// How long the writer keeps looking for the next event before it sleeps. Waking a sleeping
+/// thread costs the simulation's thread a system call of several microseconds, more than
+/// a tick; looking costs only the otherwise idle second core.
+const SPIN: std::time::Duration = std::time::Duration::from_micros(500);
+
+/// The next event, or `None` when the recorder has hung up.
+fn next_event(events: &Receiver<Event>) -> Option<Event> {
+    use std::sync::mpsc::TryRecvError;
+    let start = std::time::Instant::now();
+    loop {
+        match events.try_recv() {
+            Ok(event) => return Some(event),
+            Err(TryRecvError::Disconnected) => return None,
+            Err(TryRecvError::Empty) if start.elapsed() < SPIN => std::hint::spin_loop(),
+            Err(TryRecvError::Empty) => return events.recv().ok(),
+        }
+    }
+}
+
+/// The writer thread: formats the states, writes every message in the order given, flushes
+/// when told, and finishes the file when the recorder hangs up. Returns the message count.
+fn write_loop(
+    mut writer: mcap::Writer<BufWriter<File>>,
+    channels: Channels,
+    layout: Layout,
+    mut sequence: u32,
+    events: &Receiver<Event>,
+) -> Result<u64, String> {
+    let mut messages = u64::from(sequence);
+    let mut json = Vec::with_capacity(8192);
+    let mut previous: Vec<f64> = Vec::new();
+    let mut float = zmij::Buffer::new();
+    let mut int = itoa::Buffer::new();
+    // Each moving frame's pose as last written, and when.
+    let mut frames: Vec<(Vec<f64>, Option<u64>)> = vec![(Vec::new(), None); layout.frame_heads.len()];
+    let mut put = |writer: &mut mcap::Writer<BufWriter<File>>, channel: u16, ns: u64, data: &[u8]| {
+        let header = MessageHeader { channel_id: channel, sequence, log_time: ns, publish_time: ns };
+        sequence = sequence.wrapping_add(1);
+        messages += 1;
+        writer.write_to_known_channel(&header, data).map_err(|e| e.to_string())
+    };
+    while let Some(event) = next_event(events) {
+        match event {
+            Event::Message { channel, ns, data } => put(&mut writer, channel, ns, &data)?,
+            Event::Flush => writer.flush().map_err(|e| e.to_string())?,
+            Event::States { ticks, values } => {
+                let stride = layout.joints + layout.sensors + 7 * layout.frame_heads.len();
+                for (&(ns, fresh), state) in ticks.iter().zip(values.chunks_exact(stride)) {
+                    let (positions, rest) = state.split_at(layout.joints);
+                    let (readings, poses) = rest.split_at(layout.sensors);
+                    json.clear();
+                    json.extend_from_slice(&layout.joints_head);
+                    numbers(&mut json, positions.iter().copied(), &mut float);
+                    json.extend_from_slice(b"],\"velocity\":[");
+                    if fresh || previous.len() != positions.len() {
+                        numbers(&mut json, positions.iter().map(|_| 0.0), &mut float);
+                    } else {
+                        let velocity = positions.iter().zip(&previous).map(|(p, q)| (p - q) / layout.dt_s);
+                        numbers(&mut json, velocity, &mut float);
+                    }
+                    json.extend_from_slice(b"],\"commanded\":[");
+                    numbers(&mut json, positions.iter().copied(), &mut float);
+                    json.extend_from_slice(b"]}");
+                    put(&mut writer, channels.joints, ns, &json)?;
+                    previous.clear();
+                    previous.extend_from_slice(positions);
+
+                    json.clear();
+                    json.extend_from_slice(b"{\"values\":{");
+                    for (key, value) in layout.sensor_keys.iter().zip(readings) {
+                        json.extend_from_slice(key);
+                        number(&mut json, *value, &mut float);
+                    }
+                    json.extend_from_slice(b"}}");
+                    put(&mut writer, channels.sensors, ns, &json)?;
+
+                    json.clear();
+                    json.extend_from_slice(b"{\"transforms\":[");
+                    let (sec, nsec) = (ns / 1_000_000_000, ns % 1_000_000_000);
+                    let mut first = true;
+                    for (frame, (head, pose)) in layout.frame_heads.iter().zip(poses.chunks_exact(7)).enumerate() {
+                        let (last_pose, last_ns) = &mut frames[frame];
+                        let due = fresh || last_ns.is_none_or(|t| ns >= t + TF_KEYFRAME_NS);
+                        if !due && last_pose.as_slice() == pose {
+                            continue;
+                        }
+                        last_pose.clear();
+                        last_pose.extend_from_slice(pose);
+                        *last_ns = Some(ns);
+                        if !first {
+                            json.push(b',');
+                        }
+                        first = false;
+                        json.extend_from_slice(b"{\"timestamp\":{\"sec\":");
+                        json.extend_from_slice(int.format(sec).as_bytes());
+                        json.extend_from_slice(b",\"nsec\":");
+                        json.extend_from_slice(int.format(nsec).as_bytes());
+                        json.extend_from_slice(head);
+                        number(&mut json, round_to(pose[0], 1e7), &mut float);
+                        json.extend_from_slice(b",\"y\":");
+                        number(&mut json, round_to(pose[1], 1e7), &mut float);
+                        json.extend_from_slice(b",\"z\":");
+                        number(&mut json, round_to(pose[2], 1e7), &mut float);
+                        json.extend_from_slice(b"},\"rotation\":{\"x\":");
+                        number(&mut json, round_to(pose[3], 1e9), &mut float);
+                        json.extend_from_slice(b",\"y\":");
+                        number(&mut json, round_to(pose[4], 1e9), &mut float);
+                        json.extend_from_slice(b",\"z\":");
+                        number(&mut json, round_to(pose[5], 1e9), &mut float);
+                        json.extend_from_slice(b",\"w\":");
+                        number(&mut json, round_to(pose[6], 1e9), &mut float);
+                        json.extend_from_slice(b"}}");
+                    }
+                    json.extend_from_slice(b"]}");
+                    put(&mut writer, channels.tf, ns, &json)?;
+                }
+            }
+        }
+    }
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(messages)
 }
 
 /// Adds every schema and channel.
