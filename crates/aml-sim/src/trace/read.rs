@@ -214,6 +214,10 @@ struct LogJson {
     line: u32,
 }
 
+/// The largest record a trace is read with (bytes): far above what `aml` writes (a chunk
+/// is about 1 MiB, the scene with meshes a few), far below what a damaged length could claim.
+const MAX_RECORD_BYTES: usize = 256 << 20;
+
 impl TraceFile {
     /// Reads a trace file.
     pub fn open(path: &Path) -> Result<TraceFile, TraceError> {
@@ -228,16 +232,39 @@ impl TraceFile {
             return Err(TraceError::NotMcap { path: name.to_string() });
         }
         let damaged = |reason: String| TraceError::Damaged { path: name.to_string(), reason };
-        let reader = mcap::read::ChunkFlattener::new(bytes).map_err(|e| damaged(e.to_string()))?;
+        // Read with a bound on any one record, and chunk checksums checked: a damaged length
+        // must not make the reader allocate what the file does not have.
+        let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
+            .with_record_length_limit(MAX_RECORD_BYTES)
+            .with_validate_chunk_crcs(true);
+        let mut reader = mcap::sans_io::linear_reader::LinearReader::new_with_options(options);
         let mut trace = TraceFile::default();
         let mut topics: HashMap<u16, String> = HashMap::new();
         let mut finished = false;
         let mut seen_aml = false;
-        for record in reader {
+        let mut offset = 0;
+        while let Some(event) = reader.next_event() {
+            let record = match event {
+                Ok(mcap::sans_io::linear_reader::LinearReadEvent::ReadRequest(need)) => {
+                    let n = need.min(bytes.len() - offset);
+                    reader.insert(n).copy_from_slice(&bytes[offset..offset + n]);
+                    reader.notify_read(n);
+                    offset += n;
+                    continue;
+                }
+                Ok(mcap::sans_io::linear_reader::LinearReadEvent::Record { data, opcode }) => {
+                    mcap::parse_record(opcode, data)
+                }
+                Err(e) => Err(e),
+            };
             let record = match record {
                 Ok(record) => record,
                 Err(e) => {
-                    trace.cut_short = Some(format!("the file ends in the middle of a record ({e})"));
+                    trace.cut_short = Some(if offset >= bytes.len() {
+                        format!("the file ends in the middle of a record ({e}): the run was cut short")
+                    } else {
+                        format!("the file is damaged after {offset} bytes ({e}); what comes before is shown")
+                    });
                     break;
                 }
             };

@@ -1,0 +1,211 @@
+//! Traces written by the real `aml` binary, read back with our reader and with the mcap
+//! crate: every channel of TRACE.md, counts against the tick count, time order, every exit
+//! path finishing the file, a killed process losing under 100 ms, and determinism.
+
+use aml_sim::trace::TraceFile;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("aml-trace-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    dir.join(name)
+}
+
+/// Runs `aml run --trace FILE args...` from the repository; returns the exit code and the
+/// trace read back.
+fn traced(name: &str, args: &[&str]) -> (Option<i32>, TraceFile, PathBuf) {
+    let path = scratch(name);
+    let output = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(repo())
+        .env("NO_COLOR", "1")
+        .arg("run")
+        .arg("--trace")
+        .arg(&path)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    let trace = TraceFile::open(&path).unwrap_or_else(|e| {
+        panic!(
+            "{e}\nstdout:\n{}\nstderr:\n{}",
+            String::from_utf8_lossy(&output.stdout),
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    (output.status.code(), trace, path)
+}
+
+const TOPICS: [&str; 10] = [
+    "/tf",
+    "/tf_static",
+    "/robot_description",
+    "/scene",
+    "/joints",
+    "/sensors",
+    "/program",
+    "/motion",
+    "/monitor",
+    "/log",
+];
+
+fn ticks(trace: &TraceFile) -> u64 {
+    trace.end_ns / 1_000_000
+}
+
+/// What every finished trace must satisfy.
+fn check_complete(trace: &TraceFile, what: &str) {
+    assert_eq!(trace.cut_short, None, "{what}");
+    let count = |topic: &str| trace.counts.get(topic).copied().unwrap_or(0);
+    // One state per tick plus the state at the start.
+    for topic in ["/joints", "/sensors", "/tf"] {
+        assert_eq!(count(topic), ticks(trace) + 1, "{what}: {topic} against {} ticks", ticks(trace));
+    }
+    for topic in ["/tf_static", "/robot_description", "/scene"] {
+        assert_eq!(count(topic), 1, "{what}: {topic}");
+    }
+    assert!(trace.joints.windows(2).all(|w| w[0].t_ns + 1_000_000 == w[1].t_ns), "{what}: a tick is missing");
+    assert!(trace.program.windows(2).all(|w| w[0].t_ns <= w[1].t_ns), "{what}: program events out of order");
+    for key in ["aml_version", "trace_format", "seed", "control_period_s", "command_line", "sources"] {
+        assert!(trace.metadata.contains_key(key), "{what}: no metadata {key}");
+    }
+    assert!(trace.attachments.contains_key("robot.urdf") && trace.attachments.contains_key("world.toml"), "{what}");
+}
+
+#[test]
+fn the_insertion_trace_has_every_channel() {
+    let (code, trace, _) = traced("insert.mcap", &["scripts/insert.aml"]);
+    assert_eq!(code, Some(0));
+    check_complete(&trace, "insert");
+    for topic in TOPICS {
+        assert!(trace.counts.get(topic).copied().unwrap_or(0) > 0, "no {topic} messages: {:?}", trace.counts);
+    }
+    assert_eq!(trace.sources().len(), 1);
+    assert!(trace.sources()[0].1.contains("PICK();"));
+    assert!(trace.attachments.contains_key("robot.toml"));
+    // Statements start and end in pairs; calls and returns too.
+    let n = |event: &str| trace.program.iter().filter(|p| p.event == event).count();
+    assert_eq!(n("statement_start"), n("statement_end"));
+    assert_eq!(n("call"), n("return"));
+    assert!(trace.program.iter().any(|p| p.event == "call" && p.subr == "GRASP"));
+    // Every move that started ended; the grasp's pinch monitor and the descent's FZ tripped.
+    let starts = trace.motions.iter().filter(|m| m.event == "start").count();
+    assert_eq!(starts, trace.motions.iter().filter(|m| m.event == "end").count());
+    assert!(trace.trips.iter().any(|t| t.sensor == "SLP" || t.sensor == "SRP"), "{:?}", trace.trips);
+    assert!(trace.trips.iter().any(|t| t.sensor == "FZ"), "{:?}", trace.trips);
+    // The DISPLAY lines, at the statements that printed them.
+    let said: Vec<&str> = trace.log.iter().map(|l| l.message.as_str()).collect();
+    assert!(said.iter().any(|l| l.starts_with("grasped the bolt on try 1")), "{said:?}");
+    assert!(trace.log.iter().all(|l| l.level == 2 && l.file == "scripts/insert.aml" && l.line > 0));
+    // Joints and sensors by name, in the robot's order.
+    assert_eq!(trace.joint_names, ["JX", "JY", "JZ", "JYAW", "JPITCH", "JROLL", "GRIPPER"]);
+    assert_eq!(trace.sensor_names.first().map(String::as_str), Some("SLP"));
+}
+
+#[test]
+fn every_exit_path_finishes_the_trace() {
+    let error_line = |trace: &TraceFile| trace.log.last().filter(|l| l.level == 4).map(|l| l.message.clone());
+    let cases: [(&str, Vec<&str>, i32, &str); 5] = [
+        ("abort.mcap", vec!["--world", "tests/worlds/no_bolt.toml", "scripts/insert.aml"], 1, "no bolt in the feeder"),
+        ("error.mcap", vec!["crates/aml-repl/tests/trace/stops_on_error.aml"], 3, "division by zero"),
+        ("collision.mcap", vec!["crates/aml-repl/tests/trace/collides.aml"], 3, "COLLISION"),
+        ("limit.mcap", vec!["crates/aml-repl/tests/trace/refused.aml"], 3, "LIMIT"),
+        ("timeout.mcap", vec!["--max-time", "0.5", "crates/aml-repl/tests/trace/runs_forever.aml"], 4, "TIMEOUT"),
+    ];
+    for (name, args, status, says) in cases {
+        let (code, trace, _) = traced(name, &args);
+        assert_eq!(code, Some(status), "{name}");
+        check_complete(&trace, name);
+        let last = error_line(&trace)
+            .unwrap_or_else(|| panic!("{name}: the trace does not end with the error: {:?}", trace.log.last()));
+        assert!(last.contains(says), "{name}: {last}");
+    }
+    let (_, collision, _) = traced("collision2.mcap", &["crates/aml-repl/tests/trace/collides.aml"]);
+    assert!(collision.motions.iter().any(|m| m.reason.as_deref() == Some("collision")), "{:?}", collision.motions);
+    let (_, limit, _) = traced("limit2.mcap", &["crates/aml-repl/tests/trace/refused.aml"]);
+    assert!(limit.motions.iter().any(|m| m.event == "refused" && m.reason.as_deref() == Some("limit")));
+}
+
+/// Starts `runs_forever.aml` traced, waits until it has printed a time past `after` seconds,
+/// then sends `signal`; returns the last time it printed, its exit code and the trace path.
+fn stop_midway(name: &str, signal: &str, after: f64) -> (f64, Option<i32>, PathBuf) {
+    let path = scratch(name);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(repo())
+        .args(["run", "--trace"])
+        .arg(&path)
+        .arg("crates/aml-repl/tests/trace/runs_forever.aml")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    let stdout = child.stdout.take().unwrap_or_else(|| panic!("no stdout"));
+    let mut printed = 0.0;
+    let started = Instant::now();
+    for line in BufReader::new(stdout).lines() {
+        let line = line.unwrap_or_default();
+        printed = line.trim_start_matches('t').trim().parse().unwrap_or(printed);
+        if printed >= after || started.elapsed() > Duration::from_secs(60) {
+            break;
+        }
+    }
+    let _ = Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status();
+    let code = child.wait().map(|s| s.code()).unwrap_or(None);
+    (printed, code, path)
+}
+
+#[test]
+fn ctrl_c_finishes_the_trace() {
+    let (printed, code, path) = stop_midway("interrupted.mcap", "INT", 2.0);
+    assert_eq!(code, Some(130));
+    let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    check_complete(&trace, "Ctrl-C");
+    assert!(trace.end_ns as f64 * 1e-9 >= printed);
+    assert!(
+        trace.log.last().is_some_and(|l| l.level == 4 && l.message.contains("INTERRUPT")),
+        "{:?}",
+        trace.log.last()
+    );
+}
+
+#[test]
+fn a_killed_run_leaves_a_trace_cut_short_by_under_100_ms() {
+    let (printed, code, path) = stop_midway("killed.mcap", "KILL", 3.0);
+    assert_eq!(code, None, "killed by a signal");
+    let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(trace.cut_short.is_some(), "the reader should say the trace was cut short");
+    // The process was at least at `printed` when it was killed; the trace holds everything
+    // up to 100 ms before that, tick by tick.
+    let recovered = trace.joints.last().map_or(0.0, |j| j.t_ns as f64 * 1e-9);
+    assert!(recovered >= printed - 0.1, "recovered up to {recovered} s, the run was past {printed} s");
+    assert!(trace.joints.windows(2).all(|w| w[0].t_ns + 1_000_000 == w[1].t_ns));
+    // The standard reader (the mcap crate) reads the same messages, without a summary.
+    let bytes = std::fs::read(&path).unwrap_or_default();
+    let read = mcap::MessageStream::new(&bytes).map(|s| s.take_while(Result::is_ok).count()).unwrap_or(0);
+    let counted: u64 = trace.counts.values().sum();
+    assert_eq!(read as u64, counted);
+}
+
+/// Every message of a trace: topic, log time, bytes.
+fn messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap_or_default();
+    mcap::MessageStream::new(&bytes)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .map(|m| m.unwrap_or_else(|e| panic!("{e}")))
+        .map(|m| (m.channel.topic.clone(), m.log_time, m.data.into_owned()))
+        .collect()
+}
+
+#[test]
+fn two_runs_give_identical_messages() {
+    let (_, _, first) = traced("same1.mcap", &["scripts/insert.aml"]);
+    let (_, _, second) = traced("same2.mcap", &["scripts/insert.aml"]);
+    let (a, b) = (messages(&first), messages(&second));
+    assert_eq!(a.len(), b.len());
+    assert!(a == b, "the two traces' messages differ");
+}

@@ -1,0 +1,113 @@
+//! Traces at the library level: a panic inside a run still leaves a finished file, and
+//! every kind of bad trace file is a clear error (or a trace marked cut short), never a
+//! panic: not MCAP, truncated anywhere, damaged bytes, a newer format, not an aml trace.
+
+use aml_core::eval::Interpreter;
+use aml_sim::trace::{ProgramTracer, TraceError, TraceFile, TraceInfo};
+use aml_sim::{RobotModel, SimOptions, SimRobot, World};
+use std::path::{Path, PathBuf};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("aml-sim-traces-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    dir.join(name)
+}
+
+fn robot() -> SimRobot {
+    let model = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"));
+    let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
+    SimRobot::new(&model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A short traced run: a few moves, a display.
+fn record(path: &Path) {
+    let robot = robot();
+    let program = "MOVE(JZ, 18); DISPLAY('down'); MOVE(<JX, JY>, <10, 10>); DELAY(0.2);";
+    let info = TraceInfo { sources: vec![("p.aml".into(), program.into())], ..TraceInfo::default() };
+    robot.lock().start_trace(path, &info).unwrap_or_else(|e| panic!("{e}"));
+    let mut interp = Interpreter::new();
+    interp.attach_robot(Box::new(robot.clone()));
+    interp.set_observer(Some(Box::new(ProgramTracer(robot.clone()))));
+    let unit = interp.compile("p.aml", program).unwrap_or_else(|e| panic!("{e:?}"));
+    interp.run(&unit).unwrap_or_else(|e| panic!("{e:?}"));
+    let summary = robot.lock().finish_trace().unwrap_or_else(|| panic!("no trace")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(summary.messages > 0);
+}
+
+#[test]
+fn a_panic_inside_a_run_still_finishes_the_trace() {
+    let path = scratch("panic.mcap");
+    let result = std::panic::catch_unwind(|| {
+        let robot = robot();
+        robot.lock().start_trace(&path, &TraceInfo::default()).unwrap_or_else(|e| panic!("{e}"));
+        let stop = aml_core::robot::StopFlag::default();
+        robot.lock().delay(0.3, &stop).unwrap_or_else(|e| panic!("{e}"));
+        let _held = robot.lock();
+        panic!("a bug in the middle of a run");
+    });
+    assert!(result.is_err());
+    let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(trace.cut_short, None, "the summary was written as the simulation unwound");
+    assert_eq!(trace.joints.len(), 301);
+}
+
+#[test]
+fn bad_trace_files_are_clear_errors_never_panics() {
+    let path = scratch("good.mcap");
+    record(&path);
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{e}"));
+    let good = TraceFile::from_bytes(&bytes, "good.mcap").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(good.cut_short, None);
+
+    // Not MCAP at all.
+    let not = TraceFile::from_bytes(b"MOVE(JZ, 4);\n", "prog.aml");
+    assert_eq!(not.err(), Some(TraceError::NotMcap { path: "prog.aml".into() }));
+    assert!(matches!(TraceFile::from_bytes(&[], "empty"), Err(TraceError::NotMcap { .. })));
+
+    // Cut anywhere: an error or a trace that says it was cut short, with what was before.
+    let step = (bytes.len() / 300).max(1);
+    for cut in (9..bytes.len()).step_by(step) {
+        match TraceFile::from_bytes(&bytes[..cut], "cut.mcap") {
+            Ok(trace) => {
+                assert!(trace.cut_short.is_some(), "cut at {cut} of {} not noticed", bytes.len());
+                assert!(trace.joints.len() <= good.joints.len());
+            }
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+    }
+    // Damaged bytes in the middle.
+    for at in (64..bytes.len()).step_by((bytes.len() / 50).max(1)) {
+        let mut damaged = bytes.clone();
+        damaged[at] ^= 0x5a;
+        let _ = TraceFile::from_bytes(&damaged, "damaged.mcap");
+    }
+}
+
+/// An MCAP file with the given `aml` metadata (or none), a channel and one message.
+fn mcap_with(metadata: Option<(&str, &str)>) -> Vec<u8> {
+    let mut buffer = std::io::Cursor::new(Vec::new());
+    {
+        let mut writer = mcap::Writer::new(&mut buffer).unwrap_or_else(|e| panic!("{e}"));
+        if let Some((key, value)) = metadata {
+            let metadata = std::collections::BTreeMap::from([(key.to_string(), value.to_string())]);
+            writer
+                .write_metadata(&mcap::records::Metadata { name: "aml".into(), metadata })
+                .unwrap_or_else(|e| panic!("{e}"));
+        }
+        let channel = writer.add_channel(0, "/chatter", "json", &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence: 0, log_time: 0, publish_time: 0 };
+        writer.write_to_known_channel(&header, b"{}").unwrap_or_else(|e| panic!("{e}"));
+        writer.finish().unwrap_or_else(|e| panic!("{e}"));
+    }
+    buffer.into_inner()
+}
+
+#[test]
+fn a_newer_trace_or_someone_elses_mcap_is_refused() {
+    let newer = TraceFile::from_bytes(&mcap_with(Some(("trace_format", "99"))), "newer.mcap");
+    assert_eq!(newer.err(), Some(TraceError::Newer { path: "newer.mcap".into(), found: "99".into() }));
+    let other = TraceFile::from_bytes(&mcap_with(None), "other.mcap");
+    assert_eq!(other.err(), Some(TraceError::NotATrace { path: "other.mcap".into() }));
+    let message = TraceError::Newer { path: "t.mcap".into(), found: "2".into() }.to_string();
+    assert!(message.contains("newer aml"), "{message}");
+}
