@@ -3,6 +3,7 @@
 //! 4 time limit, 130 interrupted).
 
 mod repl;
+mod replay;
 mod session;
 
 use clap::{Parser, Subcommand};
@@ -48,6 +49,27 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         trace: Option<PathBuf>,
     },
+    /// Move through a recorded run: the summary, then commands (type help) to step by
+    /// statement or jump to a time, a line, a monitor trip or the error.
+    Replay {
+        /// The trace (an MCAP file from `aml run --trace`).
+        file: PathBuf,
+        /// Answer in JSON, one object per answer.
+        #[arg(long)]
+        json: bool,
+        /// Show the point at this simulated time (s), and stop.
+        #[arg(long, value_name = "SECONDS")]
+        at: Option<f64>,
+        /// Show the first statement on this line, and stop.
+        #[arg(long, value_name = "N")]
+        line: Option<u32>,
+        /// Show monitor trip N (the first when no N is given), and stop.
+        #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "1")]
+        trip: Option<usize>,
+        /// Show the error that ended the run, and stop.
+        #[arg(long)]
+        error: bool,
+    },
     /// Parse and check a program without running it: syntax, unknown names, arity. Several
     /// files are checked in order, each seeing the names the earlier ones define.
     Check {
@@ -63,6 +85,9 @@ fn main() -> ExitCode {
     let status = match cli.command {
         Some(Command::Run { files, max_time, trace }) => session::run_files(&files, max_time, trace.as_deref(), &cell),
         Some(Command::Check { files }) => session::check_files(&files, cell.robot.as_deref()),
+        Some(Command::Replay { file, json, at, line, trip, error }) => {
+            replay::run(&file, json, &replay::Jump { at, line, trip, error })
+        }
         None => repl::run(&cell),
     };
     ExitCode::from(status.code())

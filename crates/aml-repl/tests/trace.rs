@@ -209,3 +209,98 @@ fn two_runs_give_identical_messages() {
     assert_eq!(a.len(), b.len());
     assert!(a == b, "the two traces' messages differ");
 }
+
+/// Runs `aml replay args...` with `input` on standard input.
+fn replay(args: &[&str], input: &str) -> (Option<i32>, String, String) {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(repo())
+        .arg("replay")
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    if let Some(mut stdin) = child.stdin.take() {
+        let _ = stdin.write_all(input.as_bytes());
+    }
+    let out = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn replay_answers_where_the_arm_was_when_the_monitor_tripped() {
+    let (_, trace, path) = traced("replay.mcap", &["scripts/insert.aml"]);
+    let file = path.to_string_lossy().into_owned();
+    // One command: the trip of the guarded descent onto the beam (the second trip).
+    let (code, text, _) = replay(&[&file, "--trip", "2"], "");
+    assert_eq!(code, Some(0));
+    assert!(text.starts_with("monitor trip 2 of 2: FZ read"), "{text}");
+    assert!(text.contains("scripts/insert.aml:62:3  depth 1 in INSERT"), "{text}");
+    assert!(text.contains("MOVE(ARM, target, <0.5, 40, 40>, feel);") && text.contains("JZ 8.05"), "{text}");
+    // The same as JSON, with the positions the monitor recorded at the trip.
+    let (code, json, _) = replay(&[&file, "--json", "--trip", "2"], "");
+    assert_eq!(code, Some(0));
+    let value: serde_json::Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    assert_eq!(value["trip"]["sensor"], "FZ");
+    assert_eq!(value["statement"]["line"], 62);
+    let jz = value["joints"]["JZ"].as_f64().unwrap_or(f64::NAN);
+    assert!((jz - trace.trips[1].positions[2]).abs() < 1e-12, "{json}");
+    assert!(value["sensors"]["FZ"].as_f64().is_some_and(|fz| fz > 8.0), "{json}");
+    // Stepping forward and back, jumping by time and line, from standard input.
+    let (code, text, err) = replay(&[&file], "n 2\np\ntime 10.6\nline 62\nbogus\n");
+    assert_eq!(code, Some(3), "an unknown command makes a scripted replay fail");
+    assert!(text.starts_with("trace of scripts/insert.aml on rs1 in RS-1 workcell"), "{text}");
+    assert!(text.contains("statement 3 of") && text.contains("statement 2 of"), "{text}");
+    assert!(text.contains("t = 10.600 s"), "{text}");
+    assert!(err.contains("unknown command 'bogus'"), "{err}");
+    // The summary as JSON.
+    let (_, json, _) = replay(&[&file, "--json"], "");
+    let summary: serde_json::Value =
+        serde_json::from_str(json.lines().next().unwrap_or("")).unwrap_or_else(|e| panic!("{e}: {json}"));
+    assert_eq!(summary["ticks"], trace.joints.len() - 1);
+    assert_eq!(summary["monitor_trips"].as_array().map(Vec::len), Some(2));
+    assert_eq!(summary["cut_short"], serde_json::Value::Null);
+}
+
+#[test]
+fn replay_works_on_a_copy_with_nothing_else_present() {
+    let (_, _, path) = traced("copied.mcap", &["--world", "tests/worlds/no_bolt.toml", "scripts/insert.aml"]);
+    let elsewhere = std::env::temp_dir().join(format!("aml-replay-elsewhere-{}", std::process::id()));
+    std::fs::create_dir_all(&elsewhere).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::copy(&path, elsewhere.join("t.mcap")).unwrap_or_else(|e| panic!("{e}"));
+    let out = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(&elsewhere)
+        .args(["replay", "t.mcap", "--error"])
+        .output()
+        .unwrap_or_else(|e| panic!("{e}"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("no bolt in the feeder") && text.contains("ABORT('no bolt in the feeder');"), "{text}");
+    let out = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(&elsewhere)
+        .args(["replay", "t.mcap", "--line", "50"])
+        .output()
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("scripts/insert.aml:50:3"));
+}
+
+#[test]
+fn replay_refuses_bad_files_and_says_when_a_trace_was_cut_short() {
+    let not_a_trace = repo().join("scripts/insert.aml");
+    let (code, _, err) = replay(&[&not_a_trace.to_string_lossy()], "");
+    assert_eq!(code, Some(2));
+    assert!(err.contains("is not an MCAP file"), "{err}");
+    let (code, _, err) = replay(&["/no/such/trace.mcap"], "");
+    assert_eq!(code, Some(2));
+    assert!(err.contains("cannot read"), "{err}");
+    let (_, _, path) = stop_midway("cut.mcap", "KILL", 1.0);
+    let (code, text, _) = replay(&[&path.to_string_lossy()], "");
+    assert_eq!(code, Some(0));
+    assert!(text.contains("CUT SHORT"), "{text}");
+}
