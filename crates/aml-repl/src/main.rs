@@ -2,6 +2,7 @@
 //! the exit status of PRODUCT.md (0 success, 1 `ABORT`, 2 syntax error, 3 runtime error,
 //! 4 time limit, 130 interrupted).
 
+mod plot;
 mod repl;
 mod replay;
 mod session;
@@ -70,6 +71,27 @@ enum Command {
         #[arg(long)]
         error: bool,
     },
+    /// Plot channels of a trace against time, with statements and monitor trips marked.
+    Plot {
+        /// The trace (an MCAP file from `aml run --trace`).
+        file: PathBuf,
+        /// The PNG to write.
+        #[arg(long, value_name = "PNG")]
+        out: PathBuf,
+        /// A joint or sensor to plot (by name; repeat for more). Default: the joints that
+        /// moved and the sensors that read anything.
+        #[arg(long = "channel", short = 'c', value_name = "NAME")]
+        channels: Vec<String>,
+        /// From this simulated time (s).
+        #[arg(long, value_name = "SECONDS")]
+        from: Option<f64>,
+        /// Up to this simulated time (s).
+        #[arg(long, value_name = "SECONDS")]
+        to: Option<f64>,
+        /// Image width in pixels.
+        #[arg(long, default_value_t = 1400)]
+        width: u32,
+    },
     /// Parse and check a program without running it: syntax, unknown names, arity. Several
     /// files are checked in order, each seeing the names the earlier ones define.
     Check {
@@ -85,6 +107,9 @@ fn main() -> ExitCode {
     let status = match cli.command {
         Some(Command::Run { files, max_time, trace }) => session::run_files(&files, max_time, trace.as_deref(), &cell),
         Some(Command::Check { files }) => session::check_files(&files, cell.robot.as_deref()),
+        Some(Command::Plot { file, out, channels, from, to, width }) => {
+            plot::run(&file, &out, &plot::PlotRequest { channels, from, to, width })
+        }
         Some(Command::Replay { file, json, at, line, trip, error }) => {
             replay::run(&file, json, &replay::Jump { at, line, trip, error })
         }

@@ -304,3 +304,39 @@ fn replay_refuses_bad_files_and_says_when_a_trace_was_cut_short() {
     assert_eq!(code, Some(0));
     assert!(text.contains("CUT SHORT"), "{text}");
 }
+
+#[test]
+fn plot_draws_a_png_and_names_unknown_channels() {
+    let (_, _, path) = traced("plot.mcap", &["scripts/insert.aml"]);
+    let trace = path.to_string_lossy().into_owned();
+    let png = scratch("plot.png");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_aml"))
+            .current_dir(repo())
+            .arg("plot")
+            .args(args)
+            .output()
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let out = run(&[&trace, "--out", &png.to_string_lossy()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        said.contains("JZ") && said.contains("FZ"),
+        "the defaults plot the joints that moved and the forces: {said}"
+    );
+    let bytes = std::fs::read(&png).unwrap_or_default();
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG");
+    // PNG header: width and height, big-endian, at bytes 16..24.
+    let width = u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]);
+    assert_eq!(width, 1400);
+    let out = run(&[&trace, "--out", &png.to_string_lossy(), "-c", "fz", "-c", "JZ", "--from", "4", "--to", "11"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(&[&trace, "--out", &png.to_string_lossy(), "-c", "FQ"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no channel 'FQ'") && err.contains("FZ"), "{err}");
+    let out = run(&["scripts/insert.aml", "--out", &png.to_string_lossy()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not an MCAP file"));
+}
