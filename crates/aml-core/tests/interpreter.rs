@@ -63,6 +63,35 @@ fn error_hook_can_redefine_and_retry_a_paused_program() {
     assert_eq!(output.take(), "15.0\n");
 }
 
+/// Redefines the subroutine that failed (the source is given) and retries.
+struct RedefineAndRetry(&'static str);
+
+impl ErrorHook for RedefineAndRetry {
+    fn on_error(&mut self, interp: &mut Interpreter, _error: &RuntimeError) -> Resume {
+        assert!(interp.eval_source("<fix>", self.0).is_ok());
+        Resume::Retry
+    }
+}
+
+#[test]
+fn retrying_after_redefining_the_failed_subroutine_calls_the_new_one() {
+    // The error is inside STEP, two calls deep; STEP is redefined while paused. Retrying
+    // its own statement would run the old body again, so the statement that called it (in
+    // OUTER, still current) runs again and calls the new STEP.
+    let mut interp = Interpreter::new();
+    let output = CaptureOutput::default();
+    interp.set_output(Box::new(output.clone()));
+    interp.set_error_hook(Some(Box::new(RedefineAndRetry("STEP: SUBR(N); RETURN(N * 10); END;"))));
+    let result = run(
+        &mut interp,
+        "STEP: SUBR(N); RETURN(N / 0); END;
+OUTER: SUBR(N); X: NEW 1 + STEP(N); RETURN(X); END;
+         DISPLAY(OUTER(4));",
+    );
+    assert!(result.is_ok(), "{result:?}");
+    assert_eq!(output.take(), "41\n");
+}
+
 #[test]
 fn a_runaway_loop_stops_when_the_flag_is_raised() {
     let mut interp = Interpreter::new();

@@ -1,81 +1,562 @@
-//! `aml` with no arguments: read statements, run each as soon as it is complete, show the
-//! value of expressions.
+//! `aml` with no arguments: the REPL. Statements run as soon as they are complete, values of
+//! expressions are shown, the arm moves as each `MOVE` runs.
 //!
-//! Input that is not yet a whole statement (an open `SUBR ... END;`, an unclosed aggregate
-//! or string) waits for more lines. On a terminal a prompt is shown; piped input
-//! (`echo 'DISPLAY(1+2);' | aml`) runs with no prompt noise. Line editing, history and the
-//! `:` commands come with the REPL issue; this loop is the part they build on.
+//! On a terminal, lines are edited with rustyline (history kept between sessions in
+//! `~/.aml_history`, or `$AML_HISTORY`; Up/Down, Ctrl-R; Tab completes builtins, keywords,
+//! subroutines, variables, joint and sensor names and `:` commands), input that is not yet a
+//! whole statement (an open `SUBR ... END;`, an unclosed aggregate or string) asks for a
+//! continuation line, and a program that stops with a runtime error or Ctrl-C *pauses* with
+//! its state kept: the user can inspect it, redefine subroutines, move the arm, then
+//! `:retry`, `:skip` or `:abort`. Piped input (`aml < script.aml`) runs with no prompt noise
+//! and no pausing: an error is reported and the next statement runs, and the exit status is
+//! that of the last statement that failed.
 
 use crate::session::{self, Status};
+use aml_core::diagnostics::{ErrorKind, RuntimeError};
+use aml_core::eval::{ErrorHook, Interpreter, Resume};
 use aml_core::syntax;
+use aml_sim::SimRobot;
+use rustyline::completion::{Completer, Pair};
+use rustyline::error::ReadlineError;
+use rustyline::highlight::Highlighter;
+use rustyline::hint::Hinter;
+use rustyline::history::DefaultHistory;
+use rustyline::validate::{ValidationContext, ValidationResult, Validator};
+use rustyline::{Context, Editor, Helper};
 use std::io::{BufRead, IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
 
-/// Runs the loop until end of input. The status is that of the last statement that failed
-/// when input is piped (so scripts can tell), and success on a terminal.
-pub fn run(cell: &session::Cell) -> Status {
-    let interactive = std::io::stdin().is_terminal();
-    let (mut interp, _robot) = match session::interpreter(cell) {
-        Ok(pair) => pair,
-        Err(status) => return status,
-    };
-    let stop = interp.stop_flag();
-    session::install_interrupt(&stop);
-    let mut pending = String::new();
-    let mut status = Status::Success;
-    let mut n_entry = 0;
-    let mut line_no = 0;
-    let stdin = std::io::stdin();
-    let mut lines = stdin.lock().lines();
-    loop {
-        if interactive {
-            print!("{}", if pending.is_empty() { "aml> " } else { "...> " });
-            let _ = std::io::stdout().flush();
+/// The `:` commands, for `:help` and completion.
+const COMMANDS: [(&str, &str); 15] = [
+    (":help", ":help [NAME]  the commands, or what a builtin or subroutine takes and does"),
+    (":load", ":load FILE  define and run a file"),
+    (":where", ":where  joint positions and the tool frame"),
+    (":sensors", ":sensors  every sensor's reading"),
+    (":objects", ":objects  the world's objects and where they are"),
+    (":vars", ":vars  variables and their values"),
+    (":subrs", ":subrs  the subroutines defined"),
+    (":reset", ":reset  the robot and the world back to the start (variables stay)"),
+    (":trace", ":trace FILE | :trace off  start or stop recording the session to a trace"),
+    (":retry", ":retry  (paused) run the statement that failed again, with any new definitions"),
+    (":skip", ":skip  (paused) carry on after the statement that failed"),
+    (":abort", ":abort  (paused) end the paused program"),
+    (":quit", ":quit  leave (also Ctrl-D)"),
+    (":exit", ":exit  leave"),
+    (":q", ":q  leave"),
+];
+
+/// What reading the next entry gave.
+enum Read {
+    Entry(String),
+    /// Ctrl-C at the prompt.
+    Interrupted,
+    Eof,
+}
+
+/// Completion and multi-line input for rustyline.
+struct AmlHelper {
+    /// Every name completion offers (refreshed before each prompt).
+    names: Arc<Mutex<Vec<String>>>,
+}
+
+impl Completer for AmlHelper {
+    type Candidate = Pair;
+
+    fn complete(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
+        let before = &line[..pos];
+        let start = before
+            .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == ':' || c == '$'))
+            .map_or(0, |i| i + 1);
+        let word = &before[start..];
+        if word.is_empty() {
+            return Ok((pos, Vec::new()));
         }
-        let Some(Ok(line)) = lines.next() else { break };
-        pending.push_str(&line);
-        pending.push('\n');
-        if syntax::parse(&pending).is_incomplete() {
-            continue;
-        }
-        n_entry += 1;
-        let entry = std::mem::take(&mut pending);
-        let n_lines = entry.matches('\n').count();
-        // Piped input is one stream: pad each entry so its line numbers are the stream's.
-        let (name, source) = if interactive {
-            (format!("<repl {n_entry}>"), entry)
+        let word_start = if word.starts_with('$') { start + 1 } else { start };
+        let prefix = word.trim_start_matches('$').to_ascii_uppercase();
+        let mut candidates: Vec<Pair> = if prefix.starts_with(':') {
+            COMMANDS
+                .iter()
+                .filter(|(c, _)| c.starts_with(&prefix.to_ascii_lowercase()))
+                .map(|(c, _)| Pair { display: (*c).to_string(), replacement: (*c).to_string() })
+                .collect()
         } else {
-            ("<stdin>".to_string(), "\n".repeat(line_no) + &entry)
+            let names = self.names.lock().unwrap_or_else(|p| p.into_inner());
+            names
+                .iter()
+                .filter(|n| n.starts_with(&prefix))
+                .map(|n| Pair { display: n.clone(), replacement: n.clone() })
+                .collect()
         };
-        line_no += n_lines;
-        match interp.compile(&name, &source) {
-            Err(errors) => {
-                session::report(&interp, &errors);
-                status = Status::Syntax;
-            }
-            Ok(unit) => {
-                stop.clear();
-                session::interrupt_handled();
-                match interp.run(&unit) {
-                    Ok(Some(value)) if interactive => println!("{}", value.repr()),
-                    Ok(_) => {}
-                    Err(error) => {
-                        session::report_error(&interp, &error);
-                        status = Status::of_error(&error);
-                        if !interactive && matches!(status, Status::Aborted | Status::Interrupted | Status::TimeLimit) {
-                            return status;
+        candidates.sort_by(|a, b| a.display.cmp(&b.display));
+        candidates.dedup_by(|a, b| a.display == b.display);
+        Ok((word_start, candidates))
+    }
+}
+
+impl Hinter for AmlHelper {
+    type Hint = String;
+}
+
+impl Highlighter for AmlHelper {}
+
+impl Validator for AmlHelper {
+    fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
+        let input = ctx.input();
+        if input.trim_start().starts_with(':') || input.trim().is_empty() || !syntax::parse(input).is_incomplete() {
+            Ok(ValidationResult::Valid(None))
+        } else {
+            Ok(ValidationResult::Incomplete)
+        }
+    }
+}
+
+impl Helper for AmlHelper {}
+
+/// Where entries come from.
+enum Input {
+    Terminal {
+        editor: Box<Editor<AmlHelper, DefaultHistory>>,
+        history: Option<PathBuf>,
+        names: Arc<Mutex<Vec<String>>>,
+    },
+    Piped {
+        lines: std::io::Lines<std::io::BufReader<std::io::Stdin>>,
+        line_no: usize,
+    },
+}
+
+impl Input {
+    fn read(&mut self, prompt: &str, names: &[String]) -> Read {
+        match self {
+            Input::Terminal { editor, history, names: shared } => {
+                *shared.lock().unwrap_or_else(|p| p.into_inner()) = names.to_vec();
+                match editor.readline(prompt) {
+                    Ok(line) => {
+                        if !line.trim().is_empty() {
+                            let _ = editor.add_history_entry(line.as_str());
+                            if let Some(path) = history {
+                                let _ = editor.save_history(path);
+                            }
                         }
+                        Read::Entry(line + "\n")
+                    }
+                    Err(ReadlineError::Interrupted) => Read::Interrupted,
+                    Err(_) => Read::Eof,
+                }
+            }
+            Input::Piped { lines, line_no } => {
+                let mut pending = String::new();
+                loop {
+                    let Some(Ok(line)) = lines.next() else {
+                        return if pending.trim().is_empty() { Read::Eof } else { Read::Entry(pending) };
+                    };
+                    *line_no += 1;
+                    if pending.is_empty() && line.trim_start().starts_with(':') {
+                        return Read::Entry(line + "\n");
+                    }
+                    pending.push_str(&line);
+                    pending.push('\n');
+                    if !syntax::parse(&pending).is_incomplete() {
+                        return Read::Entry(pending);
                     }
                 }
             }
         }
     }
-    if !pending.trim().is_empty() {
-        // The input ended inside a statement: report what is missing.
-        if let Err(errors) = interp.compile("<stdin>", &pending) {
-            session::report(&interp, &errors);
+
+    fn interactive(&self) -> bool {
+        matches!(self, Input::Terminal { .. })
+    }
+
+    /// Lines read so far (piped input), for source names that keep the stream's numbering.
+    fn line_no(&self) -> usize {
+        match self {
+            Input::Piped { line_no, .. } => *line_no,
+            Input::Terminal { .. } => 0,
         }
-        status = Status::Syntax;
+    }
+}
+
+/// The REPL's state shared by the main loop and the paused-program prompt.
+struct Shell {
+    input: Input,
+    robot: SimRobot,
+    n_entry: usize,
+    /// Where piped input had got to before the entry being run.
+    piped_line: usize,
+    status: Status,
+    quit: bool,
+}
+
+type SharedShell = Arc<Mutex<Shell>>;
+
+fn lock(shell: &SharedShell) -> std::sync::MutexGuard<'_, Shell> {
+    shell.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Runs the REPL until end of input or `:quit`.
+pub fn run(cell: &session::Cell) -> Status {
+    let (mut interp, robot) = match session::interpreter(cell) {
+        Ok(pair) => pair,
+        Err(status) => return status,
+    };
+    let input = if std::io::stdin().is_terminal() {
+        match terminal_input() {
+            Ok(input) => input,
+            Err(message) => {
+                eprintln!("error: cannot use the terminal: {message}");
+                return Status::Runtime;
+            }
+        }
+    } else {
+        Input::Piped { lines: std::io::BufReader::new(std::io::stdin()).lines(), line_no: 0 }
+    };
+    let interactive = input.interactive();
+    let stop = interp.stop_flag();
+    session::install_interrupt(&stop);
+    let shell =
+        Arc::new(Mutex::new(Shell { input, robot, n_entry: 0, piped_line: 0, status: Status::Success, quit: false }));
+    if interactive {
+        println!(
+            "aml {}: AML on a simulated {}. :help for the commands, Ctrl-D to leave.",
+            env!("CARGO_PKG_VERSION"),
+            lock(&shell).robot.lock().info().name
+        );
+        interp.set_error_hook(Some(Box::new(Pause { shell: shell.clone() })));
+        interp.set_pause_on_interrupt(true);
+    }
+    loop {
+        let names = completion_names(&interp);
+        let read = lock(&shell).input.read("aml> ", &names);
+        match read {
+            Read::Eof => break,
+            Read::Interrupted => continue,
+            Read::Entry(entry) => {
+                if entry.trim().is_empty() {
+                    continue;
+                }
+                if let Some(command) = entry.trim().strip_prefix(':') {
+                    run_command(&shell, &mut interp, command, false);
+                } else {
+                    run_entry(&shell, &mut interp, &entry);
+                }
+            }
+        }
+        let shell = lock(&shell);
+        if shell.quit
+            || (!interactive && matches!(shell.status, Status::Aborted | Status::Interrupted | Status::TimeLimit))
+        {
+            break;
+        }
     }
     let _ = std::io::stdout().flush();
-    if interactive { Status::Success } else { status }
+    let shell = lock(&shell);
+    if let Some(Err(err)) = shell.robot.lock().finish_trace() {
+        eprintln!("error: {err}");
+    }
+    if interactive { Status::Success } else { shell.status }
+}
+
+fn terminal_input() -> Result<Input, String> {
+    let config = rustyline::Config::builder().max_history_size(5000).map_err(|e| e.to_string())?.build();
+    let names = Arc::new(Mutex::new(Vec::new()));
+    let mut editor: Editor<AmlHelper, DefaultHistory> = Editor::with_config(config).map_err(|e| e.to_string())?;
+    editor.set_helper(Some(AmlHelper { names: names.clone() }));
+    let history = std::env::var_os("AML_HISTORY")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|home| PathBuf::from(home).join(".aml_history")));
+    if let Some(path) = &history {
+        let _ = editor.load_history(path);
+    }
+    Ok(Input::Terminal { editor: Box::new(editor), history, names })
+}
+
+/// Everything Tab can complete: bound names (builtins, constants, joint and sensor names,
+/// subroutines, variables) and keywords.
+fn completion_names(interp: &Interpreter) -> Vec<String> {
+    let mut names = interp.bound_names();
+    names.extend(aml_core::lexer::Keyword::ALL.iter().map(|k| k.as_str().to_string()));
+    names
+}
+
+/// Compiles and runs one entry, showing its value (on a terminal) or its error.
+fn run_entry(shell: &SharedShell, interp: &mut Interpreter, entry: &str) {
+    let (name, source, interactive) = {
+        let mut shell = lock(shell);
+        shell.n_entry += 1;
+        let interactive = shell.input.interactive();
+        let (name, source) = if interactive {
+            (format!("<repl {}>", shell.n_entry), entry.to_string())
+        } else {
+            // Piped input is one stream: pad the entry so its line numbers are the stream's.
+            let start = shell.piped_line;
+            shell.piped_line = shell.input.line_no();
+            ("<stdin>".to_string(), "\n".repeat(start) + entry)
+        };
+        if let Some(recorder) = shell.robot.lock().recorder() {
+            recorder.attach_source(&name, entry);
+        }
+        (name, source, interactive)
+    };
+    match interp.compile(&name, &source) {
+        Err(errors) => {
+            session::report(interp, &errors);
+            lock(shell).status = Status::Syntax;
+        }
+        Ok(unit) => {
+            interp.stop_flag().clear();
+            session::interrupt_handled();
+            match interp.run(&unit) {
+                Ok(Some(value)) if interactive => println!("{}", value.repr()),
+                Ok(_) => {}
+                Err(error) => {
+                    session::report_error(interp, &error);
+                    if let Some(recorder) = lock(shell).robot.lock().recorder() {
+                        recorder.error(&interp.render_error(&error, false));
+                    }
+                    lock(shell).status = Status::of_error(&error);
+                }
+            }
+            interp.stop_flag().clear();
+            session::interrupt_handled();
+        }
+    }
+    let _ = std::io::stdout().flush();
+}
+
+/// What a command decided for a paused program.
+enum Decision {
+    Stay,
+    Resume(Resume),
+}
+
+/// Runs a `:` command (without its colon).
+fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, paused: bool) -> Decision {
+    let mut words = command.split_whitespace();
+    let verb = words.next().unwrap_or("").to_ascii_lowercase();
+    let rest: Vec<&str> = words.collect();
+    let robot = lock(shell).robot.clone();
+    match verb.as_str() {
+        "help" | "h" | "?" => println!("{}", help(interp, rest.first().copied())),
+        "load" => match rest.first() {
+            None => eprintln!("error: :load takes a file name"),
+            Some(path) => load(shell, interp, path),
+        },
+        "where" => println!("{}", where_text(&robot)),
+        "sensors" => {
+            let sim = robot.lock();
+            let text: Vec<String> = sim
+                .info()
+                .sensors
+                .iter()
+                .zip(sim.readings())
+                .map(|(s, v)| format!("  {:8} {}", s.name, short(*v)))
+                .collect();
+            println!("{}", text.join("\n"));
+        }
+        "objects" => {
+            let sim = robot.lock();
+            for (name, pose) in sim.object_poses() {
+                let t = pose.translation.vector / aml_sim::description::M_PER_IN;
+                let (roll, pitch, yaw) = pose.rotation.euler_angles();
+                let fixed = sim.world().object(&name).is_some_and(|o| o.fixed);
+                println!(
+                    "  {name:10} at <{}, {}, {}> in, turned <{}, {}, {}> deg{}",
+                    short(t.x),
+                    short(t.y),
+                    short(t.z),
+                    short(yaw.to_degrees()),
+                    short(pitch.to_degrees()),
+                    short(roll.to_degrees()),
+                    if fixed { " (fixed)" } else { "" }
+                );
+            }
+            if let Some(held) = sim.held_object() {
+                println!("  the hand holds {held}");
+            }
+        }
+        "vars" => {
+            let vars = interp.variables();
+            if vars.is_empty() {
+                println!("  no variables");
+            }
+            for (name, value) in vars {
+                println!("  {name} = {}", value.repr());
+            }
+        }
+        "subrs" => {
+            for subr in interp.subroutines() {
+                let file = interp.sources().name(subr.file).to_string();
+                println!("  {}({})  from {file}", subr.name, subr.params.join(", "));
+            }
+        }
+        "reset" => {
+            if paused {
+                eprintln!("error: :abort the paused program before :reset");
+            } else {
+                match robot.lock().reset() {
+                    Ok(()) => println!("the robot and the world are back at the start (time 0)"),
+                    Err(err) => eprintln!("error: cannot reset: {err}"),
+                }
+            }
+        }
+        "trace" => match rest.first().copied() {
+            None => eprintln!("error: :trace takes a file name, or off"),
+            Some("off") => match robot.lock().finish_trace() {
+                Some(Ok(summary)) => {
+                    interp.set_observer(None);
+                    interp.set_output(Box::new(session::StdoutOutput));
+                    println!(
+                        "wrote {} ({} messages, {} ticks)",
+                        summary.path.display(),
+                        summary.messages,
+                        summary.ticks
+                    );
+                }
+                Some(Err(err)) => eprintln!("error: {err}"),
+                None => eprintln!("error: no trace is being recorded"),
+            },
+            Some(path) => {
+                let sources = Vec::new();
+                if session::start_trace(interp, &robot, std::path::Path::new(path), sources).is_ok() {
+                    println!("recording to {path} (:trace off to finish it)");
+                }
+            }
+        },
+        "retry" | "skip" | "abort" if !paused => eprintln!("error: no program is paused"),
+        "retry" => return Decision::Resume(Resume::Retry),
+        "skip" => return Decision::Resume(Resume::Skip),
+        "abort" => return Decision::Resume(Resume::Abort),
+        "quit" | "exit" | "q" => {
+            lock(shell).quit = true;
+            if paused {
+                return Decision::Resume(Resume::Abort);
+            }
+        }
+        "" => {}
+        other => eprintln!("error: unknown command :{other} (:help lists them)"),
+    }
+    Decision::Stay
+}
+
+fn load(shell: &SharedShell, interp: &mut Interpreter, path: &str) {
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(err) => {
+            eprintln!("error: cannot read {path}: {err}");
+            return;
+        }
+    };
+    if let Some(recorder) = lock(shell).robot.lock().recorder() {
+        recorder.attach_source(path, &text);
+    }
+    match interp.compile(path, &text) {
+        Err(errors) => session::report(interp, &errors),
+        Ok(unit) => {
+            interp.stop_flag().clear();
+            session::interrupt_handled();
+            if let Err(error) = interp.run(&unit) {
+                session::report_error(interp, &error);
+            }
+            interp.stop_flag().clear();
+        }
+    }
+}
+
+fn help(interp: &Interpreter, name: Option<&str>) -> String {
+    let Some(name) = name else {
+        let mut out = String::from("Type AML statements; they run when complete. Commands:\n");
+        for (_, line) in COMMANDS.iter().filter(|(c, _)| !matches!(*c, ":exit" | ":q")) {
+            out.push_str(&format!("  {line}\n"));
+        }
+        out.push_str("`:help NAME` shows what a builtin or subroutine takes, e.g. :help MOVE");
+        return out;
+    };
+    let upper = name.trim_start_matches(':').to_ascii_uppercase();
+    if let Some(builtin) = aml_core::builtins::lookup(&upper) {
+        return format!("{}\n  {}", builtin.signature(), builtin.doc());
+    }
+    if let Some(subr) = interp.subroutines().into_iter().find(|s| s.name == upper) {
+        let file = interp.sources().name(subr.file);
+        let at = interp.sources().line_col(subr.file, subr.span.start);
+        return format!("{}({})\n  a subroutine defined at {file}:{}", subr.name, subr.params.join(", "), at.line);
+    }
+    if let Some(value) = interp.global(&upper) {
+        return format!("{upper} = {}", value.repr());
+    }
+    format!("nothing is called {upper}")
+}
+
+fn where_text(robot: &SimRobot) -> String {
+    let sim = robot.lock();
+    let joints: Vec<String> = sim
+        .info()
+        .joints
+        .iter()
+        .zip(sim.positions())
+        .map(|(j, v)| format!("{} {} {}", j.name, short(*v), j.kind.unit()))
+        .collect();
+    let frame = sim.tool_frame();
+    let p = frame.position;
+    format!(
+        "  joints  {}\n  tool at <{}, {}, {}> in, time {} s",
+        joints.join(", "),
+        short(p.x),
+        short(p.y),
+        short(p.z),
+        short(sim.time())
+    )
+}
+
+/// A number as the REPL's commands show it: at most 6 decimals, no trailing zeros.
+fn short(value: f64) -> String {
+    let text = format!("{value:.6}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" { "0".to_string() } else { text.to_string() }
+}
+
+/// The paused-program prompt: offered every uncaught error (and Ctrl-C) of a program run at
+/// the REPL, with the program's frames still live.
+struct Pause {
+    shell: SharedShell,
+}
+
+impl ErrorHook for Pause {
+    fn on_error(&mut self, interp: &mut Interpreter, error: &RuntimeError) -> Resume {
+        interp.stop_flag().clear();
+        session::interrupt_handled();
+        session::report_error(interp, error);
+        let at = error.location.map(|l| {
+            let lc = interp.sources().line_col(l.file, l.span.start);
+            format!("{}:{}", interp.sources().name(l.file), lc.line)
+        });
+        let why = if error.kind == ErrorKind::Interrupt { "interrupted" } else { "stopped" };
+        println!(
+            "The program {why}{} and is paused. Look around, redefine what needs it, then :retry, :skip or :abort.",
+            at.map(|a| format!(" at {a}")).unwrap_or_default()
+        );
+        loop {
+            let names = completion_names(interp);
+            let read = lock(&self.shell).input.read("aml (paused)> ", &names);
+            match read {
+                Read::Eof => return Resume::Abort,
+                Read::Interrupted => continue,
+                Read::Entry(entry) => {
+                    if entry.trim().is_empty() {
+                        continue;
+                    }
+                    if let Some(command) = entry.trim().strip_prefix(':') {
+                        if let Decision::Resume(resume) = run_command(&self.shell, interp, command, true) {
+                            interp.stop_flag().clear();
+                            session::interrupt_handled();
+                            return resume;
+                        }
+                    } else {
+                        run_entry(&self.shell, interp, &entry);
+                    }
+                }
+            }
+        }
+    }
 }

@@ -42,6 +42,10 @@ pub(crate) struct Exc {
     resume_loc: Option<Location>,
     /// The error hook has already seen it.
     hooked: bool,
+    /// The hook chose to retry, but the subroutine where the error happened has been
+    /// redefined since: the error unwinds to the first caller whose own definition is still
+    /// current, and that caller's statement runs again (calling the new definition).
+    retry_in_caller: bool,
 }
 
 impl Exc {
@@ -52,7 +56,7 @@ impl Exc {
 
 impl From<RuntimeError> for Box<Exc> {
     fn from(err: RuntimeError) -> Box<Exc> {
-        Box::new(Exc { err, resume_loc: None, hooked: false })
+        Box::new(Exc { err, resume_loc: None, hooked: false, retry_in_caller: false })
     }
 }
 
@@ -143,10 +147,25 @@ impl Interpreter {
         while let Some(stmt) = block.stmts.get(idx) {
             let flow = match self.exec(stmt) {
                 Ok(flow) => flow,
-                Err(exc) => match self.consult_hook(exc)? {
-                    super::exec::Resume::Retry => continue,
-                    _ => Flow::Next,
-                },
+                Err(exc) if exc.retry_in_caller => {
+                    if self.running_definition_is_current() {
+                        continue;
+                    }
+                    return Err(exc);
+                }
+                Err(exc) => {
+                    let err = exc.err.clone();
+                    match self.consult_hook(exc)? {
+                        Resume::Retry if !self.running_definition_is_current() => {
+                            let mut retry = Box::<Exc>::from(err);
+                            retry.hooked = true;
+                            retry.retry_in_caller = true;
+                            return Err(retry);
+                        }
+                        Resume::Retry => continue,
+                        _ => Flow::Next,
+                    }
+                }
             };
             match flow {
                 Flow::Next => idx += 1,
@@ -160,10 +179,22 @@ impl Interpreter {
         Ok(Flow::Next)
     }
 
+    /// Whether the subroutine running now is still what its name is bound to (always true
+    /// at top level): false once it has been redefined, e.g. by the user while it is paused.
+    fn running_definition_is_current(&self) -> bool {
+        let Some(frame) = self.frames.last() else { return true };
+        let Some(def) = self.defs.get(frame.def as usize) else { return true };
+        match self.global_index.get(def.name.as_str()).and_then(|&id| self.globals[id as usize].value.as_ref()) {
+            Some(Value::Subr(current)) => current.def_id == def.def_id,
+            _ => false,
+        }
+    }
+
     /// Offers an error to the error hook, if one is installed and the error would otherwise
     /// end the program. `Ok` means the hook chose to retry or skip.
     fn consult_hook(&mut self, mut exc: Box<Exc>) -> R<Resume> {
-        if exc.hooked || self.try_depth > 0 || !exc.err.kind.is_catchable() {
+        let pausable = exc.err.kind.is_catchable() || (self.pause_on_interrupt && exc.err.kind == ErrorKind::Interrupt);
+        if exc.hooked || self.try_depth > 0 || !pausable {
             return Err(exc);
         }
         let Some(mut hook) = self.error_hook.take() else {

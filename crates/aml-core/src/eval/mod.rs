@@ -227,6 +227,9 @@ pub struct Interpreter {
     pub(crate) surveyed: compile::Surveyed,
     /// Who watches the program run, if anyone.
     pub(crate) observer: Option<Box<dyn Observer>>,
+    /// Whether an interrupt (Ctrl-C) is offered to the error hook like a runtime error, so
+    /// that the REPL can pause the program rather than end it.
+    pub(crate) pause_on_interrupt: bool,
 }
 
 impl std::fmt::Debug for Interpreter {
@@ -274,6 +277,7 @@ impl Interpreter {
             call_span: Span::default(),
             surveyed: compile::Surveyed::default(),
             observer: None,
+            pause_on_interrupt: false,
         };
         for id in BuiltinId::all() {
             interp.bind(id.name(), GlobalKind::Builtin, Value::Builtin(id));
@@ -298,6 +302,13 @@ impl Interpreter {
     /// it replaces.
     pub fn set_observer(&mut self, observer: Option<Box<dyn Observer>>) -> Option<Box<dyn Observer>> {
         std::mem::replace(&mut self.observer, observer)
+    }
+
+    /// Whether an interrupt is offered to the error hook (so a program stopped with Ctrl-C
+    /// pauses like one stopped by an error, and `Retry` runs the interrupted statement
+    /// again). The hook must clear the stop flag before anything more runs.
+    pub fn set_pause_on_interrupt(&mut self, pause: bool) {
+        self.pause_on_interrupt = pause;
     }
 
     /// Installs a hook called where an uncaught runtime error happens, with the program's

@@ -112,6 +112,8 @@ enum Event {
     States { ticks: Vec<(u64, bool)>, values: Vec<f64> },
     /// Finish the chunk and flush the file.
     Flush,
+    /// A source that arrived during the run (a REPL entry, a loaded file), as an attachment.
+    Attach { name: String, text: String, ns: u64 },
 }
 
 /// How many events may wait for the writer, and how many ticks' states go in one: with the
@@ -525,6 +527,12 @@ impl Recorder {
         self.write_state(sim, ns);
     }
 
+    /// Attaches a source that the run met after the trace began (a REPL entry, a file loaded
+    /// with `:load`), so that replay can show it.
+    pub fn attach_source(&mut self, name: &str, text: &str) {
+        self.send(Event::Attach { name: name.to_string(), text: text.to_string(), ns: self.now_ns });
+    }
+
     /// A program event, at the simulation's time now.
     pub fn program_event(&mut self, event: &ProgramEvent<'_>) {
         if event.kind == aml_core::eval::ProgramEventKind::StatementStart {
@@ -821,6 +829,15 @@ fn write_loop(
         match event {
             Event::Message { channel, ns, data } => put(&mut writer, channel, ns, &data)?,
             Event::Flush => writer.flush().map_err(|e| e.to_string())?,
+            Event::Attach { name, text, ns } => writer
+                .attach(&mcap::Attachment {
+                    log_time: ns,
+                    create_time: ns,
+                    name: format!("program/{name}"),
+                    media_type: "text/x-aml".to_string(),
+                    data: std::borrow::Cow::Borrowed(text.as_bytes()),
+                })
+                .map_err(|e| e.to_string())?,
             Event::States { ticks, values } => {
                 let stride = layout.joints + layout.sensors + 7 * layout.frame_heads.len();
                 for (&(ns, fresh), state) in ticks.iter().zip(values.chunks_exact(stride)) {

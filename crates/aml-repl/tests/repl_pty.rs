@@ -1,0 +1,147 @@
+//! The interactive REPL driven through a pseudo-terminal, as a user would: the statements
+//! of LANGUAGE.md section 1 typed one by one, `:where`, a subroutine typed over several
+//! lines, Tab completion, an error fixed by redefinition and `:retry`, Ctrl-C during a long
+//! move, and history kept between two sessions.
+
+use expectrl::{ControlCode, Expect, Session};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+type Pty = expectrl::session::OsSession;
+
+fn history_file(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("aml-repl-pty-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    dir.join(name)
+}
+
+fn start(history: &Path) -> Pty {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_aml"));
+    command.env("AML_HISTORY", history).env("NO_COLOR", "1").env("TERM", "xterm");
+    let mut session = Session::spawn(command).unwrap_or_else(|e| panic!("cannot start aml in a pty: {e}"));
+    session.set_expect_timeout(Some(Duration::from_secs(30)));
+    expect(&mut session, READY);
+    session
+}
+
+fn expect(session: &mut Pty, text: &str) -> String {
+    match session.expect(text) {
+        Ok(found) => String::from_utf8_lossy(found.before()).into_owned(),
+        Err(e) => panic!("waiting for {text:?}: {e}"),
+    }
+}
+
+/// A fresh, empty prompt as the editor draws it (the prompt is also redrawn, followed by
+/// the text, as each key is echoed; that is not a sign the REPL is ready).
+const READY: &str = "aml> \r\x1b[5C";
+/// The same for the paused program's prompt.
+const PAUSED: &str = "aml (paused)> \r\x1b[14C";
+
+/// Types a line and waits for the prompt `ready` (what comes back before it is returned),
+/// so that the next line is not typed while a statement is still running.
+fn enter(session: &mut Pty, line: &str, ready: &str) -> String {
+    session.send_line(line).unwrap_or_else(|e| panic!("{e}"));
+    expect(session, ready)
+}
+
+#[test]
+fn section_one_typed_line_by_line() {
+    let mut s = start(&history_file("section1"));
+    enter(&mut s, "X = <1, 2, 3> * 2;", READY);
+    assert!(enter(&mut s, "X;", READY).contains("<2, 4, 6>"));
+    enter(&mut s, "MOVE(<JX, JY, JZ>, <10, 15, 23>);", READY);
+    let out = enter(&mut s, "QPOSITION(<JX, JY, JZ>);", READY);
+    assert!(out.contains("<10.0, 15.0, 23.0>"), "{out}");
+    let out = enter(&mut s, ":where", READY);
+    assert!(out.contains("JX 10 in") && out.contains("JZ 23 in"), "{out}");
+    assert!(enter(&mut s, ":help MOVE", READY).contains("MOVE("));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
+#[test]
+fn a_subroutine_over_several_lines_and_completion() {
+    let mut s = start(&history_file("multiline"));
+    // Enter inside an open SUBR continues the entry on a new line instead of running it.
+    s.send_line("TWICE: SUBR(N);").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(100));
+    s.send_line("  RETURN(2 * N);").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(100));
+    let out = enter(&mut s, "END;", READY);
+    assert!(!out.contains("Error"), "{out}");
+    assert!(enter(&mut s, "TWICE(21);", READY).contains("42"));
+    // Tab completes a subroutine defined here, and a builtin.
+    s.send("TWI").unwrap_or_else(|e| panic!("{e}"));
+    s.send("\t").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(enter(&mut s, "(4) + 1000;", READY).contains("1008"));
+    s.send("QPOSIT").unwrap_or_else(|e| panic!("{e}"));
+    s.send("\t").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(enter(&mut s, "(JZ) + 1000;", READY).contains("1020.0"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
+#[test]
+fn an_error_fixed_by_redefinition_then_retry() {
+    let mut s = start(&history_file("retry"));
+    enter(&mut s, "STEP: SUBR; RETURN(1 / 0); END;", READY);
+    let out = enter(&mut s, "Y = 5 + STEP();", PAUSED);
+    assert!(out.contains("division by zero") && out.contains("paused"), "{out}");
+    // The paused program's state is there to look at and change.
+    enter(&mut s, "STEP: SUBR; RETURN(37); END;", PAUSED);
+    let out = enter(&mut s, ":retry", READY);
+    assert!(!out.contains("Error"), "{out}");
+    assert!(enter(&mut s, "Y + 1000;", READY).contains("1042"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
+#[test]
+fn ctrl_c_stops_a_long_move_and_pauses() {
+    let mut s = start(&history_file("ctrlc"));
+    // 20 in at 0.5 in/s: 40 s of simulated time, a few seconds of wall time at most.
+    s.send_line("MOVE(JX, 0, <0.5, 10, 10>);").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(150));
+    s.send(ControlCode::EndOfText).unwrap_or_else(|e| panic!("{e}"));
+    let out = expect(&mut s, PAUSED);
+    assert!(out.contains("interrupted"), "{out}");
+    let out = enter(&mut s, ":where", PAUSED);
+    let jx: f64 = out
+        .split("JX ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no JX in {out}"));
+    assert!(jx > 0.0 && jx < 20.0, "the arm stopped part way: JX {jx}");
+    enter(&mut s, ":abort", READY);
+    // Ctrl-C at the prompt clears the line; Ctrl-D leaves.
+    s.send("DISPLAY(99").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(100));
+    s.send(ControlCode::EndOfText).unwrap_or_else(|e| panic!("{e}"));
+    expect(&mut s, READY);
+    assert!(enter(&mut s, "DISPLAY(77 + 1000);", READY).contains("1077"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    if let Err(e) = s.expect(expectrl::Eof) {
+        panic!("aml did not leave on Ctrl-D: {e}");
+    }
+}
+
+#[test]
+fn history_is_kept_between_sessions() {
+    let history = history_file("history");
+    let _ = std::fs::remove_file(&history);
+    let mut s = start(&history);
+    assert!(enter(&mut s, "DISPLAY(123456 + 1);", READY).contains("123457"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+    let mut s = start(&history);
+    // Up arrow brings the last line back; Enter runs it.
+    s.send("\x1b[A").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(enter(&mut s, "", READY).contains("123457"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
