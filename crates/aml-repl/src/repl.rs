@@ -183,8 +183,6 @@ struct Shell {
     input: Input,
     robot: SimRobot,
     n_entry: usize,
-    /// Where piped input had got to before the entry being run.
-    piped_line: usize,
     status: Status,
     quit: bool,
 }
@@ -215,8 +213,7 @@ pub fn run(cell: &session::Cell) -> Status {
     let interactive = input.interactive();
     let stop = interp.stop_flag();
     session::install_interrupt(&stop);
-    let shell =
-        Arc::new(Mutex::new(Shell { input, robot, n_entry: 0, piped_line: 0, status: Status::Success, quit: false }));
+    let shell = Arc::new(Mutex::new(Shell { input, robot, n_entry: 0, status: Status::Success, quit: false }));
     if interactive {
         println!(
             "aml {}: AML on a simulated {}. :help for the commands, Ctrl-D to leave.",
@@ -290,8 +287,7 @@ fn run_entry(shell: &SharedShell, interp: &mut Interpreter, entry: &str) {
             (format!("<repl {}>", shell.n_entry), entry.to_string())
         } else {
             // Piped input is one stream: pad the entry so its line numbers are the stream's.
-            let start = shell.piped_line;
-            shell.piped_line = shell.input.line_no();
+            let start = shell.input.line_no().saturating_sub(entry.lines().count());
             ("<stdin>".to_string(), "\n".repeat(start) + entry)
         };
         if let Some(recorder) = shell.robot.lock().recorder() {
@@ -361,14 +357,16 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 let t = pose.translation.vector / aml_sim::description::M_PER_IN;
                 let (roll, pitch, yaw) = pose.rotation.euler_angles();
                 let fixed = sim.world().object(&name).is_some_and(|o| o.fixed);
+                // The physics keeps poses in single precision: 0.0001 in and 0.01 deg are
+                // what it can tell.
                 println!(
                     "  {name:10} at <{}, {}, {}> in, turned <{}, {}, {}> deg{}",
-                    short(t.x),
-                    short(t.y),
-                    short(t.z),
-                    short(yaw.to_degrees()),
-                    short(pitch.to_degrees()),
-                    short(roll.to_degrees()),
+                    rounded(t.x, 4),
+                    rounded(t.y, 4),
+                    rounded(t.z, 4),
+                    rounded(yaw.to_degrees(), 2),
+                    rounded(pitch.to_degrees(), 2),
+                    rounded(roll.to_degrees(), 2),
                     if fixed { " (fixed)" } else { "" }
                 );
             }
@@ -511,7 +509,12 @@ fn where_text(robot: &SimRobot) -> String {
 
 /// A number as the REPL's commands show it: at most 6 decimals, no trailing zeros.
 fn short(value: f64) -> String {
-    let text = format!("{value:.6}");
+    rounded(value, 6)
+}
+
+/// A number with at most `decimals` decimals, no trailing zeros.
+fn rounded(value: f64, decimals: usize) -> String {
+    let text = format!("{value:.decimals$}");
     let text = text.trim_end_matches('0').trim_end_matches('.');
     if text == "-0" { "0".to_string() } else { text.to_string() }
 }

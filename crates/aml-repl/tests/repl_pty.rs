@@ -48,6 +48,20 @@ fn enter(session: &mut Pty, line: &str, ready: &str) -> String {
 #[test]
 fn section_one_typed_line_by_line() {
     let mut s = start(&history_file("section1"));
+    // Every statement of LANGUAGE.md section 1, as the CLI case has them, typed one by one.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cli/run_section1_on_the_arm.aml");
+    let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{e}"));
+    let mut last = String::new();
+    for line in text.lines().filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with("--")) {
+        last = enter(&mut s, line, READY);
+        assert!(!last.contains("Error"), "{line}: {last}");
+    }
+    assert!(last.contains("<10.0, 15.0, 23.0, 20.0, 0.0, 5.0, 2.5> 0"), "{last}");
+    let out = enter(&mut s, ":where", READY);
+    assert!(out.contains("JX 10 in") && out.contains("JZ 23 in") && out.contains("GRIPPER 2.5 in"), "{out}");
+    let out = enter(&mut s, "beam_bore(1);", READY);
+    assert!(out.contains("<18.0, 15.0, 3.0>"), "{out}");
+    enter(&mut s, ":reset", READY);
     enter(&mut s, "X = <1, 2, 3> * 2;", READY);
     assert!(enter(&mut s, "X;", READY).contains("<2, 4, 6>"));
     enter(&mut s, "MOVE(<JX, JY, JZ>, <10, 15, 23>);", READY);
@@ -144,4 +158,33 @@ fn history_is_kept_between_sessions() {
     assert!(enter(&mut s, "", READY).contains("123457"));
     s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
     let _ = s.expect(expectrl::Eof);
+}
+
+#[test]
+fn commands_show_the_cell_load_files_and_record_a_trace() {
+    let mut s = start(&history_file("commands"));
+    let out = enter(&mut s, ":objects", READY);
+    assert!(out.contains("bolt") && out.contains("at <25, 20, 0> in") && out.contains("beam"), "{out}");
+    enter(&mut s, "A = 5;", READY);
+    assert!(enter(&mut s, ":vars", READY).contains("A = 5"));
+    assert!(enter(&mut s, ":subrs", READY).contains("GRASP(WIDTH, FORCE, SPEED)"));
+    assert!(enter(&mut s, ":sensors", READY).contains("FZ"));
+    assert!(enter(&mut s, ":help", READY).contains(":retry"));
+    assert!(enter(&mut s, ":nonsense", READY).contains("unknown command"));
+    let library = history_file("library.aml");
+    std::fs::write(&library, "HALF: SUBR(X); RETURN(X / 2); END;\nDISPLAY('loaded');\n")
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(enter(&mut s, &format!(":load {}", library.display()), READY).contains("loaded"));
+    assert!(enter(&mut s, "HALF(2084);", READY).contains("1042"));
+    let trace = history_file("session.mcap");
+    assert!(enter(&mut s, &format!(":trace {}", trace.display()), READY).contains("recording to"));
+    enter(&mut s, "MOVE(JZ, 15);", READY);
+    assert!(enter(&mut s, ":trace off", READY).contains("wrote"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+    let recorded = aml_sim::trace::TraceFile::open(&trace).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(recorded.cut_short, None);
+    assert!(recorded.sources().iter().any(|(_, text)| text.contains("MOVE(JZ, 15);")), "{:?}", recorded.sources());
+    assert!(recorded.motions.iter().any(|m| m.event == "end" && m.reason.as_deref() == Some("done")));
+    assert!(recorded.program.iter().any(|p| p.text.contains("MOVE(JZ, 15);")));
 }
