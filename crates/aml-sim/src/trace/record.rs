@@ -302,6 +302,9 @@ impl Recorder {
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(1)
             .compression_threads(0)
+            // Each chunk is written whole when it is finished: no seeking back to patch its
+            // length, and a killed run never leaves a chunk with a placeholder length.
+            .disable_seeking(true)
             .chunk_size(Some(1 << 20))
             .profile("")
             .library(format!("aml {}", info.aml_version));
