@@ -361,12 +361,12 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 // what it can tell.
                 println!(
                     "  {name:10} at <{}, {}, {}> in, turned <{}, {}, {}> deg{}",
-                    rounded(t.x, 4),
-                    rounded(t.y, 4),
-                    rounded(t.z, 4),
-                    rounded(yaw.to_degrees(), 2),
-                    rounded(pitch.to_degrees(), 2),
-                    rounded(roll.to_degrees(), 2),
+                    session::rounded(t.x, 4),
+                    session::rounded(t.y, 4),
+                    session::rounded(t.z, 4),
+                    session::rounded(yaw.to_degrees(), 2),
+                    session::rounded(pitch.to_degrees(), 2),
+                    session::rounded(roll.to_degrees(), 2),
                     if fixed { " (fixed)" } else { "" }
                 );
             }
@@ -509,14 +509,7 @@ fn where_text(robot: &SimRobot) -> String {
 
 /// A number as the REPL's commands show it: at most 6 decimals, no trailing zeros.
 fn short(value: f64) -> String {
-    rounded(value, 6)
-}
-
-/// A number with at most `decimals` decimals, no trailing zeros.
-fn rounded(value: f64, decimals: usize) -> String {
-    let text = format!("{value:.decimals$}");
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    if text == "-0" { "0".to_string() } else { text.to_string() }
+    session::rounded(value, 6)
 }
 
 /// The paused-program prompt: offered every uncaught error (and Ctrl-C) of a program run at

@@ -431,12 +431,7 @@ impl Replay {
 
 /// A number as replay shows it: at most 6 decimals, no trailing zeros.
 fn short(value: f64) -> String {
-    if !value.is_finite() {
-        return value.to_string();
-    }
-    let text = format!("{value:.6}");
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    if text == "-0" { "0".to_string() } else { text.to_string() }
+    crate::session::rounded(value, 6)
 }
 
 fn first_line(text: &str) -> &str {

@@ -341,3 +341,14 @@ pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
     }
     status
 }
+
+/// A number for people: at most `decimals` decimals, no trailing zeros, no `-0`; `NaN` and
+/// infinities as Rust writes them.
+pub fn rounded(value: f64, decimals: usize) -> String {
+    if !value.is_finite() {
+        return value.to_string();
+    }
+    let text = format!("{value:.decimals$}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" { "0".to_string() } else { text.to_string() }
+}

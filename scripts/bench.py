@@ -1,0 +1,159 @@
+#!/usr/bin/env python3
+"""The performance suite behind scripts/bench: runs every benchmark of the project side by side
+with its peer in one go, prints one table of the goals and the figures, and writes it to
+BENCH.md (the page the README links to). Run through scripts/bench, which builds aml first.
+
+Figures: the simulator jobs against MuJoCo and PyBullet (scripts/bench-sim, which runs the
+peers), the language workloads against CPython and numpy (scripts/bench-lang), trace cost,
+the classic tasks' speed against real time, `aml run` start-up against importing mujoco, and
+the peak memory of a long traced palletizing loop against a short one.
+"""
+import datetime
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+TARGET = os.environ.get("CARGO_TARGET_DIR", os.path.join(REPO, "target"))
+AML = os.path.join(TARGET, "release", "aml")
+RUNS = int(os.environ.get("AML_BENCH_RUNS", "5"))
+
+
+def run_measured(command, cwd=REPO):
+    """Runs a command; returns (wall seconds, stdout)."""
+    start = time.perf_counter()
+    child = subprocess.Popen(command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out, err = child.communicate()
+    wall = time.perf_counter() - start
+    if child.returncode != 0:
+        sys.exit(f"{' '.join(command)} failed ({child.returncode}):\n{err}")
+    return wall, out
+
+
+def peak_rss(command):
+    """Peak RSS (kB) of one command, measured in a fresh Python process so that earlier
+    children do not count."""
+    probe = (
+        "import resource, subprocess, sys\n"
+        "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL)\n"
+        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe] + command, cwd=REPO, capture_output=True, text=True, check=True)
+    return int(out.stdout.strip().splitlines()[-1])
+
+
+def section(title):
+    print(f"\n== {title}", flush=True)
+
+
+def main():
+    rows = []  # (area, what, ours, peer, ratio/figure, goal, met)
+    tmp = tempfile.mkdtemp(prefix="aml-bench-")
+
+    section("simulator jobs (scripts/bench-sim, with the peers)")
+    sim = subprocess.run([os.path.join(REPO, "scripts", "bench-sim")], cwd=REPO, capture_output=True, text=True,
+                         env=dict(os.environ, AML_BENCH_RUNS=str(max(RUNS, 2))))
+    print(sim.stdout[-4000:])
+    if sim.returncode != 0:
+        sys.exit(f"bench-sim failed:\n{sim.stderr}")
+    for line in sim.stdout.splitlines():
+        m = re.match(r"(\S+)\s+(\d+)\s+(\d+)\s+([\d.]+)x", line)
+        if m:
+            job, ours, mujoco, ratio = m.group(1), int(m.group(2)), int(m.group(3)), float(m.group(4))
+            goal = "2x MuJoCo" if job != "A_arm" else "(no goal)"
+            met = ratio >= 2.0 if job != "A_arm" else None
+            rows.append(("simulator", job + " steps/s", f"{ours:,}", f"MuJoCo {mujoco:,}", f"{ratio:.2f}x", goal, met))
+        m = re.match(r"\s+(\S+): \+([\d.]+) % run time; trace ([\d.]+) MB, (\d+) kB", line)
+        if m:
+            job, cost, mb, kbs = m.group(1), float(m.group(2)), float(m.group(3)), int(m.group(4))
+            rows.append(("trace", f"{job} recording cost", f"+{cost:.1f} %", "trace off", "", "<= 10 %", cost <= 10))
+            rows.append(("trace", f"{job} trace size", f"{mb:.2f} MB", "", f"{kbs} kB per sim s",
+                         "< 20 MB (job B)" if job.startswith("B") else "", mb < 20 if job.startswith("B") else None))
+
+    section("language (scripts/bench-lang)")
+    lang = subprocess.run([os.path.join(REPO, "scripts", "bench-lang")], cwd=REPO, capture_output=True, text=True,
+                          env=dict(os.environ, AML_BENCH_RUNS=str(RUNS)))
+    print(lang.stdout)
+    if lang.returncode != 0:
+        sys.exit(f"bench-lang failed:\n{lang.stderr}")
+    for line in lang.stdout.splitlines():
+        m = re.match(r"(.{34}) +([\d.]+) +([\d.]+) +([\d.]+)x +(\S+)", line)
+        if m:
+            name, ours, peer, ratio, who = m.group(1).strip(), m.group(2), m.group(3), float(m.group(4)), m.group(5)
+            goal = "10x CPython" if who == "CPython" else "faster than numpy"
+            met = ratio >= 10 if who == "CPython" else ratio > 1
+            rows.append(("language", name, f"{ours} ms", f"{who} {peer} ms", f"{ratio:.2f}x", goal, met))
+
+    section("classic tasks, traced, against real time")
+    tasks = [("insertion", "scripts/insert.aml", r"done at ([\d.]+) s"),
+             ("palletizing", "scripts/palletize.aml", r"in ([\d.]+) s"),
+             ("Tower of Hanoi", "scripts/hanoi.aml", r"after ([\d.]+) s")]
+    for name, script, pattern in tasks:
+        walls, simulated = [], 0.0
+        for _ in range(max(RUNS // 2, 1)):
+            wall, out = run_measured([AML, "run", "--trace", os.path.join(tmp, "task.mcap"), script])
+            walls.append(wall)
+            simulated = float(re.findall(pattern, out)[-1])
+        factor = simulated / statistics.median(walls)
+        print(f"{name}: {simulated:.1f} s simulated in {statistics.median(walls):.3f} s: {factor:.0f}x real time")
+        rows.append(("tasks", f"{name} end to end, traced", f"{factor:.0f}x real time", "", f"{simulated:.0f} s simulated",
+                     ">= 100x", factor >= 100))
+
+    section("start-up")
+    one = os.path.join(tmp, "one.aml")
+    with open(one, "w") as f:
+        f.write("DISPLAY(1 + 2);\n")
+    ours = statistics.median(run_measured([AML, "run", one])[0] for _ in range(max(RUNS, 5)))
+    peer_python = os.path.join(os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "aml-peer-venv", "bin", "python")
+    mujoco = statistics.median(run_measured([peer_python, "-c", "import mujoco"])[0] for _ in range(max(RUNS, 5)))
+    print(f"aml run (one line): {ours * 1e3:.1f} ms; python3 -c 'import mujoco': {mujoco * 1e3:.1f} ms")
+    rows.append(("start-up", "aml run, a one-line program", f"{ours * 1e3:.1f} ms", f"import mujoco {mujoco * 1e3:.0f} ms",
+                 f"{mujoco / ours:.1f}x", "<= 50 ms", ours <= 0.05))
+
+    section("memory over run length (traced palletizing loop)")
+    peaks = {}
+    for minutes in (6, 60):
+        duration = os.path.join(tmp, f"d{minutes}.aml")
+        with open(duration, "w") as f:
+            f.write(f"DURATION = {minutes * 60};\n")
+        trace = os.path.join(tmp, f"loop{minutes}.mcap")
+        peaks[minutes] = peak_rss([AML, "run", "--trace", trace, duration, "scripts/sim-jobs/pick_place_loop.aml"])
+        size = os.path.getsize(trace)
+        os.remove(trace)
+        print(f"{minutes} min simulated: peak RSS {peaks[minutes] / 1024:.1f} MB (trace {size / 1e6:.0f} MB)")
+    growth = peaks[60] / peaks[6]
+    rows.append(("memory", "peak RSS, 1 h vs 6 min traced", f"{peaks[60] / 1024:.1f} MB", f"6 min {peaks[6] / 1024:.1f} MB",
+                 f"{growth:.2f}x", "flat (< 1.2x)", growth < 1.2))
+
+    versions = subprocess.run([peer_python, "-c", "import mujoco, pybullet; print('MuJoCo', mujoco.__version__)"],
+                              capture_output=True, text=True).stdout.strip().splitlines()
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+    header = [
+        "# Benchmarks",
+        "",
+        f"Generated by `scripts/bench` on {datetime.date.today().isoformat()}: {platform.machine()}, {os.cpu_count()} cores, "
+        f"{cpu}; Python {platform.python_version()}; {versions[-1] if versions else ''}; medians of {RUNS} runs "
+        "(the simulator jobs of 6, half before and half after the peers). Rerun `scripts/bench` to reproduce; "
+        "figures move by about 10 % between runs.",
+        "",
+        "| area | figure | ours | peer | ratio | goal | met |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    lines = header + [
+        f"| {a} | {w} | {o} | {p} | {r} | {g} | {'yes' if m else ('no' if m is not None else '')} |"
+        for a, w, o, p, r, g, m in rows
+    ]
+    table = "\n".join(lines) + "\n"
+    print("\n" + table)
+    with open(os.path.join(REPO, "BENCH.md"), "w") as f:
+        f.write(table)
+    print("wrote BENCH.md")
+
+
+if __name__ == "__main__":
+    main()
