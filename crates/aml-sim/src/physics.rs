@@ -60,6 +60,64 @@ pub enum PhysicsError {
     },
 }
 
+/// A value per collider, by its handle's index (a plain vector: these are looked up for every
+/// contact pair and the poses recorded for every collider each tick, where hashing showed in
+/// profiles). A handle of a removed collider, whose index was reused, finds nothing.
+#[derive(Debug, Clone)]
+struct ColliderMap<T>(Vec<Option<(u32, T)>>);
+
+impl<T> Default for ColliderMap<T> {
+    fn default() -> Self {
+        ColliderMap(Vec::new())
+    }
+}
+
+impl<T: Clone> ColliderMap<T> {
+    fn insert(&mut self, handle: ColliderHandle, value: T) {
+        let (index, generation) = handle.into_raw_parts();
+        let index = index as usize;
+        if self.0.len() <= index {
+            self.0.resize(index + 1, None);
+        }
+        self.0[index] = Some((generation, value));
+    }
+
+    fn remove(&mut self, handle: ColliderHandle) {
+        let (index, generation) = handle.into_raw_parts();
+        if let Some(slot) = self.0.get_mut(index as usize)
+            && slot.as_ref().is_some_and(|(g, _)| *g == generation)
+        {
+            *slot = None;
+        }
+    }
+
+    fn get(&self, handle: ColliderHandle) -> Option<&T> {
+        let (index, generation) = handle.into_raw_parts();
+        match self.0.get(index as usize) {
+            Some(Some((g, value))) if *g == generation => Some(value),
+            _ => None,
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = (ColliderHandle, &T)> {
+        self.0.iter().enumerate().filter_map(|(index, slot)| {
+            slot.as_ref().map(|(generation, value)| (ColliderHandle::from_raw_parts(index as u32, *generation), value))
+        })
+    }
+}
+
+impl ColliderMap<Pose> {
+    /// Records every collider's pose now.
+    fn record(&mut self, colliders: &rapier3d::prelude::ColliderSet) {
+        for slot in &mut self.0 {
+            *slot = None;
+        }
+        for (handle, collider) in colliders.iter() {
+            self.insert(handle, *collider.position());
+        }
+    }
+}
+
 /// A body of the simulation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Body {
@@ -92,7 +150,7 @@ pub struct Physics {
     /// Every link collider and its link.
     link_colliders: Vec<(ColliderHandle, usize)>,
     object_bodies: Vec<RigidBodyHandle>,
-    owners: HashMap<ColliderHandle, Body>,
+    owners: ColliderMap<Body>,
     dt_s: f64,
     steps: u64,
     /// The object the hand holds, moved as a kinematic body with the hand.
@@ -100,7 +158,7 @@ pub struct Physics {
     /// Robot-side overlaps found at the last tick (m), by collider pair.
     last_depths: HashMap<(ColliderHandle, ColliderHandle), f64>,
     /// Every collider's pose at the last tick.
-    last_positions: HashMap<ColliderHandle, Pose>,
+    last_positions: ColliderMap<Pose>,
 }
 
 /// Slack on how far an overlap can grow in one tick beyond the bodies' travel (m): solver
@@ -228,7 +286,7 @@ fn object_colliders(object: &crate::world::WorldObject) -> Result<Vec<ColliderBu
 /// Inserts an object's body and colliders, recording who owns the colliders.
 fn insert_object(
     world: &mut PhysicsWorld,
-    owners: &mut HashMap<ColliderHandle, Body>,
+    owners: &mut ColliderMap<Body>,
     index: usize,
     body: RigidBodyBuilder,
     colliders: Vec<ColliderBuilder>,
@@ -252,7 +310,7 @@ impl Physics {
         let Ok(colliders) = object_colliders(object) else { return };
         if let Some(removed) = self.world.remove_body_with_colliders(old, true) {
             for collider in removed.colliders() {
-                self.owners.remove(collider);
+                self.owners.remove(*collider);
             }
         }
         self.object_bodies[index] = insert_object(&mut self.world, &mut self.owners, index, body.pose(pose), colliders);
@@ -279,7 +337,7 @@ impl Physics {
         physics_world.integration_parameters.length_unit = 0.01;
         // Sensors read contacts every tick: recycled (stale) contact points would lag them.
         physics_world.integration_parameters.contact_recycling = false;
-        let mut owners = HashMap::new();
+        let mut owners = ColliderMap::default();
         let poses = link_poses(model, &model.urdf_positions(aml_positions));
         let robot_groups = InteractionGroups::new(ROBOT_GROUP, WORLD_GROUP, InteractionTestMode::And);
         let mut link_bodies = Vec::with_capacity(model.links.len());
@@ -326,7 +384,7 @@ impl Physics {
             steps: 0,
             held: None,
             last_depths: HashMap::new(),
-            last_positions: HashMap::new(),
+            last_positions: ColliderMap::default(),
         })
     }
 
@@ -414,7 +472,7 @@ impl Physics {
             })
             .collect();
         for (collider1, collider2, impulse) in pairs {
-            let (Some(&a), Some(&b)) = (self.owners.get(&collider1), self.owners.get(&collider2)) else {
+            let (Some(&a), Some(&b)) = (self.owners.get(collider1), self.owners.get(collider2)) else {
                 continue;
             };
             // Orient the pair robot-side first; a link touching the held object is a finger
@@ -453,7 +511,7 @@ impl Physics {
         }
         if let Some(held) = self.held {
             let held_colliders: Vec<ColliderHandle> =
-                self.owners.iter().filter(|(_, b)| **b == Body::Object(held)).map(|(h, _)| *h).collect();
+                self.owners.iter().filter(|(_, b)| **b == Body::Object(held)).map(|(h, _)| h).collect();
             let mut held_colliders = held_colliders;
             held_colliders.sort_by_key(|h| h.into_raw_parts());
             for &(link_collider, link) in &self.link_colliders {
@@ -473,8 +531,7 @@ impl Physics {
             }
         }
         self.last_depths = seen;
-        self.last_positions =
-            self.world.colliders.iter().map(|(handle, collider)| (handle, *collider.position())).collect();
+        self.last_positions.record(&self.world.colliders);
         let key = |b: &Body| match b {
             Body::Link(i) => (0, *i),
             Body::Object(i) => (1, *i),
@@ -498,7 +555,7 @@ impl Physics {
         let found = self.overlap(first, second)?;
         let before = self.last_depths.get(&(first, second)).copied().unwrap_or(0.0);
         let travel = |handle: ColliderHandle| -> f64 {
-            let (Some(collider), Some(previous)) = (self.world.colliders.get(handle), self.last_positions.get(&handle))
+            let (Some(collider), Some(previous)) = (self.world.colliders.get(handle), self.last_positions.get(handle))
             else {
                 return f64::INFINITY;
             };
@@ -552,7 +609,7 @@ impl Physics {
         let filter =
             QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
         let (handle, _) = self.world.cast_ray(&ray, length as f32, true, filter)?;
-        self.owners.get(&handle).copied()
+        self.owners.get(handle).copied()
     }
 
     /// Simulated seconds since the start.
@@ -584,7 +641,7 @@ impl Physics {
     pub fn contacts(&self) -> Vec<Contact> {
         let mut by_pair: HashMap<(Body, Body), Contact> = HashMap::new();
         for pair in self.world.contact_pairs() {
-            let (Some(&first), Some(&second)) = (self.owners.get(&pair.collider1), self.owners.get(&pair.collider2))
+            let (Some(&first), Some(&second)) = (self.owners.get(pair.collider1), self.owners.get(pair.collider2))
             else {
                 continue;
             };
