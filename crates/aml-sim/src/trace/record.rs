@@ -305,6 +305,10 @@ impl Recorder {
             // Each chunk is written whole when it is finished: no seeking back to patch its
             // length, and a killed run never leaves a chunk with a placeholder length.
             .disable_seeking(true)
+            // Chunks are 25 ms of the run and indexed by their time range in the summary; a
+            // message index per chunk would add little for seeking and cost memory (the
+            // writer keeps every chunk's index until the summary) and a quarter of the file.
+            .emit_message_indexes(false)
             .chunk_size(Some(1 << 20))
             .profile("")
             .library(format!("aml {}", info.aml_version));
