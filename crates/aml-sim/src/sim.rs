@@ -532,7 +532,8 @@ impl Sim {
                 Ok(MoveOutcome::Done) => (MoveEnd::Done, None),
                 Ok(MoveOutcome::Tripped(_)) => (MoveEnd::Monitor, None),
                 Err(RobotFault::Stopped) => (MoveEnd::Interrupt, None),
-                Err(fault) => (MoveEnd::Collision, Some(fault.to_string())),
+                Err(fault @ RobotFault::Collision { .. }) => (MoveEnd::Collision, Some(fault.to_string())),
+                Err(fault) => (MoveEnd::Error, Some(fault.to_string())),
             };
             recorder.move_ended(self, end, message.as_deref());
             self.recorder = Some(recorder);

@@ -289,6 +289,8 @@ pub(crate) enum MoveEnd {
     Monitor,
     Collision,
     Interrupt,
+    /// Any other fault of the robot.
+    Error,
 }
 
 impl Recorder {
@@ -434,7 +436,10 @@ impl Recorder {
             pending_values: Vec::new(),
             failed: None,
         };
-        recorder.write_state(sim, 0);
+        // The state when recording starts: time 0 for `aml run`, later for `:trace` at the REPL.
+        let start = recorder.time_of(sim);
+        recorder.last_flush_ns = start;
+        recorder.write_state(sim, start);
         recorder.send(Event::Flush);
         Ok(recorder)
     }
@@ -636,6 +641,7 @@ impl Recorder {
             MoveEnd::Monitor => "monitor",
             MoveEnd::Collision => "collision",
             MoveEnd::Interrupt => "interrupt",
+            MoveEnd::Error => "error",
         };
         let names: Vec<&str> = joints.iter().map(|&j| self.joint_names[j].as_str()).collect();
         let json = MotionJson {
