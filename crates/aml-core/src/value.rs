@@ -37,6 +37,40 @@ pub enum Value {
     Builtin(crate::builtins::BuiltinId),
     /// A monitor made by `MONITOR`.
     Monitor(MonitorHandle),
+    /// A function the host defined (`Interpreter::define_host`: Python, say).
+    Host(HostFn),
+}
+
+/// What a host function returns when it fails: an AML runtime error of `kind` (catchable by
+/// `TRY` unless the kind is not).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HostError {
+    /// The error's kind (`ErrorKind::User` for a failure of the function itself).
+    pub kind: crate::diagnostics::ErrorKind,
+    /// What went wrong.
+    pub message: String,
+}
+
+/// The body of a host function: the evaluated arguments in, a value (or none) out.
+pub type HostBody = dyn Fn(Vec<Value>) -> Result<Option<Value>, HostError> + Send + Sync;
+
+/// A function a host gave the interpreter, callable from AML like any subroutine.
+#[derive(Clone)]
+pub struct HostFn {
+    /// Its name, upper-cased.
+    pub name: Arc<str>,
+    /// Fewest arguments it takes.
+    pub min_args: usize,
+    /// Most arguments it takes (`None`: any number).
+    pub max_args: Option<usize>,
+    /// What it does.
+    pub body: Arc<HostBody>,
+}
+
+impl std::fmt::Debug for HostFn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "HostFn({})", self.name)
+    }
 }
 
 /// The elements of an aggregate, with a bound on its nesting depth.
@@ -159,7 +193,7 @@ impl Value {
             Value::Real(_) => "a real",
             Value::Str(_) => "a string",
             Value::Agg(_) => "an aggregate",
-            Value::Subr(_) | Value::Builtin(_) => "a subroutine",
+            Value::Subr(_) | Value::Builtin(_) | Value::Host(_) => "a subroutine",
             Value::Monitor(_) => "a monitor",
         }
     }
@@ -209,6 +243,7 @@ impl Value {
             }
             (Value::Subr(a), Value::Subr(b)) => Arc::ptr_eq(a, b),
             (Value::Builtin(a), Value::Builtin(b)) => a == b,
+            (Value::Host(a), Value::Host(b)) => Arc::ptr_eq(&a.body, &b.body),
             (Value::Monitor(a), Value::Monitor(b)) => a.same(b),
             _ => false,
         }
@@ -258,6 +293,10 @@ impl Value {
             Value::Builtin(id) => {
                 out.push('$');
                 out.push_str(id.name());
+            }
+            Value::Host(host) => {
+                out.push('$');
+                out.push_str(&host.name);
             }
             Value::Monitor(monitor) => out.push_str(&monitor.describe()),
         }

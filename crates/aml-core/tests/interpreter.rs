@@ -177,3 +177,49 @@ fn monitors_report_their_trips_to_every_copy() {
     let value = run(&mut interp, "M = MONITOR(SLP, 1, 0, 10);\nCOPY = <M>;\nMOVE(GRIPPER, 0, M);\nQMONITOR(COPY(1));");
     assert_eq!(value.ok().flatten().map(|v| v.repr()), Some("1".into()));
 }
+
+/// A host function for the tests: the sum of its numeric arguments, or a failure when asked.
+fn host(name: &str) -> std::sync::Arc<aml_core::value::HostBody> {
+    let name = name.to_string();
+    std::sync::Arc::new(move |args: Vec<aml_core::value::Value>| {
+        use aml_core::value::{HostError, Value};
+        match args.first() {
+            Some(Value::Str(s)) if &**s == "FAIL" => {
+                Err(HostError { kind: ErrorKind::User, message: format!("{name} was told to fail") })
+            }
+            Some(Value::Str(s)) if &**s == "PANIC" => panic!("a bug in the host"),
+            Some(Value::Str(_)) => Ok(None),
+            _ => Ok(Some(Value::Real(args.iter().filter_map(|v| v.as_f64()).sum()))),
+        }
+    })
+}
+
+#[test]
+fn host_functions_are_called_like_subroutines_and_fail_like_them() {
+    let mut interp = Interpreter::new();
+    let output = CaptureOutput::default();
+    interp.set_output(Box::new(output.clone()));
+    interp.define_host("total", 1, Some(3), host("TOTAL")).unwrap_or_else(|e| panic!("{e:?}"));
+    let result = run(
+        &mut interp,
+        "DISPLAY(TOTAL(1, 2, 3.5), APPLY($TOTAL, <4, 5>), EACH($TOTAL, <1, 2>));\n\
+         TRY X = TOTAL('FAIL'); CATCH(E) DISPLAY('caught', E(1)); END;\n\
+         TRY Y = TOTAL('PANIC'); CATCH(E) DISPLAY('caught a panic'); END;",
+    );
+    assert!(result.is_ok(), "{result:?}");
+    assert_eq!(output.take(), "6.5 9.0 <1.0, 2.0>\ncaught USER\ncaught a panic\n");
+    // Arity is checked at the call and by `check`.
+    let error = run(&mut interp, "TOTAL(1, 2, 3, 4);").err();
+    assert_eq!(error.map(|e| e.kind), Some(ErrorKind::Arity));
+    let findings = interp.check("<check>", "X = TOTAL();");
+    assert!(findings.iter().any(|d| d.message.contains("TOTAL takes 1 to 3 arguments")), "{findings:?}");
+    // No value where one is needed.
+    let error = run(&mut interp, "Z = TOTAL('QUIET');").err();
+    assert_eq!(error.map(|e| e.kind), Some(ErrorKind::NoValue));
+    // A SUBR of the same name replaces it; constants and builtins cannot be replaced.
+    assert!(run(&mut interp, "TOTAL: SUBR(A); RETURN(-A); END; DISPLAY(TOTAL(2));").is_ok());
+    assert_eq!(output.take(), "-2\n");
+    assert!(interp.define_host("DOT", 0, None, host("DOT")).is_err());
+    assert!(interp.define_host("2FAST", 0, None, host("X")).is_err());
+    assert!(interp.define_host("WHILE", 0, None, host("X")).is_err());
+}

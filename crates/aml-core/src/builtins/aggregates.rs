@@ -244,7 +244,7 @@ pub(crate) fn concat(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Val
 
 fn callable(name: &str, value: &Value) -> Result<(), RuntimeError> {
     match value {
-        Value::Subr(_) | Value::Builtin(_) => Ok(()),
+        Value::Subr(_) | Value::Builtin(_) | Value::Host(_) => Ok(()),
         other => Err(arg_type_error(name, 1, "a subroutine (write $NAME)", other)),
     }
 }

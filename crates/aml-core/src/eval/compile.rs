@@ -635,6 +635,7 @@ impl Compiler<'_> {
                     };
                     match &self.interp.globals[*id as usize].value {
                         Some(Value::Subr(subr)) => (subr.n_required, Some(subr.params.len()), "SUBR"),
+                        Some(Value::Host(host)) => (host.min_args, host.max_args, "host function"),
                         _ => return,
                     }
                 }

@@ -12,7 +12,7 @@ use crate::builtins::{self, BuiltinId};
 use crate::diagnostics::{ErrorKind, Location, RuntimeError, StackEntry};
 use crate::source::Span;
 use crate::syntax::ast::BinOp;
-use crate::value::Value;
+use crate::value::{HostFn, Value};
 use std::sync::Arc;
 
 /// What the REPL's debugger can decide when a program stops with an error.
@@ -664,6 +664,10 @@ impl Interpreter {
                 let builtin = *builtin;
                 self.call_builtin_exprs(builtin, args, span)
             }
+            (GlobalKind::Subr, Some(Value::Host(host))) => {
+                let host = host.clone();
+                self.call_host_exprs(&host, args, span)
+            }
             (_, Some(value)) => {
                 let value = value.clone();
                 self.apply(value, args, span)
@@ -677,6 +681,7 @@ impl Interpreter {
         match callee {
             Value::Subr(subr) => self.call_user_exprs(&subr, args, span),
             Value::Builtin(builtin) => self.call_builtin_exprs(builtin, args, span),
+            Value::Host(host) => self.call_host_exprs(&host, args, span),
             base => {
                 if args.is_empty() {
                     return Err(self.fail(
@@ -732,6 +737,33 @@ impl Interpreter {
         })
     }
 
+    fn call_host_exprs(&mut self, host: &HostFn, args: &[Expr], span: Span) -> R<Option<Value>> {
+        let mut values = Vec::with_capacity(args.len());
+        for arg in args {
+            values.push(self.eval(arg)?);
+        }
+        self.invoke_host(host, values, span)
+    }
+
+    /// Calls a host function: arity first, then the function; its failure (or a panic in
+    /// it) is a runtime error at the call.
+    fn invoke_host(&mut self, host: &HostFn, args: Vec<Value>, span: Span) -> R<Option<Value>> {
+        if args.len() < host.min_args || host.max_args.is_some_and(|max| args.len() > max) {
+            return Err(self.fail(
+                span,
+                ErrorKind::Arity,
+                arity_message(&host.name, host.min_args, host.max_args, args.len()),
+            ));
+        }
+        self.tick(span)?;
+        let body = host.body.clone();
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(args))) {
+            Ok(Ok(value)) => Ok(value),
+            Ok(Err(error)) => Err(self.fail(span, error.kind, error.message)),
+            Err(_) => Err(self.fail(span, ErrorKind::User, format!("{} failed inside the host (a panic)", host.name))),
+        }
+    }
+
     fn call_user_exprs(&mut self, subr: &Arc<UserSubr>, args: &[Expr], span: Span) -> R<Option<Value>> {
         if args.len() < subr.n_required || args.len() > subr.params.len() {
             let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), args.len());
@@ -767,6 +799,7 @@ impl Interpreter {
                 self.check_builtin(*builtin, args.len(), span)?;
                 self.invoke_builtin(*builtin, args, span)
             }
+            Value::Host(host) => self.invoke_host(host, args, span),
             other => {
                 Err(self.fail(span, ErrorKind::Type, format!("expected a subroutine, found {}", other.describe())))
             }

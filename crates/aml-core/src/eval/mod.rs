@@ -304,6 +304,47 @@ impl Interpreter {
         std::mem::replace(&mut self.observer, observer)
     }
 
+    /// Defines `name` as a function of the host (Python, say), callable from AML like a
+    /// subroutine with `min_args` to `max_args` arguments. A later `SUBR` of the same name
+    /// replaces it, and it replaces a subroutine or variable of that name; constants and
+    /// system subroutines cannot be replaced.
+    pub fn define_host(
+        &mut self,
+        name: &str,
+        min_args: usize,
+        max_args: Option<usize>,
+        body: Arc<crate::value::HostBody>,
+    ) -> Result<(), RuntimeError> {
+        let upper = name.to_ascii_uppercase();
+        let valid = upper.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && upper.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            && crate::lexer::Keyword::from_word(&upper).is_none();
+        if !valid {
+            return Err(RuntimeError::new(ErrorKind::Value, format!("'{name}' is not an AML name")));
+        }
+        if let Some(&id) = self.global_index.get(upper.as_str()) {
+            let global = &self.globals[id as usize];
+            if global.value.is_some() && matches!(global.kind, GlobalKind::Constant | GlobalKind::Builtin) {
+                return Err(RuntimeError::new(
+                    ErrorKind::Value,
+                    format!(
+                        "{upper} is a {} and cannot be redefined",
+                        if global.kind == GlobalKind::Constant { "constant" } else { "system subroutine" }
+                    ),
+                ));
+            }
+        }
+        if max_args.is_some_and(|max| max < min_args) {
+            return Err(RuntimeError::new(
+                ErrorKind::Value,
+                format!("{upper}: at most {max_args:?} arguments is fewer than at least {min_args}"),
+            ));
+        }
+        let host = crate::value::HostFn { name: upper.as_str().into(), min_args, max_args, body };
+        self.bind(&upper, GlobalKind::Subr, Value::Host(host));
+        Ok(())
+    }
+
     /// Whether an interrupt is offered to the error hook (so a program stopped with Ctrl-C
     /// pauses like one stopped by an error, and `Retry` runs the interrupted statement
     /// again). The hook must clear the stop flag before anything more runs.
