@@ -332,10 +332,12 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
     let mut words = command.split_whitespace();
     let verb = words.next().unwrap_or("").to_ascii_lowercase();
     let rest: Vec<&str> = words.collect();
+    // Everything after the command's name, for a file name that may hold spaces.
+    let argument = command.trim().split_once(char::is_whitespace).map(|(_, a)| a.trim()).filter(|a| !a.is_empty());
     let robot = lock(shell).robot.clone();
     match verb.as_str() {
         "help" | "h" | "?" => println!("{}", help(interp, rest.first().copied())),
-        "load" => match rest.first() {
+        "load" => match argument {
             None => eprintln!("error: :load takes a file name"),
             Some(path) => load(shell, interp, path),
         },
@@ -399,20 +401,22 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 }
             }
         }
-        "trace" => match rest.first().copied() {
+        "trace" => match argument {
             None => eprintln!("error: :trace takes a file name, or off"),
             Some("off") => match robot.lock().finish_trace() {
-                Some(Ok(summary)) => {
+                Some(result) => {
                     interp.set_observer(None);
                     interp.set_output(Box::new(session::StdoutOutput));
-                    println!(
-                        "wrote {} ({} messages, {} ticks)",
-                        summary.path.display(),
-                        summary.messages,
-                        summary.ticks
-                    );
+                    match result {
+                        Ok(summary) => println!(
+                            "wrote {} ({} messages, {} ticks)",
+                            summary.path.display(),
+                            summary.messages,
+                            summary.ticks
+                        ),
+                        Err(err) => eprintln!("error: {err}"),
+                    }
                 }
-                Some(Err(err)) => eprintln!("error: {err}"),
                 None => eprintln!("error: no trace is being recorded"),
             },
             Some(path) => {
