@@ -24,7 +24,7 @@ pub const FORMAT_VERSION: u32 = 1;
 
 /// How often the recorder finishes a chunk and flushes the file (simulated ns): a process
 /// killed outright loses at most this much of the run.
-pub const FLUSH_EVERY_NS: u64 = 25_000_000;
+pub const FLUSH_EVERY_NS: u64 = 40_000_000;
 
 /// The `aml.*` schemas, by name.
 pub const AML_SCHEMAS: [(&str, &str); 5] = [
