@@ -192,13 +192,9 @@ fn read_source(path: &Path) -> Result<String, Status> {
 /// the run with its status. Every file is read and compiled before anything runs, so a
 /// syntax error in the last file moves no joint.
 pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>, cell: &Cell) -> Status {
-    let mut texts = Vec::with_capacity(paths.len());
-    for path in paths {
-        let Ok(text) = read_source(path) else {
-            return Status::Syntax;
-        };
-        texts.push(text);
-    }
+    let Ok(texts) = paths.iter().map(|p| read_source(p)).collect::<Result<Vec<_>, _>>() else {
+        return Status::Syntax;
+    };
     if let Some(seconds) = max_time
         && !(seconds.is_finite() && seconds >= 0.0)
     {
@@ -304,13 +300,9 @@ pub fn finish_trace(robot: &SimRobot, error: Option<&str>, status: Status) -> St
 
 /// `aml check FILE...`: each file is checked knowing what the earlier ones define.
 pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
-    let mut texts = Vec::with_capacity(paths.len());
-    for path in paths {
-        let Ok(text) = read_source(path) else {
-            return Status::Syntax;
-        };
-        texts.push(text);
-    }
+    let Ok(texts) = paths.iter().map(|p| read_source(p)).collect::<Result<Vec<_>, _>>() else {
+        return Status::Syntax;
+    };
     let Ok(info) = robot_info(robot) else {
         return Status::Syntax;
     };

@@ -480,12 +480,9 @@ impl Recorder {
     }
 
     fn write<T: Serialize>(&mut self, channel: u16, message: &T) {
-        if self.sender.is_none() {
-            return;
-        }
-        match serde_json::to_vec(message) {
-            Ok(data) => self.send(Event::Message { channel, ns: self.now_ns, data }),
-            Err(e) => self.failed = Some(e.to_string()),
+        if self.sender.is_some() {
+            let data = serde_json::to_vec(message);
+            self.write_serialised(channel, data);
         }
     }
 
@@ -597,6 +594,7 @@ impl Recorder {
         self.log_line(LOG_ERROR, message);
     }
 
+    /// Queues a message serialised by the caller (who may borrow the recorder to build it).
     fn write_serialised(&mut self, channel: u16, data: serde_json::Result<Vec<u8>>) {
         match data {
             Ok(data) => self.send(Event::Message { channel, ns: self.now_ns, data }),
@@ -783,6 +781,18 @@ fn number(out: &mut Vec<u8>, value: f64, buffer: &mut zmij::Buffer) {
     }
 }
 
+/// What comes before each of a pose's seven numbers in a `/tf` transform (the frame's head
+/// ends with the translation's `"x":`), and the scale it is rounded to.
+const POSE_KEYS: [(&[u8], f64); 7] = [
+    (b"", 1e7),
+    (b",\"y\":", 1e7),
+    (b",\"z\":", 1e7),
+    (b"},\"rotation\":{\"x\":", 1e9),
+    (b",\"y\":", 1e9),
+    (b",\"z\":", 1e9),
+    (b",\"w\":", 1e9),
+];
+
 /// `value` rounded to a multiple of `1 / scale`: `/tf` poses are written to 0.1 µm and
 /// quaternions to 1e-9, which keeps their text (and the time to write it) half as long; the
 /// joints and sensors are written exactly.
@@ -906,19 +916,10 @@ fn write_loop(
                         json.extend_from_slice(b",\"nsec\":");
                         json.extend_from_slice(int.format(nsec).as_bytes());
                         json.extend_from_slice(head);
-                        number(&mut json, round_to(pose[0], 1e7), &mut float);
-                        json.extend_from_slice(b",\"y\":");
-                        number(&mut json, round_to(pose[1], 1e7), &mut float);
-                        json.extend_from_slice(b",\"z\":");
-                        number(&mut json, round_to(pose[2], 1e7), &mut float);
-                        json.extend_from_slice(b"},\"rotation\":{\"x\":");
-                        number(&mut json, round_to(pose[3], 1e9), &mut float);
-                        json.extend_from_slice(b",\"y\":");
-                        number(&mut json, round_to(pose[4], 1e9), &mut float);
-                        json.extend_from_slice(b",\"z\":");
-                        number(&mut json, round_to(pose[5], 1e9), &mut float);
-                        json.extend_from_slice(b",\"w\":");
-                        number(&mut json, round_to(pose[6], 1e9), &mut float);
+                        for ((key, scale), value) in POSE_KEYS.iter().zip(pose) {
+                            json.extend_from_slice(key);
+                            number(&mut json, round_to(*value, *scale), &mut float);
+                        }
                         json.extend_from_slice(b"}}");
                     }
                     json.extend_from_slice(b"]}");
