@@ -1,16 +1,25 @@
-//! Python bindings for aml, built with maturin into the `aml` package.
+//! Python bindings for aml, built with maturin into the `aml` package (`aml._aml`).
 //!
-//! This crate will hold (issue "Python bindings"): `aml.Shell` over the interpreter and the
-//! simulator, conversions between AML values and Python objects in one place, the exception
-//! hierarchy rooted at `aml.AmlError`, and trace reading. It contains no logic of its own
-//! that the CLI cannot reach. Today it exports only the version, so the module builds and
-//! imports.
+//! `shell.rs` is `aml.Shell` (an interpreter on a simulated cell, run with the GIL released);
+//! `convert.rs` converts AML values and Python objects both ways, in one place; `errors.rs`
+//! fills in the exceptions of `aml.errors` (defined in Python, rooted at `aml.AmlError`);
+//! `trace.rs` reads traces for `aml.read_trace`. There is no logic here that the CLI cannot
+//! reach: everything is the interpreter's, the simulator's or the trace reader's.
 
 use pyo3::prelude::*;
+
+mod convert;
+mod errors;
+mod shell;
+mod trace;
 
 /// The native module behind the `aml` Python package.
 #[pymodule]
 fn _aml(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    module.add_class::<shell::Shell>()?;
+    module.add_class::<convert::AmlObject>()?;
+    module.add_function(wrap_pyfunction!(trace::read_trace_data, module)?)?;
+    module.add_function(wrap_pyfunction!(shell::_finish_traces, module)?)?;
     Ok(())
 }

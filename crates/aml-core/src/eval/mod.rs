@@ -460,6 +460,16 @@ impl Interpreter {
         }
     }
 
+    /// A subroutine (user, system or host) by name, as the value `$NAME` would give.
+    pub fn subroutine(&self, name: &str) -> Option<Value> {
+        let id = *self.global_index.get(name.to_ascii_uppercase().as_str())?;
+        let global = &self.globals[id as usize];
+        match global.kind {
+            GlobalKind::Subr | GlobalKind::Builtin => global.value.clone(),
+            GlobalKind::Variable | GlobalKind::Constant => None,
+        }
+    }
+
     /// Sets (or creates) a global variable, as a top-level assignment would.
     pub fn set_global(&mut self, name: &str, value: Value) -> Result<(), RuntimeError> {
         let id = self.intern(&name.to_ascii_uppercase());

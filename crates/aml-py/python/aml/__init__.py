@@ -1,0 +1,55 @@
+"""aml: an AML robot programming shell on a simulated IBM RS-1, from Python.
+
+>>> import aml
+>>> with aml.Shell() as shell:                 # the RS-1 in its default workcell
+...     shell.run_file("scripts/insert.aml")   # DISPLAY output goes to sys.stdout
+...     bolt = shell.objects()["bolt"]         # an aml.Frame, inches
+
+See ``help(aml.Shell)`` for the whole API, :func:`read_trace` for traces, and
+:mod:`aml.errors` for the exceptions (all rooted at :class:`AmlError`).
+"""
+
+from __future__ import annotations
+
+import atexit
+
+from ._aml import AmlObject, Shell, __version__, _finish_traces
+from .errors import (
+    AmlError,
+    AmlRuntimeError,
+    AmlSyntaxError,
+    LimitError,
+    Problem,
+    ProtectiveStop,
+    SetupError,
+    ShellBusyError,
+    ShellClosedError,
+    StackEntry,
+    TraceError,
+)
+from .frame import Frame
+from .trace import Channel, Trace, read_trace
+
+# Traces of shells never closed are finished when Python exits.
+atexit.register(_finish_traces)
+
+__all__ = [
+    "AmlError",
+    "AmlObject",
+    "AmlRuntimeError",
+    "AmlSyntaxError",
+    "Channel",
+    "Frame",
+    "LimitError",
+    "Problem",
+    "ProtectiveStop",
+    "SetupError",
+    "Shell",
+    "ShellBusyError",
+    "ShellClosedError",
+    "StackEntry",
+    "Trace",
+    "TraceError",
+    "__version__",
+    "read_trace",
+]

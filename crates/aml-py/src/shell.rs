@@ -1,0 +1,705 @@
+//! `aml.Shell`: an interpreter on a simulated cell, driven from Python.
+//!
+//! Threads: a `Shell` is shared freely between Python threads. Work that runs AML (or the
+//! simulation) takes the shell's session lock and runs with the GIL released, on a worker
+//! thread of its own, while the calling thread waits, looking for Ctrl-C (Python's signal
+//! handlers) and the time limit every 20 ms; so several shells in several threads run in
+//! parallel, and Ctrl-C in a notebook stops the arm at its deceleration limit. Queries of
+//! the world (`qposition`, `sensors`, `objects`, ...) lock only the simulation, so a Python
+//! function that AML calls may use them; running AML on the same shell from inside such a
+//! function is refused (`ShellBusyError`) rather than deadlocking.
+
+use crate::convert::{frame_to_py, from_py, to_py, type_name};
+use crate::errors::{Failure, aml_error, file_error};
+use aml_core::diagnostics::{ErrorKind, RuntimeError};
+use aml_core::eval::{Interpreter, Output};
+use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
+use aml_core::value::{HostError, Value};
+use aml_sim::trace::{ProgramTracer, TraceInfo, TracedOutput};
+use aml_sim::{RobotModel, SimOptions, SimRobot, World};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{RecvTimeoutError, channel};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::ThreadId;
+use std::time::{Duration, Instant};
+
+/// How often a waiting caller looks for Ctrl-C and the time limit.
+const POLL: Duration = Duration::from_millis(20);
+
+/// The worker thread's stack (the interpreter grows its own on deep recursion).
+const WORKER_STACK: usize = 8 << 20;
+
+fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
+    mutex.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// The interpreter and what belongs to it; `None` in the shell once it is closed.
+struct Session {
+    interp: Interpreter,
+    /// Sources run so far, for their names (`<python 3>`).
+    inputs: u64,
+}
+
+/// `DISPLAY` output to a Python file object (`sys.stdout` at the time of writing, unless
+/// the shell was given one). Errors writing are ignored, as for a closed pipe.
+struct PyOutput {
+    target: Option<Py<PyAny>>,
+}
+
+impl Output for PyOutput {
+    fn write(&mut self, text: &str) {
+        Python::attach(|py| {
+            let target = match &self.target {
+                Some(target) => Ok(target.bind(py).clone()),
+                None => py.import("sys").and_then(|sys| sys.getattr("stdout")),
+            };
+            if let Ok(target) = target
+                && !target.is_none()
+            {
+                let _ = target.call_method1("write", (text,));
+            }
+        });
+    }
+}
+
+/// The shells recording traces, so that the traces are finished when Python exits even if
+/// a shell was never closed or collected (`aml` registers `_finish_traces` with `atexit`).
+static TRACING: Mutex<Vec<(u64, SimRobot)>> = Mutex::new(Vec::new());
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
+
+/// Finishes the trace of every shell still recording (called at interpreter exit).
+#[pyfunction]
+pub fn _finish_traces() {
+    let shells = std::mem::take(&mut *lock(&TRACING));
+    for (_, robot) in shells {
+        let _ = robot.lock().finish_trace();
+    }
+}
+
+/// What a run on the worker thread gave: its result, or the panic's message.
+type Ran<T> = Result<T, String>;
+
+/// An AML shell on a simulated robot and workcell.
+///
+/// ``Shell()`` is the RS-1 in its default workcell; ``robot`` (a URDF, or its companion
+/// ``.toml``) and ``world`` (a world ``.toml``) replace them; ``seed`` seeds the sensor and
+/// camera noise; ``trace`` records everything from now until :meth:`close` to that MCAP
+/// file; ``output`` is where ``DISPLAY`` writes (any object with ``write``; default
+/// ``sys.stdout``).
+#[pyclass(module = "aml", name = "Shell", frozen)]
+pub struct Shell {
+    id: u64,
+    robot: SimRobot,
+    info: RobotInfo,
+    stop: StopFlag,
+    session: Mutex<Option<Session>>,
+    closed: AtomicBool,
+    /// The thread running AML for this shell now, if any (re-entry from it is refused).
+    runner: Mutex<Option<ThreadId>>,
+    /// The Python exception behind the last failure of a Python function AML called, by
+    /// the message AML saw, to chain to the error that ends the run.
+    host_failure: Arc<Mutex<Option<(String, PyErr)>>>,
+    trace: Option<PathBuf>,
+    label: String,
+}
+
+fn load_robot(py: Python<'_>, path: Option<&Path>) -> PyResult<RobotModel> {
+    let Some(path) = path else {
+        return RobotModel::rs1()
+            .map_err(|e| aml_error(py, "SetupError", format!("the built-in RS-1 is not usable: {e}")));
+    };
+    if let Err(err) = std::fs::metadata(path) {
+        return Err(file_error(path, &err, "the robot description"));
+    }
+    RobotModel::load_file(path).map_err(|e| {
+        aml_error(py, "SetupError", format!("the robot description {} is not usable: {e}", path.display()))
+    })
+}
+
+fn load_world(py: Python<'_>, path: Option<&Path>) -> PyResult<World> {
+    let Some(path) = path else {
+        return World::workcell()
+            .map_err(|e| aml_error(py, "SetupError", format!("the built-in workcell is not usable: {e}")));
+    };
+    if let Err(err) = std::fs::metadata(path) {
+        return Err(file_error(path, &err, "the world"));
+    }
+    World::load_file(path)
+        .map_err(|e| aml_error(py, "SetupError", format!("the world {} is not usable: {e}", path.display())))
+}
+
+impl Shell {
+    fn check_open(&self, py: Python<'_>) -> PyResult<()> {
+        if self.closed.load(Ordering::SeqCst) {
+            return Err(aml_error(py, "ShellClosedError", "the shell is closed"));
+        }
+        Ok(())
+    }
+
+    /// Refuses AML from inside a Python function this shell's program is calling (it would
+    /// wait for itself).
+    fn check_not_reentrant(&self, py: Python<'_>) -> PyResult<()> {
+        if *lock(&self.runner) == Some(std::thread::current().id()) {
+            return Err(aml_error(
+                py,
+                "ShellBusyError",
+                "this shell is running a program that called this Python function; a function AML calls cannot run AML on the same shell (use another Shell, or return a value)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Runs `job` on the session with the GIL released, without a worker thread (for
+    /// quick work: definitions, variables, reset).
+    fn with_session<T: Send>(
+        &self,
+        py: Python<'_>,
+        job: impl FnOnce(&mut Session, &SimRobot) -> T + Send,
+    ) -> PyResult<T> {
+        self.check_open(py)?;
+        self.check_not_reentrant(py)?;
+        let done = py.detach(|| {
+            let mut guard = lock(&self.session);
+            guard.as_mut().map(|session| job(session, &self.robot))
+        });
+        done.ok_or_else(|| aml_error(py, "ShellClosedError", "the shell is closed"))
+    }
+
+    /// Runs `job` (AML, or the simulation) on a worker thread with the GIL released; the
+    /// caller waits, turning Ctrl-C into an interrupt of the program (then raised here as
+    /// `KeyboardInterrupt`) and stopping it after `timeout` seconds of wall time.
+    fn run_job<T: Send>(
+        &self,
+        py: Python<'_>,
+        timeout: Option<f64>,
+        job: impl FnOnce(&mut Session, &SimRobot) -> T + Send,
+    ) -> PyResult<T> {
+        self.check_open(py)?;
+        self.check_not_reentrant(py)?;
+        let limit = match timeout {
+            None => None,
+            Some(seconds) if seconds.is_finite() && seconds >= 0.0 => Some(Duration::from_secs_f64(seconds)),
+            Some(seconds) => {
+                return Err(PyValueError::new_err(format!(
+                    "timeout must be a number of seconds >= 0, found {seconds}"
+                )));
+            }
+        };
+        let stop = self.stop.clone();
+        let outcome: Option<(Ran<T>, Option<PyErr>)> = py.detach(|| {
+            let mut guard = lock(&self.session);
+            let session = guard.as_mut()?;
+            stop.clear();
+            let robot = &self.robot;
+            let runner = &self.runner;
+            Some(std::thread::scope(|scope| {
+                let (done_tx, done_rx) = channel::<()>();
+                let worker = std::thread::Builder::new().name("aml".to_string()).stack_size(WORKER_STACK).spawn_scoped(
+                    scope,
+                    move || {
+                        *lock(runner) = Some(std::thread::current().id());
+                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(session, robot)));
+                        *lock(runner) = None;
+                        let _ = done_tx.send(());
+                        result.map_err(|panic| {
+                            panic
+                                .downcast_ref::<&str>()
+                                .map(|s| s.to_string())
+                                .or_else(|| panic.downcast_ref::<String>().cloned())
+                                .unwrap_or_else(|| "a panic".to_string())
+                        })
+                    },
+                );
+                let worker = match worker {
+                    Ok(worker) => worker,
+                    Err(err) => return (Err(format!("cannot start a thread to run on: {err}")), None),
+                };
+                let started = Instant::now();
+                let mut interrupt = None;
+                loop {
+                    match done_rx.recv_timeout(POLL) {
+                        Ok(()) | Err(RecvTimeoutError::Disconnected) => break,
+                        Err(RecvTimeoutError::Timeout) => {}
+                    }
+                    if interrupt.is_none()
+                        && let Err(err) = Python::attach(|py| py.check_signals())
+                    {
+                        stop.request(StopReason::Interrupt);
+                        interrupt = Some(err);
+                    }
+                    if limit.is_some_and(|limit| started.elapsed() > limit) {
+                        stop.request(StopReason::Timeout);
+                    }
+                }
+                let result = worker.join().unwrap_or_else(|_| Err("a panic".to_string()));
+                (result, interrupt)
+            }))
+        });
+        let Some((result, interrupt)) = outcome else {
+            return Err(aml_error(py, "ShellClosedError", "the shell is closed"));
+        };
+        if let Some(interrupt) = interrupt {
+            return Err(interrupt);
+        }
+        result.map_err(|what| {
+            aml_error(py, "AmlError", format!("internal error in aml (a bug; please report it): {what}"))
+        })
+    }
+
+    /// Compiles and runs `source` as `name`, returning the last statement's value.
+    fn execute(
+        &self,
+        py: Python<'_>,
+        name: Option<String>,
+        source: String,
+        timeout: Option<f64>,
+    ) -> PyResult<Option<Value>> {
+        *lock(&self.host_failure) = None;
+        let result = self.run_job(py, timeout, move |session, robot| {
+            session.inputs += 1;
+            let name = name.unwrap_or_else(|| format!("<python {}>", session.inputs));
+            if let Some(recorder) = robot.lock().recorder() {
+                recorder.attach_source(&name, &source);
+            }
+            let unit = session.interp.compile(&name, &source).map_err(|d| Failure::syntax(&session.interp, &d))?;
+            session.interp.run(&unit).map_err(|error| failed(&session.interp, robot, &error))
+        })?;
+        result.map_err(|failure| self.raise(py, failure))
+    }
+
+    /// The exception for a failure; a Python function's own exception becomes its cause.
+    fn raise(&self, py: Python<'_>, failure: Failure) -> PyErr {
+        let cause = lock(&self.host_failure).take();
+        if failure.kind() == Some(ErrorKind::Interrupt)
+            && let Some((_, original)) = &cause
+            && original.is_instance_of::<PyKeyboardInterrupt>(py)
+        {
+            return original.clone_ref(py);
+        }
+        let message = failure.message().to_string();
+        let error = failure.into_py_err(py);
+        if let Some((said, original)) = cause
+            && message.contains(&said)
+        {
+            error.set_cause(py, Some(original));
+        }
+        error
+    }
+}
+
+/// An uncaught error: logged to the trace (as `aml run` does), then taken out for Python.
+fn failed(interp: &Interpreter, robot: &SimRobot, error: &RuntimeError) -> Failure {
+    if let Some(recorder) = robot.lock().recorder() {
+        recorder.error(&interp.render_error(error, false));
+    }
+    Failure::runtime(interp, error)
+}
+
+/// How many positional arguments a Python callable takes: (fewest, most or `None`).
+fn arity(py: Python<'_>, func: &Bound<'_, PyAny>, name: &str) -> PyResult<(usize, Option<usize>)> {
+    let Ok(signature) = py.import("inspect")?.call_method1("signature", (func,)) else {
+        return Ok((0, None)); // a builtin without a signature: let Python check the call
+    };
+    let parameter = py.import("inspect")?.getattr("Parameter")?;
+    let kind_of = |attr: &str| parameter.getattr(attr);
+    let (positional_only, positional, var_positional, keyword_only) = (
+        kind_of("POSITIONAL_ONLY")?,
+        kind_of("POSITIONAL_OR_KEYWORD")?,
+        kind_of("VAR_POSITIONAL")?,
+        kind_of("KEYWORD_ONLY")?,
+    );
+    let empty = parameter.getattr("empty")?;
+    let (mut min, mut max) = (0usize, Some(0usize));
+    for param in signature.getattr("parameters")?.call_method0("values")?.try_iter()? {
+        let param = param?;
+        let kind = param.getattr("kind")?;
+        let required = param.getattr("default")?.is(&empty);
+        if kind.eq(&positional_only)? || kind.eq(&positional)? {
+            max = max.map(|m| m + 1);
+            if required {
+                min += 1;
+            }
+        } else if kind.eq(&var_positional)? {
+            max = None;
+        } else if kind.eq(&keyword_only)? && required {
+            let param_name: String = param.getattr("name")?.extract()?;
+            return Err(PyValueError::new_err(format!(
+                "{name}: the Python function needs the keyword argument '{param_name}', which AML cannot pass"
+            )));
+        }
+    }
+    Ok((min, max))
+}
+
+#[pymethods]
+impl Shell {
+    #[new]
+    #[pyo3(signature = (robot = None, world = None, seed = 0, trace = None, output = None))]
+    fn new(
+        py: Python<'_>,
+        robot: Option<PathBuf>,
+        world: Option<PathBuf>,
+        seed: u64,
+        trace: Option<PathBuf>,
+        output: Option<Py<PyAny>>,
+    ) -> PyResult<Shell> {
+        if let Some(target) = &output
+            && !target.bind(py).hasattr("write")?
+        {
+            return Err(PyTypeError::new_err(format!(
+                "output must have a write(str) method (a file, io.StringIO), found a {}",
+                type_name(target.bind(py))
+            )));
+        }
+        let model = load_robot(py, robot.as_deref())?;
+        let world_model = load_world(py, world.as_deref())?;
+        let options = SimOptions { seed, ..SimOptions::default() };
+        let sim = py.detach(|| SimRobot::new(&model, &world_model, &options)).map_err(|e| {
+            aml_error(py, "SetupError", format!("cannot simulate {} in {}: {e}", model.name, world_model.name))
+        })?;
+        let label = format!("{} in {}", model.name, world_model.name);
+        let mut interp = Interpreter::new();
+        interp.attach_robot(Box::new(sim.clone()));
+        if let Err(err) = interp.load_prelude() {
+            return Err(aml_error(
+                py,
+                "AmlError",
+                format!("internal error in aml: the AML prelude did not load: {err:?}"),
+            ));
+        }
+        let id = NEXT_ID.fetch_add(1, Ordering::SeqCst);
+        let output = PyOutput { target: output };
+        if let Some(path) = &trace {
+            let argv: Vec<String> = py
+                .import("sys")
+                .and_then(|sys| sys.getattr("argv"))
+                .and_then(|argv| argv.extract())
+                .unwrap_or_default();
+            let info = TraceInfo {
+                sources: Vec::new(),
+                command_line: format!("python {}", argv.join(" ")),
+                aml_version: env!("CARGO_PKG_VERSION").to_string(),
+            };
+            sim.lock()
+                .start_trace(path, &info)
+                .map_err(|e| aml_error(py, "SetupError", format!("cannot record the trace: {e}")))?;
+            interp.set_observer(Some(Box::new(ProgramTracer(sim.clone()))));
+            interp.set_output(Box::new(TracedOutput { inner: output, robot: sim.clone() }));
+            lock(&TRACING).push((id, sim.clone()));
+        } else {
+            interp.set_output(Box::new(output));
+        }
+        let info = sim.info().clone();
+        Ok(Shell {
+            id,
+            stop: interp.stop_flag(),
+            robot: sim,
+            info,
+            session: Mutex::new(Some(Session { interp, inputs: 0 })),
+            closed: AtomicBool::new(false),
+            runner: Mutex::new(None),
+            host_failure: Arc::new(Mutex::new(None)),
+            trace,
+            label,
+        })
+    }
+
+    /// Runs AML statements (a program, or a few lines). Their output goes to the shell's
+    /// output; an uncaught error raises ``AmlRuntimeError`` (or ``ProtectiveStop``,
+    /// ``LimitError``) and a program that does not parse raises ``AmlSyntaxError`` before
+    /// anything runs. ``name`` names the source in messages and traces; ``timeout`` stops it
+    /// after that many seconds of wall time (kind ``'TIMEOUT'``). Ctrl-C stops it and raises
+    /// ``KeyboardInterrupt``.
+    #[pyo3(signature = (source, *, name = None, timeout = None))]
+    fn run(&self, py: Python<'_>, source: String, name: Option<String>, timeout: Option<f64>) -> PyResult<()> {
+        self.execute(py, name, source, timeout).map(|_| ())
+    }
+
+    /// Runs an AML file, like ``aml run FILE``.
+    #[pyo3(signature = (path, *, timeout = None))]
+    fn run_file(&self, py: Python<'_>, path: PathBuf, timeout: Option<f64>) -> PyResult<()> {
+        self.check_open(py)?;
+        let text = std::fs::read_to_string(&path).map_err(|e| file_error(&path, &e, "the program"))?;
+        self.execute(py, Some(path.display().to_string()), text, timeout).map(|_| ())
+    }
+
+    /// The value of an AML expression: ``int``, ``float``, ``str``, nested ``tuple`` for an
+    /// aggregate (``aml.Frame.from_value`` makes a frame of one), ``aml.AmlObject`` for a
+    /// subroutine or monitor, ``None`` for a call that returns nothing.
+    #[pyo3(signature = (expr, *, timeout = None))]
+    fn eval(&self, py: Python<'_>, expr: String, timeout: Option<f64>) -> PyResult<Option<Py<PyAny>>> {
+        let mut source = expr.trim_end().to_string();
+        if !source.ends_with(';') {
+            source.push(';');
+        }
+        let value = self.execute(py, Some("<eval>".to_string()), source, timeout)?;
+        value.map(|v| to_py(py, &v)).transpose()
+    }
+
+    /// Calls an AML subroutine (by name, or an ``AmlObject``) with Python arguments.
+    #[pyo3(signature = (subr, *args, timeout = None))]
+    fn call(
+        &self,
+        py: Python<'_>,
+        subr: &Bound<'_, PyAny>,
+        args: &Bound<'_, PyTuple>,
+        timeout: Option<f64>,
+    ) -> PyResult<Option<Py<PyAny>>> {
+        let callee = match subr.extract::<String>() {
+            Ok(name) => {
+                let (subr, other) = self
+                    .with_session(py, |session, _| (session.interp.subroutine(&name), session.interp.global(&name)))?;
+                match (subr, other) {
+                    (Some(subr), _) => subr,
+                    (None, Some(other)) => {
+                        return Err(PyTypeError::new_err(format!(
+                            "{} is {}, not a subroutine",
+                            name.to_uppercase(),
+                            other.describe()
+                        )));
+                    }
+                    (None, None) => {
+                        return Err(PyValueError::new_err(format!("there is no subroutine {}", name.to_uppercase())));
+                    }
+                }
+            }
+            Err(_) => match from_py(subr) {
+                Ok(value @ (Value::Subr(_) | Value::Builtin(_) | Value::Host(_))) => value,
+                _ => {
+                    return Err(PyTypeError::new_err(format!(
+                        "call() needs a subroutine's name or an AmlObject, found a {}",
+                        type_name(subr)
+                    )));
+                }
+            },
+        };
+        let mut values = Vec::with_capacity(args.len());
+        for (index, arg) in args.iter().enumerate() {
+            values.push(from_py(&arg).map_err(|what| PyTypeError::new_err(format!("argument {}: {what}", index + 1)))?);
+        }
+        *lock(&self.host_failure) = None;
+        let result = self.run_job(py, timeout, move |session, robot| {
+            session.interp.call(&callee, values).map_err(|error| failed(&session.interp, robot, &error))
+        })?;
+        let value = result.map_err(|failure| self.raise(py, failure))?;
+        value.map(|v| to_py(py, &v)).transpose()
+    }
+
+    /// Makes a Python function callable from AML as ``name``: its arguments arrive as Python
+    /// values (see ``eval``), its result goes back as an AML value (``None``: no value). An
+    /// exception it raises becomes an AML runtime error of kind ``'USER'``, which ``TRY``
+    /// catches (uncaught, it is the ``__cause__`` of the ``AmlRuntimeError``); a result AML
+    /// cannot hold is an error of kind ``'TYPE'``. It replaces a subroutine or variable of
+    /// that name; system subroutines and constants cannot be replaced.
+    fn define(&self, py: Python<'_>, name: String, function: Bound<'_, PyAny>) -> PyResult<()> {
+        if !function.is_callable() {
+            return Err(PyTypeError::new_err(format!("define() needs a callable, found a {}", type_name(&function))));
+        }
+        let upper = name.to_ascii_uppercase();
+        let (min, max) = arity(py, &function, &upper)?;
+        let func: Py<PyAny> = function.unbind();
+        let slot = self.host_failure.clone();
+        let who = upper.clone();
+        let body = Arc::new(move |args: Vec<Value>| -> Result<Option<Value>, HostError> {
+            Python::attach(|py| {
+                let items = args
+                    .iter()
+                    .map(|v| to_py(py, v))
+                    .collect::<PyResult<Vec<_>>>()
+                    .and_then(|items| PyTuple::new(py, items))
+                    .map_err(|e| HostError {
+                        kind: ErrorKind::Type,
+                        message: format!("{who}: cannot pass the arguments to Python: {e}"),
+                    })?;
+                match func.bind(py).call1(items) {
+                    Ok(result) if result.is_none() => Ok(None),
+                    Ok(result) => from_py(&result).map(Some).map_err(|what| HostError {
+                        kind: ErrorKind::Type,
+                        message: format!("{who} returned something AML cannot hold: {what}"),
+                    }),
+                    Err(err) => {
+                        let interrupted = err.is_instance_of::<PyKeyboardInterrupt>(py);
+                        let class =
+                            err.get_type(py).name().map(|n| n.to_string()).unwrap_or_else(|_| "Exception".to_string());
+                        let message = if interrupted {
+                            format!("interrupted in {who}")
+                        } else {
+                            format!("{who} raised {class}: {}", err.value(py))
+                        };
+                        *lock(&slot) = Some((message.clone(), err));
+                        let kind = if interrupted { ErrorKind::Interrupt } else { ErrorKind::User };
+                        Err(HostError { kind, message })
+                    }
+                }
+            })
+        });
+        let defined = self.with_session(py, move |session, _| session.interp.define_host(&upper, min, max, body))?;
+        defined.map_err(|e| PyValueError::new_err(e.message))
+    }
+
+    /// The value of an AML global variable or constant (``KeyError`` if it has none).
+    fn __getitem__(&self, py: Python<'_>, name: String) -> PyResult<Py<PyAny>> {
+        let value = self.with_session(py, |session, _| session.interp.global(&name))?;
+        match value {
+            Some(value) => to_py(py, &value),
+            None => Err(pyo3::exceptions::PyKeyError::new_err(name.to_uppercase())),
+        }
+    }
+
+    /// Sets an AML global variable (``shell["FEEDER"] = frame``).
+    fn __setitem__(&self, py: Python<'_>, name: String, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let value = from_py(value).map_err(PyTypeError::new_err)?;
+        let set = self.with_session(py, |session, _| session.interp.set_global(&name, value))?;
+        set.map_err(|e| PyValueError::new_err(e.message))
+    }
+
+    /// The joint positions, in AML's joint order and units (in, deg): ``QPOSITION()``.
+    fn qposition<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        self.check_open(py)?;
+        let positions = py.detach(|| self.robot.lock().positions().to_vec());
+        PyTuple::new(py, positions)
+    }
+
+    /// The joint names, in AML's order.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.info.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// The sensor names, in the robot's order.
+    #[getter]
+    fn sensor_names(&self) -> Vec<String> {
+        self.info.sensors.iter().map(|s| s.name.clone()).collect()
+    }
+
+    /// Every sensor's latest reading, by name (ozf for forces, in for the LED beam).
+    fn sensors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.check_open(py)?;
+        let readings = py.detach(|| self.robot.lock().readings().to_vec());
+        let dict = PyDict::new(py);
+        for (sensor, reading) in self.info.sensors.iter().zip(readings) {
+            dict.set_item(&sensor.name, reading)?;
+        }
+        Ok(dict)
+    }
+
+    /// The tool frame (``QFRAME()``) as an ``aml.Frame``.
+    fn frame(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        self.check_open(py)?;
+        let frame = py.detach(|| self.robot.tool_frame());
+        frame_to_py(py, &frame)
+    }
+
+    /// Every object's true pose in the workcell (inches), by name.
+    fn objects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.check_open(py)?;
+        let poses = py.detach(|| self.robot.lock().object_poses());
+        let dict = PyDict::new(py);
+        for (name, pose) in poses {
+            dict.set_item(name, frame_to_py(py, &aml_sim::kinematics::frame_of_pose(&pose))?)?;
+        }
+        Ok(dict)
+    }
+
+    /// The object the hand holds, or ``None``.
+    #[getter]
+    fn held(&self, py: Python<'_>) -> PyResult<Option<String>> {
+        self.check_open(py)?;
+        Ok(py.detach(|| self.robot.lock().held_object().map(str::to_string)))
+    }
+
+    /// Simulated seconds since the start (or the last ``reset``).
+    #[getter]
+    fn time(&self, py: Python<'_>) -> PyResult<f64> {
+        self.check_open(py)?;
+        Ok(py.detach(|| self.robot.lock().time()))
+    }
+
+    /// The trace file being recorded, or ``None``.
+    #[getter]
+    fn trace(&self) -> Option<String> {
+        self.trace.as_ref().map(|p| p.display().to_string())
+    }
+
+    /// Whether the shell is closed.
+    #[getter]
+    fn closed(&self) -> bool {
+        self.closed.load(Ordering::SeqCst)
+    }
+
+    /// Lets ``seconds`` of simulated time pass with the arm still (objects keep moving).
+    fn step(&self, py: Python<'_>, seconds: f64) -> PyResult<()> {
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            return Err(PyValueError::new_err(format!("step() needs a number of seconds >= 0, found {seconds}")));
+        }
+        let stop = self.stop.clone();
+        let result = self.run_job(py, None, move |session, robot| {
+            let mut handle = robot.clone();
+            handle
+                .delay(seconds, &stop)
+                .map_err(|fault| Failure::runtime(&session.interp, &fault.into_runtime_error(&stop)))
+        })?;
+        result.map_err(|failure| self.raise(py, failure))
+    }
+
+    /// Puts the robot and every object back where they started, time back to 0; the
+    /// program's variables and subroutines stay (the REPL's ``:reset``).
+    fn reset(&self, py: Python<'_>) -> PyResult<()> {
+        let reset = self.with_session(py, |_, robot| robot.lock().reset().map_err(|e| e.to_string()))?;
+        reset.map_err(|e| aml_error(py, "SetupError", format!("cannot reset: {e}")))
+    }
+
+    /// Finishes the trace (if any) and releases the interpreter; later calls raise
+    /// ``ShellClosedError``. Closing twice is harmless.
+    fn close(&self, py: Python<'_>) -> PyResult<()> {
+        self.check_not_reentrant(py)?;
+        let session = py.detach(|| lock(&self.session).take());
+        if session.is_none() {
+            return Ok(());
+        }
+        self.closed.store(true, Ordering::SeqCst);
+        lock(&TRACING).retain(|(id, _)| *id != self.id);
+        let finished = py.detach(|| {
+            drop(session);
+            self.robot.lock().finish_trace()
+        });
+        match finished {
+            Some(Err(err)) => Err(aml_error(py, "AmlError", format!("the trace could not be finished: {err}"))),
+            _ => Ok(()),
+        }
+    }
+
+    fn __enter__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    fn __exit__(
+        &self,
+        py: Python<'_>,
+        exc_type: &Bound<'_, PyAny>,
+        exc: &Bound<'_, PyAny>,
+        tb: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let _ = (exc_type, exc, tb);
+        self.close(py)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let state = if self.closed.load(Ordering::SeqCst) {
+            "closed".to_string()
+        } else {
+            format!("t = {:.3} s", py.detach(|| self.robot.lock().time()))
+        };
+        format!("<aml.Shell {}, {state}>", self.label)
+    }
+}
+
+impl Drop for Shell {
+    fn drop(&mut self) {
+        lock(&TRACING).retain(|(id, _)| *id != self.id);
+    }
+}
