@@ -6,9 +6,11 @@ BENCH.md (the page the README links to). Run through scripts/bench, which builds
 Figures: the simulator jobs against MuJoCo and PyBullet (scripts/bench-sim, which runs the
 peers), the language workloads against CPython and numpy (scripts/bench-lang), trace cost,
 the classic tasks' speed against real time, `aml run` start-up against importing mujoco, and
-the peak memory of a long traced palletizing loop against a short one.
+the peak memory of a long traced palletizing loop against a short one, and the Python
+bindings (shells in two threads against one, from a release wheel).
 """
 import datetime
+import json
 import os
 import platform
 import re
@@ -114,6 +116,32 @@ def main():
     print(f"aml run (one line): {ours * 1e3:.1f} ms; python3 -c 'import mujoco': {mujoco * 1e3:.1f} ms")
     rows.append(("start-up", "aml run, a one-line program", f"{ours * 1e3:.1f} ms", f"import mujoco {mujoco * 1e3:.0f} ms",
                  f"{mujoco / ours:.1f}x", "<= 50 ms", ours <= 0.05))
+
+    section("Python bindings (scripts/bench_py.py, a release wheel)")
+    venv = os.path.join(TARGET, "bench-py-venv")
+    python = os.path.join(venv, "bin", "python")
+    if not os.path.exists(os.path.join(venv, "bin", "maturin")):
+        subprocess.run([sys.executable, "-m", "venv", venv], check=True)
+        subprocess.run([python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "maturin==1.16.0",
+                        "numpy"], check=True)
+    wheels = os.path.join(TARGET, "bench-wheels")
+    subprocess.run([os.path.join(venv, "bin", "maturin"), "build", "--quiet", "--release", "--locked", "-m",
+                    "crates/aml-py/Cargo.toml", "--out", wheels], cwd=REPO, check=True)
+    wheel = max((os.path.join(wheels, w) for w in os.listdir(wheels)), key=os.path.getmtime)
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--force-reinstall",
+                    "--no-deps", wheel], check=True)
+    figures = json.loads(run_measured([python, "scripts/bench_py.py", "--runs", str(RUNS)])[1])
+    one, two = figures["one_thread_s"], figures["two_threads_s"]
+    cli = statistics.median(run_measured([AML, "run", "scripts/insert.aml"])[0] for _ in range(RUNS))
+    print(f"insertion from Python: one thread {one:.3f} s, two threads at once {two:.3f} s "
+          f"({two / one:.2f}x one thread's time); aml run {cli:.3f} s; "
+          f"a Python function called from AML: {figures['callback_s'] * 1e6:.1f} us per call")
+    rows.append(("python", "two Shells in two threads vs one (insertion)", f"{two:.3f} s", f"one thread {one:.3f} s",
+                 f"{two / one:.2f}x", "< 1.5x (GIL released)", two / one < 1.5))
+    rows.append(("python", "insertion from Python vs aml run", f"{one:.3f} s", f"aml run {cli:.3f} s",
+                 f"{one / cli:.2f}x", "", None))
+    rows.append(("python", "a Python function called from AML", f"{figures['callback_s'] * 1e6:.1f} us/call", "", "",
+                 "", None))
 
     section("memory over run length (traced palletizing loop)")
     peaks = {}

@@ -265,7 +265,13 @@ impl Shell {
             if let Some(recorder) = robot.lock().recorder() {
                 recorder.attach_source(&name, &source);
             }
-            let unit = session.interp.compile(&name, &source).map_err(|d| Failure::syntax(&session.interp, &d))?;
+            let unit = session.interp.compile(&name, &source).map_err(|diagnostics| {
+                let failure = Failure::syntax(&session.interp, &diagnostics);
+                if let Some(recorder) = robot.lock().recorder() {
+                    recorder.error(&format!("syntax errors in {name}: nothing of it ran"));
+                }
+                failure
+            })?;
             session.interp.run(&unit).map_err(|error| failed(&session.interp, robot, &error))
         })?;
         result.map_err(|failure| self.raise(py, failure))

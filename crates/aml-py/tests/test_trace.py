@@ -100,3 +100,22 @@ def test_traces_of_unclosed_shells_are_finished_at_exit(tmp_path: Path) -> None:
     trace = aml.read_trace(path)
     assert trace.cut_short is None
     assert trace.joint("JX")[-1] == pytest.approx(10)
+
+
+def test_a_session_of_several_sources_is_one_trace(tmp_path: Path) -> None:
+    path = tmp_path / "session.mcap"
+    with aml.Shell(trace=path, output=io.StringIO()) as shell:
+        shell.run("UP: SUBR(D); DMOVE(<JZ>, <D>); END;", name="lib.aml")
+        shell.run("UP(1); DISPLAY('up');")
+        with pytest.raises(aml.AmlSyntaxError):
+            shell.run("UP(;")
+        shell.step(0.25)
+        shell.reset()
+        shell.run("UP(2);")
+    trace = aml.read_trace(path)
+    assert sorted(trace.sources) == ["<python 2>", "<python 3>", "<python 4>", "lib.aml"]
+    assert [line["message"] for line in trace.log if line["level"] == 2] == ["up"]
+    assert any("syntax errors in <python 3>" in line["message"] for line in trace.log)
+    # The clock goes on across the reset.
+    assert np.all(np.diff(trace.joints.t) > 0)
+    assert trace.joint("JZ")[-1] == pytest.approx(trace.joint("JZ")[0] + 2)
