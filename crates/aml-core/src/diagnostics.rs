@@ -29,6 +29,8 @@ pub enum ErrorKind {
     NoValue,
     /// Raised by `RAISE`.
     User,
+    /// An `ASSERT` or `ASSERT_NEAR` that did not hold.
+    Assert,
     /// Too many nested calls.
     Recursion,
     /// A robot call without a robot attached.
@@ -64,6 +66,7 @@ impl ErrorKind {
             ErrorKind::Value => "VALUE",
             ErrorKind::NoValue => "NOVALUE",
             ErrorKind::User => "USER",
+            ErrorKind::Assert => "ASSERT",
             ErrorKind::Recursion => "RECURSION",
             ErrorKind::NoRobot => "NOROBOT",
             ErrorKind::Limit => "LIMIT",
@@ -83,7 +86,7 @@ impl ErrorKind {
     }
 
     /// Every kind, in declaration order.
-    pub const ALL: [ErrorKind; 19] = [
+    pub const ALL: [ErrorKind; 20] = [
         ErrorKind::Name,
         ErrorKind::Type,
         ErrorKind::Shape,
@@ -93,6 +96,7 @@ impl ErrorKind {
         ErrorKind::Value,
         ErrorKind::NoValue,
         ErrorKind::User,
+        ErrorKind::Assert,
         ErrorKind::Recursion,
         ErrorKind::NoRobot,
         ErrorKind::Limit,
@@ -123,6 +127,7 @@ impl ErrorKind {
             ErrorKind::Value => "bad value",
             ErrorKind::NoValue => "no value",
             ErrorKind::User => "raised",
+            ErrorKind::Assert => "assertion failed",
             ErrorKind::Recursion => "recursion too deep",
             ErrorKind::NoRobot => "no robot",
             ErrorKind::Limit => "joint limit",

@@ -440,7 +440,8 @@ impl Shell {
     fn eval(&self, py: Python<'_>, expr: String, timeout: Option<f64>) -> PyResult<Option<Py<PyAny>>> {
         let mut source = expr.trim_end().to_string();
         if !source.ends_with(';') {
-            source.push(';');
+            // On a line of its own after a trailing comment.
+            source.push_str(if source.contains("--") { "\n;" } else { ";" });
         }
         let value = self.execute(py, Some("<eval>".to_string()), source, timeout)?;
         value.map(|v| to_py(py, &v)).transpose()

@@ -145,8 +145,10 @@ def test_ctrl_c_stops_the_program_and_raises_keyboard_interrupt(tmp_path: Path) 
     import sys
 
     trace = tmp_path / "interrupted.mcap"
+    # Python's own SIGINT handler, even when started where SIGINT is ignored (a background job).
     program = f"""
-import aml, io, sys
+import aml, io, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
 shell = aml.Shell(trace={str(trace)!r}, output=io.StringIO())
 print("ready", flush=True)
 try:
@@ -163,7 +165,10 @@ sys.exit(5)
     assert proc.stdout.readline() == "ready\n"
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=60)
+    try:
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
     assert proc.returncode == 0, out
     assert "interrupted at" in out and "still usable: 2" in out
     recorded = aml.read_trace(trace)

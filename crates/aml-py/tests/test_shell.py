@@ -19,6 +19,8 @@ def test_values_come_back_as_python_values(shell: aml.Shell) -> None:
     assert shell.eval("'bolt'") == "bolt"
     assert shell.eval("<1, <2.5, 'x'>, <>>") == (1, (2.5, "x"), ())
     assert shell.eval("<1, 2, 3> * 2") == (2, 4, 6)
+    assert shell.eval("2 * 3 -- a comment") == 6
+    assert shell.eval("X = 4; X + 1;") == 5
     # A statement without a value, and a subroutine as a value.
     assert shell.eval("DISPLAY('hi')") is None
     dot = shell.eval("$DOT")

@@ -10,6 +10,7 @@ pub mod frames;
 pub mod math;
 pub(crate) mod output;
 pub(crate) mod robot;
+pub(crate) mod testing;
 
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
@@ -163,6 +164,23 @@ static TABLE: &[Def] = &[
         "raises a catchable 'USER' error, or re-raises a caught one",
     ),
     def("TIME", 0, Some(0), output::time, "TIME()", "simulated seconds since the start (0 without a robot)"),
+    // Tests (`aml test`).
+    def(
+        "ASSERT",
+        1,
+        Some(2),
+        testing::assert,
+        "ASSERT(condition, 'message')",
+        "an 'ASSERT' error unless the condition holds (a comparison reports both sides)",
+    ),
+    def(
+        "ASSERT_NEAR",
+        3,
+        Some(4),
+        testing::assert_near,
+        "ASSERT_NEAR(a, b, tolerance, 'message')",
+        "an 'ASSERT' error unless numbers or aggregates a and b agree within tolerance, element by element",
+    ),
     // Robot motion and sensing.
     robot_def(
         "MOVE",

@@ -7,7 +7,7 @@
 //! enclosing block) stop the source from running; findings (an unknown name, a call with the
 //! wrong number of arguments) are what `aml check` adds.
 
-use super::ir::{Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
+use super::ir::{AssertCompare, Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
 use super::{GlobalKind, Interpreter, Unit, UserSubr, compile_error, finding};
 use crate::builtins::BuiltinId;
 use crate::diagnostics::Diagnostic;
@@ -581,6 +581,19 @@ impl Compiler<'_> {
                 Box::new(self.expr(then_value)),
                 Box::new(self.expr(else_value)),
             ),
+            AstExpr::Call(callee, args) if self.is_assert_of_comparison(callee, args) => {
+                let AstExpr::Binary(op, lhs, rhs) = &args[0].kind else { unreachable!("checked above") };
+                if let AstExpr::Name(ident) = &callee.kind {
+                    self.note_global_use(ident);
+                }
+                ExprKind::AssertCompare(Box::new(AssertCompare {
+                    op: *op,
+                    lhs: self.expr(lhs),
+                    rhs: self.expr(rhs),
+                    message: args.get(1).map(|m| self.expr(m)),
+                    condition: args[0].span,
+                }))
+            }
             AstExpr::Call(callee, args) => {
                 let compiled_args: Vec<Expr> = args.iter().map(|a| self.expr(a)).collect();
                 match &callee.kind {
@@ -595,6 +608,18 @@ impl Compiler<'_> {
             AstExpr::Error => ExprKind::Const(Value::Int(0)),
         };
         Expr { kind, span }
+    }
+
+    /// `ASSERT(a op b [, message])` of the system `ASSERT` with a comparison: compiled so
+    /// that a failure can report both sides.
+    fn is_assert_of_comparison(&self, callee: &ast::Expr, args: &[ast::Expr]) -> bool {
+        matches!(&callee.kind, AstExpr::Name(ident) if ident.name == "ASSERT" && !self.is_local(&ident.name))
+            && self.global_kind("ASSERT") == Some(GlobalKind::Builtin)
+            && (1..=2).contains(&args.len())
+            && matches!(
+                args[0].kind,
+                AstExpr::Binary(BinOp::Eq | BinOp::Ne | BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge, ..)
+            )
     }
 
     fn is_local(&self, name: &str) -> bool {

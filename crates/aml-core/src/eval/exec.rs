@@ -6,7 +6,7 @@
 //! program can be stopped. Calls grow the native stack on demand (stacker), so deep AML
 //! recursion ends in a `'RECURSION'` error at `Limits::max_call_depth`, never an overflow.
 
-use super::ir::{Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
+use super::ir::{AssertCompare, Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
 use super::{GlobalKind, Interpreter, ProgramEvent, ProgramEventKind, Unit, UserSubr};
 use crate::builtins::{self, BuiltinId};
 use crate::diagnostics::{ErrorKind, Location, RuntimeError, StackEntry};
@@ -615,6 +615,10 @@ impl Interpreter {
                 let result = self.apply(callee_value, args, expr.span)?;
                 result.ok_or_else(|| self.fail(expr.span, ErrorKind::NoValue, format!("{name} returned no value")))
             }
+            ExprKind::AssertCompare(assert) => {
+                self.assert_compare(assert, expr.span)?;
+                Err(self.fail(expr.span, ErrorKind::NoValue, "ASSERT returns no value, but a value is needed here"))
+            }
             ExprKind::Const(_) | ExprKind::Local(_) | ExprKind::Binary(..) | ExprKind::CallGlobal(..) => {
                 self.eval(expr)
             }
@@ -636,8 +640,27 @@ impl Interpreter {
                 let callee_value = self.eval(callee)?;
                 self.apply(callee_value, args, expr.span)
             }
+            ExprKind::AssertCompare(assert) => self.assert_compare(assert, expr.span).map(|()| None),
             _ => self.eval(expr).map(Some),
         }
+    }
+
+    /// `ASSERT(a op b [, message])`: a failure reports both sides' values.
+    fn assert_compare(&mut self, assert: &AssertCompare, span: Span) -> R<()> {
+        let lhs = self.eval(&assert.lhs)?;
+        let rhs = self.eval(&assert.rhs)?;
+        let holds = builtins::arith::binary(assert.op, lhs.clone(), rhs.clone(), &self.limits)
+            .map_err(|e| e.at(self.location(assert.condition)))?;
+        if builtins::testing::holds(&holds).map_err(|e| e.at(self.location(assert.condition)))? {
+            return Ok(());
+        }
+        let message = match &assert.message {
+            Some(message) => Some(self.eval(message)?),
+            None => None,
+        };
+        let condition = self.sources.snippet(self.file, assert.condition).to_string();
+        let report = builtins::testing::comparison_report(&condition, &lhs, &rhs, message.as_ref());
+        Err(self.fail(span, ErrorKind::Assert, report))
     }
 
     fn unknown(&self, id: GlobalId, span: Span) -> Box<Exc> {

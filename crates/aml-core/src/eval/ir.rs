@@ -40,6 +40,19 @@ pub(crate) enum ExprKind {
     CallGlobal(GlobalId, Vec<Expr>),
     /// `expr(args)`: a call if the value is a subroutine, else an index.
     CallValue(Box<Expr>, Vec<Expr>),
+    /// `ASSERT(a op b [, message])` with a comparison: both sides are kept for the report.
+    AssertCompare(Box<AssertCompare>),
+}
+
+/// The parts of an `ASSERT` of a comparison.
+#[derive(Debug)]
+pub(crate) struct AssertCompare {
+    pub op: BinOp,
+    pub lhs: Expr,
+    pub rhs: Expr,
+    pub message: Option<Expr>,
+    /// The condition as written, for the report.
+    pub condition: Span,
 }
 
 /// Somewhere a value can be stored.
