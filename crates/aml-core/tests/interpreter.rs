@@ -223,3 +223,25 @@ fn host_functions_are_called_like_subroutines_and_fail_like_them() {
     assert!(interp.define_host("2FAST", 0, None, host("X")).is_err());
     assert!(interp.define_host("WHILE", 0, None, host("X")).is_err());
 }
+
+#[test]
+fn a_program_compiled_as_a_library_defines_without_running() {
+    let mut interp = Interpreter::new();
+    let output = CaptureOutput::default();
+    interp.set_output(Box::new(output.clone()));
+    let program = "\
+        HOME = <1, 2>;\n\
+        GO: SUBR(N); DISPLAY('go', N); RETURN(N + 1); END;\n\
+        DISPLAY('main runs');\n\
+        IF 1 THEN DISPLAY('so does this');\n\
+        WHILE 0 DO X = 1;\n\
+        GO(1);\n";
+    let unit = interp.compile_library("prog.aml", program).expect("compiles");
+    interp.run(&unit).expect("runs");
+    assert_eq!(output.take(), "", "no top-level call, loop or conditional ran");
+    assert_eq!(interp.global("HOME").map(|v| v.repr()), Some("<1, 2>".into()));
+    assert_eq!(run(&mut interp, "GO(4);").ok().flatten().map(|v| v.repr()), Some("5".into()));
+    assert_eq!(output.take(), "go 4\n");
+    // Syntax errors anywhere in it are still reported.
+    assert!(interp.compile_library("bad.aml", "GO: SUBR; END;\nDISPLAY(;\n").is_err());
+}

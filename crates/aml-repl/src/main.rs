@@ -6,6 +6,7 @@ mod plot;
 mod repl;
 mod replay;
 mod session;
+mod testing;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -92,6 +93,29 @@ enum Command {
         #[arg(long, default_value_t = 1400)]
         width: u32,
     },
+    /// Run AML tests: every TEST_ subroutine of every test file, each in a fresh
+    /// interpreter, robot and world, once per variant, in parallel. Directives in comments
+    /// (`--! world: FILE`, `--! seeds: 1..5`, ...) say what they run on; see the README.
+    Test {
+        /// Test files or directories to search for `*.aml` files with TEST_ subroutines
+        /// (default: tests/ if there is one, else the current directory).
+        paths: Vec<PathBuf>,
+        /// Tests run at once (default: one per core).
+        #[arg(short = 'j', long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Write a JUnit XML report to FILE.
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
+        /// Keep the MCAP trace of every failed test in DIR (passing tests leave none).
+        #[arg(long, value_name = "DIR")]
+        trace_failures: Option<PathBuf>,
+        /// Run only the tests whose name or variant contains TEXT.
+        #[arg(short = 'k', long, value_name = "TEXT")]
+        filter: Option<String>,
+        /// Stop a test after this many seconds of wall time (it is then an error).
+        #[arg(long, value_name = "SECONDS", default_value_t = 300.0)]
+        max_time: f64,
+    },
     /// Parse and check a program without running it: syntax, unknown names, arity. Several
     /// files are checked in order, each seeing the names the earlier ones define.
     Check {
@@ -106,6 +130,10 @@ fn main() -> ExitCode {
     let cell = session::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
     let status = match cli.command {
         Some(Command::Run { files, max_time, trace }) => session::run_files(&files, max_time, trace.as_deref(), &cell),
+        Some(Command::Test { paths, jobs, junit, trace_failures, filter, max_time }) => {
+            let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            testing::run(&testing::Options { paths, jobs, junit, trace_failures, filter, max_time }, &cell)
+        }
         Some(Command::Check { files }) => session::check_files(&files, cell.robot.as_deref()),
         Some(Command::Plot { file, out, channels, from, to, width }) => {
             plot::run(&file, &out, &plot::PlotRequest { channels, from, to, width })

@@ -1,6 +1,8 @@
-//! The classic tasks of `scripts/` (insertion, palletizing, Hanoi) on the simulated RS-1,
-//! judged by the simulator's world state rather than by what the programs print; their
-//! failure paths on the worlds in `tests/worlds/`; determinism; guarded-move overshoot.
+//! The classic tasks of `scripts/` on the simulated RS-1 from the library side: the insertion
+//! task's failure paths on the worlds in `tests/worlds/` (the state they leave: the
+//! gripper reopened, the bolt still held), determinism, guarded-move overshoot, mesh
+//! fingers, and another arm. The classic tasks' outcomes themselves (the bolt seated, the
+//! pallet filled, the tower moved) are AML tests in `tests/aml/`, run by `aml test`.
 
 use aml_core::diagnostics::ErrorKind;
 use aml_core::eval::{Interpreter, Output};
@@ -74,19 +76,6 @@ fn where_is(robot: &SimRobot, name: &str) -> (Vector3<f64>, f64) {
     let pose = sim.object_pose(name).unwrap_or_else(|| panic!("no object {name}"));
     let up = pose.rotation * Vector3::z();
     (pose.translation.vector / M_PER_IN, up.z.clamp(-1.0, 1.0).acos().to_degrees())
-}
-
-#[test]
-fn the_bolt_ends_seated_in_the_bore() {
-    let run = run("scripts/insert.aml", None);
-    assert_eq!(run.result, Ok(()), "{}", run.output);
-    let (tip, lean) = where_is(&run.robot, "bolt");
-    // The bore is at <18, 15> and 3 in deep; the head rests on the beam's top face (Z = 3)
-    // with the 1.5 in shaft down the bore.
-    assert!((tip.x - 18.0).abs() < 0.02 && (tip.y - 15.0).abs() < 0.02, "bolt tip at {tip:?}");
-    assert!((tip.z - 1.5).abs() < 0.02, "bolt tip at height {:.4}", tip.z);
-    assert!(lean < 2.0, "the bolt leans {lean:.2} deg");
-    assert!(run.robot.lock().held_object().is_none(), "the hand let go of the bolt");
 }
 
 #[test]
@@ -205,68 +194,6 @@ fn a_mesh_finger_touches_the_table_where_the_box_finger_does() {
         .collect();
     // The fingertips are at the table (Z = 0) when JZ is 5.
     assert!((trips[0] - 5.0).abs() < 0.01 && (trips[1] - trips[0]).abs() < 0.002, "tripped at {trips:?}");
-}
-
-/// The bin of the pallet (row, column, each 1..=3) whose inside holds the point, if any:
-/// bins are 2.25 in across inside, 2.5 in apart, centred on <6, 6>.
-fn pallet_bin(point: &Vector3<f64>) -> Option<(i32, i32)> {
-    let index = |v: f64| {
-        let k = ((v - 6.0) / 2.5).round();
-        let centre = 6.0 + 2.5 * k;
-        (k.abs() <= 1.0 && (v - centre).abs() < 1.125).then_some(k as i32 + 2)
-    };
-    Some((index(point.y)?, index(point.x)?))
-}
-
-#[test]
-fn palletizing_leaves_one_part_standing_in_each_bin() {
-    let run = run("scripts/palletize.aml", None);
-    assert_eq!(run.result, Ok(()), "{}", run.output);
-    assert!(run.output.contains("placed 9 parts"), "{}", run.output);
-    let mut bins = Vec::new();
-    let mut report = String::new();
-    for n in 1..=9 {
-        let name = format!("part{n}");
-        let (at, lean) = where_is(&run.robot, &name);
-        report.push_str(&format!("{name} at {:.3} {:.3} {:.3}, leaning {lean:.2} deg\n", at.x, at.y, at.z));
-        // A part's frame is the centre of its bottom face: whole in its bin (its 1 in body
-        // within the 2.25 in inside), standing on the bin's floor (Z = 0.25), upright.
-        let bin = pallet_bin(&at).filter(|_| {
-            let corners = [(-0.5, -0.5), (0.5, 0.5), (-0.5, 0.5), (0.5, -0.5)];
-            corners.iter().all(|(dx, dy)| pallet_bin(&(at + Vector3::new(*dx, *dy, 0.0))) == pallet_bin(&at))
-        });
-        assert!(bin.is_some(), "{name} is not inside a bin\n{report}");
-        assert!((at.z - 0.25).abs() < 0.01 && lean < 1.0, "{name} is not standing on a bin floor\n{report}");
-        bins.extend(bin);
-    }
-    bins.sort_unstable();
-    bins.dedup();
-    assert_eq!(bins.len(), 9, "two parts share a bin\n{report}");
-    assert!(run.robot.lock().held_object().is_none());
-}
-
-#[test]
-fn the_tower_of_hanoi_ends_on_the_third_peg_in_order() {
-    let run = run("scripts/hanoi.aml", None);
-    assert_eq!(run.result, Ok(()), "{}", run.output);
-    // Seven moves, the minimum for three disks.
-    assert_eq!(run.output.matches("from peg").count(), 7, "{}", run.output);
-    let mut report = String::new();
-    let mut levels = Vec::new();
-    for (n, name) in ["disk1", "disk2", "disk3"].iter().enumerate() {
-        let (at, lean) = where_is(&run.robot, name);
-        report.push_str(&format!("{name} at {:.3} {:.3} {:.3}, leaning {lean:.2} deg\n", at.x, at.y, at.z));
-        // Round the third peg at <20, 25> (the hole leaves 0.1 in of play), flat.
-        assert!((at.x - 20.0).abs() < 0.11 && (at.y - 25.0).abs() < 0.11, "{name} is not on peg 3\n{report}");
-        assert!(lean < 1.0, "{name} is not lying flat\n{report}");
-        levels.push((n, at.z));
-    }
-    // Largest at the bottom: disk3 on the table, disk2 on it, disk1 on top (1 in each).
-    for (n, z) in levels {
-        let expected = (2 - n) as f64;
-        assert!((z - expected).abs() < 0.02, "disk{} at height {z:.4}, expected {expected}\n{report}", n + 1);
-    }
-    assert!(run.robot.lock().held_object().is_none());
 }
 
 /// Another arm: the peer benchmark's gantry (robots/bench/), in its own joint numbering

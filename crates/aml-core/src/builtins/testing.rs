@@ -78,11 +78,19 @@ fn apart(a: &Value, b: &Value, tolerance: f64, path: &mut Vec<usize>) -> Result<
             }
             Ok(None)
         }
-        (Value::Agg(_), y) if y.is_number() => Ok(Some(Apart::Shapes(path.clone(), "an aggregate against a number".into()))),
-        (x, Value::Agg(_)) if x.is_number() => Ok(Some(Apart::Shapes(path.clone(), "a number against an aggregate".into()))),
+        (Value::Agg(_), y) if y.is_number() => {
+            Ok(Some(Apart::Shapes(path.clone(), "an aggregate against a number".into())))
+        }
+        (x, Value::Agg(_)) if x.is_number() => {
+            Ok(Some(Apart::Shapes(path.clone(), "a number against an aggregate".into())))
+        }
         (x, y) => Err(RuntimeError::new(
             ErrorKind::Type,
-            format!("ASSERT_NEAR compares numbers or aggregates of numbers, found {} and {}", x.describe(), y.describe()),
+            format!(
+                "ASSERT_NEAR compares numbers or aggregates of numbers, found {} and {}",
+                x.describe(),
+                y.describe()
+            ),
         )),
     }
 }

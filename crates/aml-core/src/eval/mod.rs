@@ -411,8 +411,29 @@ impl Interpreter {
     /// Parses and compiles `text` (shown in messages as `name`). Syntax errors and compile
     /// errors (a bad label, a misplaced `SUBR`) come back all together.
     pub fn compile(&mut self, name: &str, text: &str) -> Result<Unit, Vec<Diagnostic>> {
+        self.compile_as(name, text, false)
+    }
+
+    /// Compiles `text` as a library of the program it is: its `SUBR`s and its top-level
+    /// assignments and declarations, without its other top-level statements (the calls,
+    /// loops and conditionals that make it a program). `aml test` loads programs under test
+    /// this way, so that a test can call their subroutines one by one.
+    pub fn compile_library(&mut self, name: &str, text: &str) -> Result<Unit, Vec<Diagnostic>> {
+        self.compile_as(name, text, true)
+    }
+
+    fn compile_as(&mut self, name: &str, text: &str, library: bool) -> Result<Unit, Vec<Diagnostic>> {
         let file = self.sources.add(name, text);
-        let parsed = syntax::parse(text);
+        let mut parsed = syntax::parse(text);
+        if library {
+            use crate::syntax::ast::StmtKind;
+            parsed.program.stmts.retain(|stmt| {
+                matches!(
+                    stmt.kind,
+                    StmtKind::Subr { .. } | StmtKind::Assign { .. } | StmtKind::Decl { .. } | StmtKind::Error
+                )
+            });
+        }
         let mut errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
         let (unit, compile_errors) = compile::compile(self, file, &parsed.program);
         errors.extend(compile_errors);
