@@ -285,6 +285,9 @@ fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<Case> {
             return vec![problem_case(format!("{}:{}: {problem}", file.display(), number + 1))];
         }
     }
+    // Directive lines that belong to the file's head or to a test; any other is a mistake
+    // (a directive above a helper, or cut off from its test by a blank line).
+    let mut placed: std::collections::BTreeSet<usize> = (0..first_code).collect();
     let mut cases = Vec::new();
     for stmt in &parsed.program.stmts {
         let StmtKind::Subr { name, .. } = &stmt.kind else { continue };
@@ -301,6 +304,7 @@ fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<Case> {
             }
             block.push(number);
         }
+        placed.extend(&block);
         let mut problem = None;
         for &number in block.iter().rev() {
             if let Some((key, value)) = directive(lines[number])
@@ -355,6 +359,13 @@ fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<Case> {
     }
     if cases.is_empty() {
         return vec![problem_case(format!("{} has no TEST_ subroutines", file.display()))];
+    }
+    if let Some(stray) = (0..lines.len()).find(|n| !placed.contains(n) && directive(lines[*n]).is_some()) {
+        return vec![problem_case(format!(
+            "{}:{}: a directive belongs in the file's head or in the comment block right above a TEST_ subroutine",
+            file.display(),
+            stray + 1
+        ))];
     }
     cases
 }

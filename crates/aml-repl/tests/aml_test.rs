@@ -86,10 +86,10 @@ fn the_suite_reports_failures_with_values_and_source() {
     assert_eq!(root.tag_name().name(), "testsuites");
     assert_eq!(
         (root.attribute("tests"), root.attribute("failures"), root.attribute("errors")),
-        (Some("10"), Some("2"), Some("2"))
+        (Some("11"), Some("2"), Some("3"))
     );
     let cases: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("testcase")).collect();
-    assert_eq!(cases.len(), 10);
+    assert_eq!(cases.len(), 11);
     let failure = cases
         .iter()
         .find(|c| c.attribute("name") == Some("TEST_A_BROKEN_ASSERTION"))
