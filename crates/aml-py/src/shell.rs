@@ -15,8 +15,8 @@ use aml_core::diagnostics::{ErrorKind, RuntimeError};
 use aml_core::eval::{Interpreter, Output};
 use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
 use aml_core::value::{HostError, Value};
+use aml_sim::SimRobot;
 use aml_sim::trace::{ProgramTracer, TraceInfo, TracedOutput};
-use aml_sim::{RobotModel, SimOptions, SimRobot, World};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -107,29 +107,20 @@ pub struct Shell {
     label: String,
 }
 
-fn load_robot(py: Python<'_>, path: Option<&Path>) -> PyResult<RobotModel> {
-    let Some(path) = path else {
-        return RobotModel::rs1()
-            .map_err(|e| aml_error(py, "SetupError", format!("the built-in RS-1 is not usable: {e}")));
-    };
-    if let Err(err) = std::fs::metadata(path) {
-        return Err(file_error(path, &err, "the robot description"));
+/// A robot or world file as a host names it: `FileNotFoundError` when it does not exist,
+/// `SetupError` when it cannot be used.
+fn load<T>(
+    py: Python<'_>,
+    path: Option<&Path>,
+    what: &str,
+    load: impl FnOnce(Option<&Path>) -> Result<T, aml_sim::cell::CellError>,
+) -> PyResult<T> {
+    if let Some(path) = path
+        && let Err(err) = std::fs::metadata(path)
+    {
+        return Err(file_error(path, &err, what));
     }
-    RobotModel::load_file(path).map_err(|e| {
-        aml_error(py, "SetupError", format!("the robot description {} is not usable: {e}", path.display()))
-    })
-}
-
-fn load_world(py: Python<'_>, path: Option<&Path>) -> PyResult<World> {
-    let Some(path) = path else {
-        return World::workcell()
-            .map_err(|e| aml_error(py, "SetupError", format!("the built-in workcell is not usable: {e}")));
-    };
-    if let Err(err) = std::fs::metadata(path) {
-        return Err(file_error(path, &err, "the world"));
-    }
-    World::load_file(path)
-        .map_err(|e| aml_error(py, "SetupError", format!("the world {} is not usable: {e}", path.display())))
+    load(path).map_err(|e| aml_error(py, "SetupError", e.to_string()))
 }
 
 impl Shell {
@@ -361,12 +352,11 @@ impl Shell {
                 type_name(target.bind(py))
             )));
         }
-        let model = load_robot(py, robot.as_deref())?;
-        let world_model = load_world(py, world.as_deref())?;
-        let options = SimOptions { seed, ..SimOptions::default() };
-        let sim = py.detach(|| SimRobot::new(&model, &world_model, &options)).map_err(|e| {
-            aml_error(py, "SetupError", format!("cannot simulate {} in {}: {e}", model.name, world_model.name))
-        })?;
+        let model = load(py, robot.as_deref(), "the robot description", aml_sim::cell::robot_model)?;
+        let world_model = load(py, world.as_deref(), "the world", aml_sim::cell::world)?;
+        let sim = py
+            .detach(|| aml_sim::cell::simulate(&model, &world_model, seed))
+            .map_err(|e| aml_error(py, "SetupError", e.to_string()))?;
         let label = format!("{} in {}", model.name, world_model.name);
         let mut interp = Interpreter::new();
         interp.attach_robot(Box::new(sim.clone()));

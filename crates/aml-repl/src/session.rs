@@ -4,7 +4,7 @@
 use aml_core::diagnostics::{Diagnostic, ErrorKind, RuntimeError};
 use aml_core::eval::{Interpreter, Output};
 use aml_core::robot::{RobotInfo, StopFlag, StopReason};
-use aml_sim::{RobotModel, SimOptions, SimRobot, World};
+use aml_sim::SimRobot;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -113,13 +113,8 @@ pub fn interrupt_handled() {
 
 /// The names of the robot a program is written for: the file given, or the embedded RS-1.
 pub fn robot_info(robot: Option<&Path>) -> Result<RobotInfo, Status> {
-    let model = match robot {
-        Some(path) => RobotModel::load_file(path),
-        None => RobotModel::rs1(),
-    };
-    model.map(|m| m.info()).map_err(|err| {
-        let what = robot.map_or("the built-in RS-1".to_string(), |p| p.display().to_string());
-        eprintln!("error: the robot description {what} is not usable: {err}");
+    aml_sim::cell::robot_model(robot).map(|m| m.info()).map_err(|err| {
+        eprintln!("error: {err}");
         Status::Syntax
     })
 }
@@ -138,27 +133,12 @@ pub struct Cell {
 
 /// Builds the simulated cell, or reports why it cannot be built (exit status 2).
 pub fn simulator(cell: &Cell) -> Result<SimRobot, Status> {
-    let model = match &cell.robot {
-        Some(path) => RobotModel::load_file(path),
-        None => RobotModel::rs1(),
-    }
-    .map_err(|err| {
-        let what = cell.robot.as_ref().map_or("the built-in RS-1".to_string(), |p| p.display().to_string());
-        eprintln!("error: the robot description {what} is not usable: {err}");
-        Status::Syntax
-    })?;
-    let world = match &cell.world {
-        Some(path) => World::load_file(path),
-        None => World::workcell(),
-    }
-    .map_err(|err| {
-        let what = cell.world.as_ref().map_or("the built-in workcell".to_string(), |p| p.display().to_string());
-        eprintln!("error: the world {what} is not usable: {err}");
-        Status::Syntax
-    })?;
-    let options = SimOptions { seed: cell.seed, ..SimOptions::default() };
-    SimRobot::new(&model, &world, &options).map_err(|err| {
-        eprintln!("error: cannot simulate {} in {}: {err}", model.name, world.name);
+    let built = aml_sim::cell::robot_model(cell.robot.as_deref()).and_then(|model| {
+        let world = aml_sim::cell::world(cell.world.as_deref())?;
+        aml_sim::cell::simulate(&model, &world, cell.seed)
+    });
+    built.map_err(|err| {
+        eprintln!("error: {err}");
         Status::Syntax
     })
 }

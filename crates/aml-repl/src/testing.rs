@@ -25,7 +25,7 @@ use aml_core::diagnostics::{ErrorKind, RuntimeError};
 use aml_core::eval::{CaptureOutput, Interpreter};
 use aml_core::robot::StopReason;
 use aml_core::syntax::{self, ast::StmtKind};
-use aml_sim::{RobotModel, SimOptions, SimRobot, World};
+use aml_sim::SimRobot;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
@@ -422,28 +422,12 @@ fn discover(path: &Path, found: &mut Vec<PathBuf>) -> Result<(), String> {
     Ok(())
 }
 
-fn load_robot(path: Option<&Path>) -> Result<RobotModel, String> {
-    match path {
-        None => RobotModel::rs1().map_err(|e| format!("the built-in RS-1 is not usable: {e}")),
-        Some(path) => RobotModel::load_file(path)
-            .map_err(|e| format!("the robot description {} is not usable: {e}", path.display())),
-    }
-}
-
-fn load_world(path: Option<&Path>) -> Result<World, String> {
-    match path {
-        None => World::workcell().map_err(|e| format!("the built-in workcell is not usable: {e}")),
-        Some(p) if p == Path::new("workcell") => {
-            World::workcell().map_err(|e| format!("the built-in workcell is not usable: {e}"))
-        }
-        Some(path) => World::load_file(path).map_err(|e| format!("the world {} is not usable: {e}", path.display())),
-    }
-}
-
 /// The cell a case runs in: its robot, its world with the jitter applied, its seed.
 fn cell_of(case: &Case) -> Result<SimRobot, String> {
-    let model = load_robot(case.robot.as_deref())?;
-    let mut world = load_world(case.world.as_deref())?;
+    let model = aml_sim::cell::robot_model(case.robot.as_deref()).map_err(|e| e.to_string())?;
+    // `world: workcell` names the built-in one.
+    let world_path = case.world.as_deref().filter(|p| *p != Path::new("workcell"));
+    let mut world = aml_sim::cell::world(world_path).map_err(|e| e.to_string())?;
     if let Some((objects, [dx, dy])) = &case.shift {
         for name in objects {
             let object = world
@@ -455,9 +439,7 @@ fn cell_of(case: &Case) -> Result<SimRobot, String> {
             object.world_pose.translation.vector.y += dy * aml_sim::description::M_PER_IN;
         }
     }
-    let options = SimOptions { seed: case.seed, ..SimOptions::default() };
-    SimRobot::new(&model, &world, &options)
-        .map_err(|e| format!("cannot simulate {} in {}: {e}", model.name, world.name))
+    aml_sim::cell::simulate(&model, &world, case.seed).map_err(|e| e.to_string())
 }
 
 /// Runs one case in a fresh interpreter, robot and world.

@@ -1,5 +1,6 @@
 //! The simulated RS-1 and its workcell, and the traces of runs on it.
 //!
+//! - [`cell`]: a cell from the robot and world files a host names (or the built-ins);
 //! - [`description`]: robot descriptions, a URDF (urdf-rs) plus the companion file, checked
 //!   once, with the language's view as [`aml_core::robot::RobotInfo`];
 //! - [`mesh`]: STL and OBJ collision meshes;
@@ -13,6 +14,7 @@
 //!   grasping, protective stops) and [`SimRobot`], its [`aml_core::robot::Robot`].
 //! - [`trace`]: every run recorded to MCAP, and read back.
 
+pub mod cell;
 pub mod description;
 pub mod kinematics;
 pub mod mesh;
