@@ -3,7 +3,7 @@
 //! [`Recorder`] writes as the run goes: the channels of TRACE.md, JSON-encoded with JSON
 //! schemas (Foxglove's well-known ones by their exact names, our `aml.*` ones from
 //! `crates/aml-sim/schemas/`), in zstd-compressed chunks flushed every [`FLUSH_EVERY_NS`] of
-//! simulated time so that a killed process loses less than 100 ms of it, and the summary
+//! simulated time so that a killed process loses less than 600 ms of it, and the summary
 //! section when it finishes. `/tf` carries, each tick, the frames that moved since the tick
 //! before (and every frame at least once a second), its poses rounded to 0.1 µm. Message times are simulated nanoseconds from the start of the run, so
 //! two runs of the same program, world and seed give identical messages.
@@ -23,8 +23,11 @@ pub use record::{RecordError, Recorder, TraceInfo, TraceSummary};
 pub const FORMAT_VERSION: u32 = 1;
 
 /// How often the recorder finishes a chunk and flushes the file (simulated ns): a process
-/// killed outright loses at most this much of the run.
-pub const FLUSH_EVERY_NS: u64 = 40_000_000;
+/// killed outright loses at most this much of the run (and the writer's queue). Every chunk
+/// costs the mcap writer an index entry kept until the summary (about 250 bytes), so this
+/// sets how a long run's memory grows: 7,200 chunks, under 2 MB, per simulated hour (at
+/// 40 ms it was 20 MB an hour).
+pub const FLUSH_EVERY_NS: u64 = 500_000_000;
 
 /// The `aml.*` schemas, by name.
 pub const AML_SCHEMAS: [(&str, &str); 5] = [

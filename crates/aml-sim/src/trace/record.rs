@@ -117,9 +117,9 @@ enum Event {
 }
 
 /// How many events may wait for the writer, and how many ticks' states go in one: with the
-/// flush schedule ([`FLUSH_EVERY_NS`]), what a killed process can lose stays under 100 ms of
-/// simulated time: 2 × 10 ticks queued, 10 being written, 10 being gathered, and the 40 ms
-/// since the last flush: 80 ms. (A deeper queue would let the writer fall behind further; a
+/// flush schedule ([`FLUSH_EVERY_NS`]), what a killed process can lose stays under 600 ms of
+/// simulated time: 2 × 10 ticks queued, 10 being written, 10 being gathered, and the 500 ms
+/// since the last flush: 540 ms. (A deeper queue would let the writer fall behind further; a
 /// shorter flush interval would make more chunks, and the writer keeps an index entry for
 /// every chunk until the summary.)
 const QUEUE: usize = 2;
@@ -309,7 +309,8 @@ impl Recorder {
             // Each chunk is written whole when it is finished: no seeking back to patch its
             // length, and a killed run never leaves a chunk with a placeholder length.
             .disable_seeking(true)
-            // Chunks are 40 ms of the run and indexed by their time range in the summary; a
+            // Chunks are 500 ms of the run (or 1 MiB) and indexed by their time range in the
+            // summary; a
             // message index per chunk would add little for seeking and cost memory (the
             // writer keeps every chunk's index until the summary) and a quarter of the file.
             .emit_message_indexes(false)
