@@ -6,7 +6,7 @@ SIGKILL), then reads them with a standard MCAP reader and checks, without any of
 code: the channels, their schema names and encodings; message counts per channel against the
 run's tick count; time order; every Foxglove message against Foxglove's official JSON
 schemas; every aml.* message against the schema embedded in the trace; the attachments and
-metadata; and that a killed run's trace gives back everything up to 600 ms before the kill.
+metadata; and that a killed run's trace gives back everything up to 900 ms before the kill.
 
 Usage: verify_traces.py --aml PATH/TO/aml [--schemas DIR] [--out DIR]
 Exit status 0 when every check passed; each failure is printed.
@@ -138,7 +138,7 @@ def verify_finished(path, label, foxglove, expect_topics):
 
 def verify_killed(aml, path, label):
     """A run killed with SIGKILL midway: a standard reader, reading the file from its start,
-    gets every message up to at most 600 ms of simulated time before the kill (the 500 ms
+    gets every message up to at most 900 ms of simulated time before the kill (the 500 ms
     flush interval and the writer's queue)."""
     program = os.path.join(REPO, "crates", "aml-repl", "tests", "trace", "runs_forever.aml")
     child = subprocess.Popen([aml, "run", "--trace", path, program], cwd=REPO, stdout=subprocess.PIPE,
@@ -168,7 +168,7 @@ def verify_killed(aml, path, label):
             print(f"     {label}: the reader stops with {type(error).__name__}, as expected")
     check(not ended_cleanly, f"{label}: the killed run's file reads as complete")
     last = recovered[-1] / 1e9 if recovered else 0.0
-    check(last >= printed - 0.6, f"{label}: recovered up to {last:.3f} s; the run was past {printed:.3f} s")
+    check(last >= printed - 0.9, f"{label}: recovered up to {last:.3f} s; the run was past {printed:.3f} s")
     check(recovered == [i * TICK_NS for i in range(len(recovered))], f"{label}: the recovered ticks have gaps")
     print(f"ok: {label}: killed past {printed:.3f} s, {len(recovered)} ticks recovered, up to {last:.3f} s")
 

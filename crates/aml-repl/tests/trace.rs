@@ -1,6 +1,6 @@
 //! Traces written by the real `aml` binary, read back with our reader and with the mcap
 //! crate: every channel of TRACE.md, counts against the tick count, time order, every exit
-//! path finishing the file, a killed process losing under 600 ms, and determinism.
+//! path finishing the file, a killed process losing under 900 ms, and determinism.
 
 use aml_sim::trace::TraceFile;
 use std::io::{BufRead, BufReader};
@@ -174,15 +174,15 @@ fn ctrl_c_finishes_the_trace() {
 }
 
 #[test]
-fn a_killed_run_leaves_a_trace_cut_short_by_under_600_ms() {
+fn a_killed_run_leaves_a_trace_cut_short_by_under_900_ms() {
     let (printed, code, path) = stop_midway("killed.mcap", "KILL", 3.0);
     assert_eq!(code, None, "killed by a signal");
     let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
     assert!(trace.cut_short.is_some(), "the reader should say the trace was cut short");
     // The process was at least at `printed` when it was killed; the trace holds everything
-    // up to 600 ms before that (the flush interval and the writer's queue), tick by tick.
+    // up to 900 ms before that (the flush interval and the writer's queue), tick by tick.
     let recovered = trace.joints.last().map_or(0.0, |j| j.t_ns as f64 * 1e-9);
-    assert!(recovered >= printed - 0.6, "recovered up to {recovered} s, the run was past {printed} s");
+    assert!(recovered >= printed - 0.9, "recovered up to {recovered} s, the run was past {printed} s");
     assert!(trace.joints.windows(2).all(|w| w[0].t_ns + 1_000_000 == w[1].t_ns));
     // The standard reader (the mcap crate) reads the same messages, without a summary.
     let bytes = std::fs::read(&path).unwrap_or_default();

@@ -3,7 +3,7 @@
 //! [`Recorder`] writes as the run goes: the channels of TRACE.md, JSON-encoded with JSON
 //! schemas (Foxglove's well-known ones by their exact names, our `aml.*` ones from
 //! `crates/aml-sim/schemas/`), in zstd-compressed chunks flushed every [`FLUSH_EVERY_NS`] of
-//! simulated time so that a killed process loses less than 600 ms of it, and the summary
+//! simulated time so that a killed process loses less than 900 ms of it, and the summary
 //! section when it finishes. `/tf` carries, each tick, the frames that moved since the tick
 //! before (and every frame at least once a second), its poses rounded to 0.1 µm. Message times are simulated nanoseconds from the start of the run, so
 //! two runs of the same program, world and seed give identical messages.

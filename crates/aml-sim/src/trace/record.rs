@@ -117,12 +117,14 @@ enum Event {
 }
 
 /// How many events may wait for the writer, and how many ticks' states go in one: with the
-/// flush schedule ([`FLUSH_EVERY_NS`]), what a killed process can lose stays under 600 ms of
-/// simulated time: 2 × 10 ticks queued, 10 being written, 10 being gathered, and the 500 ms
-/// since the last flush: 540 ms. (A deeper queue would let the writer fall behind further; a
+/// flush schedule ([`FLUSH_EVERY_NS`]), what a killed process can lose stays under 900 ms of
+/// simulated time: 32 × 10 ticks queued, 10 being written, 10 being gathered, and the 500 ms
+/// since the last flush: 840 ms, and 500 ms while the writer keeps up. (The queue absorbs the
+/// writer's hiccups, a chunk's compression and the file's writes: with 2 batches the
+/// simulation waited for it, and recording cost 32 % of job A's run time instead of 14 %. A
 /// shorter flush interval would make more chunks, and the writer keeps an index entry for
 /// every chunk until the summary.)
-const QUEUE: usize = 2;
+const QUEUE: usize = 32;
 const BATCH: usize = 10;
 
 /// Every frame is in `/tf` at least this often (ns), moved or not, so that a viewer that
