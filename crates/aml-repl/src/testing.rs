@@ -23,7 +23,7 @@
 use crate::session::{self, Status};
 use aml_core::diagnostics::{ErrorKind, RuntimeError};
 use aml_core::eval::{CaptureOutput, Interpreter};
-use aml_core::robot::StopReason;
+use aml_core::robot::{StopFlag, StopReason};
 use aml_core::syntax::{self, ast::StmtKind};
 use aml_sim::SimRobot;
 use std::collections::BTreeMap;
@@ -443,7 +443,7 @@ fn cell_of(case: &Case) -> Result<SimRobot, String> {
 }
 
 /// Runs one case in a fresh interpreter, robot and world.
-fn run_case(case: &Case, trace_dir: Option<&Path>) -> CaseResult {
+fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFlag) -> CaseResult {
     let started = Instant::now();
     let error = |message: String| CaseResult {
         outcome: Outcome::Error,
@@ -490,13 +490,23 @@ fn run_case(case: &Case, trace_dir: Option<&Path>) -> CaseResult {
         interp.set_observer(Some(Box::new(aml_sim::trace::ProgramTracer(robot.clone()))));
         interp.set_output(Box::new(aml_sim::trace::TracedOutput { inner: output.clone(), robot: robot.clone() }));
     }
-    // The wall-time limit: a watchdog that ends when the case does (its channel closes).
+    // The wall-time limit and Ctrl-C: a watchdog that ends when the case does (its channel
+    // closes).
     let stop = interp.stop_flag();
     let (done, watchdog) = std::sync::mpsc::channel::<()>();
     let limit = Duration::from_secs_f64(case.timeout);
+    let interrupt = interrupt.clone();
     std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = watchdog.recv_timeout(limit) {
-            stop.request(StopReason::Timeout);
+        let started = Instant::now();
+        while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = watchdog.recv_timeout(Duration::from_millis(50)) {
+            if interrupt.is_set() {
+                stop.request(StopReason::Interrupt);
+                break;
+            }
+            if started.elapsed() >= limit {
+                stop.request(StopReason::Timeout);
+                break;
+            }
         }
     });
     let roles: Vec<Option<Role>> = case.loads.iter().map(|(_, role)| Some(*role)).chain([None]).collect();
@@ -734,8 +744,12 @@ pub fn run(options: &Options, cell: &session::Cell) -> Status {
         if cases.len() == 1 { "" } else { "s" },
         if n_files == 1 { "" } else { "s" }
     );
+    // Ctrl-C stops the tests running (their traces are finished) and the rest do not start;
+    // a second Ctrl-C ends the process at once.
+    let interrupt = StopFlag::default();
+    session::install_interrupt(&interrupt);
     let started = Instant::now();
-    let results = run_all(&cases, jobs, options.trace_failures.as_deref());
+    let results = run_all(&cases, jobs, options.trace_failures.as_deref(), &interrupt);
     let wall = started.elapsed();
     summarize(&cases, &results, wall);
     if let Some(path) = &options.junit
@@ -744,12 +758,18 @@ pub fn run(options: &Options, cell: &session::Cell) -> Status {
         eprintln!("error: cannot write {}: {err}", path.display());
         return Status::Runtime;
     }
-    if results.iter().all(|r| r.outcome == Outcome::Pass) { Status::Success } else { Status::Aborted }
+    if interrupt.is_set() {
+        Status::Interrupted
+    } else if results.iter().all(|r| r.outcome == Outcome::Pass) {
+        Status::Success
+    } else {
+        Status::Aborted
+    }
 }
 
 /// Runs the cases on `jobs` threads; prints each result in the cases' order as soon as it
 /// and all before it are done, with a progress line on a terminal.
-fn run_all(cases: &[Case], jobs: usize, trace_dir: Option<&Path>) -> Vec<CaseResult> {
+fn run_all(cases: &[Case], jobs: usize, trace_dir: Option<&Path>, interrupt: &StopFlag) -> Vec<CaseResult> {
     let slots: Mutex<Vec<Option<CaseResult>>> = Mutex::new(vec![None; cases.len()]);
     let ready = Condvar::new();
     let next = AtomicUsize::new(0);
@@ -761,7 +781,16 @@ fn run_all(cases: &[Case], jobs: usize, trace_dir: Option<&Path>) -> Vec<CaseRes
                 loop {
                     let index = next.fetch_add(1, Ordering::SeqCst);
                     let Some(case) = cases.get(index) else { break };
-                    let result = run_case(case, trace_dir);
+                    let result = if interrupt.is_set() {
+                        CaseResult {
+                            outcome: Outcome::Error,
+                            message: "not run: aml test was interrupted (Ctrl-C)".to_string(),
+                            kind: "INTERRUPT".to_string(),
+                            ..unreachable_result()
+                        }
+                    } else {
+                        run_case(case, trace_dir, interrupt)
+                    };
                     done.fetch_add(1, Ordering::SeqCst);
                     slots.lock().unwrap_or_else(|p| p.into_inner())[index] = Some(result);
                     ready.notify_all();

@@ -164,3 +164,35 @@ fn filters_and_empty_selections() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("cannot read no-such-dir"));
 }
+
+#[test]
+fn ctrl_c_stops_the_running_test_finishes_its_trace_and_starts_no_more() {
+    let tmp = scratch("interrupt");
+    let traces = tmp.join("traces");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .args(["test", "slow", "-j", "1", "--trace-failures"])
+        .arg(&traces)
+        .env("NO_COLOR", "1")
+        .current_dir(dir())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    // Wait until the endless test is running (its trace file exists), then interrupt.
+    let trace = traces.join("forever-TEST_RUNS_FOREVER.mcap");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !trace.exists() && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let status = Command::new("kill").arg("-INT").arg(child.id().to_string()).status();
+    assert!(status.is_ok_and(|s| s.success()));
+    let output = child.wait_with_output().unwrap_or_else(|e| panic!("aml test: {e}"));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(output.status.code(), Some(130), "{stdout}");
+    assert!(stdout.contains("ERROR TEST_RUNS_FOREVER"), "{stdout}");
+    assert!(stdout.contains("[INTERRUPT]"), "{stdout}");
+    assert!(stdout.contains("not run: aml test was interrupted"), "{stdout}");
+    let recorded = aml_sim::trace::TraceFile::open(&trace).unwrap_or_else(|e| panic!("{e}"));
+    assert!(recorded.cut_short.is_none(), "the interrupted test's trace is finished");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
