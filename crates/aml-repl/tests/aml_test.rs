@@ -169,7 +169,7 @@ fn filters_and_empty_selections() {
 fn ctrl_c_stops_the_running_test_finishes_its_trace_and_starts_no_more() {
     let tmp = scratch("interrupt");
     let traces = tmp.join("traces");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
+    let child = Command::new(env!("CARGO_BIN_EXE_aml"))
         .args(["test", "slow", "-j", "1", "--trace-failures"])
         .arg(&traces)
         .env("NO_COLOR", "1")
