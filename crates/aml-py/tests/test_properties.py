@@ -76,7 +76,8 @@ def test_values_aml_cannot_hold_are_type_errors(quiet_shell: aml.Shell, bad: lis
 @SETTINGS
 @given(st.text(alphabet=st.sampled_from(list("<>(),;:=+-*/' ABCXYZ0123.\nIFTHENDOBEGINDSUBR$")), max_size=60))
 def test_any_program_text_gives_a_result_or_an_aml_error(quiet_shell: aml.Shell, source: str) -> None:
+    # A syntax or runtime error is fine; a bare AmlError would be an internal error (a panic).
     try:
         quiet_shell.run(source, timeout=5)
-    except aml.AmlError:
+    except (aml.AmlSyntaxError, aml.AmlRuntimeError):
         pass
