@@ -121,7 +121,8 @@ enum Event {
 /// simulated time: 32 × 10 ticks queued, 10 being written, 10 being gathered, and the 500 ms
 /// since the last flush: 840 ms, and 500 ms while the writer keeps up. (The queue absorbs the
 /// writer's hiccups, a chunk's compression and the file's writes: with 2 batches the
-/// simulation waited for it, and recording cost 32 % of job A's run time instead of 14 %. A
+/// simulation waited for it, and recording cost 32 % of job A's run time instead of 14 % in
+/// one interleaved comparison (the figures move by several points between runs here). A
 /// shorter flush interval would make more chunks, and the writer keeps an index entry for
 /// every chunk until the summary.)
 const QUEUE: usize = 32;
