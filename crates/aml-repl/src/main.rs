@@ -112,6 +112,9 @@ enum Command {
         /// Run only the tests whose name or variant contains TEXT.
         #[arg(short = 'k', long, value_name = "TEXT")]
         filter: Option<String>,
+        /// List the tests and their variants, and run nothing.
+        #[arg(long)]
+        list: bool,
         /// Stop a test after this many seconds of wall time (it is then an error).
         #[arg(long, value_name = "SECONDS", default_value_t = 300.0)]
         max_time: f64,
@@ -130,9 +133,9 @@ fn main() -> ExitCode {
     let cell = session::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
     let status = match cli.command {
         Some(Command::Run { files, max_time, trace }) => session::run_files(&files, max_time, trace.as_deref(), &cell),
-        Some(Command::Test { paths, jobs, junit, trace_failures, filter, max_time }) => {
+        Some(Command::Test { paths, jobs, junit, trace_failures, filter, list, max_time }) => {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            testing::run(&testing::Options { paths, jobs, junit, trace_failures, filter, max_time }, &cell)
+            testing::run(&testing::Options { paths, jobs, junit, trace_failures, filter, list, max_time }, &cell)
         }
         Some(Command::Check { files }) => session::check_files(&files, cell.robot.as_deref()),
         Some(Command::Plot { file, out, channels, from, to, width }) => {

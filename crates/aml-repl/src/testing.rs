@@ -47,6 +47,8 @@ pub struct Options {
     pub trace_failures: Option<PathBuf>,
     /// Only tests whose name (or variant) contains this, case-insensitively.
     pub filter: Option<String>,
+    /// Only list the tests and their variants; run nothing.
+    pub list: bool,
     /// Default wall-time limit of one run (s).
     pub max_time: f64,
 }
@@ -729,6 +731,20 @@ pub fn run(options: &Options, cell: &session::Cell) -> Status {
             paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         );
         return Status::Syntax;
+    }
+    if options.list {
+        let mut file: Option<&Path> = None;
+        for case in &cases {
+            if file != Some(case.file.as_path()) {
+                println!("{}", case.file.display());
+                file = Some(case.file.as_path());
+            }
+            match &case.problem {
+                Some(problem) => println!("  {}  (will be an error: {problem})", case.title()),
+                None => println!("  {}", case.title()),
+            }
+        }
+        return Status::Success;
     }
     if let Some(dir) = &options.trace_failures
         && let Err(err) = std::fs::create_dir_all(dir)

@@ -196,3 +196,13 @@ fn ctrl_c_stops_the_running_test_finishes_its_trace_and_starts_no_more() {
     assert!(recorded.cut_short.is_none(), "the interrupted test's trace is finished");
     let _ = std::fs::remove_dir_all(&tmp);
 }
+
+#[test]
+fn list_shows_every_case_and_runs_nothing() {
+    let run = aml_test(&["suite", "--list", "-k", "afresh"]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert_eq!(run.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("  TEST_EVERY_RUN_STARTS_AFRESH [seed=4]"), "{stdout}");
+    assert!(stdout.contains("(will be an error: suite/bad_directive.aml:1: unknown directive 'wrold'"), "{stdout}");
+    assert!(!stdout.contains("passed"), "nothing ran: {stdout}");
+}
