@@ -17,7 +17,9 @@ use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
 use aml_core::value::{HostError, Value};
 use aml_sim::SimRobot;
 use aml_sim::trace::{ProgramTracer, TraceInfo, TracedOutput};
+use pyo3::PyTraverseError;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError, PyValueError};
+use pyo3::gc::PyVisit;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::path::{Path, PathBuf};
@@ -80,6 +82,10 @@ pub fn _finish_traces() {
     }
 }
 
+/// The Python functions a shell's program may call, by name; `None` once the collector has
+/// cleared them.
+type Functions = Arc<Mutex<Vec<(String, Option<Py<PyAny>>)>>>;
+
 /// What a run on the worker thread gave: its result, or the panic's message.
 type Ran<T> = Result<T, String>;
 
@@ -103,6 +109,11 @@ pub struct Shell {
     /// The Python exception behind the last failure of a Python function AML called, by
     /// the message AML saw, to chain to the error that ends the run.
     host_failure: Arc<Mutex<Option<(String, PyErr)>>>,
+    /// The Python functions given to `define`, by name. They live here rather than in the
+    /// interpreter's host functions (which look them up), so that Python's garbage collector
+    /// sees them (`__traverse__`) and can break a cycle through the shell (`__clear__`): a
+    /// function that uses its own shell is the common case.
+    functions: Functions,
     trace: Option<PathBuf>,
     label: String,
 }
@@ -399,6 +410,7 @@ impl Shell {
             closed: AtomicBool::new(false),
             runner: Mutex::new(None),
             host_failure: Arc::new(Mutex::new(None)),
+            functions: Arc::new(Mutex::new(Vec::new())),
             trace,
             label,
         })
@@ -498,11 +510,24 @@ impl Shell {
         }
         let upper = name.to_ascii_uppercase();
         let (min, max) = arity(py, &function, &upper)?;
-        let func: Py<PyAny> = function.unbind();
+        let index = {
+            let mut functions = lock(&self.functions);
+            let index = functions.iter().position(|(name, _)| *name == upper).unwrap_or(functions.len());
+            if index == functions.len() {
+                functions.push((upper.clone(), None));
+            }
+            functions[index].1 = Some(function.unbind());
+            index
+        };
+        let functions = self.functions.clone();
         let slot = self.host_failure.clone();
         let who = upper.clone();
         let body = Arc::new(move |args: Vec<Value>| -> Result<Option<Value>, HostError> {
             Python::attach(|py| {
+                let func = lock(&functions)[index].1.as_ref().map(|f| f.clone_ref(py)).ok_or_else(|| HostError {
+                    kind: ErrorKind::Value,
+                    message: format!("{who}: its Python function is gone (the shell was collected)"),
+                })?;
                 let items = args
                     .iter()
                     .map(|v| to_py(py, v))
@@ -667,6 +692,24 @@ impl Shell {
         match finished {
             Some(Err(err)) => Err(aml_error(py, "AmlError", format!("the trace could not be finished: {err}"))),
             _ => Ok(()),
+        }
+    }
+
+    fn __traverse__(&self, visit: PyVisit<'_>) -> Result<(), PyTraverseError> {
+        // Never wait here: a run may hold the list for a moment (then this pass skips it).
+        if let Ok(functions) = self.functions.try_lock() {
+            for (_, function) in functions.iter() {
+                visit.call(function)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn __clear__(&self) {
+        if let Ok(mut functions) = self.functions.try_lock() {
+            for (_, function) in functions.iter_mut() {
+                *function = None;
+            }
         }
     }
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import gc
 import io
 import random
+from pathlib import Path
 
 import pytest
 
@@ -113,3 +115,18 @@ def test_define_checks_its_arguments(shell: aml.Shell) -> None:
         shell.define("2x", lambda: 1)
     with pytest.raises(TypeError):
         shell.define(3, lambda: 1)  # type: ignore[arg-type]
+
+
+def test_a_shell_that_its_own_function_refers_to_is_collected(tmp_path: Path) -> None:
+    """The cycle shell -> function -> shell is visible to Python's collector: once the shell
+    is unreachable, gc frees it, and freeing it finishes its trace."""
+    path = tmp_path / "cycle.mcap"
+
+    def session() -> None:
+        shell = aml.Shell(trace=path, output=io.StringIO())
+        shell.define("HERE", lambda: shell.qposition()[0])
+        shell.run("X = HERE();")
+
+    session()
+    gc.collect()
+    assert aml.read_trace(path).cut_short is None, "the shell was not freed"
