@@ -16,7 +16,7 @@ use aml_core::eval::{Interpreter, Output};
 use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
 use aml_core::value::{HostError, Value};
 use aml_sim::SimRobot;
-use aml_sim::trace::{ProgramTracer, TraceInfo, TracedOutput};
+use aml_sim::trace::TraceInfo;
 use pyo3::PyTraverseError;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError, PyValueError};
 use pyo3::gc::PyVisit;
@@ -391,11 +391,8 @@ impl Shell {
                 command_line: format!("python {}", argv.join(" ")),
                 aml_version: env!("CARGO_PKG_VERSION").to_string(),
             };
-            sim.lock()
-                .start_trace(path, &info)
+            aml_sim::trace::record(&mut interp, &sim, path, &info, output)
                 .map_err(|e| aml_error(py, "SetupError", format!("cannot record the trace: {e}")))?;
-            interp.set_observer(Some(Box::new(ProgramTracer(sim.clone()))));
-            interp.set_output(Box::new(TracedOutput { inner: output, robot: sim.clone() }));
             lock(&TRACING).push((id, sim.clone()));
         } else {
             interp.set_output(Box::new(output));

@@ -253,13 +253,10 @@ pub fn start_trace(
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
         aml_version: env!("CARGO_PKG_VERSION").to_string(),
     };
-    if let Err(err) = robot.lock().start_trace(path, &info) {
+    aml_sim::trace::record(interp, robot, path, &info, StdoutOutput).map_err(|err| {
         eprintln!("error: {err}");
-        return Err(Status::Syntax);
-    }
-    interp.set_observer(Some(Box::new(aml_sim::trace::ProgramTracer(robot.clone()))));
-    interp.set_output(Box::new(aml_sim::trace::TracedOutput { inner: StdoutOutput, robot: robot.clone() }));
-    Ok(())
+        Status::Syntax
+    })
 }
 
 /// Finishes the trace being recorded, if any, with `error` logged as the run's end; a

@@ -486,11 +486,9 @@ fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFlag) -> Case
             command_line: std::env::args().collect::<Vec<_>>().join(" "),
             aml_version: env!("CARGO_PKG_VERSION").to_string(),
         };
-        if let Err(err) = robot.lock().start_trace(path, &info) {
+        if let Err(err) = aml_sim::trace::record(&mut interp, &robot, path, &info, output.clone()) {
             return error(format!("cannot record the trace: {err}"));
         }
-        interp.set_observer(Some(Box::new(aml_sim::trace::ProgramTracer(robot.clone()))));
-        interp.set_output(Box::new(aml_sim::trace::TracedOutput { inner: output.clone(), robot: robot.clone() }));
     }
     // The wall-time limit and Ctrl-C: a watchdog that ends when the case does (its channel
     // closes).

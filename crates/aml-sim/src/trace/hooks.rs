@@ -1,8 +1,26 @@
 //! What connects an interpreter to the trace of the simulation it drives: its program
 //! events and its output go to the recorder of the [`SimRobot`] it runs on.
 
+use super::{RecordError, TraceInfo};
 use crate::sim::SimRobot;
-use aml_core::eval::{Observer, Output, ProgramEvent};
+use aml_core::eval::{Interpreter, Observer, Output, ProgramEvent};
+use std::path::Path;
+
+/// Starts recording `robot`'s run to `path` and connects `interp` to the trace: its program
+/// events go to `/program`, its output to `output` and to `/log`. On failure the
+/// interpreter is left as it was.
+pub fn record<O: Output + 'static>(
+    interp: &mut Interpreter,
+    robot: &SimRobot,
+    path: &Path,
+    info: &TraceInfo,
+    output: O,
+) -> Result<(), RecordError> {
+    robot.lock().start_trace(path, info)?;
+    interp.set_observer(Some(Box::new(ProgramTracer(robot.clone()))));
+    interp.set_output(Box::new(TracedOutput { inner: output, robot: robot.clone() }));
+    Ok(())
+}
 
 /// Sends the program's events to the robot's trace (when one is being written).
 #[derive(Debug)]

@@ -14,7 +14,7 @@ mod hooks;
 mod read;
 pub(crate) mod record;
 
-pub use hooks::{ProgramTracer, TracedOutput};
+pub use hooks::{ProgramTracer, TracedOutput, record};
 pub use read::{JointSample, LogLine, MonitorTrip, Motion, ProgramStep, SensorSample, TraceError, TraceFile};
 pub use record::{RecordError, Recorder, TraceInfo, TraceSummary};
 
