@@ -7,6 +7,8 @@ import math
 import random
 from pathlib import Path
 
+import pytest
+
 import aml
 from conftest import REPORT, SCRIPTS
 
@@ -60,7 +62,7 @@ def test_feeder_sweep(tmp_path: Path) -> None:
         world = tmp_path / f"world{world_no}.toml"
         world.write_text(WORLD.format(x=x, y=y))
         with aml.Shell(world=world, seed=world_no, output=io.StringIO()) as shell:
-            assert shell.objects()["bolt"].position[:2] == (pytest_approx(x), pytest_approx(y))
+            assert shell.objects()["bolt"].position[:2] == pytest.approx((x, y), abs=0.01)
             try:
                 shell.run(program, name="insert-located.aml", timeout=120)
                 outcome = "seated" if seated(shell.objects()["bolt"]) else "not seated"
@@ -75,8 +77,3 @@ def test_feeder_sweep(tmp_path: Path) -> None:
     # Every feeder position in the sweep is within the arm's reach and clear of the beam.
     assert successes == 20, outcomes
 
-
-def pytest_approx(value: float) -> object:
-    import pytest
-
-    return pytest.approx(value, abs=0.01)

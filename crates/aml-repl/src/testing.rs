@@ -31,7 +31,7 @@ use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 /// What `aml test` was asked to do.
@@ -447,15 +447,7 @@ fn cell_of(case: &Case) -> Result<SimRobot, String> {
 /// Runs one case in a fresh interpreter, robot and world.
 fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFlag) -> CaseResult {
     let started = Instant::now();
-    let error = |message: String| CaseResult {
-        outcome: Outcome::Error,
-        message,
-        kind: "SETUP".to_string(),
-        output: String::new(),
-        wall: started.elapsed(),
-        sim_time: 0.0,
-        trace: None,
-    };
+    let error = |message: String| CaseResult::error("SETUP", message, started.elapsed());
     if let Some(problem) = &case.problem {
         return error(problem.clone());
     }
@@ -518,7 +510,7 @@ fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFlag) -> Case
                 interp.compile(name, text)
             };
             let unit = unit.map_err(|diagnostics| {
-                Failure::Syntax(diagnostics.iter().map(|d| interp.render(d, false)).collect())
+                Failure::Broken("SYNTAX", diagnostics.iter().map(|d| interp.render(d, false)).collect())
             })?;
             // A program under test failing is the test's outcome; anything else failing is
             // the test's setup going wrong.
@@ -527,7 +519,7 @@ fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFlag) -> Case
                 .map_err(|e| if *role == Some(Role::Program) { Failure::Test(e) } else { Failure::Setup(e) })?;
         }
         let Some(test) = interp.subroutine(&case.test) else {
-            return Err(Failure::Syntax(format!("{} is not a subroutine after the file ran", case.test)));
+            return Err(Failure::Broken("SETUP", format!("{} is not a subroutine after the file ran", case.test)));
         };
         interp.call(&test, Vec::new()).map(|_| ()).map_err(Failure::Test)
     }));
@@ -538,7 +530,7 @@ fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFlag) -> Case
             .map(|s| s.to_string())
             .or_else(|| panic.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "a panic".to_string());
-        Err(Failure::Syntax(format!("internal error in aml (a bug; please report it): {what}")))
+        Err(Failure::Broken("INTERNAL", format!("internal error in aml (a bug; please report it): {what}")))
     });
     let (outcome, kind, message) = judge(&interp, case, ran);
     let sim_time = robot.lock().time();
@@ -561,10 +553,26 @@ fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFlag) -> Case
     CaseResult { outcome, message, kind, output: output.take(), wall: started.elapsed(), sim_time, trace }
 }
 
+impl CaseResult {
+    /// A case that is an error before anything of it ran.
+    fn error(kind: &str, message: String, wall: Duration) -> CaseResult {
+        CaseResult {
+            outcome: Outcome::Error,
+            message,
+            kind: kind.to_string(),
+            output: String::new(),
+            wall,
+            sim_time: 0.0,
+            trace: None,
+        }
+    }
+}
+
 /// Why a case did not run to its end.
 enum Failure {
-    /// A file did not compile (or the test subroutine is missing, or a bug).
-    Syntax(String),
+    /// Nothing of the test could run, with the kind to report: a file did not compile
+    /// (`SYNTAX`), the test subroutine is missing (`SETUP`), a bug (`INTERNAL`).
+    Broken(&'static str, String),
     /// The setup (a loaded program, the test file's top level) raised an error.
     Setup(RuntimeError),
     /// The test subroutine raised an error.
@@ -575,7 +583,7 @@ enum Failure {
 fn judge(interp: &Interpreter, case: &Case, ran: Result<(), Failure>) -> (Outcome, String, String) {
     let render = |error: &RuntimeError| interp.render_error(error, false).trim_end().to_string();
     match (ran, &case.expect) {
-        (Err(Failure::Syntax(text)), _) => (Outcome::Error, "SYNTAX".to_string(), text.trim_end().to_string()),
+        (Err(Failure::Broken(kind, text)), _) => (Outcome::Error, kind.to_string(), text.trim_end().to_string()),
         (Err(Failure::Setup(error)), _) => {
             (Outcome::Error, error.kind.code().to_string(), format!("the file's top level failed:\n{}", render(&error)))
         }
@@ -788,7 +796,7 @@ fn run_all(cases: &[Case], jobs: usize, trace_dir: Option<&Path>, interrupt: &St
     let ready = Condvar::new();
     let next = AtomicUsize::new(0);
     let progress = std::io::stderr().is_terminal();
-    let done = Arc::new(AtomicUsize::new(0));
+    let done = AtomicUsize::new(0);
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
@@ -796,12 +804,11 @@ fn run_all(cases: &[Case], jobs: usize, trace_dir: Option<&Path>, interrupt: &St
                     let index = next.fetch_add(1, Ordering::SeqCst);
                     let Some(case) = cases.get(index) else { break };
                     let result = if interrupt.is_set() {
-                        CaseResult {
-                            outcome: Outcome::Error,
-                            message: "not run: aml test was interrupted (Ctrl-C)".to_string(),
-                            kind: "INTERRUPT".to_string(),
-                            ..unreachable_result()
-                        }
+                        CaseResult::error(
+                            "INTERRUPT",
+                            "not run: aml test was interrupted (Ctrl-C)".into(),
+                            Duration::ZERO,
+                        )
                     } else {
                         run_case(case, trace_dir, interrupt)
                     };
@@ -859,20 +866,12 @@ fn run_all(cases: &[Case], jobs: usize, trace_dir: Option<&Path>, interrupt: &St
         .into_inner()
         .unwrap_or_else(|p| p.into_inner())
         .into_iter()
-        .map(|r| r.unwrap_or_else(unreachable_result))
+        .map(|r| {
+            r.unwrap_or_else(|| {
+                CaseResult::error("INTERNAL", "internal error in aml: the test did not report".into(), Duration::ZERO)
+            })
+        })
         .collect()
-}
-
-fn unreachable_result() -> CaseResult {
-    CaseResult {
-        outcome: Outcome::Error,
-        message: "internal error in aml: the test did not report".to_string(),
-        kind: "INTERNAL".to_string(),
-        output: String::new(),
-        wall: Duration::ZERO,
-        sim_time: 0.0,
-        trace: None,
-    }
 }
 
 /// The failures in full, then the counts.

@@ -473,22 +473,21 @@ impl Interpreter {
 
     /// The value of a global variable or constant.
     pub fn global(&self, name: &str) -> Option<Value> {
-        let id = *self.global_index.get(name.to_ascii_uppercase().as_str())?;
-        let global = &self.globals[id as usize];
-        match global.kind {
-            GlobalKind::Variable | GlobalKind::Constant => global.value.clone(),
-            GlobalKind::Subr | GlobalKind::Builtin => None,
-        }
+        self.named(name, false)
     }
 
     /// A subroutine (user, system or host) by name, as the value `$NAME` would give.
     pub fn subroutine(&self, name: &str) -> Option<Value> {
+        self.named(name, true)
+    }
+
+    /// The value bound to a global name, if it is a subroutine (or, with `subroutine`
+    /// false, a variable or constant).
+    fn named(&self, name: &str, subroutine: bool) -> Option<Value> {
         let id = *self.global_index.get(name.to_ascii_uppercase().as_str())?;
         let global = &self.globals[id as usize];
-        match global.kind {
-            GlobalKind::Subr | GlobalKind::Builtin => global.value.clone(),
-            GlobalKind::Variable | GlobalKind::Constant => None,
-        }
+        let is_subroutine = matches!(global.kind, GlobalKind::Subr | GlobalKind::Builtin);
+        if is_subroutine == subroutine { global.value.clone() } else { None }
     }
 
     /// Sets (or creates) a global variable, as a top-level assignment would.
