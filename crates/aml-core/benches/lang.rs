@@ -3,7 +3,8 @@
 //!
 //! Run with `scripts/bench-lang` (which makes a virtual environment with numpy), or
 //! `AML_BENCH_PYTHON=python3 cargo bench -p aml-core --bench lang`.
-//! Each figure is the median of `AML_BENCH_RUNS` runs (default 5).
+//! Each figure is the median of `AML_BENCH_RUNS` runs (default 5); `AML_BENCH_ONLY=TEXT` runs
+//! only the workloads whose name contains TEXT (for profiling one).
 
 use aml_core::eval::Interpreter;
 use std::path::Path;
@@ -79,7 +80,8 @@ fn main() {
         .unwrap_or_default();
     println!("aml language benchmark: median of {runs} runs; peer {python} ({version})");
     println!("{:<34} {:>12} {:>12} {:>10}  peer", "workload", "aml (ms)", "peer (ms)", "speed-up");
-    for workload in WORKLOADS {
+    let only = std::env::var("AML_BENCH_ONLY").unwrap_or_default();
+    for workload in WORKLOADS.iter().filter(|w| w.name.contains(only.as_str())) {
         let aml = median((0..runs).map(|_| time_aml(workload.aml)).collect());
         let peer: Vec<f64> = (0..runs).filter_map(|_| time_python(&python, &scripts.join(workload.python))).collect();
         let (peer_ms, ratio) = if peer.is_empty() {

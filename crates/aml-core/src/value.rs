@@ -27,8 +27,8 @@ pub enum Value {
     Int(i64),
     /// A 64-bit real.
     Real(f64),
-    /// An immutable string.
-    Str(Arc<str>),
+    /// An immutable string (behind one thin pointer, so a `Value` is two words).
+    Str(Arc<String>),
     /// An aggregate `<...>`.
     Agg(Arc<Agg>),
     /// A user subroutine as a value (`$NAME`).
@@ -38,7 +38,7 @@ pub enum Value {
     /// A monitor made by `MONITOR`.
     Monitor(MonitorHandle),
     /// A function the host defined (`Interpreter::define_host`: Python, say).
-    Host(HostFn),
+    Host(Arc<HostFn>),
 }
 
 /// What a host function returns when it fails: an AML runtime error of `kind` (catchable by
@@ -156,7 +156,7 @@ impl Value {
 
     /// A string value.
     pub fn str(text: &str) -> Value {
-        Value::Str(Arc::from(text))
+        Value::Str(Arc::new(text.to_string()))
     }
 
     /// `1` or `0`.
@@ -362,6 +362,10 @@ pub fn format_real(value: f64) -> String {
         format!("{sign}{first}.{rest}E{exponent}")
     }
 }
+
+// A value is two words (every variant holds at most one), which keeps the evaluator's
+// results and frame slots small.
+const _: () = assert!(std::mem::size_of::<Value>() == 16);
 
 #[cfg(test)]
 mod tests {

@@ -10,6 +10,7 @@ use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Limits;
 use crate::syntax::ast::BinOp;
 use crate::value::{Agg, AggItems, Value};
+use smallvec::SmallVec;
 use std::sync::Arc;
 
 /// Applies a binary operator (any but `AND`/`OR`, which the evaluator short-circuits).
@@ -28,6 +29,158 @@ pub fn binary(op: BinOp, a: Value, b: Value, limits: &Limits) -> Result<Value, R
         }
         BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Pow => elementwise(op, a, b),
     }
+}
+
+/// The common cases of [`binary`] on two numbers, when they cannot fail: integer arithmetic
+/// that does not overflow, real arithmetic with a finite result, comparisons. `None` means
+/// "use [`binary`]", which also makes the error when there is one.
+#[inline(always)]
+pub(crate) fn fast_scalar(op: BinOp, a: &Value, b: &Value) -> Option<Value> {
+    match (a, b) {
+        (Value::Real(x), Value::Real(y)) if op.is_arithmetic() => fast_real(op, *x, *y).map(Value::Real),
+        (Value::Int(x), Value::Int(y)) => {
+            let (x, y) = (*x, *y);
+            match op {
+                BinOp::Add => x.checked_add(y).map(Value::Int),
+                BinOp::Sub => x.checked_sub(y).map(Value::Int),
+                BinOp::Mul => x.checked_mul(y).map(Value::Int),
+                BinOp::Lt => Some(Value::bool(x < y)),
+                BinOp::Le => Some(Value::bool(x <= y)),
+                BinOp::Gt => Some(Value::bool(x > y)),
+                BinOp::Ge => Some(Value::bool(x >= y)),
+                BinOp::Eq => Some(Value::bool(x == y)),
+                BinOp::Ne => Some(Value::bool(x != y)),
+                _ => None,
+            }
+        }
+        (Value::Real(_) | Value::Int(_), Value::Real(_) | Value::Int(_)) => {
+            let (x, y) = (a.as_f64()?, b.as_f64()?);
+            let real = |r: f64| r.is_finite().then_some(Value::Real(r));
+            match op {
+                BinOp::Add => real(x + y),
+                BinOp::Sub => real(x - y),
+                BinOp::Mul => real(x * y),
+                BinOp::Div if y != 0.0 => real(x / y),
+                // As `compare` orders them (a NaN compares equal).
+                BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge => {
+                    let ordering = x.partial_cmp(&y).unwrap_or(std::cmp::Ordering::Equal);
+                    Some(Value::bool(match op {
+                        BinOp::Lt => ordering.is_lt(),
+                        BinOp::Le => ordering.is_le(),
+                        BinOp::Gt => ordering.is_gt(),
+                        _ => ordering.is_ge(),
+                    }))
+                }
+                _ => None,
+            }
+        }
+        _ => None,
+    }
+}
+
+/// An arithmetic operator on two reals, when the result is a finite number.
+#[inline(always)]
+fn fast_real(op: BinOp, x: f64, y: f64) -> Option<f64> {
+    let result = match op {
+        BinOp::Add => x + y,
+        BinOp::Sub => x - y,
+        BinOp::Mul => x * y,
+        BinOp::Div if y != 0.0 => x / y,
+        _ => return None,
+    };
+    result.is_finite().then_some(result)
+}
+
+/// Stores a number into an element that holds a number (a real into a real is a plain store).
+#[inline(always)]
+fn set_number(slot: &mut Value, value: Value) {
+    if let (Value::Real(r), Value::Real(v)) = (&mut *slot, &value) {
+        *r = *v;
+        // A real owns nothing; forgetting it only skips an out-of-line call to drop it.
+        std::mem::forget(value);
+        return;
+    }
+    *slot = value;
+}
+
+/// `a = a op b` for an arithmetic operator, computed in `a`'s own storage when nothing else
+/// holds it (a variable's value that no other variable shares). On an error `a` is unchanged.
+pub(crate) fn update(op: BinOp, a: &mut Value, b: &Value) -> Result<(), RuntimeError> {
+    if let Some(value) = fast_scalar(op, a, b) {
+        *a = value;
+        return Ok(());
+    }
+    if let Value::Agg(x) = a
+        && x.depth() == 1
+        && let Some(xs) = Arc::get_mut(x)
+    {
+        let items = xs.items_mut();
+        match b {
+            Value::Agg(y) if y.depth() == 1 && y.items().len() == items.len() => {
+                let ys = y.items();
+                // Numbers that combine without an error (the usual case) are written in
+                // one pass after checking them all; anything else goes the general way.
+                if items.iter().zip(ys).all(|(p, q)| fast_scalar(op, p, q).is_some()) {
+                    for (p, q) in items.iter_mut().zip(ys) {
+                        if let Some(value) = fast_scalar(op, p, q) {
+                            set_number(p, value);
+                        }
+                    }
+                    return Ok(());
+                }
+                return combine_all(items, |i, p| element(op, p, &ys[i]));
+            }
+            s if s.is_number() => {
+                if items.iter().all(|p| fast_scalar(op, p, s).is_some()) {
+                    for p in items.iter_mut() {
+                        if let Some(value) = fast_scalar(op, p, s) {
+                            set_number(p, value);
+                        }
+                    }
+                    return Ok(());
+                }
+                return combine_all(items, |_, p| element(op, p, s));
+            }
+            _ => {}
+        }
+    }
+    *a = elementwise(op, a.clone(), b.clone())?;
+    Ok(())
+}
+
+/// One element of an element-wise operation on two numbers.
+#[inline]
+fn element(op: BinOp, a: &Value, b: &Value) -> Result<Value, RuntimeError> {
+    match fast_scalar(op, a, b) {
+        Some(value) => Ok(value),
+        None => scalar(op, a, b),
+    }
+}
+
+/// Replaces every item by `f(index, item)`, all or none: if any fails, nothing has changed.
+fn combine_all(
+    items: &mut [Value],
+    f: impl Fn(usize, &Value) -> Result<Value, RuntimeError>,
+) -> Result<(), RuntimeError> {
+    if items.len() <= 8 {
+        let mut results: SmallVec<[Value; 8]> = SmallVec::new();
+        for (i, item) in items.iter().enumerate() {
+            results.push(f(i, item)?);
+        }
+        for (item, result) in items.iter_mut().zip(results) {
+            *item = result;
+        }
+    } else {
+        // A first pass finds any error; the second cannot fail, as `f` is a function of
+        // the items alone.
+        for (i, item) in items.iter().enumerate() {
+            f(i, item)?;
+        }
+        for (i, item) in items.iter_mut().enumerate() {
+            *item = f(i, item)?;
+        }
+    }
+    Ok(())
 }
 
 /// Unary minus, element-wise.
@@ -94,45 +247,45 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
         {
             if let Some(xs) = Arc::get_mut(&mut x) {
                 for (p, q) in xs.items_mut().iter_mut().zip(y.items()) {
-                    *p = scalar(op, p, q)?;
+                    *p = element(op, p, q)?;
                 }
                 return Ok(Value::Agg(x));
             }
             if let Some(ys) = Arc::get_mut(&mut y) {
                 for (q, p) in ys.items_mut().iter_mut().zip(x.items()) {
-                    *q = scalar(op, p, q)?;
+                    *q = element(op, p, q)?;
                 }
                 return Ok(Value::Agg(y));
             }
             let mut items = AggItems::with_capacity(x.items().len());
             for (p, q) in x.items().iter().zip(y.items()) {
-                items.push(scalar(op, p, q)?);
+                items.push(element(op, p, q)?);
             }
             return Ok(Value::agg_like(&x, items));
         }
         (Value::Agg(mut x), s) if x.depth() == 1 && s.is_number() => {
             if let Some(xs) = Arc::get_mut(&mut x) {
                 for p in xs.items_mut().iter_mut() {
-                    *p = scalar(op, p, &s)?;
+                    *p = element(op, p, &s)?;
                 }
                 return Ok(Value::Agg(x));
             }
             let mut items = AggItems::with_capacity(x.items().len());
             for p in x.items() {
-                items.push(scalar(op, p, &s)?);
+                items.push(element(op, p, &s)?);
             }
             return Ok(Value::agg_like(&x, items));
         }
         (s, Value::Agg(mut y)) if y.depth() == 1 && s.is_number() => {
             if let Some(ys) = Arc::get_mut(&mut y) {
                 for q in ys.items_mut().iter_mut() {
-                    *q = scalar(op, &s, q)?;
+                    *q = element(op, &s, q)?;
                 }
                 return Ok(Value::Agg(y));
             }
             let mut items = AggItems::with_capacity(y.items().len());
             for q in y.items() {
-                items.push(scalar(op, &s, q)?);
+                items.push(element(op, &s, q)?);
             }
             return Ok(Value::agg_like(&y, items));
         }

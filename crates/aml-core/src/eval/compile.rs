@@ -485,7 +485,12 @@ impl Compiler<'_> {
         };
         let place = self.place(ident);
         if indices.is_empty() {
-            StmtKind::Assign(place, value)
+            match value.kind {
+                ExprKind::Binary(op, lhs, rhs) if updates_in_place(place, op, &lhs, &rhs) => {
+                    StmtKind::Update { place, op, lhs, rhs, span: value.span }
+                }
+                kind => StmtKind::Assign(place, Expr { kind, span: value.span }),
+            }
         } else {
             let indices = indices.into_iter().rev().map(|e| self.expr(e)).collect();
             StmtKind::AssignIndex { place, indices, value }
@@ -570,9 +575,17 @@ impl Compiler<'_> {
             AstExpr::Binary(op, lhs, rhs) => {
                 let lhs = Box::new(self.expr(lhs));
                 let rhs = Box::new(self.expr(rhs));
-                match op {
-                    BinOp::And => ExprKind::And(lhs, rhs),
-                    BinOp::Or => ExprKind::Or(lhs, rhs),
+                match (op, &lhs.kind, &rhs.kind) {
+                    (BinOp::And, ..) => ExprKind::And(lhs, rhs),
+                    (BinOp::Or, ..) => ExprKind::Or(lhs, rhs),
+                    // Arithmetic and comparison of constants is done once, here; where it
+                    // fails (`1 / 0`), the error is left to happen when the code runs.
+                    (_, ExprKind::Const(a), ExprKind::Const(b)) if *op != BinOp::Concat => {
+                        match crate::builtins::arith::binary(*op, a.clone(), b.clone(), &self.interp.limits) {
+                            Ok(value) => ExprKind::Const(value),
+                            Err(_) => ExprKind::Binary(*op, lhs, rhs),
+                        }
+                    }
                     _ => ExprKind::Binary(*op, lhs, rhs),
                 }
             }
@@ -681,5 +694,29 @@ fn assign_base(target: &ast::Expr) -> Option<&Ident> {
         AstExpr::Name(ident) => Some(ident),
         AstExpr::Call(base, _) => assign_base(base),
         _ => None,
+    }
+}
+
+/// Whether `place = lhs op rhs` can be an [`StmtKind::Update`]: arithmetic whose left side
+/// reads the place itself and whose right side runs no code (no call, no global that could
+/// name a subroutine), so that evaluating the right side first cannot be told apart.
+fn updates_in_place(place: Place, op: BinOp, lhs: &Expr, rhs: &Expr) -> bool {
+    let reads_place = match (place, &lhs.kind) {
+        (Place::Local(a), ExprKind::Local(b)) | (Place::Static(a), ExprKind::Static(b)) => a == *b,
+        (Place::Global { id, .. }, ExprKind::Global(b)) => id == *b,
+        _ => false,
+    };
+    reads_place && matches!(op, BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Pow) && runs_no_code(rhs)
+}
+
+/// An expression of constants, locals and statics under operators only.
+fn runs_no_code(expr: &Expr) -> bool {
+    match &expr.kind {
+        ExprKind::Const(_) | ExprKind::Local(_) | ExprKind::Static(_) => true,
+        ExprKind::Neg(e) | ExprKind::Not(e) => runs_no_code(e),
+        ExprKind::Binary(_, a, b) | ExprKind::And(a, b) | ExprKind::Or(a, b) => runs_no_code(a) && runs_no_code(b),
+        ExprKind::If(c, a, b) => runs_no_code(c) && runs_no_code(a) && runs_no_code(b),
+        ExprKind::Agg(items) => items.iter().all(runs_no_code),
+        _ => false,
     }
 }

@@ -62,10 +62,11 @@ impl From<RuntimeError> for Box<Exc> {
 
 pub(crate) type R<T> = Result<T, Box<Exc>>;
 
-/// How a statement ended.
+/// How a statement ended. A returned value waits in `Interpreter::returned`, so a `Flow`
+/// (and the `R<Flow>` every statement returns) stays one register wide.
 pub(crate) enum Flow {
     Next,
-    Return(Option<Value>),
+    Return,
     Branch(u32),
 }
 
@@ -126,6 +127,21 @@ impl Interpreter {
             }
         }
         Ok(())
+    }
+
+    /// Whether a condition holds: an operator on numbers in variables and constants with an
+    /// integer result (a comparison, say) is decided where they stand; anything else is
+    /// evaluated and tested with `truthy`.
+    #[inline]
+    fn holds(&mut self, cond: &Expr) -> R<bool> {
+        if let ExprKind::Binary(op, lhs, rhs) = &cond.kind
+            && let (Some(a), Some(b)) = (self.peek(lhs), self.peek(rhs))
+            && let Some(Value::Int(truth)) = builtins::arith::fast_scalar(*op, a, b)
+        {
+            return Ok(truth != 0);
+        }
+        let value = self.eval(cond)?;
+        self.truthy(&value, cond.span)
     }
 
     fn truthy(&self, value: &Value, span: Span) -> R<bool> {
@@ -213,6 +229,7 @@ impl Interpreter {
         }
     }
 
+    #[inline(always)]
     fn exec(&mut self, stmt: &Stmt) -> R<Flow> {
         if self.observer.is_none() || matches!(stmt.kind, StmtKind::Nop) {
             return self.exec_stmt(stmt);
@@ -255,6 +272,27 @@ impl Interpreter {
                 let value = self.eval(expr)?;
                 self.store(*place, value, stmt.span)?;
             }
+            StmtKind::Update { place, op, lhs, rhs, span } => {
+                if self.variable_mut(*place).is_some() {
+                    let file = self.file;
+                    let owned;
+                    let b = match &rhs.kind {
+                        ExprKind::Const(value) => value,
+                        _ => {
+                            owned = self.eval(rhs)?;
+                            &owned
+                        }
+                    };
+                    if let Some(target) = self.variable_mut(*place) {
+                        return match builtins::arith::update(*op, target, b) {
+                            Ok(()) => Ok(Flow::Next),
+                            Err(e) => Err(e.at(Location { file, span: *span }).into()),
+                        };
+                    }
+                }
+                let value = self.eval_binary(*op, lhs, rhs, *span)?;
+                self.store(*place, value, stmt.span)?;
+            }
             StmtKind::AssignIndex { place, indices, value } => {
                 let value = self.eval(value)?;
                 let mut index_values = Vec::with_capacity(indices.len());
@@ -276,8 +314,7 @@ impl Interpreter {
                 }
             }
             StmtKind::If { cond, then_branch, else_branch } => {
-                let value = self.eval(cond)?;
-                if self.truthy(&value, cond.span)? {
+                if self.holds(cond)? {
                     return self.exec(then_branch);
                 } else if let Some(else_branch) = else_branch {
                     return self.exec(else_branch);
@@ -285,8 +322,7 @@ impl Interpreter {
             }
             StmtKind::While { cond, body } => loop {
                 self.tick(stmt.span)?;
-                let value = self.eval(cond)?;
-                if !self.truthy(&value, cond.span)? {
+                if !self.holds(cond)? {
                     break;
                 }
                 match self.exec(body)? {
@@ -300,8 +336,7 @@ impl Interpreter {
                     Flow::Next => {}
                     other => return Ok(other),
                 }
-                let value = self.eval(cond)?;
-                if self.truthy(&value, cond.span)? {
+                if self.holds(cond)? {
                     break;
                 }
             },
@@ -310,11 +345,11 @@ impl Interpreter {
                 return self.exec_for(*var, first, last, step.as_ref(), body, stmt.span);
             }
             StmtKind::Return(value) => {
-                let value = match value {
+                self.returned = match value {
                     Some(expr) => Some(self.eval(expr)?),
                     None => None,
                 };
-                return Ok(Flow::Return(value));
+                return Ok(Flow::Return);
             }
             StmtKind::Branch(label) => {
                 self.tick(stmt.span)?;
@@ -450,6 +485,19 @@ impl Interpreter {
         Ok(())
     }
 
+    /// The value of a variable that has one (what `Update` works on in place).
+    #[inline(always)]
+    fn variable_mut(&mut self, place: Place) -> Option<&mut Value> {
+        match place {
+            Place::Local(slot) => self.stack[self.base + slot as usize].as_mut(),
+            Place::Static(id) => self.statics[id as usize].as_mut(),
+            Place::Global { id, .. } => {
+                let global = &mut self.globals[id as usize];
+                if global.kind == GlobalKind::Variable { global.value.as_mut() } else { None }
+            }
+        }
+    }
+
     fn place_is_set(&self, place: Place) -> bool {
         match place {
             Place::Local(slot) => self.stack[self.base + slot as usize].is_some(),
@@ -508,35 +556,46 @@ impl Interpreter {
                     Err(self.fail(expr.span, ErrorKind::Name, format!("{} has no value yet", self.slot_name(*slot))))
                 }
             },
-            ExprKind::Binary(op, lhs, rhs) => {
-                let a = self.eval(lhs)?;
-                let b = self.eval(rhs)?;
-                // The integer and real cases are the hot path of every loop.
-                match (op, &a, &b) {
-                    (BinOp::Add, Value::Int(x), Value::Int(y)) => {
-                        if let Some(sum) = x.checked_add(*y) {
-                            return Ok(Value::Int(sum));
-                        }
-                    }
-                    (BinOp::Sub, Value::Int(x), Value::Int(y)) => {
-                        if let Some(diff) = x.checked_sub(*y) {
-                            return Ok(Value::Int(diff));
-                        }
-                    }
-                    (BinOp::Lt, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x < y)),
-                    (BinOp::Le, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x <= y)),
-                    (BinOp::Gt, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x > y)),
-                    (BinOp::Ge, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x >= y)),
-                    (BinOp::Eq, Value::Int(x), Value::Int(y)) => return Ok(Value::bool(x == y)),
-                    _ => {}
-                }
-                builtins::arith::binary(*op, a, b, &self.limits).map_err(|e| e.at(self.location(expr.span)).into())
-            }
+            ExprKind::Binary(op, lhs, rhs) => self.eval_binary(*op, lhs, rhs, expr.span),
             ExprKind::CallGlobal(id, args) => {
                 let result = self.call_global(*id, args, expr.span)?;
                 result.ok_or_else(|| self.no_value(*id, expr.span))
             }
             _ => self.eval_other(expr),
+        }
+    }
+
+    #[inline]
+    fn eval_binary(&mut self, op: BinOp, lhs: &Expr, rhs: &Expr, span: Span) -> R<Value> {
+        // Numbers in variables and constants are combined where they stand, without a copy;
+        // anything else is evaluated and combined in general.
+        if let (Some(a), Some(b)) = (self.peek(lhs), self.peek(rhs))
+            && let Some(value) = builtins::arith::fast_scalar(op, a, b)
+        {
+            return Ok(value);
+        }
+        let a = self.eval(lhs)?;
+        let b = self.eval(rhs)?;
+        if let Some(value) = builtins::arith::fast_scalar(op, &a, &b) {
+            return Ok(value);
+        }
+        builtins::arith::binary(op, a, b, &self.limits).map_err(|e| e.at(self.location(span)).into())
+    }
+
+    /// The value of a constant or a variable that has one, by reference (nothing runs).
+    #[inline]
+    fn peek<'a>(&'a self, expr: &'a Expr) -> Option<&'a Value> {
+        match &expr.kind {
+            ExprKind::Const(value) => Some(value),
+            ExprKind::Local(slot) => self.stack[self.base + *slot as usize].as_ref(),
+            ExprKind::Global(id) => {
+                let global = &self.globals[*id as usize];
+                match global.kind {
+                    GlobalKind::Variable | GlobalKind::Constant => global.value.as_ref(),
+                    _ => None,
+                }
+            }
+            _ => None,
         }
     }
 
@@ -861,7 +920,7 @@ impl Interpreter {
             self.observe(ProgramEventKind::Return, span, Some(&subr.name));
         }
         match result {
-            Ok(Flow::Return(value)) => Ok(value),
+            Ok(Flow::Return) => Ok(self.returned.take()),
             Ok(_) => Ok(None),
             Err(mut exc) => {
                 let location =

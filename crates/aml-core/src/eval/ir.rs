@@ -82,6 +82,18 @@ pub(crate) enum StmtKind {
     /// An expression statement at top level: its value is kept for the REPL to show.
     TopExpr(Expr),
     Assign(Place, Expr),
+    /// `X = X op rhs` for arithmetic `op` and an `rhs` that runs no code: the right side is
+    /// evaluated, then the variable's value is combined with it where it stands (in its own
+    /// storage when nothing else holds it), so a loop's `V = V + D` allocates nothing. If the
+    /// variable has no value, it runs as `Assign(place, Binary(op, lhs, rhs))` would.
+    Update {
+        place: Place,
+        op: BinOp,
+        lhs: Box<Expr>,
+        rhs: Box<Expr>,
+        /// The span of `lhs op rhs`.
+        span: Span,
+    },
     AssignIndex {
         place: Place,
         indices: Vec<Expr>,

@@ -213,6 +213,8 @@ pub struct Interpreter {
     /// The global `SPEED` fraction.
     pub(crate) speed: f64,
     pub(crate) last_value: Option<Value>,
+    /// The value of the `RETURN` that is ending the innermost call.
+    pub(crate) returned: Option<Value>,
     pub(crate) error_hook: Option<Box<dyn ErrorHook>>,
     /// How many `TRY` bodies are running (errors inside them are not offered to the hook).
     pub(crate) try_depth: usize,
@@ -274,6 +276,7 @@ impl Interpreter {
             try_depth: 0,
             frames: Vec::new(),
             defs: Vec::new(),
+            returned: None,
             call_span: Span::default(),
             surveyed: compile::Surveyed::default(),
             observer: None,
@@ -341,7 +344,7 @@ impl Interpreter {
             ));
         }
         let host = crate::value::HostFn { name: upper.as_str().into(), min_args, max_args, body };
-        self.bind(&upper, GlobalKind::Subr, Value::Host(host));
+        self.bind(&upper, GlobalKind::Subr, Value::Host(Arc::new(host)));
         Ok(())
     }
 

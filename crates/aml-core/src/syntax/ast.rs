@@ -192,6 +192,11 @@ pub enum BinOp {
 }
 
 impl BinOp {
+    /// `+ - * / **`.
+    pub fn is_arithmetic(self) -> bool {
+        matches!(self, BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Pow)
+    }
+
     /// The operator as written in AML.
     pub fn as_str(self) -> &'static str {
         match self {
