@@ -16,6 +16,7 @@ use crate::kinematics::link_poses;
 use crate::world::World;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d::math::{Pose, Rotation, Vector};
+use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::prelude::{
     ActiveCollisionTypes, ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, PairContacts,
     PhysicsWorld, QueryFilter, Ray, RigidBodyBuilder, RigidBodyHandle, SharedShape,
@@ -164,6 +165,10 @@ pub struct Physics {
 /// Slack on how far an overlap can grow in one tick beyond the bodies' travel (m): solver
 /// corrections and rounding.
 const TRAVEL_SLACK_M: f64 = 2e-5;
+
+/// How far bounding boxes are loosened before the test that rules an overlap out (m): more
+/// than their rounding, far less than any depth a sensor reads.
+const AABB_SLACK_M: f32 = 1e-5;
 
 /// A contact on the robot side (a link, or the object the hand holds) from the world, with
 /// the force the world applies to it.
@@ -576,6 +581,11 @@ impl Physics {
     /// deepest point on the first (world), when they do.
     fn overlap(&self, first: ColliderHandle, second: ColliderHandle) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
         let (c1, c2) = (self.world.colliders.get(first)?, self.world.colliders.get(second)?);
+        // Boxes around the two (loosened a little against rounding) that do not meet rule an
+        // overlap out cheaply; most pairs the broad phase offers are this far apart.
+        if !c1.compute_aabb().loosened(AABB_SLACK_M).intersects(&c2.compute_aabb()) {
+            return None;
+        }
         // The boolean test first: the penetration query alone can report a spurious overlap
         // for convex shapes that are close but apart (flat faces parallel).
         if !rapier3d::parry::query::intersection_test(c1.position(), c1.shape(), c2.position(), c2.shape())
