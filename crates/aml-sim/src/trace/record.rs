@@ -98,8 +98,16 @@ pub struct Recorder {
     /// States gathered for the writer, sent every [`BATCH`] ticks or before any other message.
     pending: Vec<(u64, bool)>,
     pending_values: Vec<f64>,
+    /// Batches the writer has finished with, handed back for reuse: the simulation's thread
+    /// then allocates nothing per batch, and no memory goes back and forth between the two
+    /// threads' allocations (whose shared allocator lock, contended, cost a system call each
+    /// time: most of what recording cost job A).
+    recycled: Receiver<Batch>,
     failed: Option<String>,
 }
+
+/// The storage of one batch of states.
+type Batch = (Vec<(u64, bool)>, Vec<f64>);
 
 /// What the writer thread is given.
 enum Event {
@@ -416,9 +424,10 @@ impl Recorder {
         let sensor_names: Vec<String> = sim.info().sensors.iter().map(|s| s.name.clone()).collect();
         let layout = Layout::new(&joint_names, &joint_units, &sensor_names, &moving_names, sim.options().physics.dt_s);
         let (sender, receiver) = std::sync::mpsc::sync_channel(QUEUE);
+        let (give_back, recycled) = std::sync::mpsc::sync_channel(QUEUE + 2);
         let thread = std::thread::Builder::new()
             .name("aml-trace".to_string())
-            .spawn(move || write_loop(writer, channels, layout, sequence, &receiver))
+            .spawn(move || write_loop(writer, channels, layout, sequence, &receiver, &give_back))
             .map_err(|e| fail(format!("cannot start the trace writer: {e}")))?;
         let mut recorder = Recorder {
             path: path.to_path_buf(),
@@ -440,6 +449,7 @@ impl Recorder {
             fresh: true,
             pending: Vec::with_capacity(BATCH),
             pending_values: Vec::new(),
+            recycled,
             failed: None,
         };
         // The state when recording starts: time 0 for `aml run`, later for `:trace` at the REPL.
@@ -463,9 +473,16 @@ impl Recorder {
     }
 
     fn send_states(&mut self) {
-        let ticks = std::mem::replace(&mut self.pending, Vec::with_capacity(BATCH));
-        let capacity = self.stride() * BATCH;
-        let values = std::mem::replace(&mut self.pending_values, Vec::with_capacity(capacity));
+        let (next_ticks, next_values) = match self.recycled.try_recv() {
+            Ok((mut ticks, mut values)) => {
+                ticks.clear();
+                values.clear();
+                (ticks, values)
+            }
+            Err(_) => (Vec::with_capacity(BATCH), Vec::with_capacity(self.stride() * BATCH)),
+        };
+        let ticks = std::mem::replace(&mut self.pending, next_ticks);
+        let values = std::mem::replace(&mut self.pending_values, next_values);
         self.send_now(Event::States { ticks, values });
     }
 
@@ -840,6 +857,7 @@ fn write_loop(
     layout: Layout,
     mut sequence: u32,
     events: &Receiver<Event>,
+    give_back: &SyncSender<Batch>,
 ) -> Result<u64, String> {
     let mut messages = u64::from(sequence);
     let mut json = Vec::with_capacity(8192);
@@ -874,7 +892,9 @@ fn write_loop(
                     let (readings, poses) = rest.split_at(layout.sensors);
                     json.clear();
                     json.extend_from_slice(&layout.joints_head);
+                    let start = json.len();
                     numbers(&mut json, positions.iter().copied(), &mut float);
+                    let formatted = start..json.len();
                     json.extend_from_slice(b"],\"velocity\":[");
                     if fresh || previous.len() != positions.len() {
                         numbers(&mut json, positions.iter().map(|_| 0.0), &mut float);
@@ -883,7 +903,8 @@ fn write_loop(
                         numbers(&mut json, velocity, &mut float);
                     }
                     json.extend_from_slice(b"],\"commanded\":[");
-                    numbers(&mut json, positions.iter().copied(), &mut float);
+                    // The servo follows its command exactly: the same numbers again.
+                    json.extend_from_within(formatted);
                     json.extend_from_slice(b"]}");
                     put(&mut writer, channels.joints, ns, &json)?;
                     previous.clear();
@@ -929,6 +950,8 @@ fn write_loop(
                     json.extend_from_slice(b"]}");
                     put(&mut writer, channels.tf, ns, &json)?;
                 }
+                // Back to the recorder for its next batch (dropped if it has enough).
+                let _ = give_back.try_send((ticks, values));
             }
         }
     }
