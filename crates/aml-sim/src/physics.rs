@@ -166,9 +166,9 @@ pub struct Physics {
 /// corrections and rounding.
 const TRAVEL_SLACK_M: f64 = 2e-5;
 
-/// How far bounding boxes are loosened before the test that rules an overlap out (m): more
+/// How far bounding spheres are loosened before the test that rules an overlap out (m): more
 /// than their rounding, far less than any depth a sensor reads.
-const AABB_SLACK_M: f32 = 1e-5;
+const BOUND_SLACK_M: f32 = 1e-5;
 
 /// A contact on the robot side (a link, or the object the hand holds) from the world, with
 /// the force the world applies to it.
@@ -581,9 +581,11 @@ impl Physics {
     /// deepest point on the first (world), when they do.
     fn overlap(&self, first: ColliderHandle, second: ColliderHandle) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
         let (c1, c2) = (self.world.colliders.get(first)?, self.world.colliders.get(second)?);
-        // Boxes around the two (loosened a little against rounding) that do not meet rule an
-        // overlap out cheaply; most pairs the broad phase offers are this far apart.
-        if !c1.compute_aabb().loosened(AABB_SLACK_M).intersects(&c2.compute_aabb()) {
+        // Spheres around the two (loosened a little against rounding) that do not meet rule an
+        // overlap out cheaply; most pairs the broad phase offers are this far apart. (Spheres,
+        // not boxes: a cylinder's box takes six support-point queries, a sphere none.)
+        let bound = |c: &rapier3d::prelude::Collider| c.shape().compute_bounding_sphere(c.position());
+        if !bound(c1).loosened(BOUND_SLACK_M).intersects(&bound(c2)) {
             return None;
         }
         // The boolean test first: the penetration query alone can report a spurious overlap
