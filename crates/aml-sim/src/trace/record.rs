@@ -803,22 +803,50 @@ fn number(out: &mut Vec<u8>, value: f64, buffer: &mut zmij::Buffer) {
 }
 
 /// What comes before each of a pose's seven numbers in a `/tf` transform (the frame's head
-/// ends with the translation's `"x":`), and the scale it is rounded to.
-const POSE_KEYS: [(&[u8], f64); 7] = [
-    (b"", 1e7),
-    (b",\"y\":", 1e7),
-    (b",\"z\":", 1e7),
-    (b"},\"rotation\":{\"x\":", 1e9),
-    (b",\"y\":", 1e9),
-    (b",\"z\":", 1e9),
-    (b",\"w\":", 1e9),
+/// ends with the translation's `"x":`), and the decimals it is written to: positions to
+/// 0.1 µm and quaternions to 1e-9, which keeps their text (and the time to write it) half as
+/// long; the joints and sensors are written exactly.
+const POSE_KEYS: [(&[u8], u32); 7] = [
+    (b"", 7),
+    (b",\"y\":", 7),
+    (b",\"z\":", 7),
+    (b"},\"rotation\":{\"x\":", 9),
+    (b",\"y\":", 9),
+    (b",\"z\":", 9),
+    (b",\"w\":", 9),
 ];
 
-/// `value` rounded to a multiple of `1 / scale`: `/tf` poses are written to 0.1 µm and
-/// quaternions to 1e-9, which keeps their text (and the time to write it) half as long; the
-/// joints and sensors are written exactly.
-fn round_to(value: f64, scale: f64) -> f64 {
-    (value * scale).round() / scale
+/// `value` rounded to `decimals` places (at most 15), written as a plain decimal with the
+/// trailing zeros dropped: `k / 10^decimals` for the nearest integer `k`, which a reader
+/// parses to the double nearest that quotient, the same one `k as f64 / 10^decimals` gives.
+/// Digits of an integer take a fraction of the time of a shortest round-trip search.
+fn fixed(out: &mut Vec<u8>, value: f64, decimals: u32, int: &mut itoa::Buffer, float: &mut zmij::Buffer) {
+    let unit = 10u64.pow(decimals);
+    let scaled = (value * unit as f64).round();
+    // Beyond 2^53 (or not finite) the integer is not exact: the general way.
+    if !(scaled.abs() < 9.0e15) {
+        number(out, scaled / unit as f64, float);
+        return;
+    }
+    let k = scaled as i64;
+    if k < 0 {
+        out.push(b'-');
+    }
+    let magnitude = k.unsigned_abs();
+    out.extend_from_slice(int.format(magnitude / unit).as_bytes());
+    out.push(b'.');
+    let mut fraction = magnitude % unit;
+    if fraction == 0 {
+        out.push(b'0');
+        return;
+    }
+    let mut digits = [b'0'; 16];
+    for slot in digits[..decimals as usize].iter_mut().rev() {
+        *slot = b'0' + (fraction % 10) as u8;
+        fraction /= 10;
+    }
+    let last = digits[..decimals as usize].iter().rposition(|&d| d != b'0').unwrap_or(0);
+    out.extend_from_slice(&digits[..=last]);
 }
 
 fn numbers(out: &mut Vec<u8>, values: impl Iterator<Item = f64>, buffer: &mut zmij::Buffer) {
@@ -941,9 +969,9 @@ fn write_loop(
                         json.extend_from_slice(b",\"nsec\":");
                         json.extend_from_slice(int.format(nsec).as_bytes());
                         json.extend_from_slice(head);
-                        for ((key, scale), value) in POSE_KEYS.iter().zip(pose) {
+                        for ((key, decimals), value) in POSE_KEYS.iter().zip(pose) {
                             json.extend_from_slice(key);
-                            number(&mut json, round_to(*value, *scale), &mut float);
+                            fixed(&mut json, *value, *decimals, &mut int, &mut float);
                         }
                         json.extend_from_slice(b"}}");
                     }
@@ -1049,4 +1077,39 @@ fn scene_update(world: &crate::world::World, frames: &[String]) -> serde_json::V
         })
         .collect();
     json!({"deletions": [], "entities": entities})
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixed;
+    use proptest::prelude::*;
+
+    fn text(value: f64, decimals: u32) -> String {
+        let mut out = Vec::new();
+        fixed(&mut out, value, decimals, &mut itoa::Buffer::new(), &mut zmij::Buffer::new());
+        String::from_utf8(out).unwrap()
+    }
+
+    #[test]
+    fn fixed_decimals_as_written() {
+        assert_eq!(text(0.508, 7), "0.508");
+        assert_eq!(text(-0.41909994, 7), "-0.4190999");
+        assert_eq!(text(1e-7, 7), "0.0000001");
+        assert_eq!(text(2.0, 9), "2.0");
+        assert_eq!(text(-1e-12, 9), "0.0");
+        assert_eq!(text(0.731688869123, 9), "0.731688869");
+        assert_eq!(text(1e300, 7), "1e+300");
+    }
+
+    proptest! {
+        /// What a reader parses is the value rounded to the decimals, to the bit.
+        #[test]
+        fn fixed_parses_to_the_rounded_value(value in -1.0e4f64..1.0e4, decimals in prop::sample::select(vec![7u32, 9])) {
+            let written = text(value, decimals);
+            let parsed: f64 = written.parse().unwrap();
+            let unit = 10f64.powi(decimals as i32);
+            prop_assert_eq!(parsed, (value * unit).round() / unit, "{} as {}", value, written);
+            prop_assert!(serde_json::from_str::<f64>(&written).is_ok());
+        }
+    }
 }
