@@ -824,7 +824,7 @@ fn fixed(out: &mut Vec<u8>, value: f64, decimals: u32, int: &mut itoa::Buffer, f
     let unit = 10u64.pow(decimals);
     let scaled = (value * unit as f64).round();
     // Beyond 2^53 (or not finite) the integer is not exact: the general way.
-    if !(scaled.abs() < 9.0e15) {
+    if !scaled.is_finite() || scaled.abs() >= 9.0e15 {
         number(out, scaled / unit as f64, float);
         return;
     }
@@ -1087,7 +1087,7 @@ mod tests {
     fn text(value: f64, decimals: u32) -> String {
         let mut out = Vec::new();
         fixed(&mut out, value, decimals, &mut itoa::Buffer::new(), &mut zmij::Buffer::new());
-        String::from_utf8(out).unwrap()
+        String::from_utf8(out).expect("ASCII")
     }
 
     #[test]
@@ -1106,7 +1106,7 @@ mod tests {
         #[test]
         fn fixed_parses_to_the_rounded_value(value in -1.0e4f64..1.0e4, decimals in prop::sample::select(vec![7u32, 9])) {
             let written = text(value, decimals);
-            let parsed: f64 = written.parse().unwrap();
+            let parsed: f64 = written.parse().expect("a number");
             let unit = 10f64.powi(decimals as i32);
             prop_assert_eq!(parsed, (value * unit).round() / unit, "{} as {}", value, written);
             prop_assert!(serde_json::from_str::<f64>(&written).is_ok());
