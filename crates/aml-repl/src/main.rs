@@ -128,12 +128,6 @@ enum Command {
     },
 }
 
-/// mimalloc rather than the system allocator: the trace writer's thread frees and grows
-/// memory the simulation's thread allocated (and the other way round), and glibc's shared
-/// arena lock, contended, costs a system call each time.
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let cell = session::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
