@@ -91,23 +91,27 @@ fn fast_real(op: BinOp, x: f64, y: f64) -> Option<f64> {
     result.is_finite().then_some(result)
 }
 
-/// Stores a number into an element that holds a number (a real into a real is a plain store).
+/// Stores a number where a number is (a real over a real, an integer over an integer, is a
+/// plain store).
 #[inline(always)]
 fn set_number(slot: &mut Value, value: Value) {
-    if let (Value::Real(r), Value::Real(v)) = (&mut *slot, &value) {
-        *r = *v;
-        // A real owns nothing; forgetting it only skips an out-of-line call to drop it.
-        std::mem::forget(value);
-        return;
+    match (&mut *slot, &value) {
+        (Value::Real(r), Value::Real(v)) => *r = *v,
+        (Value::Int(r), Value::Int(v)) => *r = *v,
+        _ => {
+            *slot = value;
+            return;
+        }
     }
-    *slot = value;
+    // A number owns nothing; forgetting it only skips an out-of-line call to drop it.
+    std::mem::forget(value);
 }
 
 /// `a = a op b` for an arithmetic operator, computed in `a`'s own storage when nothing else
 /// holds it (a variable's value that no other variable shares). On an error `a` is unchanged.
 pub(crate) fn update(op: BinOp, a: &mut Value, b: &Value) -> Result<(), RuntimeError> {
     if let Some(value) = fast_scalar(op, a, b) {
-        *a = value;
+        set_number(a, value);
         return Ok(());
     }
     if let Value::Agg(x) = a
@@ -118,6 +122,12 @@ pub(crate) fn update(op: BinOp, a: &mut Value, b: &Value) -> Result<(), RuntimeE
         match b {
             Value::Agg(y) if y.depth() == 1 && y.items().len() == items.len() => {
                 let ys = y.items();
+                if let Some(results) = real_vectors(op, items, ys) {
+                    for (p, r) in items.iter_mut().zip(results) {
+                        set_number(p, Value::Real(r));
+                    }
+                    return Ok(());
+                }
                 // Numbers that combine without an error (the usual case) are written in
                 // one pass after checking them all; anything else goes the general way.
                 if items.iter().zip(ys).all(|(p, q)| fast_scalar(op, p, q).is_some()) {
@@ -146,6 +156,21 @@ pub(crate) fn update(op: BinOp, a: &mut Value, b: &Value) -> Result<(), RuntimeE
     }
     *a = elementwise(op, a.clone(), b.clone())?;
     Ok(())
+}
+
+/// Short vectors of reals (a position, a frame's row): every element's result, when all are
+/// reals and every result is finite.
+#[inline]
+fn real_vectors(op: BinOp, xs: &[Value], ys: &[Value]) -> Option<[f64; 8]> {
+    if xs.len() > 8 {
+        return None;
+    }
+    let mut results = [0.0; 8];
+    for ((x, y), r) in xs.iter().zip(ys).zip(results.iter_mut()) {
+        let (Value::Real(x), Value::Real(y)) = (x, y) else { return None };
+        *r = fast_real(op, *x, *y)?;
+    }
+    Some(results)
 }
 
 /// One element of an element-wise operation on two numbers.

@@ -273,21 +273,17 @@ impl Interpreter {
                 self.store(*place, value, stmt.span)?;
             }
             StmtKind::Update { place, op, lhs, rhs, span } => {
-                if self.variable_mut(*place).is_some() {
-                    let file = self.file;
-                    let owned;
-                    let b = match &rhs.kind {
-                        ExprKind::Const(value) => value,
-                        _ => {
-                            owned = self.eval(rhs)?;
-                            &owned
-                        }
-                    };
+                let file = self.file;
+                let fail = |e: RuntimeError| -> Box<Exc> { e.at(Location { file, span: *span }).into() };
+                if let ExprKind::Const(b) = &rhs.kind {
+                    // A constant right side: one look at the variable.
                     if let Some(target) = self.variable_mut(*place) {
-                        return match builtins::arith::update(*op, target, b) {
-                            Ok(()) => Ok(Flow::Next),
-                            Err(e) => Err(e.at(Location { file, span: *span }).into()),
-                        };
+                        return builtins::arith::update(*op, target, b).map(|()| Flow::Next).map_err(fail);
+                    }
+                } else if self.variable_mut(*place).is_some() {
+                    let b = self.eval(rhs)?;
+                    if let Some(target) = self.variable_mut(*place) {
+                        return builtins::arith::update(*op, target, &b).map(|()| Flow::Next).map_err(fail);
                     }
                 }
                 let value = self.eval_binary(*op, lhs, rhs, *span)?;
