@@ -500,3 +500,78 @@ pub fn concat(a: Value, b: Value, max_len: usize) -> Result<Value, RuntimeError>
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{binary, fast_scalar, update};
+    use crate::eval::Limits;
+    use crate::syntax::ast::BinOp;
+    use crate::value::Value;
+    use proptest::prelude::*;
+
+    const OPS: [BinOp; 11] = [
+        BinOp::Add,
+        BinOp::Sub,
+        BinOp::Mul,
+        BinOp::Div,
+        BinOp::Pow,
+        BinOp::Eq,
+        BinOp::Ne,
+        BinOp::Lt,
+        BinOp::Le,
+        BinOp::Gt,
+        BinOp::Ge,
+    ];
+
+    fn number() -> impl Strategy<Value = Value> {
+        prop_oneof![
+            any::<i64>().prop_map(Value::Int),
+            (-3i64..4).prop_map(Value::Int),
+            any::<f64>().prop_map(Value::Real),
+            prop::sample::select(vec![0.0, -0.0, 0.5, 1e308, -1e308, 1e-310, f64::NAN, f64::INFINITY])
+                .prop_map(Value::Real),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Where the fast path gives a value, the general operator gives the same one (the
+        /// same kind of number, the same bits).
+        #[test]
+        fn fast_scalar_is_binary(a in number(), b in number(), op in prop::sample::select(OPS.to_vec())) {
+            if let Some(fast) = fast_scalar(op, &a, &b) {
+                let general = binary(op, a.clone(), b.clone(), &Limits::default());
+                let same = match (&fast, &general) {
+                    (Value::Int(x), Ok(Value::Int(y))) => x == y,
+                    (Value::Real(x), Ok(Value::Real(y))) => x.to_bits() == y.to_bits(),
+                    _ => false,
+                };
+                prop_assert!(same, "{:?} {:?} {:?}: fast {:?}, general {:?}", a, op, b, fast, general);
+            }
+        }
+
+        /// `update` leaves what `binary` gives, or on an error the value it had.
+        #[test]
+        fn update_is_binary(
+            xs in prop::collection::vec(number(), 0..10),
+            ys in prop::collection::vec(number(), 0..10),
+            scalar in any::<bool>(),
+            op in prop::sample::select(OPS[..5].to_vec()),
+        ) {
+            let a = Value::agg(xs).unwrap_or_else(|_| Value::empty_agg());
+            let b = if scalar { ys.first().cloned().unwrap_or(Value::Int(1)) } else { Value::agg(ys).unwrap_or_else(|_| Value::empty_agg()) };
+            // A fresh copy of `a`, held by nothing else, so that `update` works in place.
+            let mut target = Value::agg(a.as_agg().unwrap_or_default().to_vec()).unwrap_or_else(|_| Value::empty_agg());
+            let general = binary(op, a.clone(), b.clone(), &Limits::default());
+            match (update(op, &mut target, &b), general) {
+                (Ok(()), Ok(value)) => prop_assert_eq!(target.repr(), value.repr()),
+                (Err(e1), Err(e2)) => {
+                    prop_assert_eq!(e1.message, e2.message);
+                    prop_assert_eq!(target.repr(), a.repr());
+                }
+                (mine, theirs) => prop_assert!(false, "update {:?} but binary {:?}", mine, theirs),
+            }
+        }
+    }
+}
