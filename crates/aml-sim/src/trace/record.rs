@@ -1087,7 +1087,7 @@ mod tests {
     fn text(value: f64, decimals: u32) -> String {
         let mut out = Vec::new();
         fixed(&mut out, value, decimals, &mut itoa::Buffer::new(), &mut zmij::Buffer::new());
-        String::from_utf8(out).expect("ASCII")
+        String::from_utf8_lossy(&out).into_owned()
     }
 
     #[test]
@@ -1106,9 +1106,8 @@ mod tests {
         #[test]
         fn fixed_parses_to_the_rounded_value(value in -1.0e4f64..1.0e4, decimals in prop::sample::select(vec![7u32, 9])) {
             let written = text(value, decimals);
-            let parsed: f64 = written.parse().expect("a number");
             let unit = 10f64.powi(decimals as i32);
-            prop_assert_eq!(parsed, (value * unit).round() / unit, "{} as {}", value, written);
+            prop_assert_eq!(written.parse::<f64>().ok(), Some((value * unit).round() / unit), "{} as {}", value, written);
             prop_assert!(serde_json::from_str::<f64>(&written).is_ok());
         }
     }
