@@ -11,12 +11,13 @@
 
 use crate::convert::{frame_to_py, from_py, to_py, type_name};
 use crate::errors::{Failure, aml_error, file_error};
-use aml_core::diagnostics::{ErrorKind, RuntimeError};
-use aml_core::eval::{Interpreter, Output};
+use aml_core::diagnostics::ErrorKind;
+use aml_core::eval::Output;
 use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
 use aml_core::value::{HostError, Value};
-use aml_sim::SimRobot;
+use aml_sim::session::{Role, Watchdog, panic_message};
 use aml_sim::trace::TraceInfo;
+use aml_sim::{Session, SimRobot};
 use pyo3::PyTraverseError;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError, PyValueError};
 use pyo3::gc::PyVisit;
@@ -27,7 +28,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::ThreadId;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// How often a waiting caller looks for Ctrl-C and the time limit.
 const POLL: Duration = Duration::from_millis(20);
@@ -39,9 +40,9 @@ fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     mutex.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
-/// The interpreter and what belongs to it; `None` in the shell once it is closed.
-struct Session {
-    interp: Interpreter,
+/// The session and what belongs to it; `None` in the shell once it is closed.
+struct State {
+    session: Session,
     /// Sources run so far, for their names (`<python 3>`).
     inputs: u64,
 }
@@ -78,7 +79,7 @@ static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 pub fn _finish_traces() {
     let shells = std::mem::take(&mut *lock(&TRACING));
     for (_, robot) in shells {
-        let _ = robot.lock().finish_trace();
+        let _ = aml_sim::trace::finish(&mut robot.lock());
     }
 }
 
@@ -102,7 +103,7 @@ pub struct Shell {
     robot: SimRobot,
     info: RobotInfo,
     stop: StopFlag,
-    session: Mutex<Option<Session>>,
+    state: Mutex<Option<State>>,
     closed: AtomicBool,
     /// The thread running AML for this shell now, if any (re-entry from it is refused).
     runner: Mutex<Option<ThreadId>>,
@@ -160,13 +161,13 @@ impl Shell {
     fn with_session<T: Send>(
         &self,
         py: Python<'_>,
-        job: impl FnOnce(&mut Session, &SimRobot) -> T + Send,
+        job: impl FnOnce(&mut State, &SimRobot) -> T + Send,
     ) -> PyResult<T> {
         self.check_open(py)?;
         self.check_not_reentrant(py)?;
         let done = py.detach(|| {
-            let mut guard = lock(&self.session);
-            guard.as_mut().map(|session| job(session, &self.robot))
+            let mut guard = lock(&self.state);
+            guard.as_mut().map(|state| job(state, &self.robot))
         });
         done.ok_or_else(|| aml_error(py, "ShellClosedError", "the shell is closed"))
     }
@@ -178,7 +179,7 @@ impl Shell {
         &self,
         py: Python<'_>,
         timeout: Option<f64>,
-        job: impl FnOnce(&mut Session, &SimRobot) -> T + Send,
+        job: impl FnOnce(&mut State, &SimRobot) -> T + Send,
     ) -> PyResult<T> {
         self.check_open(py)?;
         self.check_not_reentrant(py)?;
@@ -193,9 +194,10 @@ impl Shell {
         };
         let stop = self.stop.clone();
         let outcome: Option<(Ran<T>, Option<PyErr>)> = py.detach(|| {
-            let mut guard = lock(&self.session);
-            let session = guard.as_mut()?;
+            let mut guard = lock(&self.state);
+            let state = guard.as_mut()?;
             stop.clear();
+            let _watchdog = Watchdog::start(stop.clone(), limit, None);
             let robot = &self.robot;
             let runner = &self.runner;
             Some(std::thread::scope(|scope| {
@@ -204,23 +206,16 @@ impl Shell {
                     scope,
                     move || {
                         *lock(runner) = Some(std::thread::current().id());
-                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(session, robot)));
+                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(state, robot)));
                         *lock(runner) = None;
                         let _ = done_tx.send(());
-                        result.map_err(|panic| {
-                            panic
-                                .downcast_ref::<&str>()
-                                .map(|s| s.to_string())
-                                .or_else(|| panic.downcast_ref::<String>().cloned())
-                                .unwrap_or_else(|| "a panic".to_string())
-                        })
+                        result.map_err(|panic| panic_message(&*panic))
                     },
                 );
                 let worker = match worker {
                     Ok(worker) => worker,
                     Err(err) => return (Err(format!("cannot start a thread to run on: {err}")), None),
                 };
-                let started = Instant::now();
                 let mut interrupt = None;
                 loop {
                     match done_rx.recv_timeout(POLL) {
@@ -232,9 +227,6 @@ impl Shell {
                     {
                         stop.request(StopReason::Interrupt);
                         interrupt = Some(err);
-                    }
-                    if limit.is_some_and(|limit| started.elapsed() > limit) {
-                        stop.request(StopReason::Timeout);
                     }
                 }
                 let result = worker.join().unwrap_or_else(|_| Err("a panic".to_string()));
@@ -261,20 +253,14 @@ impl Shell {
         timeout: Option<f64>,
     ) -> PyResult<Option<Value>> {
         *lock(&self.host_failure) = None;
-        let result = self.run_job(py, timeout, move |session, robot| {
-            session.inputs += 1;
-            let name = name.unwrap_or_else(|| format!("<python {}>", session.inputs));
-            if let Some(recorder) = robot.lock().recorder() {
-                recorder.attach_source(&name, &source);
-            }
-            let unit = session.interp.compile(&name, &source).map_err(|diagnostics| {
-                let failure = Failure::syntax(&session.interp, &diagnostics);
-                if let Some(recorder) = robot.lock().recorder() {
-                    recorder.error(&format!("syntax errors in {name}: nothing of it ran"));
-                }
-                failure
-            })?;
-            session.interp.run(&unit).map_err(|error| failed(&session.interp, robot, &error))
+        let result = self.run_job(py, timeout, move |state, _| {
+            state.inputs += 1;
+            let name = name.unwrap_or_else(|| format!("<python {}>", state.inputs));
+            let session = &mut state.session;
+            let unit = session
+                .compile(&name, &source, Role::Program)
+                .map_err(|diagnostics| Failure::syntax(session.interp(), &diagnostics))?;
+            session.run(&unit).map_err(|error| Failure::runtime(session.interp(), &error))
         })?;
         result.map_err(|failure| self.raise(py, failure))
     }
@@ -297,14 +283,6 @@ impl Shell {
         }
         error
     }
-}
-
-/// An uncaught error: logged to the trace (as `aml run` does), then taken out for Python.
-fn failed(interp: &Interpreter, robot: &SimRobot, error: &RuntimeError) -> Failure {
-    if let Some(recorder) = robot.lock().recorder() {
-        recorder.error(&interp.render_error(error, false));
-    }
-    Failure::runtime(interp, error)
 }
 
 /// How many positional arguments a Python callable takes: (fewest, most or `None`).
@@ -369,41 +347,28 @@ impl Shell {
             .detach(|| aml_sim::cell::simulate(&model, &world_model, seed))
             .map_err(|e| aml_error(py, "SetupError", e.to_string()))?;
         let label = format!("{} in {}", model.name, world_model.name);
-        let mut interp = Interpreter::new();
-        interp.attach_robot(Box::new(sim.clone()));
-        if let Err(err) = interp.load_prelude() {
-            return Err(aml_error(
-                py,
-                "AmlError",
-                format!("internal error in aml: the AML prelude did not load: {err:?}"),
-            ));
-        }
+        let mut session = Session::new(sim.clone(), Box::new(PyOutput { target: output }))
+            .map_err(|e| aml_error(py, "AmlError", e.to_string()))?;
         let id = NEXT_ID.fetch_add(1, Ordering::SeqCst);
-        let output = PyOutput { target: output };
         if let Some(path) = &trace {
             let argv: Vec<String> = py
                 .import("sys")
                 .and_then(|sys| sys.getattr("argv"))
                 .and_then(|argv| argv.extract())
                 .unwrap_or_default();
-            let info = TraceInfo {
-                sources: Vec::new(),
-                command_line: format!("python {}", argv.join(" ")),
-                aml_version: env!("CARGO_PKG_VERSION").to_string(),
-            };
-            aml_sim::trace::record(&mut interp, &sim, path, &info, output)
+            let info = TraceInfo::new(Vec::new(), format!("python {}", argv.join(" ")));
+            session
+                .start_trace(path, &info)
                 .map_err(|e| aml_error(py, "SetupError", format!("cannot record the trace: {e}")))?;
             lock(&TRACING).push((id, sim.clone()));
-        } else {
-            interp.set_output(Box::new(output));
         }
         let info = sim.info().clone();
         Ok(Shell {
             id,
-            stop: interp.stop_flag(),
+            stop: session.stop_flag(),
             robot: sim,
             info,
-            session: Mutex::new(Some(Session { interp, inputs: 0 })),
+            state: Mutex::new(Some(State { session, inputs: 0 })),
             closed: AtomicBool::new(false),
             runner: Mutex::new(None),
             host_failure: Arc::new(Mutex::new(None)),
@@ -457,8 +422,9 @@ impl Shell {
     ) -> PyResult<Option<Py<PyAny>>> {
         let callee = match subr.extract::<String>() {
             Ok(name) => {
-                let (subr, other) = self
-                    .with_session(py, |session, _| (session.interp.subroutine(&name), session.interp.global(&name)))?;
+                let (subr, other) = self.with_session(py, |state, _| {
+                    (state.session.interp().subroutine(&name), state.session.interp().global(&name))
+                })?;
                 match (subr, other) {
                     (Some(subr), _) => subr,
                     (None, Some(other)) => {
@@ -488,8 +454,9 @@ impl Shell {
             values.push(from_py(&arg).map_err(|what| PyTypeError::new_err(format!("argument {}: {what}", index + 1)))?);
         }
         *lock(&self.host_failure) = None;
-        let result = self.run_job(py, timeout, move |session, robot| {
-            session.interp.call(&callee, values).map_err(|error| failed(&session.interp, robot, &error))
+        let result = self.run_job(py, timeout, move |state, _| {
+            let session = &mut state.session;
+            session.call(&callee, values).map_err(|error| Failure::runtime(session.interp(), &error))
         })?;
         let value = result.map_err(|failure| self.raise(py, failure))?;
         value.map(|v| to_py(py, &v)).transpose()
@@ -556,13 +523,14 @@ impl Shell {
                 }
             })
         });
-        let defined = self.with_session(py, move |session, _| session.interp.define_host(&upper, min, max, body))?;
+        let defined =
+            self.with_session(py, move |state, _| state.session.interp_mut().define_host(&upper, min, max, body))?;
         defined.map_err(|e| PyValueError::new_err(e.message))
     }
 
     /// The value of an AML global variable or constant (``KeyError`` if it has none).
     fn __getitem__(&self, py: Python<'_>, name: String) -> PyResult<Py<PyAny>> {
-        let value = self.with_session(py, |session, _| session.interp.global(&name))?;
+        let value = self.with_session(py, |state, _| state.session.interp().global(&name))?;
         match value {
             Some(value) => to_py(py, &value),
             None => Err(pyo3::exceptions::PyKeyError::new_err(name.to_uppercase())),
@@ -572,7 +540,7 @@ impl Shell {
     /// Sets an AML global variable (``shell["FEEDER"] = frame``).
     fn __setitem__(&self, py: Python<'_>, name: String, value: &Bound<'_, PyAny>) -> PyResult<()> {
         let value = from_py(value).map_err(PyTypeError::new_err)?;
-        let set = self.with_session(py, |session, _| session.interp.set_global(&name, value))?;
+        let set = self.with_session(py, |state, _| state.session.interp_mut().set_global(&name, value))?;
         set.map_err(|e| PyValueError::new_err(e.message))
     }
 
@@ -656,11 +624,11 @@ impl Shell {
             return Err(PyValueError::new_err(format!("step() needs a number of seconds >= 0, found {seconds}")));
         }
         let stop = self.stop.clone();
-        let result = self.run_job(py, None, move |session, robot| {
+        let result = self.run_job(py, None, move |state, robot| {
             let mut handle = robot.clone();
             handle
                 .delay(seconds, &stop)
-                .map_err(|fault| Failure::runtime(&session.interp, &fault.into_runtime_error(&stop)))
+                .map_err(|fault| Failure::runtime(state.session.interp(), &fault.into_runtime_error(&stop)))
         })?;
         result.map_err(|failure| self.raise(py, failure))
     }
@@ -676,16 +644,12 @@ impl Shell {
     /// ``ShellClosedError``. Closing twice is harmless.
     fn close(&self, py: Python<'_>) -> PyResult<()> {
         self.check_not_reentrant(py)?;
-        let session = py.detach(|| lock(&self.session).take());
-        if session.is_none() {
+        let Some(mut state) = py.detach(|| lock(&self.state).take()) else {
             return Ok(());
-        }
+        };
         self.closed.store(true, Ordering::SeqCst);
         lock(&TRACING).retain(|(id, _)| *id != self.id);
-        let finished = py.detach(|| {
-            drop(session);
-            self.robot.lock().finish_trace()
-        });
+        let finished = py.detach(|| state.session.finish_trace(None));
         match finished {
             Some(Err(err)) => Err(aml_error(py, "AmlError", format!("the trace could not be finished: {err}"))),
             _ => Ok(()),

@@ -2,10 +2,11 @@
 //! the exit status of PRODUCT.md (0 success, 1 `ABORT`, 2 syntax error, 3 runtime error,
 //! 4 time limit, 130 interrupted).
 
+mod host;
 mod plot;
 mod repl;
 mod replay;
-mod session;
+mod run;
 mod testing;
 
 use clap::{Parser, Subcommand};
@@ -130,14 +131,14 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let cell = session::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
+    let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
     let status = match cli.command {
-        Some(Command::Run { files, max_time, trace }) => session::run_files(&files, max_time, trace.as_deref(), &cell),
+        Some(Command::Run { files, max_time, trace }) => run::run_files(&files, max_time, trace.as_deref(), &cell),
         Some(Command::Test { paths, jobs, junit, trace_failures, filter, list, max_time }) => {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             testing::run(&testing::Options { paths, jobs, junit, trace_failures, filter, list, max_time }, &cell)
         }
-        Some(Command::Check { files }) => session::check_files(&files, cell.robot.as_deref()),
+        Some(Command::Check { files }) => run::check_files(&files, cell.robot.as_deref()),
         Some(Command::Plot { file, out, channels, from, to, width }) => {
             plot::run(&file, &out, &plot::PlotRequest { channels, from, to, width })
         }

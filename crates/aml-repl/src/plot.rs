@@ -3,7 +3,7 @@
 //! and each call) and the monitor trips (red, labelled) marked. With no channel named it
 //! plots the joints that moved and the sensors that read anything.
 
-use crate::session::Status;
+use crate::host::Status;
 use aml_sim::trace::TraceFile;
 use plotters::prelude::*;
 use std::path::Path;

@@ -11,11 +11,12 @@
 //! and no pausing: an error is reported and the next statement runs, and the exit status is
 //! that of the last statement that failed.
 
-use crate::session::{self, Status};
+use crate::host::{self, Status};
 use aml_core::diagnostics::{ErrorKind, RuntimeError};
 use aml_core::eval::{ErrorHook, Interpreter, Resume};
 use aml_core::syntax;
 use aml_sim::SimRobot;
+use aml_sim::session::{Host, Role};
 use rustyline::completion::{Completer, Pair};
 use rustyline::error::ReadlineError;
 use rustyline::highlight::Highlighter;
@@ -24,7 +25,7 @@ use rustyline::history::DefaultHistory;
 use rustyline::validate::{ValidationContext, ValidationResult, Validator};
 use rustyline::{Context, Editor, Helper};
 use std::io::{BufRead, IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// The `:` commands, for `:help` and completion.
@@ -194,9 +195,9 @@ fn lock(shell: &SharedShell) -> std::sync::MutexGuard<'_, Shell> {
 }
 
 /// Runs the REPL until end of input or `:quit`.
-pub fn run(cell: &session::Cell) -> Status {
-    let (mut interp, robot) = match session::interpreter(cell) {
-        Ok(pair) => pair,
+pub fn run(cell: &host::Cell) -> Status {
+    let (mut interp, robot) = match host::session(cell) {
+        Ok(session) => session.into_parts(),
         Err(status) => return status,
     };
     let input = if std::io::stdin().is_terminal() {
@@ -212,7 +213,7 @@ pub fn run(cell: &session::Cell) -> Status {
     };
     let interactive = input.interactive();
     let stop = interp.stop_flag();
-    session::install_interrupt(&stop);
+    host::install_interrupt(&stop);
     let shell = Arc::new(Mutex::new(Shell { input, robot, n_entry: 0, status: Status::Success, quit: false }));
     if interactive {
         println!(
@@ -249,7 +250,7 @@ pub fn run(cell: &session::Cell) -> Status {
     }
     let _ = std::io::stdout().flush();
     let shell = lock(&shell);
-    if let Some(Err(err)) = shell.robot.lock().finish_trace() {
+    if let Some(Err(err)) = Host::new(&mut interp, &shell.robot).finish_trace(None) {
         eprintln!("error: {err}");
     }
     if interactive { Status::Success } else { shell.status }
@@ -279,7 +280,7 @@ fn completion_names(interp: &Interpreter) -> Vec<String> {
 
 /// Compiles and runs one entry, showing its value (on a terminal) or its error.
 fn run_entry(shell: &SharedShell, interp: &mut Interpreter, entry: &str) {
-    let (name, source, interactive) = {
+    let (name, source, interactive, robot) = {
         let mut shell = lock(shell);
         shell.n_entry += 1;
         let interactive = shell.input.interactive();
@@ -290,32 +291,27 @@ fn run_entry(shell: &SharedShell, interp: &mut Interpreter, entry: &str) {
             let start = shell.input.line_no().saturating_sub(entry.lines().count());
             ("<stdin>".to_string(), "\n".repeat(start) + entry)
         };
-        if let Some(recorder) = shell.robot.lock().recorder() {
-            recorder.attach_source(&name, entry);
-        }
-        (name, source, interactive)
+        (name, source, interactive, shell.robot.clone())
     };
-    match interp.compile(&name, &source) {
+    let mut host = Host::new(interp, &robot);
+    match host.compile(&name, &source, Role::Program) {
         Err(errors) => {
-            session::report(interp, &errors);
+            host::report(host.interp(), &errors);
             lock(shell).status = Status::Syntax;
         }
         Ok(unit) => {
-            interp.stop_flag().clear();
-            session::interrupt_handled();
-            match interp.run(&unit) {
+            host.interp().stop_flag().clear();
+            host::interrupt_handled();
+            match host.run(&unit) {
                 Ok(Some(value)) if interactive => println!("{}", value.repr()),
                 Ok(_) => {}
                 Err(error) => {
-                    session::report_error(interp, &error);
-                    if let Some(recorder) = lock(shell).robot.lock().recorder() {
-                        recorder.error(&interp.render_error(&error, false));
-                    }
+                    host::report_error(host.interp(), &error);
                     lock(shell).status = Status::of_error(&error);
                 }
             }
-            interp.stop_flag().clear();
-            session::interrupt_handled();
+            host.interp().stop_flag().clear();
+            host::interrupt_handled();
         }
     }
     let _ = std::io::stdout().flush();
@@ -363,12 +359,12 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 // what it can tell.
                 println!(
                     "  {name:10} at <{}, {}, {}> in, turned <{}, {}, {}> deg{}",
-                    session::rounded(t.x, 4),
-                    session::rounded(t.y, 4),
-                    session::rounded(t.z, 4),
-                    session::rounded(yaw.to_degrees(), 2),
-                    session::rounded(pitch.to_degrees(), 2),
-                    session::rounded(roll.to_degrees(), 2),
+                    host::rounded(t.x, 4),
+                    host::rounded(t.y, 4),
+                    host::rounded(t.z, 4),
+                    host::rounded(yaw.to_degrees(), 2),
+                    host::rounded(pitch.to_degrees(), 2),
+                    host::rounded(roll.to_degrees(), 2),
                     if fixed { " (fixed)" } else { "" }
                 );
             }
@@ -403,28 +399,22 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
         }
         "trace" => match argument {
             None => eprintln!("error: :trace takes a file name, or off"),
-            Some("off") => match robot.lock().finish_trace() {
-                Some(result) => {
-                    interp.set_observer(None);
-                    interp.set_output(Box::new(session::StdoutOutput));
-                    match result {
-                        Ok(summary) => println!(
-                            "wrote {} ({} messages, {} ticks)",
-                            summary.path.display(),
-                            summary.messages,
-                            summary.ticks
-                        ),
-                        Err(err) => eprintln!("error: {err}"),
-                    }
-                }
+            Some("off") => match Host::new(interp, &robot).finish_trace(None) {
+                Some(result) => match result {
+                    Ok(summary) => println!(
+                        "wrote {} ({} messages, {} ticks)",
+                        summary.path.display(),
+                        summary.messages,
+                        summary.ticks
+                    ),
+                    Err(err) => eprintln!("error: {err}"),
+                },
                 None => eprintln!("error: no trace is being recorded"),
             },
-            Some(path) => {
-                let sources = Vec::new();
-                if session::start_trace(interp, &robot, std::path::Path::new(path), sources).is_ok() {
-                    println!("recording to {path} (:trace off to finish it)");
-                }
-            }
+            Some(path) => match Host::new(interp, &robot).start_trace(Path::new(path), &host::trace_info(Vec::new())) {
+                Ok(()) => println!("recording to {path} (:trace off to finish it)"),
+                Err(err) => eprintln!("error: {err}"),
+            },
         },
         "retry" | "skip" | "abort" if !paused => eprintln!("error: no program is paused"),
         "retry" => return Decision::Resume(Resume::Retry),
@@ -450,18 +440,17 @@ fn load(shell: &SharedShell, interp: &mut Interpreter, path: &str) {
             return;
         }
     };
-    if let Some(recorder) = lock(shell).robot.lock().recorder() {
-        recorder.attach_source(path, &text);
-    }
-    match interp.compile(path, &text) {
-        Err(errors) => session::report(interp, &errors),
+    let robot = lock(shell).robot.clone();
+    let mut host = Host::new(interp, &robot);
+    match host.compile(path, &text, Role::Program) {
+        Err(errors) => host::report(host.interp(), &errors),
         Ok(unit) => {
-            interp.stop_flag().clear();
-            session::interrupt_handled();
-            if let Err(error) = interp.run(&unit) {
-                session::report_error(interp, &error);
+            host.interp().stop_flag().clear();
+            host::interrupt_handled();
+            if let Err(error) = host.run(&unit) {
+                host::report_error(host.interp(), &error);
             }
-            interp.stop_flag().clear();
+            host.interp().stop_flag().clear();
         }
     }
 }
@@ -513,7 +502,7 @@ fn where_text(robot: &SimRobot) -> String {
 
 /// A number as the REPL's commands show it: at most 6 decimals, no trailing zeros.
 fn short(value: f64) -> String {
-    session::rounded(value, 6)
+    host::rounded(value, 6)
 }
 
 /// The paused-program prompt: offered every uncaught error (and Ctrl-C) of a program run at
@@ -525,8 +514,8 @@ struct Pause {
 impl ErrorHook for Pause {
     fn on_error(&mut self, interp: &mut Interpreter, error: &RuntimeError) -> Resume {
         interp.stop_flag().clear();
-        session::interrupt_handled();
-        session::report_error(interp, error);
+        host::interrupt_handled();
+        host::report_error(interp, error);
         let at = error.location.map(|l| {
             let lc = interp.sources().line_col(l.file, l.span.start);
             format!("{}:{}", interp.sources().name(l.file), lc.line)
@@ -549,7 +538,7 @@ impl ErrorHook for Pause {
                     if let Some(command) = entry.trim().strip_prefix(':') {
                         if let Decision::Resume(resume) = run_command(&self.shell, interp, command, true) {
                             interp.stop_flag().clear();
-                            session::interrupt_handled();
+                            host::interrupt_handled();
                             return resume;
                         }
                     } else {

@@ -8,7 +8,7 @@
 //! time, a line, a monitor trip or the error. `--json` gives the same as JSON, one object
 //! per answer.
 
-use crate::session::Status;
+use crate::host::Status;
 use aml_sim::trace::{MonitorTrip, ProgramStep, TraceFile};
 use serde_json::{Value, json};
 use std::io::{BufRead, IsTerminal, Write};
@@ -431,7 +431,7 @@ impl Replay {
 
 /// A number as replay shows it: at most 6 decimals, no trailing zeros.
 fn short(value: f64) -> String {
-    crate::session::rounded(value, 6)
+    crate::host::rounded(value, 6)
 }
 
 fn first_line(text: &str) -> &str {

@@ -197,6 +197,62 @@ pub enum SensorKind {
     Joint,
 }
 
+impl SensorKind {
+    /// The companion file's word for it.
+    pub fn word(&self) -> &'static str {
+        match self {
+            SensorKind::Pinch => "pinch",
+            SensorKind::Tip => "tip",
+            SensorKind::Side => "side",
+            SensorKind::Beam => "beam",
+            SensorKind::WristForce => "wrist_force",
+            SensorKind::WristTorque => "wrist_torque",
+            SensorKind::Joint => "joint",
+        }
+    }
+
+    /// Whether it is a finger's sensor (it needs `finger`).
+    pub fn on_a_finger(&self) -> bool {
+        matches!(self, SensorKind::Pinch | SensorKind::Tip | SensorKind::Side)
+    }
+
+    /// Whether it is a wrist sensor (it needs `axis`).
+    pub fn on_the_wrist(&self) -> bool {
+        matches!(self, SensorKind::WristForce | SensorKind::WristTorque)
+    }
+}
+
+/// Which finger a finger sensor is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Finger {
+    /// The gripper's `left_finger` link.
+    Left,
+    /// The gripper's `right_finger` link.
+    Right,
+}
+
+/// A tool-frame axis of a wrist sensor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// The tool frame's X.
+    X,
+    /// The tool frame's Y.
+    Y,
+    /// The tool frame's Z (the approach direction).
+    Z,
+}
+
+impl Axis {
+    /// 0, 1 or 2.
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+}
+
 /// One sensor channel.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SensorSpec {
@@ -204,28 +260,44 @@ pub struct SensorSpec {
     pub name: String,
     /// What it measures.
     pub kind: SensorKind,
-    /// `left` or `right` for finger sensors.
-    pub finger: Option<String>,
-    /// `x`, `y` or `z` for wrist sensors.
-    pub axis: Option<String>,
+    /// The finger of a finger sensor (pinch, tip, side).
+    pub finger: Option<Finger>,
+    /// The axis of a wrist sensor.
+    pub axis: Option<Axis>,
     /// For joint sensors, the AML joint index (0-based).
     pub joint: Option<usize>,
-    /// Standard deviation of Gaussian noise (ozf, or the joint's unit).
-    pub noise: f64,
-    /// Constant offset (same unit).
-    pub bias: f64,
+    /// Standard deviation of Gaussian noise, in the reading's unit: ozf for a force
+    /// (`noise_ozf` in the companion file), ozf·in for a torque (`noise_ozf_in`).
+    pub noise_in_reading_unit: f64,
+    /// Constant offset, in the reading's unit (`bias_ozf`, `bias_ozf_in`).
+    pub bias_in_reading_unit: f64,
 }
 
-/// The gripper: the finger links and the protective-stop force.
+/// The gripper: the finger links, when it takes hold, and its light beam.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GripperSpec {
     /// Index of the left finger link.
     pub left_finger: usize,
     /// Index of the right finger link.
     pub right_finger: usize,
-    /// Contact force above which an unguarded move stops (ozf).
-    pub safety_force_ozf: f64,
+    /// Pinch force on each finger above which the hand takes hold of a free object (ozf;
+    /// the companion's `grasp_pinch_ozf`, [`DEFAULT_GRASP_PINCH_OZF`] by default).
+    pub grasp_pinch_ozf: f64,
+    /// How far up from the fingertips the LED beam runs (in; `beam_height_in`,
+    /// [`DEFAULT_BEAM_HEIGHT_IN`] by default).
+    pub beam_height_in: f64,
 }
+
+/// The grasp threshold when the companion file gives none (ozf): well above the contact
+/// noise of a finger brushing a part, well below any pinch a `GRASP` commands.
+pub const DEFAULT_GRASP_PINCH_OZF: f64 = 0.5;
+
+/// The beam's height when the companion file gives none (in): above the fingertips' rounded
+/// ends, so a part seated between the fingers breaks it.
+pub const DEFAULT_BEAM_HEIGHT_IN: f64 = 0.2;
+
+/// The protective-stop force when the companion file gives none (ozf).
+pub const DEFAULT_SAFETY_FORCE_OZF: f64 = 80.0;
 
 /// A loaded, checked robot.
 #[derive(Clone, Debug, PartialEq)]
@@ -252,6 +324,10 @@ pub struct RobotModel {
     pub tool_link: usize,
     /// The gripper, if the robot has one.
     pub gripper: Option<GripperSpec>,
+    /// Contact force above which a move not yet stopped by a monitor is a protective stop
+    /// (ozf; the companion's `[gripper] safety_force_ozf`, [`DEFAULT_SAFETY_FORCE_OZF`] by
+    /// default).
+    pub safety_force_ozf: f64,
     /// Where the arm starts and `:reset` puts it, in AML units (the companion's `home`, or
     /// each joint at 0 clamped into its travel).
     pub home: Vec<f64>,
@@ -301,12 +377,9 @@ fn one() -> f64 {
 struct CompanionGripper {
     left_finger: String,
     right_finger: String,
-    #[serde(default = "default_safety_force")]
-    safety_force_ozf: f64,
-}
-
-fn default_safety_force() -> f64 {
-    80.0
+    safety_force_ozf: Option<f64>,
+    grasp_pinch_ozf: Option<f64>,
+    beam_height_in: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -316,10 +389,69 @@ struct CompanionSensor {
     kind: SensorKind,
     finger: Option<String>,
     axis: Option<String>,
-    #[serde(default)]
-    noise_ozf: f64,
-    #[serde(default)]
-    bias_ozf: f64,
+    noise_ozf: Option<f64>,
+    bias_ozf: Option<f64>,
+    noise_ozf_in: Option<f64>,
+    bias_ozf_in: Option<f64>,
+}
+
+impl CompanionSensor {
+    /// The sensor's finger, axis, noise and bias, each checked against its kind.
+    fn checked(&self) -> Result<(Option<Finger>, Option<Axis>, f64, f64), DescriptionError> {
+        let element = format!("sensor {}", self.name);
+        let bad = |problem: String| DescriptionError::BadValue { element: element.clone(), problem };
+        let kind = self.kind.word();
+        if self.kind == SensorKind::Joint {
+            return Err(bad("joint sensors (J1, J2, ...) come with the joints; the file cannot add one".to_string()));
+        }
+        let finger = match (self.kind.on_a_finger(), self.finger.as_deref()) {
+            (true, Some(word)) => Some(match word.to_ascii_lowercase().as_str() {
+                "left" => Finger::Left,
+                "right" => Finger::Right,
+                _ => return Err(bad(format!("finger '{word}' is not left or right"))),
+            }),
+            (true, None) => return Err(bad(format!("a {kind} sensor needs finger = \"left\" or \"right\""))),
+            (false, Some(_)) => {
+                return Err(bad(format!("a {kind} sensor has no finger (only pinch, tip and side do)")));
+            }
+            (false, None) => None,
+        };
+        let axis = match (self.kind.on_the_wrist(), self.axis.as_deref()) {
+            (true, Some(word)) => Some(match word.to_ascii_lowercase().as_str() {
+                "x" => Axis::X,
+                "y" => Axis::Y,
+                "z" => Axis::Z,
+                _ => return Err(bad(format!("axis '{word}' is not x, y or z"))),
+            }),
+            (true, None) => return Err(bad(format!("a {kind} sensor needs axis = \"x\", \"y\" or \"z\""))),
+            (false, Some(_)) => {
+                return Err(bad(format!("a {kind} sensor has no axis (only wrist_force and wrist_torque do)")));
+            }
+            (false, None) => None,
+        };
+        // Noise and bias carry the reading's unit in their names: ozf for forces, ozf·in for
+        // torques; the beam reads 0 or 1 and takes neither.
+        let (unit, noise, bias, wrong) = match self.kind {
+            SensorKind::WristTorque => ("ozf_in", self.noise_ozf_in, self.bias_ozf_in, [self.noise_ozf, self.bias_ozf]),
+            SensorKind::Beam | SensorKind::Joint => {
+                ("", None, None, [self.noise_ozf.or(self.noise_ozf_in), self.bias_ozf.or(self.bias_ozf_in)])
+            }
+            _ => ("ozf", self.noise_ozf, self.bias_ozf, [self.noise_ozf_in, self.bias_ozf_in]),
+        };
+        if wrong.iter().any(Option::is_some) {
+            return Err(bad(if unit.is_empty() {
+                format!("a {kind} sensor reads 0 or 1 and takes no noise or bias")
+            } else {
+                format!(
+                    "a {kind} sensor's noise and bias are in {}: noise_{unit} and bias_{unit}",
+                    unit.replace('_', "·")
+                )
+            }));
+        }
+        let noise = finite(format!("{element} noise_{unit}"), noise.unwrap_or(0.0))?.abs();
+        let bias = finite(format!("{element} bias_{unit}"), bias.unwrap_or(0.0))?;
+        Ok((finger, axis, noise, bias))
+    }
 }
 
 fn finite(element: impl Into<String>, value: f64) -> Result<f64, DescriptionError> {
@@ -521,6 +653,7 @@ impl RobotModel {
             sensors: Vec::new(),
             tool_link: 0,
             gripper: None,
+            safety_force_ozf: DEFAULT_SAFETY_FORCE_OZF,
             home: Vec::new(),
             contact_stiffness_ozf_per_in: DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
         };
@@ -626,21 +759,40 @@ impl RobotModel {
             Some(gripper) => Some(GripperSpec {
                 left_finger: find_link(&gripper.left_finger)?,
                 right_finger: find_link(&gripper.right_finger)?,
-                safety_force_ozf: finite("gripper safety_force_ozf", gripper.safety_force_ozf)?,
+                grasp_pinch_ozf: finite(
+                    "gripper grasp_pinch_ozf",
+                    gripper.grasp_pinch_ozf.unwrap_or(DEFAULT_GRASP_PINCH_OZF),
+                )?,
+                beam_height_in: finite(
+                    "gripper beam_height_in",
+                    gripper.beam_height_in.unwrap_or(DEFAULT_BEAM_HEIGHT_IN),
+                )?,
             }),
             None => None,
         };
+        self.safety_force_ozf = finite(
+            "gripper safety_force_ozf",
+            companion.gripper.as_ref().and_then(|g| g.safety_force_ozf).unwrap_or(DEFAULT_SAFETY_FORCE_OZF),
+        )?;
+        if let Some(sensor) = companion.sensors.iter().find(|s| s.kind.on_a_finger())
+            && self.gripper.is_none()
+        {
+            return Err(DescriptionError::BadValue {
+                element: format!("sensor {}", sensor.name),
+                problem: format!("a {} sensor needs a [gripper] with its fingers", sensor.kind.word()),
+            });
+        }
         let mut sensors = Vec::new();
         for sensor in &companion.sensors {
-            let element = format!("sensor {}", sensor.name);
+            let (finger, axis, noise, bias) = sensor.checked()?;
             sensors.push(SensorSpec {
                 name: sensor.name.to_ascii_uppercase(),
                 kind: sensor.kind.clone(),
-                finger: sensor.finger.clone(),
-                axis: sensor.axis.clone(),
+                finger,
+                axis,
                 joint: None,
-                noise: finite(format!("{element} noise_ozf"), sensor.noise_ozf)?.abs(),
-                bias: finite(format!("{element} bias_ozf"), sensor.bias_ozf)?,
+                noise_in_reading_unit: noise,
+                bias_in_reading_unit: bias,
             });
         }
         for idx in 0..self.aml_joints.len() {
@@ -650,8 +802,8 @@ impl RobotModel {
                 finger: None,
                 axis: None,
                 joint: Some(idx),
-                noise: 0.0,
-                bias: 0.0,
+                noise_in_reading_unit: 0.0,
+                bias_in_reading_unit: 0.0,
             });
         }
         self.sensors = sensors;

@@ -11,19 +11,27 @@
 //! - [`world`]: world files (TOML), checked into SI;
 //! - [`physics`]: the rapier world, the servoed links, exact contacts on the robot side;
 //! - [`sim`]: the simulated cell at the 1 kHz control tick (moves, sensors, monitors,
-//!   grasping, protective stops) and [`SimRobot`], its [`aml_core::robot::Robot`].
-//! - [`trace`]: every run recorded to MCAP, and read back.
+//!   grasping, protective stops) and [`SimRobot`], its [`aml_core::robot::Robot`];
+//! - [`observe`]: the simulation's outward interface, a per-tick [`observe::SimState`] and
+//!   the [`observe::SimObserver`]s it tells what happens;
+//! - [`trace`]: every run recorded to MCAP by an observer, and read back;
+//! - [`session`]: the one host session every host (CLI, REPL, `aml test`, Python) runs AML
+//!   through.
 
 pub mod cell;
 pub mod description;
 pub mod kinematics;
 pub mod mesh;
+pub mod observe;
 pub mod physics;
+pub mod session;
 pub mod sim;
 pub mod trace;
 pub mod trajectory;
 pub mod world;
 
 pub use description::{DescriptionError, RobotModel};
-pub use sim::{Sim, SimOptions, SimRobot};
+pub use observe::{SimObserver, SimState};
+pub use session::Session;
+pub use sim::{SafetyParams, Sim, SimOptions, SimRobot};
 pub use world::{World, WorldError};

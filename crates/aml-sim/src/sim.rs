@@ -27,12 +27,15 @@
 //! **Protective stop.** During a move, before any of its monitors has tripped, a contact
 //! force above the safety force that is still growing halts the arm where it is and the move
 //! fails with `'COLLISION'` naming the two bodies.
+//!
+//! **Observers.** Whoever watches the run (a trace, a live view) is a [`SimObserver`] the
+//! simulation calls at the end of every tick and at every [`SimEvent`]; the simulation knows
+//! none of their types.
 
-use crate::description::{M_PER_IN, RobotModel, SensorKind};
+use crate::description::{Axis, Finger, M_PER_IN, RobotModel, SensorKind};
 use crate::kinematics;
+use crate::observe::{HostEvent, MoveEnd, Observers, SimEvent, SimObserver, SimState};
 use crate::physics::{Body, Physics, PhysicsError, PhysicsParams, RobotContact};
-use crate::trace::record::MoveEnd;
-use crate::trace::{RecordError, Recorder, TraceInfo, TraceSummary};
 use crate::trajectory::{JointMove, Profile};
 use crate::world::World;
 use aml_core::robot::{Frame, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, StopFlag, Trip};
@@ -42,16 +45,6 @@ use std::sync::{Arc, Mutex, MutexGuard};
 /// Newtons in one ounce-force.
 pub const N_PER_OZF: f64 = 0.278_013_850_953_781_2;
 
-/// Pinch force on each finger above which the hand takes hold of a free object (ozf).
-const GRASP_PINCH_OZF: f64 = 0.5;
-
-/// How much harder than at the start of a move a contact must press to count as a collision
-/// once it is above the safety force (ozf).
-const PRESSING_HARDER_OZF: f64 = 1.0;
-
-/// How far up from the fingertips the LED beam runs (in).
-const BEAM_HEIGHT_IN: f64 = 0.2;
-
 /// How a simulation is set up.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct SimOptions {
@@ -59,6 +52,24 @@ pub struct SimOptions {
     pub seed: u64,
     /// The physics step and gravity.
     pub physics: PhysicsParams,
+    /// The protective stop's tuning.
+    pub safety: SafetyParams,
+}
+
+/// How the protective stop tells a collision from a contact the program meant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SafetyParams {
+    /// How much harder than at the start of a move a contact must press to count as a
+    /// collision once it is above the robot's safety force (ozf). Forces already there when
+    /// a move starts (a grip, a contact a guarded move left pressed) are not a collision; one
+    /// ounce more than that is well above the contact's tick-to-tick jitter. Default 1.0.
+    pub pressing_harder_ozf: f64,
+}
+
+impl Default for SafetyParams {
+    fn default() -> SafetyParams {
+        SafetyParams { pressing_harder_ozf: 1.0 }
+    }
 }
 
 /// What a sensor channel is computed from.
@@ -101,6 +112,22 @@ impl Noise {
     }
 }
 
+/// The state as observers see it, built from the fields themselves, so that the observers (a
+/// field too) can be borrowed mutably beside it.
+macro_rules! observed_state {
+    ($sim:expr) => {
+        SimState {
+            ticks: $sim.ticks,
+            dt_s: $sim.options.physics.dt_s,
+            positions: &$sim.positions,
+            readings: &$sim.readings,
+            link_poses: &$sim.link_poses,
+            physics: &$sim.physics,
+            held: $sim.held.as_ref().map(|h| h.object),
+        }
+    };
+}
+
 /// The part the hand holds: which object, and its pose in the tool frame.
 #[derive(Clone, Debug)]
 struct Held {
@@ -134,8 +161,8 @@ pub struct Sim {
     ticks: u64,
     /// Every link's world pose at this tick (m).
     link_poses: Vec<Isometry3<f64>>,
-    /// The trace being written, if any.
-    recorder: Option<Recorder>,
+    /// Whoever watches the run.
+    observers: Observers,
 }
 
 impl Sim {
@@ -146,16 +173,14 @@ impl Sim {
             .sensors
             .iter()
             .map(|spec| {
-                let finger = || match (spec.finger.as_deref(), &model.gripper) {
-                    (Some("right"), Some(g)) => g.right_finger,
+                // The description checked that finger sensors have a finger and a gripper, and
+                // wrist sensors an axis.
+                let finger = || match (spec.finger, &model.gripper) {
+                    (Some(Finger::Right), Some(g)) => g.right_finger,
                     (_, Some(g)) => g.left_finger,
                     (_, None) => model.tool_link,
                 };
-                let axis = match spec.axis.as_deref() {
-                    Some("y") => 1,
-                    Some("z") => 2,
-                    _ => 0,
-                };
+                let axis = spec.axis.map_or(0, Axis::index);
                 match spec.kind {
                     SensorKind::Pinch => Source::Pinch(finger()),
                     SensorKind::Tip => Source::Tip(finger()),
@@ -178,7 +203,7 @@ impl Sim {
             sources,
             hand_links,
             stiffness_n_per_m: model.contact_stiffness_ozf_per_in * N_PER_OZF / M_PER_IN,
-            safety_force_ozf: model.gripper.as_ref().map_or(80.0, |g| g.safety_force_ozf),
+            safety_force_ozf: model.safety_force_ozf,
             positions: model.home.clone(),
             readings: vec![0.0; model.sensors.len()],
             contacts: Vec::new(),
@@ -188,21 +213,59 @@ impl Sim {
             vision_noise: Noise(options.seed ^ VISION_STREAM),
             ticks: 0,
             link_poses: kinematics::link_poses(model, &model.urdf_positions(&model.home)),
-            recorder: None,
+            observers: Observers::default(),
         };
         sim.sense();
         Ok(sim)
     }
 
-    /// Puts the robot and every object back where they started, time back to 0.
+    /// Puts the robot and every object back where they started, time back to 0. The
+    /// observers stay and are told ([`SimEvent::Restarted`]).
     pub fn reset(&mut self) -> Result<(), PhysicsError> {
-        let recorder = self.recorder.take();
-        *self = Sim::new(&self.model, &self.world, &self.options)?;
-        if let Some(mut recorder) = recorder {
-            recorder.restarted(self);
-            self.recorder = Some(recorder);
-        }
+        let mut fresh = Sim::new(&self.model, &self.world, &self.options)?;
+        fresh.observers = std::mem::take(&mut self.observers);
+        *self = fresh;
+        self.notify(&SimEvent::Restarted);
         Ok(())
+    }
+
+    /// The state now, as observers see it.
+    pub fn state(&self) -> SimState<'_> {
+        observed_state!(self)
+    }
+
+    /// Adds an observer; it is called after those already there.
+    pub fn add_observer(&mut self, observer: Box<dyn SimObserver>) {
+        self.observers.0.push(observer);
+    }
+
+    /// The first observer of type `T`, if one is watching.
+    pub fn observer_mut<T: SimObserver>(&mut self) -> Option<&mut T> {
+        self.observers.find_mut::<T>()
+    }
+
+    /// Takes out the first observer of type `T`.
+    pub fn remove_observer<T: SimObserver>(&mut self) -> Option<Box<T>> {
+        self.observers.remove::<T>()
+    }
+
+    /// Whether anyone is watching.
+    pub fn is_observed(&self) -> bool {
+        !self.observers.is_empty()
+    }
+
+    /// Tells every observer what the host reports (a statement, output, an error, a source).
+    pub fn host_event(&mut self, event: HostEvent<'_>) {
+        self.notify(&SimEvent::Host(event));
+    }
+
+    /// Tells every observer of `event`, with the state now.
+    fn notify(&mut self, event: &SimEvent<'_>) {
+        if self.observers.is_empty() {
+            return;
+        }
+        let state = observed_state!(self);
+        self.observers.event(&state, event);
     }
 
     /// How the simulation was set up.
@@ -218,25 +281,6 @@ impl Sim {
     /// An object's pose by its index in the world (m).
     pub fn object_pose_at(&self, index: usize) -> Option<Isometry3<f64>> {
         self.physics.object_pose(index)
-    }
-
-    /// Starts recording this run to a trace (replacing, and finishing, any trace already
-    /// being written).
-    pub fn start_trace(&mut self, path: &std::path::Path, info: &TraceInfo) -> Result<(), RecordError> {
-        self.recorder = None;
-        self.recorder = Some(Recorder::create(path, self, info)?);
-        Ok(())
-    }
-
-    /// The trace being written, if any.
-    pub fn recorder(&mut self) -> Option<&mut Recorder> {
-        self.recorder.as_mut()
-    }
-
-    /// Finishes the trace being written, if any.
-    pub fn finish_trace(&mut self) -> Option<Result<TraceSummary, RecordError>> {
-        let mut recorder = self.recorder.take()?;
-        Some(recorder.finish())
     }
 
     /// The robot description.
@@ -340,9 +384,9 @@ impl Sim {
         self.link_poses = poses;
         self.sense();
         self.update_grasp(&tool);
-        if let Some(mut recorder) = self.recorder.take() {
-            recorder.tick(self);
-            self.recorder = Some(recorder);
+        if !self.observers.is_empty() {
+            let state = observed_state!(self);
+            self.observers.tick(&state);
         }
     }
 
@@ -402,8 +446,9 @@ impl Sim {
                 Source::Joint(joint) => self.positions.get(joint).copied().unwrap_or(0.0),
             };
             let spec = &self.model.sensors[idx];
-            let noisy = if spec.noise > 0.0 { value + spec.noise * self.noise.gaussian() } else { value };
-            self.readings[idx] = noisy + spec.bias;
+            let sigma = spec.noise_in_reading_unit;
+            let noisy = if sigma > 0.0 { value + sigma * self.noise.gaussian() } else { value };
+            self.readings[idx] = noisy + spec.bias_in_reading_unit;
         }
         self.link_poses = poses;
     }
@@ -426,7 +471,7 @@ impl Sim {
         let origin = tool.translation.vector;
         let tip = |link: usize| {
             let offset = poses[link].translation.vector - origin;
-            origin + offset - tool_z * offset.dot(&tool_z) - tool_z * (BEAM_HEIGHT_IN * M_PER_IN)
+            origin + offset - tool_z * offset.dot(&tool_z) - tool_z * (gripper.beam_height_in * M_PER_IN)
         };
         let (left, right) = (tip(gripper.left_finger), tip(gripper.right_finger));
         self.physics.segment_hits(&left, &right).is_some()
@@ -447,9 +492,7 @@ impl Sim {
     }
 
     fn update_grasp(&mut self, tool: &Isometry3<f64>) {
-        if self.model.gripper.is_none() {
-            return;
-        }
+        let Some(grasp_pinch_ozf) = self.model.gripper.as_ref().map(|g| g.grasp_pinch_ozf) else { return };
         let dt = self.options.physics.dt_s;
         match &self.held {
             Some(held) => {
@@ -480,7 +523,7 @@ impl Sim {
                     .collect();
                 for object in candidates {
                     let (left, right) = self.pinch_on(object);
-                    if left / N_PER_OZF >= GRASP_PINCH_OZF && right / N_PER_OZF >= GRASP_PINCH_OZF {
+                    if left / N_PER_OZF >= grasp_pinch_ozf && right / N_PER_OZF >= grasp_pinch_ozf {
                         if let Some(pose) = self.physics.object_pose(object) {
                             self.physics.hold(object);
                             self.held = Some(Held { object, in_tool: tool.inverse() * pose });
@@ -522,12 +565,9 @@ impl Sim {
             })
             .collect();
         let mut profile = Profile::new(&moves);
-        if let Some(mut recorder) = self.recorder.take() {
-            recorder.move_started(self, request);
-            self.recorder = Some(recorder);
-        }
+        self.notify(&SimEvent::MoveStarted(request));
         let result = self.run_move(request, &mut profile, stop);
-        if let Some(mut recorder) = self.recorder.take() {
+        if !self.observers.is_empty() {
             let (end, message) = match &result {
                 Ok(MoveOutcome::Done) => (MoveEnd::Done, None),
                 Ok(MoveOutcome::Tripped(_)) => (MoveEnd::Monitor, None),
@@ -535,8 +575,7 @@ impl Sim {
                 Err(fault @ RobotFault::Collision { .. }) => (MoveEnd::Collision, Some(fault.to_string())),
                 Err(fault) => (MoveEnd::Error, Some(fault.to_string())),
             };
-            recorder.move_ended(self, end, message.as_deref());
-            self.recorder = Some(recorder);
+            self.notify(&SimEvent::MoveEnded { end, message: message.as_deref() });
         }
         result
     }
@@ -577,9 +616,7 @@ impl Sim {
                                 time: self.time(),
                                 positions: self.positions.clone(),
                             };
-                            if let Some(recorder) = self.recorder.as_mut() {
-                                recorder.monitor_tripped(request, &tripped);
-                            }
+                            self.notify(&SimEvent::MonitorTripped { request, trip: &tripped });
                             trip = Some(tripped);
                             profile.stop_from(t);
                             break 'monitors;
@@ -591,11 +628,10 @@ impl Sim {
                 for (robot, other, force) in self.pair_forces() {
                     let before =
                         baseline.iter().find(|(r, o, _)| *r == robot && *o == other).map_or(0.0, |(_, _, f)| *f);
-                    if force > self.safety_force_ozf && force > before + PRESSING_HARDER_OZF {
-                        return Err(RobotFault::Collision {
-                            bodies: vec![self.body_name(robot).to_string(), self.body_name(other).to_string()],
-                            force,
-                        });
+                    if force > self.safety_force_ozf && force > before + self.options.safety.pressing_harder_ozf {
+                        let bodies = [self.body_name(robot).to_string(), self.body_name(other).to_string()];
+                        self.notify(&SimEvent::ProtectiveStop { bodies: [&bodies[0], &bodies[1]], force_ozf: force });
+                        return Err(RobotFault::Collision { bodies: bodies.to_vec(), force });
                     }
                 }
             }
@@ -695,11 +731,7 @@ impl Robot for SimRobot {
     }
 
     fn move_refused(&mut self, joints: &[usize], goals: &[f64], message: &str) {
-        let mut sim = self.lock();
-        if let Some(mut recorder) = sim.recorder.take() {
-            recorder.move_refused(&sim, joints, goals, message);
-            sim.recorder = Some(recorder);
-        }
+        self.lock().notify(&SimEvent::MoveRefused { joints, goals, message });
     }
 
     fn locate(&self, name: &str) -> Result<Frame, RobotFault> {

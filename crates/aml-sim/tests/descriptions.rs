@@ -34,6 +34,29 @@ fn describe(model: &RobotModel) -> String {
     }
     let sensors: Vec<&str> = info.sensors.iter().map(|s| s.name.as_str()).collect();
     let _ = writeln!(out, "sensors {}", sensors.join(" "));
+    for sensor in model.sensors.iter().filter(|s| s.joint.is_none()) {
+        let _ = writeln!(
+            out,
+            "sensor {} {} finger {:?} axis {:?} noise {} bias {}",
+            sensor.name,
+            sensor.kind.word(),
+            sensor.finger,
+            sensor.axis,
+            sensor.noise_in_reading_unit,
+            sensor.bias_in_reading_unit
+        );
+    }
+    if let Some(gripper) = &model.gripper {
+        let _ = writeln!(
+            out,
+            "gripper {} {} grasp pinch {} ozf beam {} in",
+            model.links[gripper.left_finger].name,
+            model.links[gripper.right_finger].name,
+            gripper.grasp_pinch_ozf,
+            gripper.beam_height_in
+        );
+    }
+    let _ = writeln!(out, "safety force {} ozf", model.safety_force_ozf);
     let _ = writeln!(out, "tool link {}", model.links[model.tool_link].name);
     out
 }

@@ -2,9 +2,10 @@
 //! every kind of bad trace file is a clear error (or a trace marked cut short), never a
 //! panic: not MCAP, truncated anywhere, damaged bytes, a newer format, not an aml trace.
 
-use aml_core::eval::Interpreter;
-use aml_sim::trace::{ProgramTracer, TraceError, TraceFile, TraceInfo};
-use aml_sim::{RobotModel, SimOptions, SimRobot, World};
+use aml_core::eval::DiscardOutput;
+use aml_sim::session::Role;
+use aml_sim::trace::{TraceError, TraceFile, TraceInfo};
+use aml_sim::{RobotModel, Session, SimOptions, SimRobot, World};
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
@@ -24,13 +25,11 @@ fn record(path: &Path) {
     let robot = robot();
     let program = "MOVE(JZ, 18); DISPLAY('down'); MOVE(<JX, JY>, <10, 10>); DELAY(0.2);";
     let info = TraceInfo { sources: vec![("p.aml".into(), program.into())], ..TraceInfo::default() };
-    robot.lock().start_trace(path, &info).unwrap_or_else(|e| panic!("{e}"));
-    let mut interp = Interpreter::new();
-    interp.attach_robot(Box::new(robot.clone()));
-    interp.set_observer(Some(Box::new(ProgramTracer(robot.clone()))));
-    let unit = interp.compile("p.aml", program).unwrap_or_else(|e| panic!("{e:?}"));
-    interp.run(&unit).unwrap_or_else(|e| panic!("{e:?}"));
-    let summary = robot.lock().finish_trace().unwrap_or_else(|| panic!("no trace")).unwrap_or_else(|e| panic!("{e}"));
+    let mut session = Session::new(robot, Box::new(DiscardOutput)).unwrap_or_else(|e| panic!("{e}"));
+    session.start_trace(path, &info).unwrap_or_else(|e| panic!("{e}"));
+    let unit = session.compile("p.aml", program, Role::Program).unwrap_or_else(|e| panic!("{e:?}"));
+    session.run(&unit).unwrap_or_else(|e| panic!("{e:?}"));
+    let summary = session.finish_trace(None).unwrap_or_else(|| panic!("no trace")).unwrap_or_else(|e| panic!("{e}"));
     assert!(summary.messages > 0);
 }
 
@@ -39,7 +38,7 @@ fn a_panic_inside_a_run_still_finishes_the_trace() {
     let path = scratch("panic.mcap");
     let result = std::panic::catch_unwind(|| {
         let robot = robot();
-        robot.lock().start_trace(&path, &TraceInfo::default()).unwrap_or_else(|e| panic!("{e}"));
+        aml_sim::trace::start(&mut robot.lock(), &path, &TraceInfo::default()).unwrap_or_else(|e| panic!("{e}"));
         let stop = aml_core::robot::StopFlag::default();
         robot.lock().delay(0.3, &stop).unwrap_or_else(|e| panic!("{e}"));
         let _held = robot.lock();

@@ -1,22 +1,32 @@
 //! Traces: every run recorded to one MCAP file (`TRACE.md`), and read back for replay.
 //!
-//! [`Recorder`] writes as the run goes: the channels of TRACE.md, JSON-encoded with JSON
-//! schemas (Foxglove's well-known ones by their exact names, our `aml.*` ones from
-//! `crates/aml-sim/schemas/`), in zstd-compressed chunks flushed every [`FLUSH_EVERY_NS`] of
-//! simulated time so that a killed process loses less than 900 ms of it, and the summary
-//! section when it finishes. `/tf` carries, each tick, the frames that moved since the tick
-//! before (and every frame at least once a second), its poses rounded to 0.1 µm. Message times are simulated nanoseconds from the start of the run, so
-//! two runs of the same program, world and seed give identical messages.
+//! - [`channel`]: the channels and schemas, declared once;
+//! - [`record`]: the [`Recorder`], a [`SimObserver`](crate::observe::SimObserver) that queues
+//!   each tick's numbers and the run's events for the writer thread;
+//! - `writer.rs`: that thread, writing zstd-compressed chunks with the mcap crate, flushed
+//!   every [`FLUSH_EVERY_NS`] of simulated time, and the summary when it finishes;
+//! - `json.rs`: the per-tick messages written by hand; `messages.rs`: the others' shapes;
+//! - [`read`]: [`TraceFile`], which reads a trace back (also one cut short) for `aml replay`,
+//!   `aml plot` and Python.
 //!
-//! [`TraceFile`] reads a trace back (also one cut short) for `aml replay` and `aml plot`.
+//! Messages are JSON with JSON schemas (Foxglove's well-known ones by their exact names, our
+//! `aml.*` ones from `crates/aml-sim/schemas/`). Message times are simulated nanoseconds from
+//! the start of the run, so two runs of the same program, world and seed give identical
+//! messages.
+//!
+//! Architecture invariant: `trace` depends on `sim` and `observe`; nothing in them depends on
+//! `trace`.
 
-mod hooks;
-mod read;
-pub(crate) mod record;
+pub mod channel;
+mod json;
+mod messages;
+pub mod read;
+pub mod record;
+mod writer;
 
-pub use hooks::{ProgramTracer, TracedOutput, record};
+pub use channel::{Channel, Schema};
 pub use read::{JointSample, LogLine, MonitorTrip, Motion, ProgramStep, SensorSample, TraceError, TraceFile};
-pub use record::{RecordError, Recorder, TraceInfo, TraceSummary};
+pub use record::{RecordError, Recorder, TraceInfo, TraceSummary, finish, is_recording, start};
 
 /// The version of our trace layout (channels, schemas, metadata). A reader refuses a trace
 /// with a newer one.
@@ -28,37 +38,3 @@ pub const FORMAT_VERSION: u32 = 1;
 /// sets how a long run's memory grows: 7,200 chunks, under 2 MB, per simulated hour (at
 /// 40 ms it was 20 MB an hour).
 pub const FLUSH_EVERY_NS: u64 = 500_000_000;
-
-/// The `aml.*` schemas, by name.
-pub const AML_SCHEMAS: [(&str, &str); 5] = [
-    ("aml.JointState", include_str!("../../schemas/aml.JointState.json")),
-    ("aml.Sensors", include_str!("../../schemas/aml.Sensors.json")),
-    ("aml.ProgramEvent", include_str!("../../schemas/aml.ProgramEvent.json")),
-    ("aml.MotionEvent", include_str!("../../schemas/aml.MotionEvent.json")),
-    ("aml.MonitorEvent", include_str!("../../schemas/aml.MonitorEvent.json")),
-];
-
-/// The schema of `/robot_description`.
-pub const STRING_SCHEMA: (&str, &str) = ("std_msgs/String", include_str!("../../schemas/std_msgs.String.json"));
-
-/// Foxglove's well-known schemas we write, by their exact names (the official JSON schemas,
-/// embedded in every trace).
-pub const FOXGLOVE_SCHEMAS: [(&str, &str); 3] = [
-    ("foxglove.FrameTransforms", include_str!("../../schemas/foxglove/FrameTransforms.json")),
-    ("foxglove.SceneUpdate", include_str!("../../schemas/foxglove/SceneUpdate.json")),
-    ("foxglove.Log", include_str!("../../schemas/foxglove/Log.json")),
-];
-
-/// The channels of a trace: topic and schema name.
-pub const CHANNELS: [(&str, &str); 10] = [
-    ("/tf", "foxglove.FrameTransforms"),
-    ("/tf_static", "foxglove.FrameTransforms"),
-    ("/robot_description", "std_msgs/String"),
-    ("/scene", "foxglove.SceneUpdate"),
-    ("/joints", "aml.JointState"),
-    ("/sensors", "aml.Sensors"),
-    ("/program", "aml.ProgramEvent"),
-    ("/motion", "aml.MotionEvent"),
-    ("/monitor", "aml.MonitorEvent"),
-    ("/log", "foxglove.Log"),
-];

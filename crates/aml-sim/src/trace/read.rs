@@ -4,7 +4,7 @@
 //! trace cut short (a killed process, a truncated copy) gives everything before the damage,
 //! and says so.
 
-use super::FORMAT_VERSION;
+use super::{Channel, FORMAT_VERSION};
 use mcap::records::Record;
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
@@ -311,8 +311,8 @@ impl TraceFile {
 
     fn take(&mut self, topic: &str, t_ns: u64, data: &[u8]) -> Result<(), String> {
         let json = |e: serde_json::Error| e.to_string();
-        match topic {
-            "/joints" => {
+        match Channel::from_topic(topic) {
+            Some(Channel::Joints) => {
                 let message: JointJson = serde_json::from_slice(data).map_err(json)?;
                 if self.joint_names.is_empty() {
                     self.joint_names = message.names;
@@ -320,7 +320,7 @@ impl TraceFile {
                 }
                 self.joints.push(JointSample { t_ns, position: message.position, velocity: message.velocity });
             }
-            "/sensors" => {
+            Some(Channel::Sensors) => {
                 let message: SensorsJson = serde_json::from_slice(data).map_err(json)?;
                 if self.sensor_names.is_empty() {
                     self.sensor_names = self.sensor_order(&message.values);
@@ -329,22 +329,22 @@ impl TraceFile {
                     self.sensor_names.iter().map(|n| message.values.get(n).copied().unwrap_or(f64::NAN)).collect();
                 self.sensors.push(SensorSample { t_ns, values });
             }
-            "/program" => {
+            Some(Channel::Program) => {
                 let mut step: ProgramStep = serde_json::from_slice(data).map_err(json)?;
                 step.t_ns = t_ns;
                 self.program.push(step);
             }
-            "/motion" => {
+            Some(Channel::Motion) => {
                 let mut motion: Motion = serde_json::from_slice(data).map_err(json)?;
                 motion.t_ns = t_ns;
                 self.motions.push(motion);
             }
-            "/monitor" => {
+            Some(Channel::Monitor) => {
                 let mut trip: MonitorTrip = serde_json::from_slice(data).map_err(json)?;
                 trip.t_ns = t_ns;
                 self.trips.push(trip);
             }
-            "/log" => {
+            Some(Channel::Log) => {
                 let line: LogJson = serde_json::from_slice(data).map_err(json)?;
                 self.log.push(LogLine {
                     t_ns,
@@ -354,7 +354,8 @@ impl TraceFile {
                     line: line.line,
                 });
             }
-            _ => {}
+            // Read whole by replay through the attachments and metadata, or not needed.
+            Some(Channel::Tf | Channel::TfStatic | Channel::RobotDescription | Channel::Scene) | None => {}
         }
         Ok(())
     }

@@ -1,0 +1,38 @@
+//! Finding test files: the files named, and every `*.aml` below a directory that defines a
+//! `TEST_` subroutine.
+
+use aml_core::syntax::{self, ast::StmtKind};
+use std::path::{Path, PathBuf};
+
+/// Test files under `path`: the file itself, or every `*.aml` below a directory that
+/// defines a `TEST_` subroutine (hidden directories and `target` are skipped).
+pub(super) fn discover(path: &Path, found: &mut Vec<PathBuf>) -> Result<(), String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if meta.is_file() {
+        found.push(path.to_path_buf());
+        return Ok(());
+    }
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    for entry in entries {
+        let name = entry.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        if entry.is_dir() {
+            if !name.starts_with('.') && name != "target" {
+                discover(&entry, found)?;
+            }
+        } else if name.ends_with(".aml")
+            && let Ok(text) = std::fs::read_to_string(&entry)
+            && syntax::parse(&text)
+                .program
+                .stmts
+                .iter()
+                .any(|s| matches!(&s.kind, StmtKind::Subr { name, .. } if name.name.starts_with("TEST_")))
+        {
+            found.push(entry);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,208 @@
+//! The channels of a trace and their schemas, declared once: the recorder registers them from
+//! here, the reader dispatches on them, and `aml replay`, `aml plot`, Python and the tests
+//! take their topic names from here. A new channel is a variant here plus its schema file.
+
+/// A channel of a trace (TRACE.md), in the order a trace registers them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Channel {
+    /// Every moving frame's pose, each tick it moved (and at least once a second).
+    Tf,
+    /// The frames that never move, once at the start.
+    TfStatic,
+    /// The URDF, once at the start.
+    RobotDescription,
+    /// The workcell's objects as Foxglove primitives, once at the start.
+    Scene,
+    /// Joint positions and velocities, every tick.
+    Joints,
+    /// Every sensor's reading, every tick.
+    Sensors,
+    /// Statements, calls and returns of the program.
+    Program,
+    /// Moves started, ended and refused.
+    Motion,
+    /// Monitor trips.
+    Monitor,
+    /// Program output and errors.
+    Log,
+}
+
+impl Channel {
+    /// Every channel, in the order a trace registers them.
+    pub const ALL: [Channel; 10] = [
+        Channel::Tf,
+        Channel::TfStatic,
+        Channel::RobotDescription,
+        Channel::Scene,
+        Channel::Joints,
+        Channel::Sensors,
+        Channel::Program,
+        Channel::Motion,
+        Channel::Monitor,
+        Channel::Log,
+    ];
+
+    /// Its topic.
+    pub const fn topic(self) -> &'static str {
+        match self {
+            Channel::Tf => "/tf",
+            Channel::TfStatic => "/tf_static",
+            Channel::RobotDescription => "/robot_description",
+            Channel::Scene => "/scene",
+            Channel::Joints => "/joints",
+            Channel::Sensors => "/sensors",
+            Channel::Program => "/program",
+            Channel::Motion => "/motion",
+            Channel::Monitor => "/monitor",
+            Channel::Log => "/log",
+        }
+    }
+
+    /// The schema of its messages.
+    pub const fn schema(self) -> Schema {
+        match self {
+            Channel::Tf | Channel::TfStatic => Schema::FrameTransforms,
+            Channel::RobotDescription => Schema::String,
+            Channel::Scene => Schema::SceneUpdate,
+            Channel::Joints => Schema::JointState,
+            Channel::Sensors => Schema::Sensors,
+            Channel::Program => Schema::ProgramEvent,
+            Channel::Motion => Schema::MotionEvent,
+            Channel::Monitor => Schema::MonitorEvent,
+            Channel::Log => Schema::Log,
+        }
+    }
+
+    /// How its messages are encoded.
+    pub const fn message_encoding(self) -> &'static str {
+        "json"
+    }
+
+    /// Whether it has a message at every tick (and at the start).
+    pub const fn per_tick(self) -> bool {
+        matches!(self, Channel::Tf | Channel::Joints | Channel::Sensors)
+    }
+
+    /// Whether it has exactly one message, at the start.
+    pub const fn once(self) -> bool {
+        matches!(self, Channel::TfStatic | Channel::RobotDescription | Channel::Scene)
+    }
+
+    /// The channel with this topic.
+    pub fn from_topic(topic: &str) -> Option<Channel> {
+        Channel::ALL.into_iter().find(|channel| channel.topic() == topic)
+    }
+
+    /// Its place in [`Channel::ALL`].
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A message schema of a trace: Foxglove's well-known ones by their exact names (the official
+/// JSON schemas), ours (`aml.*`, from `crates/aml-sim/schemas/`), and `std_msgs/String`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Schema {
+    /// `aml.JointState`.
+    JointState,
+    /// `aml.Sensors`.
+    Sensors,
+    /// `aml.ProgramEvent`.
+    ProgramEvent,
+    /// `aml.MotionEvent`.
+    MotionEvent,
+    /// `aml.MonitorEvent`.
+    MonitorEvent,
+    /// `foxglove.FrameTransforms`.
+    FrameTransforms,
+    /// `foxglove.SceneUpdate`.
+    SceneUpdate,
+    /// `foxglove.Log`.
+    Log,
+    /// `std_msgs/String`.
+    String,
+}
+
+impl Schema {
+    /// Every schema, in the order a trace registers them.
+    pub const ALL: [Schema; 9] = [
+        Schema::JointState,
+        Schema::Sensors,
+        Schema::ProgramEvent,
+        Schema::MotionEvent,
+        Schema::MonitorEvent,
+        Schema::FrameTransforms,
+        Schema::SceneUpdate,
+        Schema::Log,
+        Schema::String,
+    ];
+
+    /// Its name, as a trace and Foxglove know it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Schema::JointState => "aml.JointState",
+            Schema::Sensors => "aml.Sensors",
+            Schema::ProgramEvent => "aml.ProgramEvent",
+            Schema::MotionEvent => "aml.MotionEvent",
+            Schema::MonitorEvent => "aml.MonitorEvent",
+            Schema::FrameTransforms => "foxglove.FrameTransforms",
+            Schema::SceneUpdate => "foxglove.SceneUpdate",
+            Schema::Log => "foxglove.Log",
+            Schema::String => "std_msgs/String",
+        }
+    }
+
+    /// The JSON schema itself (embedded in every trace).
+    pub const fn text(self) -> &'static str {
+        match self {
+            Schema::JointState => include_str!("../../schemas/aml.JointState.json"),
+            Schema::Sensors => include_str!("../../schemas/aml.Sensors.json"),
+            Schema::ProgramEvent => include_str!("../../schemas/aml.ProgramEvent.json"),
+            Schema::MotionEvent => include_str!("../../schemas/aml.MotionEvent.json"),
+            Schema::MonitorEvent => include_str!("../../schemas/aml.MonitorEvent.json"),
+            Schema::FrameTransforms => include_str!("../../schemas/foxglove/FrameTransforms.json"),
+            Schema::SceneUpdate => include_str!("../../schemas/foxglove/SceneUpdate.json"),
+            Schema::Log => include_str!("../../schemas/foxglove/Log.json"),
+            Schema::String => include_str!("../../schemas/std_msgs.String.json"),
+        }
+    }
+
+    /// How the schema itself is written.
+    pub const fn encoding(self) -> &'static str {
+        "jsonschema"
+    }
+
+    /// Whether it is one of Foxglove's well-known schemas (checked against the official ones).
+    pub const fn is_foxglove(self) -> bool {
+        matches!(self, Schema::FrameTransforms | Schema::SceneUpdate | Schema::Log)
+    }
+
+    /// Its place in [`Schema::ALL`].
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Channel, Schema};
+
+    #[test]
+    fn the_tables_are_in_declaration_order() {
+        for (index, channel) in Channel::ALL.iter().enumerate() {
+            assert_eq!(channel.index(), index);
+            assert_eq!(Channel::from_topic(channel.topic()), Some(*channel));
+        }
+        for (index, schema) in Schema::ALL.iter().enumerate() {
+            assert_eq!(schema.index(), index);
+            assert!(schema.text().contains('{'), "{} is not a JSON schema", schema.name());
+        }
+    }
+
+    #[test]
+    fn every_schema_is_used_by_a_channel() {
+        for schema in Schema::ALL {
+            assert!(Channel::ALL.iter().any(|c| c.schema() == schema), "{} is used by no channel", schema.name());
+        }
+    }
+}
