@@ -2,7 +2,7 @@
 //! crate: every channel of TRACE.md, counts against the tick count, time order, every exit
 //! path finishing the file, a killed process losing under 900 ms, and determinism.
 
-use aml_sim::trace::TraceFile;
+use aml_sim::trace::{Channel, TraceFile};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -41,19 +41,6 @@ fn traced(name: &str, args: &[&str]) -> (Option<i32>, TraceFile, PathBuf) {
     (output.status.code(), trace, path)
 }
 
-const TOPICS: [&str; 10] = [
-    "/tf",
-    "/tf_static",
-    "/robot_description",
-    "/scene",
-    "/joints",
-    "/sensors",
-    "/program",
-    "/motion",
-    "/monitor",
-    "/log",
-];
-
 fn ticks(trace: &TraceFile) -> u64 {
     trace.end_ns / 1_000_000
 }
@@ -63,10 +50,10 @@ fn check_complete(trace: &TraceFile, what: &str) {
     assert_eq!(trace.cut_short, None, "{what}");
     let count = |topic: &str| trace.counts.get(topic).copied().unwrap_or(0);
     // One state per tick plus the state at the start.
-    for topic in ["/joints", "/sensors", "/tf"] {
+    for topic in Channel::ALL.into_iter().filter(|c| c.per_tick()).map(Channel::topic) {
         assert_eq!(count(topic), ticks(trace) + 1, "{what}: {topic} against {} ticks", ticks(trace));
     }
-    for topic in ["/tf_static", "/robot_description", "/scene"] {
+    for topic in Channel::ALL.into_iter().filter(|c| c.once()).map(Channel::topic) {
         assert_eq!(count(topic), 1, "{what}: {topic}");
     }
     assert!(trace.joints.windows(2).all(|w| w[0].t_ns + 1_000_000 == w[1].t_ns), "{what}: a tick is missing");
@@ -82,7 +69,7 @@ fn the_insertion_trace_has_every_channel() {
     let (code, trace, _) = traced("insert.mcap", &["scripts/insert.aml"]);
     assert_eq!(code, Some(0));
     check_complete(&trace, "insert");
-    for topic in TOPICS {
+    for topic in Channel::ALL.map(Channel::topic) {
         assert!(trace.counts.get(topic).copied().unwrap_or(0) > 0, "no {topic} messages: {:?}", trace.counts);
     }
     assert_eq!(trace.sources().len(), 1);

@@ -10,6 +10,7 @@
 //! (at the REPL, or by loading a file again) takes effect at its next call, also for a program
 //! that is running.
 
+mod calls;
 mod compile;
 pub(crate) mod exec;
 pub(crate) mod ir;
