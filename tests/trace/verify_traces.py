@@ -26,6 +26,9 @@ from mcap.reader import NonSeekingReader, make_reader
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.normpath(os.path.join(HERE, "..", ".."))
 
+# TRACE.md's channel table, transcribed on purpose rather than taken from aml's own
+# (`aml_sim::trace::Channel`): this checker reads traces as the specification describes them,
+# so a channel renamed or mis-schema'd in aml is caught here rather than agreed with.
 CHANNELS = {
     "/tf": "foxglove.FrameTransforms",
     "/tf_static": "foxglove.FrameTransforms",

@@ -19,17 +19,8 @@ use aml_core::syntax::{self, print::program_to_sexpr};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-const HEADER: &str = "-- golden output; regenerate with: UPDATE_GOLDEN=1 cargo test -p aml-core --test golden\n";
-
 fn cases(dir: &str) -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data").join(dir);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", root.display()))
-        .filter_map(|entry| entry.ok().map(|e| e.path()))
-        .filter(|path| path.extension().is_some_and(|ext| ext == "aml"))
-        .collect();
-    files.sort();
-    files
+    aml_golden::cases(&Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data").join(dir), "aml")
 }
 
 fn parse_case(name: &str, text: &str, expect_errors: bool) -> Result<String, String> {
@@ -90,9 +81,7 @@ fn eval_case(name: &str, text: &str, expect_error: bool) -> Result<String, Strin
 
 #[test]
 fn golden() {
-    let update = std::env::var_os("UPDATE_GOLDEN").is_some();
-    let mut failures = Vec::new();
-    let mut n_cases = 0;
+    let mut golden = aml_golden::Golden::new("cargo test -p aml-core --test golden");
     for (dir, runner) in [
         ("parse/ok", (|n: &str, t: &str| parse_case(n, t, false)) as fn(&str, &str) -> Result<String, String>),
         ("parse/err", |n, t| parse_case(n, t, true)),
@@ -100,33 +89,13 @@ fn golden() {
         ("eval/err", |n, t| eval_case(n, t, true)),
     ] {
         for path in cases(dir) {
-            n_cases += 1;
             let text = std::fs::read_to_string(&path).unwrap_or_default();
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            let golden_path = path.with_extension("golden");
-            let actual = match runner(&name, &text) {
-                Ok(output) => format!("{HEADER}{output}"),
-                Err(problem) => {
-                    failures.push(format!("{dir}/{name}: {problem}"));
-                    continue;
-                }
-            };
-            if update {
-                std::fs::write(&golden_path, &actual)
-                    .unwrap_or_else(|e| panic!("cannot write {}: {e}", golden_path.display()));
-                continue;
-            }
-            match std::fs::read_to_string(&golden_path) {
-                Ok(expected) if expected == actual => {}
-                Ok(expected) => failures.push(format!(
-                    "{dir}/{name}: output differs from {}\n--- expected\n{expected}\n--- actual\n{actual}",
-                    golden_path.display()
-                )),
-                Err(_) => failures
-                    .push(format!("{dir}/{name}: no golden file {} (run with UPDATE_GOLDEN=1)", golden_path.display())),
+            match runner(&name, &text) {
+                Ok(output) => golden.check(&path.with_extension("golden"), &output),
+                Err(problem) => golden.fail(format!("{dir}/{name}: {problem}")),
             }
         }
     }
-    assert!(n_cases >= 150, "expected at least 150 golden cases, found {n_cases}");
-    assert!(failures.is_empty(), "{} of {n_cases} golden cases failed:\n\n{}", failures.len(), failures.join("\n\n"));
+    golden.finish(150);
 }

@@ -17,6 +17,10 @@ mod trace;
 #[pymodule]
 fn _aml(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // A trace's channels as (topic, schema name), from the one table the recorder writes by.
+    let channels: Vec<(&str, &str)> =
+        aml_sim::trace::Channel::ALL.iter().map(|c| (c.topic(), c.schema().name())).collect();
+    module.add("CHANNELS", pyo3::types::PyTuple::new(module.py(), channels)?)?;
     module.add_class::<shell::Shell>()?;
     module.add_class::<convert::AmlObject>()?;
     module.add_function(wrap_pyfunction!(trace::read_trace_data, module)?)?;

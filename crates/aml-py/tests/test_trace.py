@@ -39,6 +39,8 @@ def test_numeric_channels_are_numpy_arrays(insertion_trace: Path) -> None:
     assert trace.sensor("SLP").max() > 1
     assert trace.sensor("FZ").max() > 8
     assert trace["/joints"] is trace.joints
+    # Every channel of the recorder's table is in the trace, and nothing else.
+    assert set(trace.counts) == {topic for topic, _schema in aml.CHANNELS}
     with pytest.raises(KeyError, match="no column"):
         trace.sensor("NOPE")
     with pytest.raises(KeyError, match="no channel"):

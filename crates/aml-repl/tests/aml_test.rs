@@ -46,16 +46,9 @@ fn normalize(text: &str) -> String {
 }
 
 fn golden(name: &str, actual: &str) {
-    let path = dir().join(name);
-    if std::env::var_os("UPDATE_GOLDEN").is_some() {
-        std::fs::write(&path, actual).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
-        return;
-    }
-    let expected = std::fs::read_to_string(&path).unwrap_or_default();
-    assert_eq!(
-        actual, expected,
-        "{name} differs; regenerate with UPDATE_GOLDEN=1 cargo test -p aml-repl --test aml_test"
-    );
+    let mut golden = aml_golden::Golden::new("cargo test -p aml-repl --test aml_test");
+    golden.check(&dir().join(name), actual);
+    golden.finish(1);
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -9,8 +9,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const HEADER: &str = "-- golden output; regenerate with: UPDATE_GOLDEN=1 cargo test -p aml-repl --test cli\n";
-
 fn aml() -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_aml"));
     command.env("NO_COLOR", "1").current_dir(cli_dir());
@@ -52,31 +50,11 @@ fn run_case(path: &Path) -> String {
 
 #[test]
 fn golden_cli_cases() {
-    let update = std::env::var_os("UPDATE_GOLDEN").is_some();
-    let mut cases: Vec<PathBuf> = std::fs::read_dir(cli_dir())
-        .unwrap_or_else(|e| panic!("cannot read the cli cases: {e}"))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "aml"))
-        .collect();
-    cases.sort();
-    assert!(cases.len() >= 10, "expected the CLI cases, found {}", cases.len());
-    let mut failures = Vec::new();
-    for case in &cases {
-        let actual = format!("{HEADER}{}", run_case(case));
-        let golden = case.with_extension("golden");
-        if update {
-            std::fs::write(&golden, &actual).unwrap_or_else(|e| panic!("cannot write {}: {e}", golden.display()));
-            continue;
-        }
-        match std::fs::read_to_string(&golden) {
-            Ok(expected) if expected == actual => {}
-            Ok(expected) => {
-                failures.push(format!("{}:\n--- expected\n{expected}\n--- actual\n{actual}", case.display()))
-            }
-            Err(_) => failures.push(format!("{}: no golden file (run with UPDATE_GOLDEN=1)", case.display())),
-        }
+    let mut golden = aml_golden::Golden::new("cargo test -p aml-repl --test cli");
+    for case in aml_golden::cases(&cli_dir(), "aml") {
+        golden.check(&case.with_extension("golden"), &run_case(&case));
     }
-    assert!(failures.is_empty(), "{} CLI cases failed:\n\n{}", failures.len(), failures.join("\n\n"));
+    golden.finish(10);
 }
 
 fn runaway_program() -> PathBuf {

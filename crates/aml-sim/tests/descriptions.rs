@@ -8,9 +8,7 @@
 use aml_sim::RobotModel;
 use aml_sim::kinematics;
 use std::fmt::Write;
-use std::path::{Path, PathBuf};
-
-const HEADER: &str = "-- golden output; regenerate with: UPDATE_GOLDEN=1 cargo test -p aml-sim --test descriptions\n";
+use std::path::Path;
 
 fn describe(model: &RobotModel) -> String {
     let info = model.info();
@@ -61,45 +59,21 @@ fn describe(model: &RobotModel) -> String {
     out
 }
 
-fn files(dir: &str) -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data/robots").join(dir);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&root)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", root.display()))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "urdf"))
-        .collect();
-    files.sort();
-    files
-}
-
 #[test]
 fn golden_robot_files() {
-    let update = std::env::var_os("UPDATE_GOLDEN").is_some();
-    let mut failures = Vec::new();
+    let mut golden = aml_golden::Golden::new("cargo test -p aml-sim --test descriptions");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data/robots");
     for (dir, expect_error) in [("ok", false), ("err", true)] {
-        for path in files(dir) {
-            let actual = match (RobotModel::load_file(&path), expect_error) {
-                (Ok(model), false) => describe(&model),
-                (Err(error), true) => format!("{error}\n"),
-                (Ok(_), true) => {
-                    failures.push(format!("{}: loaded, but should have been rejected", path.display()));
-                    continue;
-                }
-                (Err(error), false) => {
-                    failures.push(format!("{}: {error}", path.display()));
-                    continue;
-                }
-            };
-            let actual = format!("{HEADER}{actual}");
-            let golden = path.with_extension("golden");
-            if update {
-                std::fs::write(&golden, &actual).unwrap_or_else(|e| panic!("cannot write {}: {e}", golden.display()));
-            } else if std::fs::read_to_string(&golden).ok().as_deref() != Some(actual.as_str()) {
-                failures.push(format!("{}: differs from {}:\n{actual}", path.display(), golden.display()));
+        for path in aml_golden::cases(&root.join(dir), "urdf") {
+            match (RobotModel::load_file(&path), expect_error) {
+                (Ok(model), false) => golden.check(&path.with_extension("golden"), &describe(&model)),
+                (Err(error), true) => golden.check(&path.with_extension("golden"), &format!("{error}\n")),
+                (Ok(_), true) => golden.fail(format!("{}: loaded, but should have been rejected", path.display())),
+                (Err(error), false) => golden.fail(format!("{}: {error}", path.display())),
             }
         }
     }
-    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    golden.finish(30);
 }
 
 #[test]

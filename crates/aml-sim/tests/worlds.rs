@@ -7,36 +7,16 @@ use aml_sim::description::{M_PER_IN, Shape};
 use nalgebra::Point3;
 use std::path::Path;
 
-const HEADER: &str = "-- golden output; regenerate with: UPDATE_GOLDEN=1 cargo test -p aml-sim --test worlds\n";
-
 #[test]
 fn bad_world_files_are_rejected_clearly() {
-    let update = std::env::var_os("UPDATE_GOLDEN").is_some();
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data/worlds/err");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{e}"))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
-    assert!(paths.len() >= 10);
-    let mut failures = Vec::new();
-    for path in paths {
-        let actual = match World::load_file(&path) {
-            Ok(_) => {
-                failures.push(format!("{}: loaded, but should have been rejected", path.display()));
-                continue;
-            }
-            Err(error) => format!("{HEADER}{error}\n"),
-        };
-        let golden = path.with_extension("golden");
-        if update {
-            std::fs::write(&golden, &actual).unwrap_or_else(|e| panic!("{e}"));
-        } else if std::fs::read_to_string(&golden).ok().as_deref() != Some(actual.as_str()) {
-            failures.push(format!("{}: differs from its golden file:\n{actual}", path.display()));
+    let mut golden = aml_golden::Golden::new("cargo test -p aml-sim --test worlds");
+    for path in aml_golden::cases(&Path::new(env!("CARGO_MANIFEST_DIR")).join("test_data/worlds/err"), "toml") {
+        match World::load_file(&path) {
+            Ok(_) => golden.fail(format!("{}: loaded, but should have been rejected", path.display())),
+            Err(error) => golden.check(&path.with_extension("golden"), &format!("{error}\n")),
         }
     }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    golden.finish(10);
 }
 
 /// Whether a world point (m) is inside any box of the object.

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import atexit
 
-from ._aml import AmlObject, Shell, __version__, _finish_traces
+from ._aml import CHANNELS, AmlObject, Shell, __version__, _finish_traces
 from .errors import (
     AmlError,
     AmlRuntimeError,
@@ -34,6 +34,7 @@ from .trace import Channel, Trace, read_trace
 atexit.register(_finish_traces)
 
 __all__ = [
+    "CHANNELS",
     "AmlError",
     "AmlObject",
     "AmlRuntimeError",

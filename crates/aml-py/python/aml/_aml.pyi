@@ -8,7 +8,7 @@ from typing import Any, Protocol, final
 from .frame import Frame
 
 __version__: str
-__all__ = ["AmlObject", "Shell", "__version__", "_finish_traces", "read_trace_data"]
+__all__ = ["AmlObject", "CHANNELS", "Shell", "__version__", "_finish_traces", "read_trace_data"]
 
 class _Writer(Protocol):
     def write(self, text: str, /) -> Any: ...
@@ -70,6 +70,9 @@ class Shell:
         exc: BaseException | None,
         tb: types.TracebackType | None,
     ) -> None: ...
+
+CHANNELS: tuple[tuple[str, str], ...]
+"""A trace's channels as (topic, schema name), in the order a trace registers them."""
 
 def read_trace_data(path: _Path) -> dict[str, Any]: ...
 def _finish_traces() -> None: ...

@@ -13,6 +13,9 @@ from . import _aml
 FloatArray = npt.NDArray[np.float64]
 Record = dict[str, Any]
 
+# The channels a Trace reads into attributes of the same names.
+_READ = ("joints", "sensors", "program", "motion", "monitor", "log")
+
 
 class Channel:
     """A numeric channel: sample times ``t`` (simulated seconds, shape ``(n,)``), one column
@@ -117,13 +120,10 @@ class Trace:
         return self.sensors[name]
 
     def __getitem__(self, topic: str) -> Union[Channel, list[Record]]:
+        # The channels come from the recorder's own table; those read into attributes are
+        # reachable by topic too (``/joints`` is ``self.joints``).
         by_topic: dict[str, Union[Channel, list[Record]]] = {
-            "/joints": self.joints,
-            "/sensors": self.sensors,
-            "/program": self.program,
-            "/motion": self.motion,
-            "/monitor": self.monitor,
-            "/log": self.log,
+            topic: getattr(self, topic[1:]) for topic, _schema in _aml.CHANNELS if topic[1:] in _READ
         }
         if topic not in by_topic:
             raise KeyError(f"no channel {topic!r}; the readable ones are {', '.join(by_topic)}")
