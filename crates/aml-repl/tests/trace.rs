@@ -97,12 +97,18 @@ fn the_insertion_trace_has_every_channel() {
 #[test]
 fn every_exit_path_finishes_the_trace() {
     let error_line = |trace: &TraceFile| trace.log.last().filter(|l| l.level == 4).map(|l| l.message.clone());
-    let cases: [(&str, Vec<&str>, i32, &str); 5] = [
+    let cases: [(&str, Vec<&str>, i32, &str); 6] = [
         ("abort.mcap", vec!["--world", "tests/worlds/no_bolt.toml", "scripts/insert.aml"], 1, "no bolt in the feeder"),
         ("error.mcap", vec!["crates/aml-repl/tests/trace/stops_on_error.aml"], 3, "division by zero"),
         ("collision.mcap", vec!["crates/aml-repl/tests/trace/collides.aml"], 3, "COLLISION"),
         ("limit.mcap", vec!["crates/aml-repl/tests/trace/refused.aml"], 3, "LIMIT"),
         ("timeout.mcap", vec!["--max-time", "0.5", "crates/aml-repl/tests/trace/runs_forever.aml"], 4, "TIMEOUT"),
+        (
+            "syntax.mcap",
+            vec!["crates/aml-repl/tests/trace/does_not_parse.aml"],
+            2,
+            "syntax errors in crates/aml-repl/tests/trace/does_not_parse.aml: nothing of it ran\n[SYNTAX]",
+        ),
     ];
     for (name, args, status, says) in cases {
         let (code, trace, _) = traced(name, &args);
