@@ -332,12 +332,12 @@ impl MonitorHandle {
         self.lock().spec.clone()
     }
 
-    /// Whether it tripped during the last move it guarded.
+    /// Whether it tripped during the latest move that used it.
     pub fn tripped(&self) -> bool {
         self.lock().tripped
     }
 
-    /// The last trip, if any.
+    /// Its trip during the latest move that used it, if it tripped then.
     pub fn last_trip(&self) -> Option<Trip> {
         self.lock().last_trip.clone()
     }
@@ -347,9 +347,12 @@ impl MonitorHandle {
         self.lock().sensor_names.clone()
     }
 
-    /// Called when a move it guards starts.
+    /// Called when a move it guards starts: what it says from now on is about this move
+    /// ([`MonitorHandle::tripped`] and [`MonitorHandle::last_trip`] agree).
     pub(crate) fn arm(&self) {
-        self.lock().tripped = false;
+        let mut state = self.lock();
+        state.tripped = false;
+        state.last_trip = None;
     }
 
     /// Called when it tripped.

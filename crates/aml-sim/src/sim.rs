@@ -24,6 +24,9 @@
 //! m·|a − g|); when the fingers open, or the grip is too weak for the motion, it becomes free
 //! again with the hand's velocity, and falls and settles.
 //!
+//! **Stopping.** A monitor trip or an interrupt stops the arm along its path at each joint's
+//! maximum deceleration (the companion file's), whatever the move's profile said.
+//!
 //! **Protective stop.** During a move, before any of its monitors has tripped, a contact
 //! force above the safety force that is still growing halts the arm where it is and the move
 //! fails with `'COLLISION'` naming the two bodies.
@@ -561,7 +564,14 @@ impl Sim {
                     }
                     None => (limits.max_speed * request.speed, limits.max_accel, limits.max_accel),
                 };
-                JointMove { start: self.positions[joint], target, max_speed: speed, max_accel: accel, max_decel: decel }
+                JointMove {
+                    start: self.positions[joint],
+                    target,
+                    max_speed: speed,
+                    max_accel: accel,
+                    max_decel: decel,
+                    stop_decel: limits.max_accel,
+                }
             })
             .collect();
         let mut profile = Profile::new(&moves);

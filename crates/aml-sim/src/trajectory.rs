@@ -5,7 +5,9 @@
 //! The profile's limits on `s` are the tightest of each joint's limits divided by its
 //! distance, so every joint stays within its speed, acceleration and deceleration, and all
 //! start and arrive together. A move can be told to stop early ([`Profile::stop_from`], for a
-//! monitor trip or an interrupt): from that instant it decelerates at the deceleration limit.
+//! monitor trip or an interrupt): from that instant it decelerates at the joints' stopping
+//! limit ([`JointMove::stop_decel`], their maximum), whatever deceleration the move was
+//! programmed with.
 //!
 //! Units are whatever the caller uses consistently (the simulator uses SI: m or rad, s).
 
@@ -22,6 +24,8 @@ pub struct JointMove {
     pub max_accel: f64,
     /// Deceleration (> 0).
     pub max_decel: f64,
+    /// Deceleration of a stop (a monitor trip, an interrupt): the joint's maximum (> 0).
+    pub stop_decel: f64,
 }
 
 /// The planned motion of a path parameter from 0 to `length` (1 for a whole move).
@@ -75,6 +79,8 @@ pub struct Profile {
     /// Limits of the path parameter (per second, per second²).
     speed: f64,
     decel: f64,
+    /// The path parameter's deceleration when stopping early (per second²).
+    stop_decel: f64,
     main: Segments,
     /// Set by [`Profile::stop_from`]: the time the stop began and the deceleration after it.
     stop: Option<(f64, Segments)>,
@@ -104,21 +110,26 @@ impl Profile {
         let mut speed = f64::INFINITY;
         let mut accel = f64::INFINITY;
         let mut decel = f64::INFINITY;
+        let mut stop_decel = f64::INFINITY;
         for joint in joints {
             let distance = (joint.target - joint.start).abs();
             if distance > 0.0 {
                 speed = speed.min(joint.max_speed / distance);
                 accel = accel.min(joint.max_accel / distance);
                 decel = decel.min(joint.max_decel / distance);
+                stop_decel = stop_decel.min(joint.stop_decel / distance);
             }
         }
         let length = if speed.is_finite() { 1.0 } else { 0.0 };
         let (speed, accel, decel) = if length > 0.0 { (speed, accel, decel) } else { (1.0, 1.0, 1.0) };
+        // Never a gentler stop than the move's own deceleration.
+        let stop_decel = if stop_decel.is_finite() { stop_decel.max(decel) } else { decel };
         Profile {
             starts: joints.iter().map(|j| j.start).collect(),
             deltas: joints.iter().map(|j| j.target - j.start).collect(),
             speed,
             decel,
+            stop_decel,
             main: plan(length, speed, accel, decel),
             stop: None,
         }
@@ -151,16 +162,16 @@ impl Profile {
         self.deltas.iter().map(|delta| delta * v).collect()
     }
 
-    /// Stops the move early: from `t` on, the joints decelerate along the same path at the
-    /// deceleration limit until they are at rest.
+    /// Stops the move early: from `t` on, the joints decelerate along the same path at their
+    /// stopping limit until they are at rest.
     pub fn stop_from(&mut self, t: f64) {
         if self.stop.is_some() || t >= self.main.duration() {
             return;
         }
         let (s, v) = self.main.sample(t);
-        let t_decel = if self.decel > 0.0 { v / self.decel } else { 0.0 };
-        let segments =
-            Segments { t_accel: 0.0, t_cruise: 0.0, t_decel, v0: v, v_peak: v, accel: 0.0, decel: self.decel, s0: s };
+        let decel = self.stop_decel;
+        let t_decel = if decel > 0.0 { v / decel } else { 0.0 };
+        let segments = Segments { t_accel: 0.0, t_cruise: 0.0, t_decel, v0: v, v_peak: v, accel: 0.0, decel, s0: s };
         self.stop = Some((t, segments));
     }
 
@@ -180,7 +191,7 @@ mod tests {
     use super::*;
 
     fn joint(start: f64, target: f64, speed: f64, accel: f64) -> JointMove {
-        JointMove { start, target, max_speed: speed, max_accel: accel, max_decel: accel }
+        JointMove { start, target, max_speed: speed, max_accel: accel, max_decel: accel, stop_decel: accel }
     }
 
     #[test]
@@ -234,6 +245,21 @@ mod tests {
         assert!((profile.duration() - 1.5).abs() < 1e-12);
         assert!((rest - at_trip - 2.5).abs() < 1e-12);
         assert_eq!(profile.velocities(profile.duration()), vec![0.0]);
+    }
+
+    /// A move programmed to decelerate gently still stops at the joint's maximum: a monitor
+    /// trip or an interrupt is not the end of the move the program planned.
+    #[test]
+    fn stopping_early_ignores_a_gentle_programmed_deceleration() {
+        let gentle =
+            JointMove { start: 0.0, target: 100.0, max_speed: 10.0, max_accel: 20.0, max_decel: 2.0, stop_decel: 40.0 };
+        let mut profile = Profile::new(&[gentle]);
+        profile.stop_from(1.0);
+        // From 10 in/s at 40 in/s²: 0.25 s and 1.25 in (at the programmed 2 in/s², 25 in).
+        let at_trip = profile.positions(1.0)[0];
+        let rest = profile.positions(profile.duration())[0];
+        assert!((profile.duration() - 1.25).abs() < 1e-12, "{}", profile.duration());
+        assert!((rest - at_trip - 1.25).abs() < 1e-12, "{}", rest - at_trip);
     }
 
     #[test]

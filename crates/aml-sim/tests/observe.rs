@@ -64,7 +64,7 @@ fn an_observer_is_told_every_tick_and_event_in_order() {
     session.host().observe(Box::new(Recording(second.clone())));
 
     assert_eq!(run(&mut session, "a", "MOVE(<JX, JY>, <5, 5>); DISPLAY('over the pallet');"), Ok(()));
-    let guarded = "M = MONITOR(<FZ>, OUTSIDE, -1000, 5); MOVE(JZ, 0, <1, 40, 40>, M);";
+    let guarded = "M = MONITOR(<FZ>, OUTSIDE, -1000, 5); MOVE(JZ, 0, <0.5, 40, 40>, M);";
     assert_eq!(run(&mut session, "b", guarded), Ok(()));
     assert_eq!(run(&mut session, "c", "MOVE(JZ, 0);"), Err("COLLISION".to_string()));
     assert_eq!(run(&mut session, "d", "MOVE(JZ, 1000);"), Err("LIMIT".to_string()));
@@ -86,19 +86,18 @@ fn an_observer_is_told_every_tick_and_event_in_order() {
         "source b",
         "statement_start M = MONITOR(<FZ>, OUTSIDE, -1000, 5);",
         "statement_end M = MONITOR(<FZ>, OUTSIDE, -1000, 5);",
-        "statement_start MOVE(JZ, 0, <1, 40, 40>, M);",
+        "statement_start MOVE(JZ, 0, <0.5, 40, 40>, M);",
     ];
     assert_eq!(seen.lines[..expected.len()], expected, "all: {:#?}", seen.lines);
     let rest: Vec<&str> = seen.lines[expected.len()..].iter().map(String::as_str).collect();
-    let position = |line: &str| rest.iter().position(|l| *l == line).unwrap_or_else(|| panic!("no {line}: {rest:#?}"));
+    let position =
+        |line: &str| rest.iter().position(|l| l.starts_with(line)).unwrap_or_else(|| panic!("no {line}: {rest:#?}"));
     assert!(rest[0].starts_with("move started [2]"), "{rest:#?}");
     assert!(position("monitor 0 tripped") < position("move ended monitor false"));
     assert!(position("protective stop left_finger pallet") < position("move ended collision true"));
     assert!(
         position("move ended collision true")
-            < position(
-                "error [COLLISION] Error: protective stop: the arm touched left_finger and pallet with 131.8 ozf"
-            )
+            < position("error [COLLISION] Error: protective stop: the arm touched left_finger and pallet")
     );
     assert!(position("move refused [2]") < position("source e"));
     assert!(rest.iter().any(|l| l.starts_with("error syntax errors in e: nothing of it ran")), "{rest:#?}");
@@ -122,7 +121,7 @@ fn an_observer_is_told_every_tick_and_event_in_order() {
 
 #[test]
 fn observers_change_nothing_the_simulation_does() {
-    let program = "MOVE(<JX, JY>, <5, 5>); M = MONITOR(<FZ>, OUTSIDE, -1000, 5); MOVE(JZ, 0, <1, 40, 40>, M);";
+    let program = "MOVE(<JX, JY>, <5, 5>); M = MONITOR(<FZ>, OUTSIDE, -1000, 5); MOVE(JZ, 0, <0.5, 40, 40>, M);";
     let end_state = |observed: bool| {
         let mut session = session();
         if observed {

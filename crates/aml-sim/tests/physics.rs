@@ -14,7 +14,14 @@ fn profile_between(start: &[f64], target: &[f64]) -> Profile {
     let moves: Vec<JointMove> = start
         .iter()
         .zip(target)
-        .map(|(&s, &t)| JointMove { start: s, target: t, max_speed: 10.0, max_accel: 40.0, max_decel: 40.0 })
+        .map(|(&s, &t)| JointMove {
+            start: s,
+            target: t,
+            max_speed: 10.0,
+            max_accel: 40.0,
+            max_decel: 40.0,
+            stop_decel: 40.0,
+        })
         .collect();
     Profile::new(&moves)
 }

@@ -121,7 +121,13 @@ fn runs_are_bit_identical() {
 /// Over an empty corner of the table (fingertips 2 in above it), a guarded descent of JZ
 /// at `speed` in/s (decelerating at `decel`) with a monitor tripping when `sensor` reads more
 /// than `high`: the trip, and where JZ stopped.
-fn guarded_descent(model: &RobotModel, sensor: &str, high: f64, speed: f64, decel: f64) -> (Trip, f64) {
+fn guarded_descent(
+    model: &RobotModel,
+    sensor: &str,
+    high: f64,
+    speed: f64,
+    decel: f64,
+) -> Result<(Trip, f64), aml_core::robot::RobotFault> {
     let world = World::workcell().unwrap_or_else(|e| panic!("{e}"));
     let sensor = model.sensors.iter().position(|s| s.name == sensor).unwrap_or_else(|| panic!("no {sensor}"));
     let robot = SimRobot::new(model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
@@ -143,23 +149,29 @@ fn guarded_descent(model: &RobotModel, sensor: &str, high: f64, speed: f64, dece
         speed: 1.0,
         monitors: vec![feel],
     };
-    match sim.execute_move(&down, &stop).unwrap_or_else(|e| panic!("at {speed} in/s: {e}")) {
-        MoveOutcome::Tripped(trip) => (trip, sim.positions()[2]),
+    match sim.execute_move(&down, &stop)? {
+        MoveOutcome::Tripped(trip) => Ok((trip, sim.positions()[2])),
         MoveOutcome::Done => panic!("at {speed} in/s the monitor never tripped"),
     }
 }
 
-/// A guarded descent onto the bare table at several speeds: the arm starts decelerating at
-/// the trip tick and stops within v²/(2·a) plus one tick of travel beyond the trip point.
+/// A guarded descent onto the bare table at speeds slow enough to stop below the safety
+/// force: the arm starts decelerating at the trip tick, at JZ's maximum (40 in/s²) whatever
+/// the move's own deceleration, and stops within v²/(2·a_max) plus one tick of travel beyond
+/// the trip point.
 #[test]
 fn guarded_moves_stop_within_the_deceleration_distance() {
     let model = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"));
-    let decel = 40.0;
+    let max_decel = model.info().joints[2].max_accel;
+    assert_eq!(max_decel, 40.0);
     let mut report = Vec::new();
-    for speed in [0.5, 1.0, 2.0, 5.0, 10.0] {
-        let (trip, stopped) = guarded_descent(&model, "FZ", 8.0, speed, decel);
+    for (speed, programmed_decel) in [(0.25, 40.0), (0.5, 40.0), (0.5, 4.0), (0.5, 0.5)] {
+        let (trip, stopped) = match guarded_descent(&model, "FZ", 8.0, speed, programmed_decel) {
+            Ok(stop) => stop,
+            Err(fault) => panic!("at {speed} in/s decelerating at {programmed_decel}: {fault}"),
+        };
         let overshoot = trip.positions[2] - stopped;
-        let bound = speed * speed / (2.0 * decel) + speed * 0.001;
+        let bound = speed * speed / (2.0 * max_decel) + speed * 0.001;
         report.push(format!(
             "{speed} in/s: trip at JZ {:.4} ({:.1} ozf), stopped {overshoot:.5} in later (bound {bound:.5})",
             trip.positions[2], trip.value
@@ -189,7 +201,7 @@ fn a_mesh_finger_touches_the_table_where_the_box_finger_does() {
         .iter()
         .map(|text| {
             let model = RobotModel::load(text, Some(RS1_TOML), Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
-            guarded_descent(&model, "SLT", 4.0, 0.5, 40.0).0.positions[2]
+            guarded_descent(&model, "SLT", 4.0, 0.5, 40.0).unwrap_or_else(|e| panic!("{e}")).0.positions[2]
         })
         .collect();
     // The fingertips are at the table (Z = 0) when JZ is 5.

@@ -246,7 +246,7 @@ static TABLE: &[Def] = &[
         Some(1),
         robot::qmonitor,
         "QMONITOR(m)",
-        "1 if m tripped during the last move it guarded, else 0",
+        "1 if m tripped during the latest move that used it, else 0",
     ),
     robot_def(
         "QTRIP",
@@ -254,7 +254,7 @@ static TABLE: &[Def] = &[
         Some(1),
         robot::qtrip,
         "QTRIP(m)",
-        "<sensor, value, time, positions> of m's last trip, or <>",
+        "<sensor, value, time, positions> of m's trip in the latest move that used it, or <>",
     ),
     robot_def(
         "SENSOR",
