@@ -32,9 +32,27 @@ struct CellArgs {
     /// The world file (default: the built-in RS-1 workcell).
     #[arg(long, value_name = "FILE", global = true)]
     world: Option<PathBuf>,
-    /// Seed for sensor noise, where the robot's description sets any.
-    #[arg(long, value_name = "N", default_value_t = 0, global = true)]
-    seed: u64,
+    /// Seed for sensor noise, where the robot's description sets any (default 0).
+    #[arg(long, value_name = "N", global = true)]
+    seed: Option<u64>,
+}
+
+impl CellArgs {
+    /// Refuses a cell for a command that runs nothing on one (`replay`, `plot`): the trace
+    /// holds the robot, world and seed it was recorded with.
+    fn refused_by(&self, command: &str) -> Option<String> {
+        let given: Vec<&str> =
+            [("--robot", self.robot.is_some()), ("--world", self.world.is_some()), ("--seed", self.seed.is_some())]
+                .into_iter()
+                .filter_map(|(flag, set)| set.then_some(flag))
+                .collect();
+        (!given.is_empty()).then(|| {
+            format!(
+                "aml {command} takes no {}: the trace holds the robot, world and seed it was recorded with",
+                given.join(", ")
+            )
+        })
+    }
 }
 
 #[derive(Subcommand, Debug)]
@@ -131,7 +149,16 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed };
+    let refused = match &cli.command {
+        Some(Command::Replay { .. }) => cli.cell.refused_by("replay"),
+        Some(Command::Plot { .. }) => cli.cell.refused_by("plot"),
+        _ => None,
+    };
+    if let Some(message) = refused {
+        eprintln!("error: {message}");
+        return ExitCode::from(host::Status::Syntax.code());
+    }
+    let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed.unwrap_or(0) };
     let status = match cli.command {
         Some(Command::Run { files, max_time, trace }) => run::run_files(&files, max_time, trace.as_deref(), &cell),
         Some(Command::Test { paths, jobs, junit, trace_failures, filter, list, max_time }) => {

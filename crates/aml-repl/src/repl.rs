@@ -332,7 +332,13 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
     let argument = command.trim().split_once(char::is_whitespace).map(|(_, a)| a.trim()).filter(|a| !a.is_empty());
     let robot = lock(shell).robot.clone();
     match verb.as_str() {
-        "help" | "h" | "?" => println!("{}", help(interp, rest.first().copied())),
+        "help" | "h" | "?" => {
+            let name = rest.first().copied();
+            println!("{}", help(interp, name));
+            if name.is_some_and(|n| matches!(n.to_ascii_uppercase().as_str(), "SENSOR" | "MONITOR")) {
+                println!("{}", sensors_help(&robot));
+            }
+        }
         "load" => match argument {
             None => eprintln!("error: :load takes a file name"),
             Some(path) => load(shell, interp, path),
@@ -356,15 +362,16 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 let (roll, pitch, yaw) = pose.rotation.euler_angles();
                 let fixed = sim.world().object(&name).is_some_and(|o| o.fixed);
                 // The physics keeps poses in single precision: 0.0001 in and 0.01 deg are
-                // what it can tell.
+                // what it can tell. The angles in EULERROT's order, as world files give
+                // them: <rx, ry, rz> for Rz * Ry * Rx.
                 println!(
                     "  {name:10} at <{}, {}, {}> in, turned <{}, {}, {}> deg{}",
                     host::rounded(t.x, 4),
                     host::rounded(t.y, 4),
                     host::rounded(t.z, 4),
-                    host::rounded(yaw.to_degrees(), 2),
-                    host::rounded(pitch.to_degrees(), 2),
                     host::rounded(roll.to_degrees(), 2),
+                    host::rounded(pitch.to_degrees(), 2),
+                    host::rounded(yaw.to_degrees(), 2),
                     if fixed { " (fixed)" } else { "" }
                 );
             }
@@ -477,6 +484,49 @@ fn help(interp: &Interpreter, name: Option<&str>) -> String {
         return format!("{upper} = {}", value.repr());
     }
     format!("nothing is called {upper}")
+}
+
+/// What each of the robot's sensors reads, from its description.
+fn sensors_help(robot: &SimRobot) -> String {
+    use aml_sim::description::{Finger, SensorKind};
+    let sim = robot.lock();
+    let model = sim.model();
+    let beam_in = model.gripper.as_ref().map_or(0.0, |g| g.beam_height_in);
+    let lines: Vec<String> = model
+        .sensors
+        .iter()
+        .map(|s| {
+            let finger = match s.finger {
+                Some(Finger::Left) => "left",
+                Some(Finger::Right) => "right",
+                None => "",
+            };
+            let axis = ["X", "Y", "Z"][s.axis.map_or(0, |a| a.index())];
+            let what = match s.kind {
+                SensorKind::Pinch => format!("pinch on the {finger} finger's inside face (ozf)"),
+                SensorKind::Tip => format!("force along the {finger} finger onto its tip (ozf)"),
+                SensorKind::Side => format!("force across the {finger} finger (ozf)"),
+                SensorKind::Beam => {
+                    format!(
+                        "1 while something breaks the light beam {} in above the fingertips, else 0",
+                        host::rounded(beam_in, 4)
+                    )
+                }
+                SensorKind::WristForce => format!("wrist force along the tool frame's {axis} (ozf)"),
+                SensorKind::WristTorque => {
+                    format!("wrist torque about the tool frame's {axis} at the tool point (ozf·in)")
+                }
+                SensorKind::Joint => {
+                    let joint = s.joint.and_then(|j| sim.info().joints.get(j));
+                    joint.map_or("a joint's position".to_string(), |j| {
+                        format!("{}'s position ({})", j.name, j.kind.unit())
+                    })
+                }
+            };
+            format!("  {:6} {what}", s.name)
+        })
+        .collect();
+    format!("The sensors of {}:\n{}", model.name, lines.join("\n"))
 }
 
 fn where_text(robot: &SimRobot) -> String {

@@ -366,18 +366,18 @@ impl Replay {
         }
         let mut out = format!(
             "trace of {} on {} in {} (seed {}, aml {})\n",
-            meta("sources").lines().collect::<Vec<_>>().join(", "),
+            self.program_name(),
             meta("robot"),
             meta("world"),
             meta("seed"),
             meta("aml_version")
         );
         out.push_str(&format!(
-            "  {:.3} s of simulated time, {} ticks, {} statements, {} moves{}\n",
+            "  {:.3} s of simulated time, {}, {}, {}{}\n",
             t.end_ns as f64 * 1e-9,
-            t.joints.len().saturating_sub(1),
-            self.starts.len(),
-            moves,
+            counted(t.joints.len().saturating_sub(1), "tick"),
+            counted(self.starts.len(), "statement"),
+            counted(moves, "move"),
             if refused > 0 { format!(" ({refused} refused)") } else { String::new() }
         ));
         if t.trips.is_empty() {
@@ -413,6 +413,21 @@ impl Replay {
         out
     }
 
+    /// What ran: the files named at the start (`aml run`, `aml test`), else the sources a
+    /// session met as it went (the REPL's entries, Python's runs), else "a session".
+    fn program_name(&self) -> String {
+        let files = self.trace.metadata.get("sources").map(String::as_str).unwrap_or("");
+        if !files.trim().is_empty() {
+            return files.lines().collect::<Vec<_>>().join(", ");
+        }
+        let met: Vec<String> = self.trace.sources().into_iter().map(|(name, _)| name).collect();
+        match met.len() {
+            0 => "a session".to_string(),
+            1..=3 => format!("a session of {}", met.join(", ")),
+            n => format!("a session of {}, ... ({n} sources)", met[..3].join(", ")),
+        }
+    }
+
     fn source(&self) -> String {
         let Some(step) = self.step() else { return "no statement here\n".to_string() };
         let sources = self.trace.sources();
@@ -432,6 +447,11 @@ impl Replay {
 /// A number as replay shows it: at most 6 decimals, no trailing zeros.
 fn short(value: f64) -> String {
     crate::host::rounded(value, 6)
+}
+
+/// `n` things, in the singular for one: `1 move`, `2 moves`.
+fn counted(n: usize, thing: &str) -> String {
+    if n == 1 { format!("1 {thing}") } else { format!("{n} {thing}s") }
 }
 
 fn first_line(text: &str) -> &str {
