@@ -323,7 +323,10 @@ impl From<f64> for Value {
 
 /// Formats a real "without needless digits": twelve significant digits at most, trailing
 /// zeros removed, always with a decimal point or exponent so it reads as a real
-/// (`2.0`, `0.3`, `1.5E20`). Negative zero prints as `0.0`.
+/// (`2.0`, `0.3`, `1.5E20`). Negative zero prints as `0.0`. It never shows a digit the value
+/// does not have: a number whose integer part needs more than twelve digits is written
+/// positionally only when those twelve say it exactly (`100000000000000.0`), else in
+/// exponent form (`1.23456789012E14`, not `123456789012000.0`).
 pub fn format_real(value: f64) -> String {
     if value == 0.0 {
         return "0.0".to_string();
@@ -346,8 +349,9 @@ pub fn format_real(value: f64) -> String {
     let digits = digits.trim_end_matches('0');
     let digits = if digits.is_empty() { "0" } else { digits };
     let sign = if negative { "-" } else { "" };
-    if (-5..15).contains(&exponent) {
-        let point = exponent + 1; // digits before the decimal point
+    let point = exponent + 1; // digits before the decimal point
+    let exact = || format!("{sign}{digits}e{}", exponent + 1 - digits.len() as i32).parse::<f64>() == Ok(value);
+    if (-5..15).contains(&exponent) && (point <= 12 || exact()) {
         let text = if point <= 0 {
             format!("0.{}{}", "0".repeat((-point) as usize), digits)
         } else if point as usize >= digits.len() {
@@ -380,7 +384,11 @@ mod tests {
         assert_eq!(format_real(1.25e-7), "1.25E-7");
         assert_eq!(format_real(-35.5), "-35.5");
         assert_eq!(format_real(0.000125), "0.000125");
-        assert_eq!(format_real(123456789012345.0), "123456789012000.0");
+        assert_eq!(format_real(123456789012345.0), "1.23456789012E14");
+        assert_eq!(format_real(-123456789012345.0), "-1.23456789012E14");
+        assert_eq!(format_real(1e14), "100000000000000.0");
+        assert_eq!(format_real(123456789012.0), "123456789012.0");
+        assert_eq!(format_real(1234567890123.0), "1.23456789012E12");
     }
 
     #[test]

@@ -9,6 +9,7 @@
 
 use crate::description::{M_PER_IN, RobotModel, UrdfJointKind};
 use aml_core::robot::{Frame, JointKind, RobotFault};
+use aml_core::value::format_real;
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector6};
 
 /// How close a solution must bring the tool: position (m) and rotation (rad).
@@ -41,7 +42,18 @@ pub fn tool_pose(model: &RobotModel, aml_positions: &[f64]) -> Isometry3<f64> {
 
 /// A world pose (m) as an AML frame (in).
 pub fn frame_of_pose(pose: &Isometry3<f64>) -> Frame {
-    Frame { position: pose.translation.vector / M_PER_IN, rotation: *pose.rotation.to_rotation_matrix().matrix() }
+    let rotation = pose.rotation.to_rotation_matrix().matrix().map(exact_where_right_angled);
+    Frame { position: pose.translation.vector / M_PER_IN, rotation }
+}
+
+/// A rotation entry within this of 0, 1 or -1 is that number exactly: a pose composed of
+/// right-angle turns (the RS-1's tool pointing down is a turn of π) carries residues of about
+/// 1e-16 from π's rounding, which AML would show as `-1.22464679915E-16`; a real rotation
+/// is never this close to a right angle without being one.
+const RIGHT_ANGLE_EPS: f64 = 1e-12;
+
+fn exact_where_right_angled(entry: f64) -> f64 {
+    [0.0, 1.0, -1.0].into_iter().find(|exact| (entry - exact).abs() < RIGHT_ANGLE_EPS).unwrap_or(entry)
 }
 
 /// The tool frame in AML units for AML joint positions.
@@ -186,13 +198,13 @@ pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f
         if q[j] < joint.min || q[j] > joint.max {
             return Err(RobotFault::Reach {
                 reason: format!(
-                    "joint {} ({}) would be at {:.3} {}, outside its travel {} to {}",
+                    "joint {} ({}) would be at {} {unit}, outside its travel {} to {} {unit}",
                     j + 1,
                     joint.name,
-                    q[j],
-                    joint.kind.unit(),
-                    joint.min,
-                    joint.max
+                    format_real(q[j]),
+                    format_real(joint.min),
+                    format_real(joint.max),
+                    unit = joint.kind.unit(),
                 ),
             });
         }
