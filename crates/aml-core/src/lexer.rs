@@ -123,6 +123,45 @@ keywords! {
     Ge => "GE",
 }
 
+impl Keyword {
+    /// How it is written and what it does, for `:help`.
+    pub fn help(self) -> &'static str {
+        match self {
+            Keyword::If | Keyword::Then | Keyword::Else => {
+                "IF cond THEN stmt [ELSE stmt]: runs stmt when cond is a non-zero number; ELSE binds to the nearest IF; IF c THEN a ELSE b is also an expression"
+            }
+            Keyword::While => "WHILE cond DO stmt: runs stmt as long as cond is non-zero",
+            Keyword::Do => "DO: follows the condition of WHILE and the range of FOR",
+            Keyword::Repeat | Keyword::Until => {
+                "REPEAT stmt; ... UNTIL cond;: runs the statements, then again until cond is non-zero"
+            }
+            Keyword::Begin => "BEGIN stmt; ... END;: a block, one statement where one is expected",
+            Keyword::End => "END: closes BEGIN, SUBR and TRY",
+            Keyword::For | Keyword::To | Keyword::By => {
+                "FOR I = first TO last [BY step] DO stmt: counts I from first to last (I is local to the subroutine)"
+            }
+            Keyword::Return => "RETURN; or RETURN(expr);: leaves the subroutine, with a value or without",
+            Keyword::Branch => "LABEL: stmt; ... BRANCH(LABEL);: jumps to a labelled statement of the same body",
+            Keyword::Try | Keyword::Catch => {
+                "TRY stmts CATCH(ERR) stmts END;: runs the second statements if the first raise an error; ERR is <'KIND', 'message', line>"
+            }
+            Keyword::Subr => {
+                "NAME: SUBR(A, B OPT 5); stmts END;: defines a subroutine; parameters are values, OPT gives a default"
+            }
+            Keyword::New => "NAME: NEW value;: declares a variable, initialised each time the declaration runs",
+            Keyword::Static => {
+                "NAME: STATIC value;: declares a variable initialised once, keeping its value between calls"
+            }
+            Keyword::Opt => "B OPT 5: an optional parameter of a SUBR, 5 when the call leaves it out",
+            Keyword::And | Keyword::Or => "a AND b, a OR b: 1 or 0; b is evaluated only when a does not decide",
+            Keyword::Not => "NOT a: 1 if a is 0, else 0",
+            Keyword::EqWord | Keyword::Ne | Keyword::LtWord | Keyword::Le | Keyword::GtWord | Keyword::Ge => {
+                "a EQ b, NE, LT, LE, GT, GE: comparisons giving 1 or 0 (= is EQ in expressions)"
+            }
+        }
+    }
+}
+
 impl TokenKind {
     /// How the token reads in an error message ("'END'", "a name", "the end of the input").
     pub fn describe(&self) -> String {

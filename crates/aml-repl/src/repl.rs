@@ -468,7 +468,21 @@ fn help(interp: &Interpreter, name: Option<&str>) -> String {
         for (_, line) in COMMANDS.iter().filter(|(c, _)| !matches!(*c, ":exit" | ":q")) {
             out.push_str(&format!("  {line}\n"));
         }
-        out.push_str("`:help NAME` shows what a builtin or subroutine takes, e.g. :help MOVE");
+        out.push_str("System subroutines:\n");
+        for family in aml_core::builtins::Family::ALL {
+            let names: Vec<&str> =
+                aml_core::builtins::BuiltinId::all().filter(|b| b.family() == family).map(|b| b.name()).collect();
+            out.push_str(&wrapped(&format!("{}: ", family.title()), &names));
+        }
+        let prelude: Vec<String> = interp
+            .subroutines()
+            .into_iter()
+            .filter(|s| interp.sources().name(s.file) == "<prelude>")
+            .map(|s| s.name.clone())
+            .collect();
+        let prelude: Vec<&str> = prelude.iter().map(String::as_str).collect();
+        out.push_str(&wrapped("the prelude (in AML): ", &prelude));
+        out.push_str("`:help NAME` shows what a subroutine or keyword does, e.g. :help MOVE, :help GRASP, :help FOR");
         return out;
     };
     let upper = name.trim_start_matches(':').to_ascii_uppercase();
@@ -478,12 +492,51 @@ fn help(interp: &Interpreter, name: Option<&str>) -> String {
     if let Some(subr) = interp.subroutines().into_iter().find(|s| s.name == upper) {
         let file = interp.sources().name(subr.file);
         let at = interp.sources().line_col(subr.file, subr.span.start);
-        return format!("{}({})\n  a subroutine defined at {file}:{}", subr.name, subr.params.join(", "), at.line);
+        let mut out = format!("{}({})\n", subr.name, subr.params.join(", "));
+        for line in doc_comment(interp, subr.file, at.line) {
+            out.push_str(&format!("  {line}\n"));
+        }
+        out.push_str(&format!("  a subroutine defined at {file}:{}", at.line));
+        return out;
+    }
+    if let Some(keyword) = aml_core::lexer::Keyword::from_word(&upper) {
+        return format!("{upper} (a keyword)\n  {}", keyword.help());
     }
     if let Some(value) = interp.global(&upper) {
         return format!("{upper} = {}", value.repr());
     }
     format!("nothing is called {upper}")
+}
+
+/// The comment lines right above line `line` of a source, without their `--`.
+fn doc_comment(interp: &Interpreter, file: aml_core::source::FileId, line: u32) -> Vec<String> {
+    let Some(source) = interp.sources().get(file) else { return Vec::new() };
+    let mut lines = Vec::new();
+    for number in (1..line).rev() {
+        let Some(comment) = source.line_text(number).trim_start().strip_prefix("--") else { break };
+        lines.push(comment.trim().to_string());
+    }
+    lines.reverse();
+    lines
+}
+
+/// `head` and the names after it, wrapped at 92 columns and indented.
+fn wrapped(head: &str, names: &[&str]) -> String {
+    let mut out = format!("  {head}");
+    let mut width = out.len();
+    for (i, name) in names.iter().enumerate() {
+        if i > 0 && width + 2 + name.len() > 92 {
+            out.push_str(",\n    ");
+            width = 4;
+        } else if i > 0 {
+            out.push_str(", ");
+            width += 2;
+        }
+        out.push_str(name);
+        width += name.len();
+    }
+    out.push('\n');
+    out
 }
 
 /// What each of the robot's sensors reads, from its description.

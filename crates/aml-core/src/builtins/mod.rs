@@ -19,11 +19,47 @@ use crate::value::Value;
 /// The implementation of a system subroutine.
 pub(crate) type BuiltinFn = fn(&mut Interpreter, Vec<Value>) -> R<Option<Value>>;
 
+/// The families of system subroutines, as `:help` lists them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Family {
+    /// Building and taking apart aggregates.
+    Aggregates,
+    /// Numbers and their operators, element-wise over aggregates.
+    Arithmetic,
+    /// Vectors, rotations and frames.
+    Frames,
+    /// Output, errors and control.
+    Output,
+    /// Assertions for `aml test`.
+    Tests,
+    /// Motion and sensing.
+    Robot,
+}
+
+impl Family {
+    /// Every family, in the order `:help` lists them.
+    pub const ALL: [Family; 6] =
+        [Family::Robot, Family::Frames, Family::Aggregates, Family::Arithmetic, Family::Output, Family::Tests];
+
+    /// Its heading.
+    pub fn title(self) -> &'static str {
+        match self {
+            Family::Aggregates => "aggregates",
+            Family::Arithmetic => "arithmetic",
+            Family::Frames => "frames",
+            Family::Output => "output, errors and control",
+            Family::Tests => "tests",
+            Family::Robot => "motion and sensing",
+        }
+    }
+}
+
 /// Identifies a system subroutine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct BuiltinId(u16);
 
 struct Def {
+    family: Family,
     name: &'static str,
     min: usize,
     /// `None`: any number of arguments.
@@ -35,6 +71,7 @@ struct Def {
 }
 
 const fn def(
+    family: Family,
     name: &'static str,
     min: usize,
     max: Option<usize>,
@@ -42,10 +79,11 @@ const fn def(
     signature: &'static str,
     doc: &'static str,
 ) -> Def {
-    Def { name, min, max, robot: false, function, signature, doc }
+    Def { family, name, min, max, robot: false, function, signature, doc }
 }
 
 const fn robot_def(
+    family: Family,
     name: &'static str,
     min: usize,
     max: Option<usize>,
@@ -53,12 +91,13 @@ const fn robot_def(
     signature: &'static str,
     doc: &'static str,
 ) -> Def {
-    Def { name, min, max, robot: true, function, signature, doc }
+    Def { family, name, min, max, robot: true, function, signature, doc }
 }
 
 static TABLE: &[Def] = &[
     // Aggregates.
     def(
+        Family::Aggregates,
         "SIZE",
         1,
         Some(1),
@@ -66,11 +105,20 @@ static TABLE: &[Def] = &[
         "SIZE(a)",
         "number of elements of an aggregate, or characters of a string",
     ),
-    def("SHAPE", 1, Some(1), aggregates::size, "SHAPE(a)", "the same as SIZE"),
-    def("IOTA", 1, Some(1), aggregates::iota, "IOTA(n)", "the aggregate <1, 2, ..., n>"),
-    def("SUM", 1, Some(1), aggregates::sum, "SUM(a)", "sum of the elements (element-wise for nested aggregates)"),
-    def("PROD", 1, Some(1), aggregates::prod, "PROD(a)", "product of the elements"),
+    def(Family::Aggregates, "SHAPE", 1, Some(1), aggregates::size, "SHAPE(a)", "the same as SIZE"),
+    def(Family::Aggregates, "IOTA", 1, Some(1), aggregates::iota, "IOTA(n)", "the aggregate <1, 2, ..., n>"),
     def(
+        Family::Aggregates,
+        "SUM",
+        1,
+        Some(1),
+        aggregates::sum,
+        "SUM(a)",
+        "sum of the elements (element-wise for nested aggregates)",
+    ),
+    def(Family::Aggregates, "PROD", 1, Some(1), aggregates::prod, "PROD(a)", "product of the elements"),
+    def(
+        Family::Aggregates,
         "MIN",
         1,
         None,
@@ -79,6 +127,7 @@ static TABLE: &[Def] = &[
         "smallest element of an aggregate, or of the arguments",
     ),
     def(
+        Family::Aggregates,
         "MAX",
         1,
         None,
@@ -86,10 +135,27 @@ static TABLE: &[Def] = &[
         "MAX(a) or MAX(x, y, ...)",
         "largest element of an aggregate, or of the arguments",
     ),
-    def("REVERSE", 1, Some(1), aggregates::reverse, "REVERSE(a)", "the elements (or characters) in reverse order"),
-    def("CONCAT", 2, Some(2), aggregates::concat, "CONCAT(a, b)", "a joined with b, the same as a | b"),
-    def("EACH", 2, Some(2), aggregates::each, "EACH($F, a)", "F applied to every element of a"),
     def(
+        Family::Aggregates,
+        "REVERSE",
+        1,
+        Some(1),
+        aggregates::reverse,
+        "REVERSE(a)",
+        "the elements (or characters) in reverse order",
+    ),
+    def(
+        Family::Aggregates,
+        "CONCAT",
+        2,
+        Some(2),
+        aggregates::concat,
+        "CONCAT(a, b)",
+        "a joined with b, the same as a | b",
+    ),
+    def(Family::Aggregates, "EACH", 2, Some(2), aggregates::each, "EACH($F, a)", "F applied to every element of a"),
+    def(
+        Family::Aggregates,
         "APPLY",
         2,
         Some(2),
@@ -98,19 +164,44 @@ static TABLE: &[Def] = &[
         "F called with the elements of args as its arguments",
     ),
     // Arithmetic.
-    def("ABS", 1, Some(1), math::abs, "ABS(x)", "absolute value (element-wise)"),
-    def("SQRT", 1, Some(1), math::sqrt, "SQRT(x)", "square root (element-wise)"),
-    def("SIN", 1, Some(1), math::sin, "SIN(deg)", "sine of an angle in degrees (element-wise)"),
-    def("COS", 1, Some(1), math::cos, "COS(deg)", "cosine of an angle in degrees (element-wise)"),
-    def("TAN", 1, Some(1), math::tan, "TAN(deg)", "tangent of an angle in degrees (element-wise)"),
-    def("ASIN", 1, Some(1), math::asin, "ASIN(x)", "arc sine, in degrees (element-wise)"),
-    def("ACOS", 1, Some(1), math::acos, "ACOS(x)", "arc cosine, in degrees (element-wise)"),
-    def("ATAN2", 2, Some(2), math::atan2, "ATAN2(y, x)", "the angle of the point (x, y), in degrees (element-wise)"),
-    def("FLOOR", 1, Some(1), math::floor, "FLOOR(x)", "largest integer not above x (element-wise)"),
-    def("ROUND", 1, Some(1), math::round, "ROUND(x)", "nearest integer, halves away from zero (element-wise)"),
-    def("MOD", 2, Some(2), math::modulo, "MOD(a, b)", "remainder of a / b with the sign of b (element-wise)"),
+    def(Family::Arithmetic, "ABS", 1, Some(1), math::abs, "ABS(x)", "absolute value (element-wise)"),
+    def(Family::Arithmetic, "SQRT", 1, Some(1), math::sqrt, "SQRT(x)", "square root (element-wise)"),
+    def(Family::Arithmetic, "SIN", 1, Some(1), math::sin, "SIN(deg)", "sine of an angle in degrees (element-wise)"),
+    def(Family::Arithmetic, "COS", 1, Some(1), math::cos, "COS(deg)", "cosine of an angle in degrees (element-wise)"),
+    def(Family::Arithmetic, "TAN", 1, Some(1), math::tan, "TAN(deg)", "tangent of an angle in degrees (element-wise)"),
+    def(Family::Arithmetic, "ASIN", 1, Some(1), math::asin, "ASIN(x)", "arc sine, in degrees (element-wise)"),
+    def(Family::Arithmetic, "ACOS", 1, Some(1), math::acos, "ACOS(x)", "arc cosine, in degrees (element-wise)"),
+    def(
+        Family::Arithmetic,
+        "ATAN2",
+        2,
+        Some(2),
+        math::atan2,
+        "ATAN2(y, x)",
+        "the angle of the point (x, y), in degrees (element-wise)",
+    ),
+    def(Family::Arithmetic, "FLOOR", 1, Some(1), math::floor, "FLOOR(x)", "largest integer not above x (element-wise)"),
+    def(
+        Family::Arithmetic,
+        "ROUND",
+        1,
+        Some(1),
+        math::round,
+        "ROUND(x)",
+        "nearest integer, halves away from zero (element-wise)",
+    ),
+    def(
+        Family::Arithmetic,
+        "MOD",
+        2,
+        Some(2),
+        math::modulo,
+        "MOD(a, b)",
+        "remainder of a / b with the sign of b (element-wise)",
+    ),
     // Frames.
     def(
+        Family::Frames,
         "EULERROT",
         1,
         Some(1),
@@ -119,6 +210,7 @@ static TABLE: &[Def] = &[
         "rotation matrix Rz * Ry * Rx, angles in degrees",
     ),
     def(
+        Family::Frames,
         "DOT",
         2,
         Some(2),
@@ -126,11 +218,20 @@ static TABLE: &[Def] = &[
         "DOT(a, b)",
         "frame composition, frame times point, matrix products, or scalar product",
     ),
-    def("INVERSE", 1, Some(1), frames::inverse, "INVERSE(f)", "inverse of a frame or of a square matrix"),
-    def("CROSS", 2, Some(2), frames::cross, "CROSS(u, v)", "cross product of two 3-vectors"),
-    def("NORM", 1, Some(1), frames::norm, "NORM(v)", "Euclidean length of a vector"),
+    def(
+        Family::Frames,
+        "INVERSE",
+        1,
+        Some(1),
+        frames::inverse,
+        "INVERSE(f)",
+        "inverse of a frame or of a square matrix",
+    ),
+    def(Family::Frames, "CROSS", 2, Some(2), frames::cross, "CROSS(u, v)", "cross product of two 3-vectors"),
+    def(Family::Frames, "NORM", 1, Some(1), frames::norm, "NORM(v)", "Euclidean length of a vector"),
     // Output and control.
     def(
+        Family::Output,
         "DISPLAY",
         0,
         None,
@@ -139,6 +240,7 @@ static TABLE: &[Def] = &[
         "prints the values separated by spaces, then a newline",
     ),
     def(
+        Family::Output,
         "WRITE",
         0,
         None,
@@ -146,8 +248,17 @@ static TABLE: &[Def] = &[
         "WRITE(e1, e2, ...)",
         "prints the values separated by spaces, without a newline",
     ),
-    def("STRING", 1, Some(1), output::string, "STRING(x)", "the value as text, as DISPLAY would print it"),
     def(
+        Family::Output,
+        "STRING",
+        1,
+        Some(1),
+        output::string,
+        "STRING(x)",
+        "the value as text, as DISPLAY would print it",
+    ),
+    def(
+        Family::Output,
         "ABORT",
         0,
         Some(1),
@@ -156,6 +267,7 @@ static TABLE: &[Def] = &[
         "ends the whole program (exit status 1); not catchable",
     ),
     def(
+        Family::Output,
         "RAISE",
         1,
         Some(1),
@@ -163,9 +275,18 @@ static TABLE: &[Def] = &[
         "RAISE('message') or RAISE(ERR)",
         "raises a catchable 'USER' error, or re-raises a caught one",
     ),
-    def("TIME", 0, Some(0), output::time, "TIME()", "simulated seconds since the start (0 without a robot)"),
+    def(
+        Family::Output,
+        "TIME",
+        0,
+        Some(0),
+        output::time,
+        "TIME()",
+        "simulated seconds since the start (0 without a robot)",
+    ),
     // Tests (`aml test`).
     def(
+        Family::Tests,
         "ASSERT",
         1,
         Some(2),
@@ -174,6 +295,7 @@ static TABLE: &[Def] = &[
         "an 'ASSERT' error unless the condition holds (a comparison reports both sides)",
     ),
     def(
+        Family::Tests,
         "ASSERT_NEAR",
         3,
         Some(4),
@@ -183,6 +305,7 @@ static TABLE: &[Def] = &[
     ),
     // Robot motion and sensing.
     robot_def(
+        Family::Robot,
         "MOVE",
         2,
         Some(4),
@@ -191,6 +314,7 @@ static TABLE: &[Def] = &[
         "absolute move; all joints start and arrive together",
     ),
     robot_def(
+        Family::Robot,
         "DMOVE",
         2,
         Some(4),
@@ -199,6 +323,7 @@ static TABLE: &[Def] = &[
         "relative move from where the joints are now",
     ),
     robot_def(
+        Family::Robot,
         "SPEED",
         0,
         Some(1),
@@ -207,6 +332,7 @@ static TABLE: &[Def] = &[
         "sets the global speed fraction (0 < f <= 1), or returns it",
     ),
     robot_def(
+        Family::Robot,
         "QPOSITION",
         0,
         Some(1),
@@ -214,8 +340,17 @@ static TABLE: &[Def] = &[
         "QPOSITION(joints) or QPOSITION()",
         "current position of joints (all joints without an argument)",
     ),
-    robot_def("QFRAME", 0, Some(0), robot::qframe, "QFRAME()", "the current tool frame in world coordinates"),
     robot_def(
+        Family::Robot,
+        "QFRAME",
+        0,
+        Some(0),
+        robot::qframe,
+        "QFRAME()",
+        "the current tool frame in world coordinates",
+    ),
+    robot_def(
+        Family::Robot,
         "LOCATE",
         1,
         Some(1),
@@ -224,6 +359,7 @@ static TABLE: &[Def] = &[
         "where a named object of the world is, as a frame (simulated vision)",
     ),
     robot_def(
+        Family::Robot,
         "JOINTS",
         1,
         Some(1),
@@ -231,8 +367,17 @@ static TABLE: &[Def] = &[
         "JOINTS(frame)",
         "joint values that put the tool frame at frame, or a 'REACH' error",
     ),
-    robot_def("DELAY", 1, Some(1), robot::delay, "DELAY(seconds)", "lets simulated time pass with the arm still"),
     robot_def(
+        Family::Robot,
+        "DELAY",
+        1,
+        Some(1),
+        robot::delay,
+        "DELAY(seconds)",
+        "lets simulated time pass with the arm still",
+    ),
+    robot_def(
+        Family::Robot,
         "MONITOR",
         4,
         Some(4),
@@ -241,6 +386,7 @@ static TABLE: &[Def] = &[
         "a guard over sensors: test 1 trips outside [limit1, limit2], test 2 inside",
     ),
     robot_def(
+        Family::Robot,
         "QMONITOR",
         1,
         Some(1),
@@ -249,6 +395,7 @@ static TABLE: &[Def] = &[
         "1 if m tripped during the latest move that used it, else 0",
     ),
     robot_def(
+        Family::Robot,
         "QTRIP",
         1,
         Some(1),
@@ -257,6 +404,7 @@ static TABLE: &[Def] = &[
         "<sensor, value, time, positions> of m's trip in the latest move that used it, or <>",
     ),
     robot_def(
+        Family::Robot,
         "SENSOR",
         1,
         Some(1),
@@ -299,6 +447,11 @@ impl BuiltinId {
     /// One line saying what it does.
     pub fn doc(self) -> &'static str {
         self.def().doc
+    }
+
+    /// The family it belongs to.
+    pub fn family(self) -> Family {
+        self.def().family
     }
 
     pub(crate) fn function(self) -> BuiltinFn {
