@@ -68,6 +68,23 @@ pub fn read_trace_data(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDi
         r.set_item("text", &step.text)?;
         r.set_item("depth", step.depth)?;
         r.set_item("subr", &step.subr)?;
+        if step.event == "error" {
+            r.set_item("kind", &step.kind)?;
+            r.set_item("message", &step.message)?;
+            let stack = step
+                .stack
+                .iter()
+                .map(|f| {
+                    let frame = PyDict::new(py);
+                    frame.set_item("subr", &f.subr)?;
+                    frame.set_item("file", &f.file)?;
+                    frame.set_item("line", f.line)?;
+                    frame.set_item("column", f.column)?;
+                    Ok(frame)
+                })
+                .collect::<PyResult<Vec<_>>>()?;
+            r.set_item("stack", stack)?;
+        }
         program.push(r);
     }
     d.set_item("program", program)?;

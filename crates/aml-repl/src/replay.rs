@@ -290,6 +290,16 @@ impl Replay {
             }
             if let Some(error) = point.error {
                 value["error"] = json!(error);
+                // The error in its parts, when the trace has them (an uncaught runtime error).
+                if let Some(e) = self.trace.program.iter().rev().find(|s| s.event == "error") {
+                    value["error_detail"] = json!({
+                        "kind": e.kind, "message": e.message, "file": e.file, "line": e.line, "column": e.column,
+                        "subr": e.subr,
+                        "stack": e.stack.iter().map(|f| json!({
+                            "subr": f.subr, "file": f.file, "line": f.line, "column": f.column,
+                        })).collect::<Vec<_>>(),
+                    });
+                }
             }
             return format!("{value}\n");
         }

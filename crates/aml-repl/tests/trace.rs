@@ -122,6 +122,24 @@ fn every_exit_path_finishes_the_trace() {
     assert!(collision.motions.iter().any(|m| m.reason.as_deref() == Some("collision")), "{:?}", collision.motions);
     let (_, limit, _) = traced("limit2.mcap", &["crates/aml-repl/tests/trace/refused.aml"]);
     assert!(limit.motions.iter().any(|m| m.event == "refused" && m.reason.as_deref() == Some("limit")));
+    // The uncaught error in its parts: in /program, and from `aml replay --json --error`.
+    let (_, errored, path) = traced("error2.mcap", &["crates/aml-repl/tests/trace/stops_on_error.aml"]);
+    let event = errored.program.iter().rev().find(|s| s.event == "error").unwrap_or_else(|| panic!("no error event"));
+    assert_eq!((event.kind.as_deref(), event.line, event.column), (Some("ARITH"), 4, 5), "{event:?}");
+    assert_eq!(event.file, "crates/aml-repl/tests/trace/stops_on_error.aml");
+    let (code, json, _) = replay(&[&path.display().to_string(), "--json", "--error"], "");
+    assert_eq!(code, Some(0), "{json}");
+    let value: serde_json::Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    let detail = &value["error_detail"];
+    assert_eq!(detail["kind"], "ARITH", "{json}");
+    assert!(detail["message"].as_str().is_some_and(|m| m.contains("division by zero")), "{json}");
+    assert_eq!((detail["line"].as_u64(), detail["column"].as_u64()), (Some(4), Some(5)), "{json}");
+    assert_eq!(
+        (detail["subr"].as_str(), detail["stack"].as_array().map(Vec::len)),
+        (Some("<top level>"), Some(0)),
+        "{json}"
+    );
+    assert!(value["error"].as_str().is_some_and(|e| e.contains("[ARITH]")), "{json}");
 }
 
 /// Starts `runs_forever.aml` traced, waits until it has printed a time past `after` seconds,

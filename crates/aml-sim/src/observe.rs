@@ -14,8 +14,10 @@
 //! later consumer) depends on them, never the other way.
 
 use crate::physics::{Body, Physics};
+use aml_core::diagnostics::RuntimeError;
 use aml_core::eval::ProgramEvent;
 use aml_core::robot::{MoveRequest, Trip};
+use aml_core::source::SourceMap;
 use nalgebra::Isometry3;
 use std::any::Any;
 
@@ -90,6 +92,16 @@ pub enum HostEvent<'a> {
     Output(&'a str),
     /// An error that ended a run (or anything else worth an error line), as rendered.
     Error(&'a str),
+    /// An uncaught runtime error: as rendered, and in its parts (kind, message, where, the
+    /// calls it unwound), with the sources its locations point into.
+    Uncaught {
+        /// The error as the host shows it (plain text).
+        rendered: &'a str,
+        /// The error.
+        error: &'a RuntimeError,
+        /// The sources of the run, for the error's locations.
+        sources: &'a SourceMap,
+    },
     /// A source that the run met (a REPL entry, a loaded file).
     Source {
         /// Its display name.

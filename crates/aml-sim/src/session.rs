@@ -217,8 +217,8 @@ impl<'a> Host<'a> {
         if let Err(error) = &result {
             let mut sim = self.robot.lock();
             if sim.is_observed() {
-                let message = self.interp.render_error(error, false);
-                sim.host_event(HostEvent::Error(&message));
+                let rendered = self.interp.render_error(error, false);
+                sim.host_event(HostEvent::Uncaught { rendered: &rendered, error, sources: self.interp.sources() });
             }
         }
         result

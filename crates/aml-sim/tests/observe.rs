@@ -38,6 +38,10 @@ impl SimObserver for Recording {
             SimEvent::Host(HostEvent::Error(message)) => {
                 format!("error {}", message.lines().next().unwrap_or(""))
             }
+            SimEvent::Host(HostEvent::Uncaught { rendered, error, .. }) => {
+                assert!(rendered.contains(&error.message), "{rendered} against {}", error.message);
+                format!("error {}", rendered.lines().next().unwrap_or(""))
+            }
             SimEvent::Host(HostEvent::Source { name, .. }) => format!("source {name}"),
         };
         self.0.lock().unwrap_or_else(|p| p.into_inner()).lines.push(line);

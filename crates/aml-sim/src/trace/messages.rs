@@ -69,6 +69,31 @@ pub(super) struct Program<'a> {
     pub(super) subr: &'a str,
 }
 
+/// A `/program` event of kind `error`: an uncaught runtime error, where it happened and the
+/// calls it unwound (innermost first).
+#[derive(Serialize)]
+pub(super) struct ErrorEventJson<'a> {
+    pub(super) event: &'static str,
+    pub(super) file: &'a str,
+    pub(super) line: u32,
+    pub(super) column: u32,
+    pub(super) text: &'a str,
+    pub(super) depth: usize,
+    pub(super) subr: &'a str,
+    pub(super) kind: &'a str,
+    pub(super) message: &'a str,
+    pub(super) stack: Vec<StackJson<'a>>,
+}
+
+/// One call an error unwound.
+#[derive(Serialize)]
+pub(super) struct StackJson<'a> {
+    pub(super) subr: &'a str,
+    pub(super) file: &'a str,
+    pub(super) line: u32,
+    pub(super) column: u32,
+}
+
 #[derive(Serialize)]
 pub(super) struct ProfileJson {
     pub(super) speed: f64,

@@ -91,6 +91,28 @@ pub struct ProgramStep {
     pub depth: usize,
     /// The subroutine (see `aml.ProgramEvent`).
     pub subr: String,
+    /// For an `error` event: its kind.
+    #[serde(default)]
+    pub kind: Option<String>,
+    /// For an `error` event: what went wrong.
+    #[serde(default)]
+    pub message: Option<String>,
+    /// For an `error` event: the calls it unwound, innermost first.
+    #[serde(default)]
+    pub stack: Vec<StackFrame>,
+}
+
+/// One call an error unwound (an `error` event's `stack`).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct StackFrame {
+    /// The subroutine.
+    pub subr: String,
+    /// The source's name.
+    pub file: String,
+    /// Line (1-based).
+    pub line: u32,
+    /// Column (1-based).
+    pub column: u32,
 }
 
 /// One `/motion` event.

@@ -4,8 +4,8 @@
 
 use super::json::Layout;
 use super::messages::{
-    LOG_ERROR, LOG_INFO, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, Program, StringJson,
-    Transform, Transforms, scene_update, test_name, time, transform,
+    ErrorEventJson, LOG_ERROR, LOG_INFO, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, Program,
+    StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
 };
 use super::writer::{self, Batch, Event};
 use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION};
@@ -422,6 +422,41 @@ impl Recorder {
         self.log_line(LOG_ERROR, message);
     }
 
+    /// An uncaught runtime error as a `/program` event of kind `error`, in its parts.
+    fn uncaught(&mut self, error: &aml_core::diagnostics::RuntimeError, sources: &aml_core::source::SourceMap) {
+        let place = |location: &aml_core::diagnostics::Location| {
+            let at = sources.line_col(location.file, location.span.start);
+            (sources.name(location.file), at.line, at.column)
+        };
+        let (file, line, column) = error.location.as_ref().map_or(("", 0, 0), place);
+        let text = error.location.as_ref().map_or("", |l| sources.snippet(l.file, l.span));
+        let text = match text.char_indices().nth(MAX_TEXT) {
+            Some((cut, _)) => &text[..cut],
+            None => text,
+        };
+        let stack: Vec<StackJson<'_>> = error
+            .stack
+            .iter()
+            .map(|entry| {
+                let (file, line, column) = place(&entry.location);
+                StackJson { subr: &entry.subr, file, line, column }
+            })
+            .collect();
+        let message = ErrorEventJson {
+            event: "error",
+            file,
+            line: line.max(1),
+            column: column.max(1),
+            text,
+            depth: stack.len().saturating_sub(1),
+            subr: error.stack.first().map_or("<top level>", |e| e.subr.as_str()),
+            kind: error.kind.code(),
+            message: &error.message,
+            stack,
+        };
+        self.write(Channel::Program, &message);
+    }
+
     /// Queues a message serialised by the caller (who may borrow the recorder to build it).
     fn write_serialised(&mut self, channel: Channel, data: serde_json::Result<Vec<u8>>) {
         match data {
@@ -566,6 +601,10 @@ impl SimObserver for Recorder {
             SimEvent::Host(HostEvent::Program(program)) => self.program_event(program),
             SimEvent::Host(HostEvent::Output(text)) => self.output(text),
             SimEvent::Host(HostEvent::Error(message)) => self.error(message),
+            SimEvent::Host(HostEvent::Uncaught { rendered, error, sources }) => {
+                self.uncaught(error, sources);
+                self.error(rendered);
+            }
             SimEvent::Host(HostEvent::Source { name, text }) => self.attach_source(name, text),
         }
     }
