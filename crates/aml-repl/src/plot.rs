@@ -1,6 +1,8 @@
 //! `aml plot FILE --out plot.png`: chosen channels of a trace against simulated time, one
-//! panel per unit, with the program's statements (light lines at each top-level statement
-//! and each call) and the monitor trips (red, labelled) marked. With no channel named it
+//! panel per unit, each channel of a panel in a colour of its own, with the program's
+//! statements (a line at each top-level statement and each call, labelled with its source
+//! line where there is room) and the monitor trips (red, labelled) marked. The time axis ends
+//! where the run (or `--to`) does; the legend sits beside the plot. With no channel named it
 //! plots the joints that moved and the sensors that read anything.
 
 use crate::host::Status;
@@ -163,16 +165,50 @@ fn panels(trace: &TraceFile, request: &PlotRequest) -> Result<Vec<Panel>, String
     Ok(panels)
 }
 
-const COLORS: [RGBColor; 8] = [
+/// The colours of a panel's channels: Tableau's ten for up to ten, else hues spread evenly
+/// round the colour wheel, so no two channels of a panel share a colour.
+const TABLEAU: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
+
+/// Channel `i` of `n` on one panel.
+fn series_color(i: usize, n: usize) -> RGBColor {
+    if n <= TABLEAU.len() {
+        return TABLEAU[i % TABLEAU.len()];
+    }
+    // Lightness alternates so that neighbouring hues differ in two ways.
+    let hue = i as f64 / n as f64;
+    let lightness = if i.is_multiple_of(2) { 0.38 } else { 0.52 };
+    let (r, g, b) = HSLColor(hue, 0.75, lightness).rgb();
+    RGBColor(r, g, b)
+}
+
+/// The pixels the legend takes at the right of each panel.
+const LEGEND_WIDTH: u32 = 130;
+
+/// Which of the marks at pixel positions `xs` (ascending) get a label `width` pixels wide:
+/// each one that does not run into the label before it.
+fn labelled(xs: &[i32], width: i32) -> Vec<bool> {
+    let mut last_end = i32::MIN;
+    xs.iter()
+        .map(|&x| {
+            let fits = x - width / 2 > last_end + 4;
+            if fits {
+                last_end = x + width / 2;
+            }
+            fits
+        })
+        .collect()
+}
 
 fn draw(trace: &TraceFile, panels: &[Panel], out: &Path, request: &PlotRequest) -> Result<(), String> {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -197,16 +233,15 @@ fn draw(trace: &TraceFile, panels: &[Panel], out: &Path, request: &PlotRequest) 
     let to = request.to.unwrap_or(trace.end_ns as f64 * 1e-9).max(from + 1e-3);
     // Statement marks: each top-level statement and each call, so the plot shows the
     // program's structure without a line per statement of a loop deep inside.
-    let marks: Vec<f64> = trace
+    let marks: Vec<(f64, u32)> = trace
         .program
         .iter()
         .filter(|p| (p.event == "statement_start" && p.depth == 0) || p.event == "call")
-        .map(|p| p.t_ns as f64 * 1e-9)
-        .filter(|t| *t >= from && *t <= to)
+        .map(|p| (p.t_ns as f64 * 1e-9, p.line))
+        .filter(|(t, _)| *t >= from && *t <= to)
         .collect();
-    // Room at the right of the data for the legend.
-    let right = to + (to - from) * 0.13;
     let mut trip_labels: Vec<(i32, String)> = Vec::new();
+    let mut mark_labels: Vec<(i32, String)> = Vec::new();
     let areas = body.split_evenly((panels.len(), 1));
     for (n, (panel, area)) in panels.iter().zip(&areas).enumerate() {
         let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -221,12 +256,12 @@ fn draw(trace: &TraceFile, panels: &[Panel], out: &Path, request: &PlotRequest) 
         let (low, high) = (low - pad, high + pad);
         let mut chart = ChartBuilder::on(area)
             .margin_left(10)
-            .margin_right(30)
+            .margin_right(LEGEND_WIDTH + 20)
             .margin_top(8)
             .margin_bottom(4)
             .x_label_area_size(if n + 1 == panels.len() { 40 } else { 24 })
             .y_label_area_size(80)
-            .build_cartesian_2d(from..right, low..high)
+            .build_cartesian_2d(from..to, low..high)
             .map_err(|e| fail(&e))?;
         chart
             .configure_mesh()
@@ -238,10 +273,13 @@ fn draw(trace: &TraceFile, panels: &[Panel], out: &Path, request: &PlotRequest) 
             .axis_desc_style(("sans-serif", 16))
             .draw()
             .map_err(|e| fail(&e))?;
-        for &t in &marks {
+        for &(t, line) in &marks {
             chart
-                .draw_series(LineSeries::new([(t, low), (t, high)], RGBColor(205, 205, 225).stroke_width(1)))
+                .draw_series(LineSeries::new([(t, low), (t, high)], RGBColor(150, 150, 190).stroke_width(1)))
                 .map_err(|e| fail(&e))?;
+            if n == 0 {
+                mark_labels.push((chart.backend_coord(&(t, high)).0, line.to_string()));
+            }
         }
         for (k, trip) in trace.trips.iter().enumerate() {
             let t = trip.t_ns as f64 * 1e-9;
@@ -254,21 +292,32 @@ fn draw(trace: &TraceFile, panels: &[Panel], out: &Path, request: &PlotRequest) 
             }
         }
         for (i, series) in panel.series.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
+            let color = series_color(i, panel.series.len());
             chart
                 .draw_series(LineSeries::new(series.points.iter().copied(), color.stroke_width(2)))
-                .map_err(|e| fail(&e))?
-                .label(series.name.as_str())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(3)));
+                .map_err(|e| fail(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 15))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| fail(&e))?;
+        // The legend beside the plot, in the margin kept for it: a swatch and a name a line.
+        let (x_pixels, y_pixels) = chart.plotting_area().get_pixel_range();
+        let (x, top) = (x_pixels.end + 12, y_pixels.start + 4);
+        for (i, series) in panel.series.iter().enumerate() {
+            let color = series_color(i, panel.series.len());
+            let y = top + 18 * i as i32;
+            if y + 9 > y_pixels.end {
+                break;
+            }
+            root.draw(&PathElement::new([(x, y + 8), (x + 18, y + 8)], color.stroke_width(3))).map_err(|e| fail(&e))?;
+            let style = ("sans-serif", 15).into_font().color(&BLACK);
+            root.draw(&Text::new(series.name.clone(), (x + 24, y), style)).map_err(|e| fail(&e))?;
+        }
+    }
+    // The statements' source lines just above the first panel, where there is room.
+    let xs: Vec<i32> = mark_labels.iter().map(|(x, _)| *x).collect();
+    for ((x, label), fits) in mark_labels.iter().zip(labelled(&xs, 22)) {
+        if fits {
+            let style = ("sans-serif", 12).into_font().color(&RGBColor(110, 110, 160));
+            root.draw(&Text::new(label.clone(), (*x - 4 * label.len() as i32, 50), style)).map_err(|e| fail(&e))?;
+        }
     }
     // The trips' labels above the first panel, each over its line (staggered when close).
     let mut last_end = i32::MIN;
@@ -280,4 +329,27 @@ fn draw(trace: &TraceFile, panels: &[Panel], out: &Path, request: &PlotRequest) 
     }
     root.present().map_err(|e| fail(&e))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{labelled, series_color};
+
+    #[test]
+    fn no_two_channels_of_a_panel_share_a_colour() {
+        for n in [1, 9, 10, 11, 14, 20, 30] {
+            let colors: Vec<(u8, u8, u8)> = (0..n).map(|i| series_color(i, n)).map(|c| (c.0, c.1, c.2)).collect();
+            for (i, a) in colors.iter().enumerate() {
+                for b in &colors[i + 1..] {
+                    assert_ne!(a, b, "{n} channels: {colors:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn mark_labels_never_overlap() {
+        assert_eq!(labelled(&[10, 20, 40, 41, 100], 20), [true, false, true, false, true]);
+        assert_eq!(labelled(&[], 20), Vec::<bool>::new());
+    }
 }
