@@ -198,6 +198,11 @@ pub struct Physics {
     hand_overlaps: PairMap<HandOverlap>,
     /// The held object's colliders, in handle order.
     held_set: Vec<ColliderHandle>,
+    /// How deep the held part rested in fixed geometry when the hand took hold of it (m), by
+    /// pair: the solver's resting penetration, which held the part's weight, not a push the
+    /// hand feels. A pair presses only beyond it; the rest shrinks as the part lifts off and
+    /// is forgotten once the pair parts.
+    resting_depths: PairMap<f64>,
 }
 
 impl std::fmt::Debug for Physics {
@@ -421,6 +426,7 @@ impl Physics {
             commanded_held: None,
             hand_overlaps: PairMap::default(),
             held_set: Vec::new(),
+            resting_depths: PairMap::default(),
         };
         physics.robot_reach = physics.robot_reaches();
         Ok(physics)
@@ -485,6 +491,7 @@ impl Physics {
                 self.owners.iter().filter(|(_, b)| **b == Body::Object(index)).map(|(h, _)| h).collect();
             colliders.sort_by_key(|h| h.into_raw_parts());
             self.held_set = colliders;
+            self.resting_depths = self.held_resting_depths();
             self.robot_reach = self.robot_reaches();
         }
     }
@@ -505,6 +512,7 @@ impl Physics {
         self.commanded_held = None;
         self.hand_overlaps.clear();
         self.held_set.clear();
+        self.resting_depths.clear();
         let velocity = Vector::new(velocity_m_s.x as f32, velocity_m_s.y as f32, velocity_m_s.z as f32);
         self.rebuild_object(index, RigidBodyBuilder::dynamic().linvel(velocity));
         self.robot_reach = self.robot_reaches();

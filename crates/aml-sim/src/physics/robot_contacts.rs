@@ -2,11 +2,11 @@
 //! graph's pairs of the robot's own colliders and parry's exact overlaps, and the overlap of
 //! the hand on the part it holds, kept in the link's frame while the gripper is still.
 
-use super::{Body, Physics, from_pose, to_pose};
+use super::{Body, Physics, WORLD_GROUP, from_pose, to_pose};
 use nalgebra::Vector3;
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::BoundingVolume;
-use rapier3d::prelude::ColliderHandle;
+use rapier3d::prelude::{ColliderHandle, Group, InteractionGroups, InteractionTestMode, QueryFilter};
 
 /// A contact on the robot side (a link, or the object the hand holds) from the world, with
 /// the force the world applies to it.
@@ -102,6 +102,39 @@ fn overlap_at(
 }
 
 impl Physics {
+    /// How deep each collider of the held object rests in fixed geometry now (m), by pair
+    /// (see `Physics::resting_depths`). The part's colliders were just rebuilt, so the broad
+    /// phase has no pairs of theirs yet: each one's box is looked up among the others'.
+    pub(super) fn held_resting_depths(&self) -> PairMap<f64> {
+        let mut depths = PairMap::default();
+        let held_body = self.held.and_then(|i| self.object_bodies.get(i).copied());
+        let mut others =
+            QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
+        if let Some(body) = held_body {
+            others = others.exclude_rigid_body(body);
+        }
+        for &held in &self.held_set {
+            let Some(collider) = self.world.colliders.get(held) else { continue };
+            let aabb = collider.compute_aabb();
+            for (other, other_collider) in self.world.intersect_aabb_conservative(aabb, others) {
+                let fixed = matches!(self.owners.get(other), Some(Body::Object(i)) if !self.is_free(*i));
+                if !fixed {
+                    continue;
+                }
+                let overlap = overlap_at(
+                    collider.position(),
+                    collider.shape(),
+                    other_collider.position(),
+                    other_collider.shape(),
+                );
+                if let Some((depth, _, _)) = overlap {
+                    depths.insert((held, other), depth);
+                }
+            }
+        }
+        depths
+    }
+
     /// The colliders of the held object, in handle order (none when nothing is held).
     pub(super) fn held_colliders(&self) -> &[ColliderHandle] {
         &self.held_set
@@ -125,6 +158,7 @@ impl Physics {
         let held = self.held;
         let mut found = Vec::new();
         let mut seen = PairMap::default();
+        let mut resting = PairMap::default();
         // The contact graph's pairs of each robot-side collider with the world. Links never
         // meet links, and a link on the held object is measured directly below (a freshly
         // held object's pairs are not in the contact graph until the next step).
@@ -146,6 +180,17 @@ impl Physics {
                     continue;
                 };
                 let free_other = matches!(other, Body::Object(i) if self.is_free(i));
+                // The held part on what it rested on: only what goes beyond its rest presses.
+                let depth = match self.resting_depths.get(&(robot_collider, other_collider)) {
+                    Some(&rest) if !free_other && matches!(robot, Body::Object(_)) => {
+                        resting.insert((robot_collider, other_collider), rest.min(depth));
+                        if depth <= rest {
+                            continue;
+                        }
+                        depth - rest
+                    }
+                    _ => depth,
+                };
                 let force = if free_other {
                     // The impulse acts on collider 2 of the pair; collider 1 feels the opposite.
                     let i = pair.total_impulse();
@@ -178,6 +223,7 @@ impl Physics {
             }
         }
         self.last_depths = seen;
+        self.resting_depths = resting;
         self.last_positions.record(&self.world.colliders);
         let key = |b: &Body| match b {
             Body::Link(i) => (0, *i),
