@@ -73,13 +73,9 @@ pub(super) struct Program<'a> {
 /// calls it unwound (innermost first).
 #[derive(Serialize)]
 pub(super) struct ErrorEventJson<'a> {
-    pub(super) event: &'static str,
-    pub(super) file: &'a str,
-    pub(super) line: u32,
-    pub(super) column: u32,
-    pub(super) text: &'a str,
-    pub(super) depth: usize,
-    pub(super) subr: &'a str,
+    /// Where it happened, as a program event says where a statement is.
+    #[serde(flatten)]
+    pub(super) at: Program<'a>,
     pub(super) kind: &'a str,
     pub(super) message: &'a str,
     pub(super) stack: Vec<StackJson<'a>>,

@@ -443,13 +443,15 @@ impl Recorder {
             })
             .collect();
         let message = ErrorEventJson {
-            event: "error",
-            file,
-            line: line.max(1),
-            column: column.max(1),
-            text,
-            depth: stack.len().saturating_sub(1),
-            subr: error.stack.first().map_or("<top level>", |e| e.subr.as_str()),
+            at: Program {
+                event: "error",
+                file,
+                line: line.max(1),
+                column: column.max(1),
+                text,
+                depth: stack.len().saturating_sub(1),
+                subr: error.stack.first().map_or("<top level>", |e| e.subr.as_str()),
+            },
             kind: error.kind.code(),
             message: &error.message,
             stack,
