@@ -649,7 +649,7 @@ impl Shell {
         };
         self.closed.store(true, Ordering::SeqCst);
         lock(&TRACING).retain(|(id, _)| *id != self.id);
-        let finished = py.detach(|| state.session.finish_trace(None));
+        let finished = py.detach(|| state.session.finish_trace());
         match finished {
             Some(Err(err)) => Err(aml_error(py, "AmlError", format!("the trace could not be finished: {err}"))),
             _ => Ok(()),

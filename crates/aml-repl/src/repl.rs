@@ -250,7 +250,7 @@ pub fn run(cell: &host::Cell) -> Status {
     }
     let _ = std::io::stdout().flush();
     let shell = lock(&shell);
-    if let Some(Err(err)) = Host::new(&mut interp, &shell.robot).finish_trace(None) {
+    if let Some(Err(err)) = Host::new(&mut interp, &shell.robot).finish_trace() {
         eprintln!("error: {err}");
     }
     if interactive { Status::Success } else { shell.status }
@@ -406,7 +406,7 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
         }
         "trace" => match argument {
             None => eprintln!("error: :trace takes a file name, or off"),
-            Some("off") => match Host::new(interp, &robot).finish_trace(None) {
+            Some("off") => match Host::new(interp, &robot).finish_trace() {
                 Some(result) => match result {
                     Ok(summary) => println!(
                         "wrote {} ({} messages, {} ticks)",

@@ -70,7 +70,7 @@ pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>,
 /// Finishes the trace being recorded, if any; a trace that could not be written is reported
 /// (and makes a successful run fail with 3).
 fn finish(session: &mut aml_sim::Session, status: Status) -> Status {
-    match session.finish_trace(None) {
+    match session.finish_trace() {
         Some(Err(err)) => {
             eprintln!("error: {err}");
             if status == Status::Success { Status::Runtime } else { status }

@@ -223,10 +223,15 @@ fn two_runs_give_identical_messages() {
 
 /// Runs `aml replay args...` with `input` on standard input.
 fn replay(args: &[&str], input: &str) -> (Option<i32>, String, String) {
+    aml_with_input(&[&["replay"], args].concat(), input)
+}
+
+/// Runs `aml args...` in the repository with `input` on standard input.
+fn aml_with_input(args: &[&str], input: &str) -> (Option<i32>, String, String) {
     use std::io::Write;
     let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
         .current_dir(repo())
-        .arg("replay")
+        .env("NO_COLOR", "1")
         .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -356,34 +361,17 @@ fn plot_draws_a_png_and_names_unknown_channels() {
 /// in the singular where there is one of a thing; replay and plot refuse the options of a cell.
 #[test]
 fn a_repl_session_replays_by_name_and_cell_options_are_refused() {
-    use std::io::Write;
     let path = scratch("repl-session.mcap");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
-        .current_dir(repo())
-        .env("NO_COLOR", "1")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
-    if let Some(mut stdin) = child.stdin.take() {
-        let _ = write!(stdin, ":trace {}\nMOVE(JZ, 18);\n:trace off\n", path.display());
-    }
-    let out = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let (code, _, err) = aml_with_input(&[], &format!(":trace {}\nMOVE(JZ, 18);\n:trace off\n", path.display()));
+    assert_eq!(code, Some(0), "{err}");
     let file = path.display().to_string();
     let (code, text, _) = replay(&[&file], "");
     assert_eq!(code, Some(0), "{text}");
     assert!(text.starts_with("trace of a session of <stdin> on rs1 in RS-1 workcell"), "{text}");
     assert!(text.contains(", 1 statement, 1 move\n"), "{text}");
     for args in [vec!["replay", "--seed", "3", &file], vec!["plot", &file, "--out", "x.png", "--world", "w.toml"]] {
-        let out = Command::new(env!("CARGO_BIN_EXE_aml"))
-            .current_dir(repo())
-            .args(&args)
-            .output()
-            .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let (code, _, err) = aml_with_input(&args, "");
+        assert_eq!(code, Some(2), "{args:?}: {err}");
         assert!(err.contains("takes no --") && err.contains("the trace holds the robot, world and seed"), "{err}");
     }
 }

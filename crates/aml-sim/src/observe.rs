@@ -190,11 +190,6 @@ impl Observers {
         }
     }
 
-    /// The first observer of type `T`.
-    pub(crate) fn find_mut<T: SimObserver>(&mut self) -> Option<&mut T> {
-        self.0.iter_mut().find_map(|observer| (&mut **observer as &mut dyn Any).downcast_mut::<T>())
-    }
-
     /// Takes out the first observer of type `T`.
     pub(crate) fn remove<T: SimObserver>(&mut self) -> Option<Box<T>> {
         let index = self.0.iter().position(|observer| (&**observer as &dyn Any).is::<T>())?;

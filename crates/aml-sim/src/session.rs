@@ -102,8 +102,8 @@ impl Session {
     }
 
     /// [`Host::finish_trace`].
-    pub fn finish_trace(&mut self, error: Option<&str>) -> Option<Result<TraceSummary, RecordError>> {
-        self.host().finish_trace(error)
+    pub fn finish_trace(&mut self) -> Option<Result<TraceSummary, RecordError>> {
+        self.host().finish_trace()
     }
 
     /// [`Host::compile`].
@@ -147,15 +147,10 @@ impl<'a> Host<'a> {
         Ok(())
     }
 
-    /// Finishes the trace being recorded, if any, with `error` logged as what ended the run.
-    pub fn finish_trace(&mut self, error: Option<&str>) -> Option<Result<TraceSummary, RecordError>> {
+    /// Finishes the trace being recorded, if any (what ended the run was logged where it
+    /// happened: [`Host::run`], [`Host::compile`], [`Host::guarded`], [`Host::log_error`]).
+    pub fn finish_trace(&mut self) -> Option<Result<TraceSummary, RecordError>> {
         let mut sim = self.robot.lock();
-        if !trace::is_recording(&mut sim) {
-            return None;
-        }
-        if let Some(message) = error {
-            sim.host_event(HostEvent::Error(message));
-        }
         let finished = trace::finish(&mut sim);
         let observed = sim.is_observed();
         drop(sim);

@@ -242,11 +242,6 @@ impl Sim {
         self.observers.0.push(observer);
     }
 
-    /// The first observer of type `T`, if one is watching.
-    pub fn observer_mut<T: SimObserver>(&mut self) -> Option<&mut T> {
-        self.observers.find_mut::<T>()
-    }
-
     /// Takes out the first observer of type `T`.
     pub fn remove_observer<T: SimObserver>(&mut self) -> Option<Box<T>> {
         self.observers.remove::<T>()

@@ -29,7 +29,7 @@ fn record(path: &Path) {
     session.start_trace(path, &info).unwrap_or_else(|e| panic!("{e}"));
     let unit = session.compile("p.aml", program, Role::Program).unwrap_or_else(|e| panic!("{e:?}"));
     session.run(&unit).unwrap_or_else(|e| panic!("{e:?}"));
-    let summary = session.finish_trace(None).unwrap_or_else(|| panic!("no trace")).unwrap_or_else(|e| panic!("{e}"));
+    let summary = session.finish_trace().unwrap_or_else(|| panic!("no trace")).unwrap_or_else(|e| panic!("{e}"));
     assert!(summary.messages > 0);
 }
 

@@ -116,7 +116,7 @@ pub(super) fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFl
         if kind == "EXPECT" {
             session.log_error(&message);
         }
-        let finished = session.finish_trace(None);
+        let finished = session.finish_trace();
         if outcome == Outcome::Pass {
             let _ = std::fs::remove_file(&path);
         } else if let Some(Ok(_)) = finished {

@@ -172,11 +172,6 @@ impl Schema {
         "jsonschema"
     }
 
-    /// Whether it is one of Foxglove's well-known schemas (checked against the official ones).
-    pub const fn is_foxglove(self) -> bool {
-        matches!(self, Schema::FrameTransforms | Schema::SceneUpdate | Schema::Log)
-    }
-
     /// Its place in [`Schema::ALL`].
     pub const fn index(self) -> usize {
         self as usize

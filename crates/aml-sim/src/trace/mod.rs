@@ -26,7 +26,7 @@ mod writer;
 
 pub use channel::{Channel, Schema};
 pub use read::{JointSample, LogLine, MonitorTrip, Motion, ProgramStep, SensorSample, TraceError, TraceFile};
-pub use record::{RecordError, Recorder, TraceInfo, TraceSummary, finish, is_recording, start};
+pub use record::{RecordError, Recorder, TraceInfo, TraceSummary, finish, start};
 
 /// The version of our trace layout (channels, schemas, metadata). A reader refuses a trace
 /// with a newer one.

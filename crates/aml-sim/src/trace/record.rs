@@ -622,11 +622,6 @@ pub fn start(sim: &mut Sim, path: &Path, info: &TraceInfo) -> Result<(), RecordE
     Ok(())
 }
 
-/// Whether `sim`'s run is being recorded.
-pub fn is_recording(sim: &mut Sim) -> bool {
-    sim.observer_mut::<Recorder>().is_some()
-}
-
 /// Finishes the trace `sim` is recording, if any.
 pub fn finish(sim: &mut Sim) -> Option<Result<TraceSummary, RecordError>> {
     let mut recorder = sim.remove_observer::<Recorder>()?;
