@@ -6,7 +6,10 @@ use super::{Body, Physics, WORLD_GROUP, from_pose, to_pose};
 use nalgebra::Vector3;
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::BoundingVolume;
-use rapier3d::prelude::{ColliderHandle, Group, InteractionGroups, InteractionTestMode, QueryFilter};
+use rapier3d::parry::utils::PoseOpt;
+use rapier3d::prelude::{
+    ColliderHandle, ContactPair, Group, InteractionGroups, InteractionTestMode, PairContacts, QueryFilter,
+};
 
 /// A contact on the robot side (a link, or the object the hand holds) from the world, with
 /// the force the world applies to it.
@@ -101,6 +104,47 @@ fn overlap_at(
     Some((-(contact.dist as f64), normal, point))
 }
 
+/// Where a contact pair's push acts on its robot-side collider (world, m): the centre of its
+/// contact manifolds' points, each weighted by its share of the push. Against a free object
+/// that is the solver's impulse at the point; against a fixed or held one (a stiff contact)
+/// how deep the point is, the manifolds' depths carried to the overlap now (`depth_m`): the
+/// narrow phase found them at the start of the step, before the robot moved. None when no
+/// point of them presses. (Parry's deepest point alone is any point of a face-to-face patch,
+/// one that depends on where on the table the patch is: the wrist read torques that changed
+/// sign across the table.)
+fn pressure_centre(
+    physics: &Physics,
+    pair: &ContactPair,
+    robot_collider: ColliderHandle,
+    robot_second: bool,
+    depth_m: f64,
+    by_impulse: bool,
+) -> Option<Vector3<f64>> {
+    let PairContacts::Rigid(rigid) = &pair.contacts else { return None };
+    let pose = *physics.world.colliders.get(robot_collider)?.position();
+    let deepest = rigid.manifolds.iter().flat_map(|m| &m.points).map(|p| -(p.dist as f64)).reduce(f64::max)?;
+    let shift = depth_m - deepest;
+    let impulses: f64 = rigid.manifolds.iter().flat_map(|m| &m.points).map(|p| p.data.impulse.max(0.0) as f64).sum();
+    let by_impulse = by_impulse && impulses > 0.0;
+    let mut sum = Vector3::zeros();
+    let mut weights = 0.0;
+    for manifold in &rigid.manifolds {
+        let subshape = if robot_second { manifold.subshape_pos2() } else { manifold.subshape_pos1() };
+        let at = subshape.prepend_to(&pose);
+        for point in &manifold.points {
+            let weight =
+                if by_impulse { point.data.impulse.max(0.0) as f64 } else { (shift - point.dist as f64).max(0.0) };
+            if weight > 0.0 {
+                let local = if robot_second { point.local_p2 } else { point.local_p1 };
+                let world = at * local;
+                sum += Vector3::new(world.x as f64, world.y as f64, world.z as f64) * weight;
+                weights += weight;
+            }
+        }
+    }
+    (weights > 0.0).then(|| sum / weights)
+}
+
 impl Physics {
     /// How deep each collider of the held object rests in fixed geometry now (m), by pair
     /// (see `Physics::resting_depths`). The part's colliders were just rebuilt, so the broad
@@ -180,6 +224,7 @@ impl Physics {
                     continue;
                 };
                 let free_other = matches!(other, Body::Object(i) if self.is_free(i));
+                let depth_now = depth;
                 // The held part on what it rested on: only what goes beyond its rest presses.
                 let depth = match self.resting_depths.get(&(robot_collider, other_collider)) {
                     Some(&rest) if !free_other && matches!(robot, Body::Object(_)) => {
@@ -200,6 +245,7 @@ impl Physics {
                     // normal1 points from the robot-side body into the other: the push is opposite.
                     -normal * stiffness_n_per_m * depth
                 };
+                let point = pressure_centre(self, pair, robot_collider, flip, depth_now, free_other).unwrap_or(point);
                 found.push(RobotContact { robot, other, point_m: point, force_n: force, depth_m: depth });
             }
         }
