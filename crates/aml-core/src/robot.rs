@@ -133,12 +133,26 @@ pub struct MoveRequest {
     pub joints: Vec<usize>,
     /// Absolute targets, one per joint, within travel (in or deg).
     pub targets: Vec<f64>,
-    /// The move's own profile; `None` means the joints' defaults scaled by `speed`.
-    pub profile: Option<Profile>,
+    /// The move's own profiles: none (the joints' own limits, scaled by `speed`), one for
+    /// every joint (each in its own units), or one per joint of `joints`.
+    pub profiles: Vec<Profile>,
+    /// AL's duration: every joint synchronised to arrive this long after the start (s).
+    pub duration: Option<f64>,
     /// The global `SPEED` fraction, 0 < speed ≤ 1.
     pub speed: f64,
     /// Monitors to check at every control tick; the first to trip stops the move.
     pub monitors: Vec<MonitorSpec>,
+}
+
+impl MoveRequest {
+    /// The profile of the `i`th joint of the move, when the move has its own.
+    pub fn profile_of(&self, i: usize) -> Option<Profile> {
+        match self.profiles.as_slice() {
+            [] => None,
+            [one] => Some(*one),
+            each => each.get(i).copied(),
+        }
+    }
 }
 
 /// A monitor trip: which monitor, which sensor, and what it read when.
@@ -194,6 +208,20 @@ pub enum RobotFault {
         /// Why not.
         reason: String,
     },
+    /// A move asked to take less time than its joints' limits allow.
+    #[error(
+        "the move cannot be made in {} s: at its joints' limits it takes at least {} s ({slowest} is the slowest)",
+        crate::value::format_real(*asked),
+        crate::value::format_real(*least_ms as f64 / 1000.0)
+    )]
+    Duration {
+        /// The duration asked for (s).
+        asked: f64,
+        /// The least it can take, in whole milliseconds up.
+        least_ms: u64,
+        /// The joint that alone takes longest.
+        slowest: String,
+    },
     /// The stop flag was raised during the motion; the arm has decelerated to a stop.
     #[error("the motion was stopped")]
     Stopped,
@@ -206,7 +234,7 @@ impl RobotFault {
     /// The runtime error AML code sees for this fault.
     pub fn into_runtime_error(self, stop: &StopFlag) -> RuntimeError {
         let kind = match &self {
-            RobotFault::Limit { .. } => ErrorKind::Limit,
+            RobotFault::Limit { .. } | RobotFault::Duration { .. } => ErrorKind::Limit,
             RobotFault::Collision { .. } => ErrorKind::Collision,
             RobotFault::Reach { .. } => ErrorKind::Reach,
             RobotFault::Stopped => return stop.error(),

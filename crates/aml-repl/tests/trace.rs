@@ -258,7 +258,7 @@ fn replay_answers_where_the_arm_was_when_the_monitor_tripped() {
     assert_eq!(code, Some(0));
     assert!(text.starts_with("monitor trip 2 of 2: FZ read"), "{text}");
     assert!(text.contains("scripts/insert.aml:62:3  depth 1 in INSERT"), "{text}");
-    assert!(text.contains("MOVE(ARM, target, <0.5, 40, 40>, feel);") && text.contains("JZ 8.05"), "{text}");
+    assert!(text.contains("MOVE(ARM, target, <0.5, 40, 40>, feel);") && text.contains("JZ 8.04"), "{text}");
     // The same as JSON, with the positions the monitor recorded at the trip.
     let (code, json, _) = replay(&[&file, "--json", "--trip", "2"], "");
     assert_eq!(code, Some(0));

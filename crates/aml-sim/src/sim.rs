@@ -27,9 +27,10 @@
 //! **Stopping.** A monitor trip or an interrupt stops the arm along its path at each joint's
 //! maximum deceleration (the companion file's), whatever the move's profile said.
 //!
-//! **Protective stop.** During a move, before any of its monitors has tripped, a contact
-//! force above the safety force that is still growing halts the arm where it is and the move
-//! fails with `'COLLISION'` naming the two bodies.
+//! **Protective stop.** During a move, and while it stops after one of its monitors tripped,
+//! a contact force above the safety force that is still growing halts the arm where it is and
+//! the move fails with `'COLLISION'` naming the two bodies. (A guarded move fast enough that
+//! its stop presses beyond the safety force is a collision: the stop cannot be shorter.)
 //!
 //! **Observers.** Whoever watches the run (a trace, a live view) is a [`SimObserver`] the
 //! simulation calls at the end of every tick and at every [`SimEvent`]; the simulation knows
@@ -551,9 +552,10 @@ impl Sim {
             .joints
             .iter()
             .zip(&request.targets)
-            .map(|(&joint, &target)| {
+            .enumerate()
+            .map(|(i, (&joint, &target))| {
                 let limits = &self.info.joints[joint];
-                let (speed, accel, decel) = match request.profile {
+                let (speed, accel, decel) = match request.profile_of(i) {
                     Some(p) => {
                         (p.speed.min(limits.max_speed), p.accel.min(limits.max_accel), p.decel.min(limits.max_accel))
                     }
@@ -570,6 +572,22 @@ impl Sim {
             })
             .collect();
         let mut profile = Profile::new(&moves);
+        if let Some(seconds) = request.duration
+            && let Err(least) = profile.stretch_to(seconds)
+        {
+            // The joint that alone takes longest at its limits.
+            let alone = |m: &JointMove| Profile::new(std::slice::from_ref(m)).duration();
+            let slowest = moves.iter().zip(&request.joints).max_by(|a, b| alone(a.0).total_cmp(&alone(b.0)));
+            let slowest = slowest.map_or(String::new(), |(_, &j)| self.info.joints[j].name.clone());
+            let fault =
+                RobotFault::Duration { asked: seconds, least_ms: (least * 1000.0 - 1e-6).ceil() as u64, slowest };
+            self.notify(&SimEvent::MoveRefused {
+                joints: &request.joints,
+                goals: &request.targets,
+                message: &fault.to_string(),
+            });
+            return Err(fault);
+        }
         self.notify(&SimEvent::MoveStarted(request));
         let result = self.run_move(request, &mut profile, stop);
         if !self.observers.is_empty() {
@@ -629,15 +647,14 @@ impl Sim {
                     }
                 }
             }
-            if trip.is_none() {
-                for (robot, other, force) in self.pair_forces() {
-                    let before =
-                        baseline.iter().find(|(r, o, _)| *r == robot && *o == other).map_or(0.0, |(_, _, f)| *f);
-                    if force > self.safety_force_ozf && force > before + self.options.safety.pressing_harder_ozf {
-                        let bodies = [self.body_name(robot).to_string(), self.body_name(other).to_string()];
-                        self.notify(&SimEvent::ProtectiveStop { bodies: [&bodies[0], &bodies[1]], force_ozf: force });
-                        return Err(RobotFault::Collision { bodies: bodies.to_vec(), force });
-                    }
+            // The cell's safety function watches while the arm stops after a trip too: a stop
+            // from speed into fixed geometry presses as hard as any collision.
+            for (robot, other, force) in self.pair_forces() {
+                let before = baseline.iter().find(|(r, o, _)| *r == robot && *o == other).map_or(0.0, |(_, _, f)| *f);
+                if force > self.safety_force_ozf && force > before + self.options.safety.pressing_harder_ozf {
+                    let bodies = [self.body_name(robot).to_string(), self.body_name(other).to_string()];
+                    self.notify(&SimEvent::ProtectiveStop { bodies: [&bodies[0], &bodies[1]], force_ozf: force });
+                    return Err(RobotFault::Collision { bodies: bodies.to_vec(), force });
                 }
             }
             if !interrupted && stop.is_set() {

@@ -135,6 +135,31 @@ impl Profile {
         }
     }
 
+    /// Slows the move to take `seconds` (AL's duration): the path's top speed lowered until
+    /// its trapezoid, with the same acceleration and deceleration, lasts that long, so every
+    /// joint starts and arrives together then. A move where nothing moves holds still for
+    /// that long. When the move cannot be made that quickly within its limits, the shortest
+    /// it takes is the error.
+    pub fn stretch_to(&mut self, seconds: f64) -> Result<(), f64> {
+        let least = self.main.duration();
+        if seconds < least - 1e-9 {
+            return Err(least);
+        }
+        if least == 0.0 {
+            self.main.t_cruise = seconds;
+            return Ok(());
+        }
+        let (accel, decel) = (self.main.accel, self.main.decel);
+        // A whole move of the path (length 1) at top speed v takes 1/v + v/(2a) + v/(2d):
+        // the smaller root of k v² - T v + 1 = 0 is the speed that takes T.
+        let k = 0.5 / accel + 0.5 / decel;
+        let discriminant = (seconds * seconds - 4.0 * k).max(0.0);
+        let speed = (2.0 / (seconds + discriminant.sqrt())).min(self.speed);
+        self.speed = speed;
+        self.main = plan(1.0, speed, accel, decel);
+        Ok(())
+    }
+
     /// Seconds from start to rest (shorter once stopped early).
     pub fn duration(&self) -> f64 {
         match &self.stop {
@@ -260,6 +285,27 @@ mod tests {
         let rest = profile.positions(profile.duration())[0];
         assert!((profile.duration() - 1.25).abs() < 1e-12, "{}", profile.duration());
         assert!((rest - at_trip - 1.25).abs() < 1e-12, "{}", rest - at_trip);
+    }
+
+    /// AL's duration: every joint arrives together when asked, within its limits; a duration
+    /// shorter than the limits allow is refused with the least; a move where nothing moves
+    /// holds still.
+    #[test]
+    fn a_move_stretched_to_a_duration_takes_it() {
+        let joints = [joint(0.0, 10.0, 20.0, 40.0), joint(0.0, 20.0, 90.0, 360.0)];
+        let least = Profile::new(&joints).duration();
+        for seconds in [least, least + 1e-3, 1.0, 3.0, 21.0] {
+            let mut profile = Profile::new(&joints);
+            assert_eq!(profile.stretch_to(seconds), Ok(()));
+            assert!((profile.duration() - seconds).abs() < 1e-9, "{} for {seconds}", profile.duration());
+            assert_eq!(profile.positions(seconds), vec![10.0, 20.0]);
+            let peak = profile.velocities(seconds / 2.0);
+            assert!(peak[0] <= 20.0 + 1e-9 && peak[1] <= 90.0 + 1e-9, "{peak:?}");
+        }
+        assert_eq!(Profile::new(&joints).stretch_to(least / 2.0), Err(least));
+        let mut still = Profile::new(&[joint(1.0, 1.0, 1.0, 1.0)]);
+        assert_eq!(still.stretch_to(2.0), Ok(()));
+        assert_eq!((still.duration(), still.positions(1.0)), (2.0, vec![1.0]));
     }
 
     #[test]

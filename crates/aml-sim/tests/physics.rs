@@ -344,3 +344,35 @@ fn free_ticks_stop_before_the_arm_meets_the_table() {
         assert_eq!(a.1, b.1, "tick {tick}");
     }
 }
+
+/// How a 1 in cube dropped 2.5 in onto the table lands: the tick it reaches its rest (within
+/// 0.005 in), the last tick it is further than that from it, and how deep it sank (in).
+fn drop_cube(params: &PhysicsParams) -> (u32, u32, f64) {
+    let world = World::load(CUBE_OVER_TABLE, Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
+    let mut physics = Physics::new(&rs1(), &world, &HOME, params).unwrap_or_else(|e| panic!("{e}"));
+    let (mut landed, mut unsettled, mut sank) = (0, 0, 0.0f64);
+    for tick in 1..=1000 {
+        physics.command(&HOME);
+        physics.step();
+        let above_rest = physics.object_pose(1).map_or(f64::NAN, |p| p.translation.vector.z / IN) - 0.5;
+        sank = sank.max(-above_rest);
+        if landed == 0 && above_rest < 0.005 {
+            landed = tick;
+        }
+        if above_rest.abs() > 0.005 {
+            unsettled = tick;
+        }
+    }
+    (landed, unsettled, sank)
+}
+
+/// A dropped part comes to rest on what holds it, not in it, within 0.1 s of landing: with
+/// rapier's default contacts (30 Hz, 60 against fixed bodies, damping 10) it took 0.15 s.
+#[test]
+fn a_dropped_part_settles_within_a_tenth_of_a_second() {
+    let (landed, unsettled, sank) = drop_cube(&PhysicsParams::default());
+    assert!((105..125).contains(&landed), "landed at tick {landed}");
+    assert!(unsettled < landed + 100, "landed at tick {landed}, still 0.005 in off its rest at {unsettled}");
+    // One tick of its fall (1.1 m/s at the table) is 0.044 in.
+    assert!(sank < 0.02, "sank {sank:.4} in");
+}

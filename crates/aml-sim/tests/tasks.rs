@@ -136,7 +136,8 @@ fn guarded_descent(
     let over = MoveRequest {
         joints: vec![0, 1, 2],
         targets: vec![38.0, 28.0, 7.0],
-        profile: None,
+        profiles: vec![],
+        duration: None,
         speed: 1.0,
         monitors: vec![],
     };
@@ -145,7 +146,8 @@ fn guarded_descent(
     let down = MoveRequest {
         joints: vec![2],
         targets: vec![4.0],
-        profile: Some(Profile { speed, accel: 40.0, decel }),
+        profiles: vec![Profile { speed, accel: 40.0, decel }],
+        duration: None,
         speed: 1.0,
         monitors: vec![feel],
     };
@@ -181,6 +183,29 @@ fn guarded_moves_stop_within_the_deceleration_distance() {
         assert!((trip.positions[2] - 5.0).abs() < 0.02, "{}", report.join("\n"));
     }
     eprintln!("{}", report.join("\n"));
+}
+
+/// A guarded descent too fast to stop below the safety force (80 ozf on the RS-1) is a
+/// protective stop while it stops after the trip, as it would be before one: at 10 in/s
+/// (the issue's `DMOVE(3, -4, <10, 40, 40>, FM)` from JZ 8) it ended 1 in inside the table at
+/// 20,000 ozf, at 1 in/s the fingertips pressed 130 ozf each. Both now halt at the safety
+/// force, a tick of travel beyond it at most, with `'COLLISION'` naming a finger and the table.
+#[test]
+fn a_guarded_move_that_cannot_stop_in_time_is_a_protective_stop() {
+    let model = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"));
+    for speed in [10.0, 1.0] {
+        match guarded_descent(&model, "FZ", 10.0, speed, 40.0) {
+            Err(aml_core::robot::RobotFault::Collision { bodies, force }) => {
+                assert!(bodies[0].ends_with("finger") && bodies[1] == "table", "{speed} in/s: {bodies:?}");
+                // One tick at 10 in/s is 0.01 in, 100 ozf at 10000 ozf/in.
+                assert!(force > 80.0 && force < 80.0 + speed * 10.0 + 1.0, "{speed} in/s: {force} ozf");
+            }
+            Err(fault) => panic!("at {speed} in/s: {fault}"),
+            Ok((trip, stopped)) => {
+                panic!("at {speed} in/s tripped at JZ {} and stopped at {stopped}", trip.positions[2])
+            }
+        }
+    }
 }
 
 /// An arm whose finger is a mesh feels the table with it as the box finger does: the RS-1

@@ -90,49 +90,96 @@ fn goal_list(value: &Value, n_joints: usize, single: bool, what: &str) -> Result
         .collect()
 }
 
-/// The optional arguments of a move, told apart by type: a profile `<speed, accel, decel>`
-/// and monitors (one, or an aggregate of them), in either order.
-fn move_options(name: &str, extra: &[Value]) -> Result<(Option<Profile>, Vec<MonitorHandle>), RuntimeError> {
-    let mut profile = None;
-    let mut monitors = Vec::new();
+/// The optional arguments of a move: its timing and its monitors.
+#[derive(Default)]
+struct MoveOptions {
+    profiles: Vec<Profile>,
+    duration: Option<f64>,
+    monitors: Vec<MonitorHandle>,
+}
+
+/// A profile `<speed, accel, decel>` from its three numbers, each above 0.
+fn profile_from(numbers: &Value) -> Result<Profile, RuntimeError> {
+    let v: Vec<f64> = numbers.as_agg().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
+    if v.len() != 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+        return Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!("the profile's speed, acceleration and deceleration must be above 0, found {}", numbers.repr()),
+        ));
+    }
+    Ok(Profile { speed: v[0], accel: v[1], decel: v[2] })
+}
+
+/// Whether a value is three numbers: a profile.
+fn is_profile(value: &Value) -> bool {
+    matches!(value, Value::Agg(agg) if agg.items().len() == 3 && agg.items().iter().all(Value::is_number))
+}
+
+/// The optional arguments of a move of `joint_count` joints, told apart by type, in any
+/// order: a profile `<speed, accel, decel>` for every joint, or an aggregate of profiles, one
+/// per joint; a number, the move's duration in seconds (AL's `WITH DURATION`); and monitors
+/// (one, or an aggregate of them).
+fn move_options(name: &str, extra: &[Value], joint_count: usize) -> Result<MoveOptions, RuntimeError> {
+    let mut options = MoveOptions::default();
     for (idx, arg) in extra.iter().enumerate() {
         let position = idx + 3;
-        match arg {
-            Value::Monitor(handle) => monitors.push(handle.clone()),
+        let profiles = match arg {
+            Value::Monitor(handle) => {
+                options.monitors.push(handle.clone());
+                continue;
+            }
             Value::Agg(agg) if agg.items().iter().all(|i| matches!(i, Value::Monitor(_))) => {
-                monitors.extend(agg.items().iter().filter_map(|i| match i {
+                options.monitors.extend(agg.items().iter().filter_map(|i| match i {
                     Value::Monitor(h) => Some(h.clone()),
                     _ => None,
                 }));
+                continue;
             }
-            Value::Agg(agg) if agg.items().len() == 3 && agg.items().iter().all(Value::is_number) => {
-                if profile.is_some() {
-                    return Err(RuntimeError::new(ErrorKind::Value, format!("{name} was given two profiles")));
+            _ if arg.is_number() => {
+                let seconds = arg.as_f64().unwrap_or(f64::NAN);
+                if options.duration.is_some() {
+                    return Err(RuntimeError::new(ErrorKind::Value, format!("{name} was given two durations")));
                 }
-                let v: Vec<f64> = agg.items().iter().filter_map(Value::as_f64).collect();
-                if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                if !(seconds.is_finite() && seconds > 0.0) {
+                    return Err(RuntimeError::new(
+                        ErrorKind::Value,
+                        format!("the duration of a move must be above 0 s, found {}", arg.repr()),
+                    ));
+                }
+                options.duration = Some(seconds);
+                continue;
+            }
+            _ if is_profile(arg) => vec![profile_from(arg)?],
+            Value::Agg(agg) if !agg.items().is_empty() && agg.items().iter().all(is_profile) => {
+                if agg.items().len() != joint_count {
                     return Err(RuntimeError::new(
                         ErrorKind::Value,
                         format!(
-                            "the profile's speed, acceleration and deceleration must be above 0, found {}",
-                            arg.repr()
+                            "{name} moves {joint_count} joint{} but was given {} profile{}: give one for every joint, or one profile for all",
+                            if joint_count == 1 { "" } else { "s" },
+                            agg.items().len(),
+                            if agg.items().len() == 1 { "" } else { "s" }
                         ),
                     ));
                 }
-                profile = Some(Profile { speed: v[0], accel: v[1], decel: v[2] });
+                agg.items().iter().map(profile_from).collect::<Result<_, _>>()?
             }
             other => {
                 return Err(RuntimeError::new(
                     ErrorKind::Type,
                     format!(
-                        "argument {position} of {name} must be a profile <speed, accel, decel> or monitors, found {}",
+                        "argument {position} of {name} must be a profile <speed, accel, decel>, profiles (one per joint), a duration in seconds or monitors, found {}",
                         other.describe()
                     ),
                 ));
             }
+        };
+        if !options.profiles.is_empty() {
+            return Err(RuntimeError::new(ErrorKind::Value, format!("{name} was given two profiles")));
         }
+        options.profiles = profiles;
     }
-    Ok((profile, monitors))
+    Ok(options)
 }
 
 fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Option<Value>> {
@@ -143,7 +190,7 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
         let info = robot.info();
         let (joints, single) = joint_list(info, &args[0])?;
         let goals = goal_list(&args[1], joints.len(), single, if relative { "deltas" } else { "goals" })?;
-        let (profile, monitors) = move_options(name, &args[2..])?;
+        let MoveOptions { profiles, duration, monitors } = move_options(name, &args[2..], joints.len())?;
         let current = robot.positions();
         let mut targets = Vec::with_capacity(joints.len());
         for (&joint, &goal) in joints.iter().zip(&goals) {
@@ -168,7 +215,7 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
             targets.push(target.clamp(spec.min, spec.max));
         }
         let specs = monitors.iter().map(MonitorHandle::spec).collect();
-        (MoveRequest { joints, targets, profile, speed: interp.speed, monitors: specs }, monitors)
+        (MoveRequest { joints, targets, profiles, duration, speed: interp.speed, monitors: specs }, monitors)
     };
     if let Some((joints, goals, error)) = refused {
         if let Some(robot) = interp.robot.as_deref_mut() {

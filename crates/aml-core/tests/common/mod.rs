@@ -132,13 +132,20 @@ impl Robot for TestRobot {
     fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
         let start = self.positions.clone();
         let mut duration: f64 = 0.0;
-        for (&joint, &target) in request.joints.iter().zip(&request.targets) {
+        for (i, (&joint, &target)) in request.joints.iter().zip(&request.targets).enumerate() {
             let spec = &self.info.joints[joint];
-            let (speed, accel) = match request.profile {
+            let (speed, accel) = match request.profile_of(i) {
                 Some(profile) => (profile.speed, profile.accel),
                 None => (spec.max_speed * request.speed, spec.max_accel * request.speed),
             };
             duration = duration.max(Self::travel_time(target - start[joint], speed, accel));
+        }
+        if let Some(asked) = request.duration {
+            if asked < duration {
+                let least_ms = (duration * 1000.0).ceil() as u64;
+                return Err(RobotFault::Duration { asked, least_ms, slowest: "some joint".to_string() });
+            }
+            duration = asked;
         }
         let n_ticks = (duration / TICK_S).ceil().max(1.0) as u64;
         for tick in 1..=n_ticks {

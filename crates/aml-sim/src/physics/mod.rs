@@ -15,6 +15,7 @@ use crate::description::{RobotModel, Shape};
 use crate::kinematics::link_poses;
 use crate::world::World;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rapier3d::dynamics::SpringCoefficients;
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::prelude::{
     ActiveCollisionTypes, ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, PairContacts,
@@ -47,11 +48,28 @@ pub struct PhysicsParams {
     /// now, and a one-hour pick-and-place loop then met a grasp on one finger that its
     /// program does not handle; 0.2 s is the shortest that runs it through.)
     pub sleep_after_s: f64,
+    /// The natural frequency of rapier's contact constraints (Hz), between free objects and
+    /// against fixed ones alike. Default 250, not rapier's 30 (60 against fixed bodies): its
+    /// defaults suit game piles, and let a 1 in cube dropped 2.5 in onto the table sink 0.018
+    /// in and take 0.15 s to come within 0.005 in of its rest, and a finger pushing a part
+    /// across the tray sink 0.03 in into it. At 250 Hz the cube sinks 0.016 in (one tick of
+    /// its fall) and is back within 0.005 in 13 ms after it lands.
+    pub contact_hz: f64,
+    /// The damping ratio of the contact constraints. Default 5: at 250 Hz the cube is within
+    /// 0.005 in of its rest 13 ms after it lands, 17 ms at rapier's 10, 27 ms at 1.
+    pub contact_damping: f64,
 }
 
 impl Default for PhysicsParams {
     fn default() -> PhysicsParams {
-        PhysicsParams { dt_s: 0.001, gravity_m_s2: 9.81, free_ticks: true, sleep_after_s: 0.2 }
+        PhysicsParams {
+            dt_s: 0.001,
+            gravity_m_s2: 9.81,
+            free_ticks: true,
+            sleep_after_s: 0.2,
+            contact_hz: 250.0,
+            contact_damping: 5.0,
+        }
     }
 }
 
@@ -367,6 +385,10 @@ impl Physics {
         physics_world.integration_parameters.length_unit = 0.01;
         // Sensors read contacts every tick: recycled (stale) contact points would lag them.
         physics_world.integration_parameters.contact_recycling = false;
+        // Stiff contacts: parts at rest sit on what holds them, not in it (see `contact_hz`).
+        let softness = SpringCoefficients::new(params.contact_hz as f32, params.contact_damping as f32);
+        physics_world.integration_parameters.contact_softness = softness;
+        physics_world.integration_parameters.static_contact_softness = softness;
         let mut owners = ColliderMap::default();
         let poses = link_poses(model, &model.urdf_positions(aml_positions));
         let robot_groups = InteractionGroups::new(ROBOT_GROUP, WORLD_GROUP, InteractionTestMode::And);

@@ -145,6 +145,45 @@ fn pressure_centre(
     (weights > 0.0).then(|| sum / weights)
 }
 
+/// How closely the normals of two stiff contacts of the same two bodies must agree for them
+/// to be one face's contact (the cosine of 10 degrees).
+const SAME_FACE_COS: f64 = 0.985;
+
+/// The contacts found, stiff ones (`true`: against fixed geometry or the held part) of the
+/// same two bodies on the same face merged into one. The contact stiffness is the robot's
+/// compliance in series with rigid bodies, so a face pressed into a body made of several
+/// colliders (the beam's four boxes round its bore, under the bolt's head) presses as far as
+/// its deepest overlap, once: summed per collider it read four times the force (145 ozf where
+/// a 0.5 in/s stop onto the beam presses 36). The merged contact has the deepest overlap's
+/// force and depth, at the depth-weighted centre of the merged contacts' points.
+fn merge_faces(found: Vec<(RobotContact, bool)>) -> Vec<RobotContact> {
+    let mut merged: Vec<(RobotContact, Option<f64>)> = Vec::with_capacity(found.len());
+    for (contact, stiff) in found {
+        if stiff {
+            let direction = contact.force_n.normalize();
+            let face = merged.iter_mut().find(|(c, weight)| {
+                weight.is_some()
+                    && c.robot == contact.robot
+                    && c.other == contact.other
+                    && c.force_n.normalize().dot(&direction) > SAME_FACE_COS
+            });
+            if let Some((face, Some(weight))) = face {
+                let total = *weight + contact.depth_m;
+                face.point_m = (face.point_m * *weight + contact.point_m * contact.depth_m) / total;
+                *weight = total;
+                if contact.depth_m > face.depth_m {
+                    face.force_n = contact.force_n;
+                    face.depth_m = contact.depth_m;
+                }
+                continue;
+            }
+        }
+        let weight = stiff.then_some(contact.depth_m);
+        merged.push((contact, weight));
+    }
+    merged.into_iter().map(|(contact, _)| contact).collect()
+}
+
 impl Physics {
     /// How deep each collider of the held object rests in fixed geometry now (m), by pair
     /// (see `Physics::resting_depths`). The part's colliders were just rebuilt, so the broad
@@ -193,10 +232,11 @@ impl Physics {
     }
 
     /// Every contact on the robot side after the last step. Against a free object the
-    /// force is the solver's; against a fixed object or the held one (which the solver
-    /// cannot push apart from a servoed arm) it is the compliance of the contact: the exact
-    /// overlap depth from parry times `stiffness_n_per_m`, along the contact normal. This is
-    /// what a strain-gauge sensor in a stiff structure reads.
+    /// force is the solver's, at most the compliance's; against a fixed object or the held
+    /// one (which the solver cannot push apart from a servoed arm) it is the compliance of
+    /// the contact: the exact overlap depth from parry times `stiffness_n_per_m`, along the
+    /// contact normal, once per face (see `merge_faces`). This is what a strain-gauge sensor
+    /// in a stiff structure reads. Each force acts at its contact's centre of pressure.
     pub fn robot_contacts(&mut self, stiffness_n_per_m: f64) -> Vec<RobotContact> {
         let held_colliders = self.held_set.clone();
         let held = self.held;
@@ -240,13 +280,20 @@ impl Physics {
                     // The impulse acts on collider 2 of the pair; collider 1 feels the opposite.
                     let i = pair.total_impulse();
                     let on_second = Vector3::new(i.x as f64, i.y as f64, i.z as f64) / self.dt_s;
-                    if flip { on_second } else { -on_second }
+                    let solver = if flip { on_second } else { -on_second };
+                    // The arm's compliance bounds it: the solver holds a free part pressed
+                    // against what it rests on as a rigid stack, and its impulse grew 130 ozf
+                    // in a tick as a disk was lowered onto one resting on the table.
+                    let compliance = stiffness_n_per_m * depth;
+                    let norm = solver.norm();
+                    if norm > compliance { solver * (compliance / norm) } else { solver }
                 } else {
                     // normal1 points from the robot-side body into the other: the push is opposite.
                     -normal * stiffness_n_per_m * depth
                 };
                 let point = pressure_centre(self, pair, robot_collider, flip, depth_now, free_other).unwrap_or(point);
-                found.push(RobotContact { robot, other, point_m: point, force_n: force, depth_m: depth });
+                found
+                    .push((RobotContact { robot, other, point_m: point, force_n: force, depth_m: depth }, !free_other));
             }
         }
         if let Some(held) = held {
@@ -257,13 +304,14 @@ impl Physics {
                     if let Some((depth, normal, point)) = self.checked(link_collider, held_collider, overlap, &mut seen)
                     {
                         let force = -normal * stiffness_n_per_m * depth;
-                        found.push(RobotContact {
+                        let contact = RobotContact {
                             robot: Body::Link(link),
                             other: Body::Object(held),
                             point_m: point,
                             force_n: force,
                             depth_m: depth,
-                        });
+                        };
+                        found.push((contact, true));
                     }
                 }
             }
@@ -275,6 +323,7 @@ impl Physics {
             Body::Link(i) => (0, *i),
             Body::Object(i) => (1, *i),
         };
+        let mut found = merge_faces(found);
         found.sort_by(|x, y| {
             (key(&x.robot), key(&x.other)).cmp(&(key(&y.robot), key(&y.other))).then(x.depth_m.total_cmp(&y.depth_m))
         });

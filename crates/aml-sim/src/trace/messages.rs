@@ -97,6 +97,14 @@ pub(super) struct ProfileJson {
     pub(super) decel: f64,
 }
 
+/// A move's own profile: one for every joint, or one per joint.
+#[derive(Serialize)]
+#[serde(untagged)]
+pub(super) enum ProfilesJson {
+    One(ProfileJson),
+    Each(Vec<ProfileJson>),
+}
+
 #[derive(Serialize)]
 pub(super) struct MonitorJson<'a> {
     pub(super) sensors: Vec<&'a str>,
@@ -116,7 +124,9 @@ pub(super) struct MotionJson<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) start: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(super) profile: Option<Option<ProfileJson>>,
+    pub(super) profile: Option<Option<ProfilesJson>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) duration_asked_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) speed_fraction: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -4,8 +4,8 @@
 
 use super::json::Layout;
 use super::messages::{
-    ErrorEventJson, LOG_ERROR, LOG_INFO, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, Program,
-    StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
+    ErrorEventJson, LOG_ERROR, LOG_INFO, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, ProfilesJson,
+    Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
 };
 use super::writer::{self, Batch, Event};
 use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION};
@@ -488,7 +488,8 @@ impl Recorder {
             joints,
             goals: Some(&request.targets),
             start: Some(request.joints.iter().map(|&j| state.positions[j]).collect()),
-            profile: Some(request.profile.map(|p| ProfileJson { speed: p.speed, accel: p.accel, decel: p.decel })),
+            profile: Some(profiles_json(&request.profiles)),
+            duration_asked_s: request.duration,
             speed_fraction: Some(request.speed),
             monitors: Some(monitors),
             ..MotionJson::default()
@@ -626,4 +627,14 @@ pub fn start(sim: &mut Sim, path: &Path, info: &TraceInfo) -> Result<(), RecordE
 pub fn finish(sim: &mut Sim) -> Option<Result<TraceSummary, RecordError>> {
     let mut recorder = sim.remove_observer::<Recorder>()?;
     Some(recorder.finish())
+}
+
+/// A move's own profiles as the trace has them: null, one profile, or one per joint.
+fn profiles_json(profiles: &[aml_core::robot::Profile]) -> Option<ProfilesJson> {
+    let json = |p: &aml_core::robot::Profile| ProfileJson { speed: p.speed, accel: p.accel, decel: p.decel };
+    match profiles {
+        [] => None,
+        [one] => Some(ProfilesJson::One(json(one))),
+        each => Some(ProfilesJson::Each(each.iter().map(json).collect())),
+    }
 }
