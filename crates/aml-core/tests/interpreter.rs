@@ -92,6 +92,82 @@ OUTER: SUBR(N); X: NEW 1 + STEP(N); RETURN(X); END;
     assert_eq!(output.take(), "41\n");
 }
 
+/// Looks around a paused program as the REPL's paused prompt does: the frames with their
+/// variables, entries compiled in a chosen frame (reading and changing its locals), then
+/// skips the failed statement.
+struct LookAround(std::sync::Arc<std::sync::Mutex<Vec<String>>>);
+
+impl ErrorHook for LookAround {
+    fn on_error(&mut self, interp: &mut Interpreter, error: &RuntimeError) -> Resume {
+        let mut seen = Vec::new();
+        for frame in interp.paused_frames(error.location) {
+            let line = frame.location.map(|l| interp.sources().line_col(l.file, l.span.start).line);
+            let vars: Vec<String> = frame
+                .variables
+                .iter()
+                .map(|(n, v)| format!("{n}={}", v.as_ref().map_or("unset".to_string(), |v| v.repr())))
+                .collect();
+            seen.push(format!("{} line {line:?}: {}", frame.subr, vars.join(" ")));
+        }
+        let entry = |interp: &mut Interpreter, text: &str| -> String {
+            match interp.compile("<entry>", text) {
+                Ok(unit) => match interp.run(&unit) {
+                    Ok(value) => value.map_or("-".to_string(), |v| v.repr()),
+                    Err(e) => format!("error {}", e.message),
+                },
+                Err(e) => format!("syntax {e:?}"),
+            }
+        };
+        assert_eq!(interp.inspected_frame(), 2, "the top level until a frame is chosen");
+        seen.push(entry(interp, "N;"));
+        assert!(interp.inspect_frame(Some(0)));
+        // The innermost frame's parameter and local, a global beside them, and an assignment
+        // to the local that the program then sees.
+        seen.push(entry(interp, "<N, TWICE, G>;"));
+        seen.push(entry(interp, "TWICE = 100;"));
+        assert!(interp.inspect_frame(Some(1)));
+        seen.push(entry(interp, "<M, COUNT>;"));
+        assert!(!interp.inspect_frame(Some(3)), "no frame 3");
+        assert_eq!(interp.inspected_frame(), 1);
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).extend(seen);
+        Resume::Skip
+    }
+}
+
+#[test]
+fn a_paused_program_shows_its_frames_and_entries_see_their_names() {
+    let mut interp = Interpreter::new();
+    let output = CaptureOutput::default();
+    interp.set_output(Box::new(output.clone()));
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    interp.set_error_hook(Some(Box::new(LookAround(seen.clone()))));
+    let result = run(
+        &mut interp,
+        "G = 7;\nINNER: SUBR(N);\n  TWICE: NEW 2 * N;\n  X: NEW N / 0;\n  RETURN(TWICE);\nEND;\n\
+         OUTER: SUBR(M);\n  COUNT: STATIC 5;\n  RETURN(INNER(M + 1));\nEND;\nDISPLAY(OUTER(2));",
+    );
+    assert!(result.is_ok(), "{result:?}");
+    let seen = seen.lock().unwrap_or_else(|p| p.into_inner()).clone();
+    assert_eq!(
+        seen,
+        [
+            "INNER line Some(4): N=3 TWICE=6 X=unset",
+            "OUTER line Some(9): M=2 COUNT=5",
+            "<top level> line Some(11): ",
+            "error unknown name N: it has not been assigned or defined",
+            "<3, 6, 7>",
+            "-",
+            "<2, 5>",
+        ]
+    );
+    // The failed statement was skipped; INNER returned the local set at the prompt.
+    assert_eq!(output.take(), "100\n");
+    // Once the program has ended, entries compile at the top level again.
+    interp.set_error_hook(None);
+    assert_eq!(interp.inspected_frame(), 0);
+    assert!(run(&mut interp, "N;").is_err());
+}
+
 #[test]
 fn a_runaway_loop_stops_when_the_flag_is_raised() {
     let mut interp = Interpreter::new();

@@ -12,7 +12,7 @@
 //! that of the last statement that failed.
 
 use crate::host::{self, Status};
-use aml_core::diagnostics::{ErrorKind, RuntimeError};
+use aml_core::diagnostics::{ErrorKind, Location, RuntimeError};
 use aml_core::eval::{ErrorHook, Interpreter, Resume};
 use aml_core::syntax;
 use aml_sim::SimRobot;
@@ -29,19 +29,23 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// The `:` commands, for `:help` and completion.
-const COMMANDS: [(&str, &str); 15] = [
+const COMMANDS: [(&str, &str); 19] = [
     (":help", ":help [NAME]  the commands, or what a builtin or subroutine takes and does"),
     (":load", ":load FILE  define and run a file"),
     (":where", ":where  joint positions and the tool frame"),
     (":sensors", ":sensors  every sensor's reading"),
     (":objects", ":objects  the world's objects and where they are"),
-    (":vars", ":vars  variables and their values"),
+    (":vars", ":vars  variables and their values (paused: the chosen frame's)"),
     (":subrs", ":subrs  the subroutines defined"),
     (":reset", ":reset  the robot and the world back to the start (variables stay)"),
     (":trace", ":trace FILE | :trace off  start or stop recording the session to a trace"),
     (":retry", ":retry  (paused) run the statement that failed again, with any new definitions"),
     (":skip", ":skip  (paused) carry on after the statement that failed"),
     (":abort", ":abort  (paused) end the paused program"),
+    (":stack", ":stack  (paused) the calls of the paused program, with their lines"),
+    (":up", ":up  (paused) choose the caller's frame: what expressions and :vars see"),
+    (":down", ":down  (paused) choose the frame it called"),
+    (":frame", ":frame N  (paused) choose frame N of :stack"),
     (":quit", ":quit  leave (also Ctrl-D)"),
     (":exit", ":exit  leave"),
     (":q", ":q  leave"),
@@ -186,6 +190,8 @@ struct Shell {
     n_entry: usize,
     status: Status,
     quit: bool,
+    /// Where the paused program stopped, while one is.
+    paused_at: Option<Location>,
 }
 
 type SharedShell = Arc<Mutex<Shell>>;
@@ -214,7 +220,8 @@ pub fn run(cell: &host::Cell) -> Status {
     let interactive = input.interactive();
     let stop = interp.stop_flag();
     host::install_interrupt(&stop);
-    let shell = Arc::new(Mutex::new(Shell { input, robot, n_entry: 0, status: Status::Success, quit: false }));
+    let shell =
+        Arc::new(Mutex::new(Shell { input, robot, n_entry: 0, status: Status::Success, quit: false, paused_at: None }));
     if interactive {
         println!(
             "aml {}: AML on a simulated {}. :help for the commands, Ctrl-D to leave.",
@@ -317,6 +324,40 @@ fn run_entry(shell: &SharedShell, interp: &mut Interpreter, entry: &str) {
     let _ = std::io::stdout().flush();
 }
 
+/// Where a paused program's frame is, as `file:line`.
+fn frame_place(interp: &Interpreter, location: Option<Location>) -> String {
+    location.map_or("?".to_string(), |l| {
+        let lc = interp.sources().line_col(l.file, l.span.start);
+        format!("{}:{}", interp.sources().name(l.file), lc.line)
+    })
+}
+
+/// `:stack`: the paused program's frames, innermost first, the chosen one marked.
+fn show_stack(shell: &SharedShell, interp: &Interpreter) {
+    let at = lock(shell).paused_at;
+    let chosen = interp.inspected_frame();
+    for (n, frame) in interp.paused_frames(at).iter().enumerate() {
+        let mark = if n == chosen { ">" } else { " " };
+        println!("{mark} {n}  {} at {}", frame.subr, frame_place(interp, frame.location));
+    }
+}
+
+/// The frame just chosen, and its line.
+fn show_frame(shell: &SharedShell, interp: &Interpreter, n: usize) {
+    let at = lock(shell).paused_at;
+    let frames = interp.paused_frames(at);
+    let Some(frame) = frames.get(n) else { return };
+    let place = frame_place(interp, frame.location);
+    println!("> {n}  {} at {place}", frame.subr);
+    if let Some(l) = frame.location {
+        let text = interp.sources().snippet(l.file, l.span);
+        let first = text.lines().next().unwrap_or("").trim();
+        if !first.is_empty() {
+            println!("    {}", first.chars().take(100).collect::<String>());
+        }
+    }
+}
+
 /// What a command decided for a paused program.
 enum Decision {
     Stay,
@@ -377,6 +418,35 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
             }
             if let Some(held) = sim.held_object() {
                 println!("  the hand holds {held}");
+            }
+        }
+        "stack" | "up" | "down" | "frame" if !paused => eprintln!("error: no program is paused"),
+        "stack" => show_stack(shell, interp),
+        "up" | "down" | "frame" => {
+            let chosen = interp.inspected_frame();
+            let frame = match (verb.as_str(), rest.first().map(|n| n.parse::<usize>())) {
+                ("up", _) => Some(chosen + 1),
+                ("down", _) => chosen.checked_sub(1),
+                (_, Some(Ok(n))) => Some(n),
+                _ => {
+                    eprintln!("error: :frame takes a frame's number from :stack");
+                    return Decision::Stay;
+                }
+            };
+            match frame {
+                Some(n) if interp.inspect_frame(Some(n)) => show_frame(shell, interp, n),
+                _ if verb == "up" => eprintln!("error: already at the top level"),
+                _ if verb == "down" => eprintln!("error: already at the frame that stopped"),
+                _ => eprintln!("error: there is no frame {} (:stack lists them)", rest.first().unwrap_or(&"")),
+            }
+        }
+        "vars" if paused && interp.inspected_frame() + 1 < interp.paused_frames(None).len() => {
+            let frames = interp.paused_frames(None);
+            let chosen = interp.inspected_frame();
+            let frame = &frames[chosen];
+            println!("  in {} (frame {chosen}):", frame.subr);
+            for (name, value) in &frame.variables {
+                println!("  {name} = {}", value.as_ref().map_or("(not set yet)".to_string(), |v| v.repr()));
             }
         }
         "vars" => {
@@ -628,11 +698,25 @@ impl ErrorHook for Pause {
             "The program {why}{} and is paused. Look around, redefine what needs it, then :retry, :skip or :abort.",
             at.map(|a| format!(" at {a}")).unwrap_or_default()
         );
+        // Entries see the names of the frame that stopped.
+        let frames = interp.paused_frames(error.location);
+        if frames.len() > 1 {
+            interp.inspect_frame(Some(0));
+            println!(
+                "Expressions see {}'s names; :stack shows the calls, :up and :down choose another.",
+                frames[0].subr
+            );
+        }
+        lock(&self.shell).paused_at = error.location;
         loop {
             let names = completion_names(interp);
             let read = lock(&self.shell).input.read("aml (paused)> ", &names);
             match read {
-                Read::Eof => return Resume::Abort,
+                Read::Eof => {
+                    interp.inspect_frame(None);
+                    lock(&self.shell).paused_at = None;
+                    return Resume::Abort;
+                }
                 Read::Interrupted => continue,
                 Read::Entry(entry) => {
                     if entry.trim().is_empty() {
@@ -642,6 +726,8 @@ impl ErrorHook for Pause {
                         if let Decision::Resume(resume) = run_command(&self.shell, interp, command, true) {
                             interp.stop_flag().clear();
                             host::interrupt_handled();
+                            interp.inspect_frame(None);
+                            lock(&self.shell).paused_at = None;
                             return resume;
                         }
                     } else {

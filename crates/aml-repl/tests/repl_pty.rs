@@ -113,6 +113,50 @@ fn an_error_fixed_by_redefinition_then_retry() {
     let _ = s.expect(expectrl::Eof);
 }
 
+/// At the paused prompt, expressions see the paused frame's names; `:stack` lists the calls
+/// with their lines; `:up`, `:down` and `:frame N` choose the frame expressions and `:vars`
+/// see; a local changed there is what the program carries on with.
+#[test]
+fn a_paused_program_shows_its_stack_and_frames() {
+    let mut s = start(&history_file("frames"));
+    enter(&mut s, "INNER: SUBR(N); TWICE: NEW 2 * N; X: NEW N / 0; RETURN(TWICE); END;", READY);
+    enter(&mut s, "OUTER: SUBR(M); COUNT: STATIC 5; RETURN(INNER(M + 1)); END;", READY);
+    let out = enter(&mut s, "Y = OUTER(2);", PAUSED);
+    assert!(out.contains("division by zero") && out.contains("Expressions see INNER's names"), "{out}");
+    let out = enter(&mut s, ":stack", PAUSED);
+    assert!(out.contains("> 0  INNER at <repl 1>:1"), "{out}");
+    assert!(out.contains("  1  OUTER at <repl 2>:1") && out.contains("  2  <top level> at <repl 3>:1"), "{out}");
+    assert!(enter(&mut s, "N * 100;", PAUSED).contains("300"));
+    let out = enter(&mut s, ":vars", PAUSED);
+    assert!(out.contains("in INNER (frame 0)") && out.contains("N = 3") && out.contains("TWICE = 6"), "{out}");
+    assert!(out.contains("X = (not set yet)"), "{out}");
+    let out = enter(&mut s, ":up", PAUSED);
+    assert!(out.contains("> 1  OUTER at <repl 2>:1") && out.contains("INNER(M + 1)"), "{out}");
+    assert!(enter(&mut s, "<M, COUNT>;", PAUSED).contains("<2, 5>"));
+    let out = enter(&mut s, ":vars", PAUSED);
+    assert!(out.contains("M = 2") && out.contains("COUNT = 5") && !out.contains("TWICE"), "{out}");
+    let out = enter(&mut s, ":frame 2", PAUSED);
+    assert!(out.contains("> 2  <top level>"), "{out}");
+    assert!(enter(&mut s, "M;", PAUSED).contains("unknown name M"));
+    assert!(enter(&mut s, ":up", PAUSED).contains("already at the top level"));
+    assert!(enter(&mut s, ":frame 7", PAUSED).contains("there is no frame 7"));
+    assert!(enter(&mut s, ":down", PAUSED).contains("> 1  OUTER"));
+    assert!(enter(&mut s, ":down", PAUSED).contains("> 0  INNER"));
+    assert!(enter(&mut s, ":down", PAUSED).contains("already at the frame that stopped"));
+    // The local changed here is what INNER returns once the failed statement is skipped.
+    enter(&mut s, "TWICE = 50;", PAUSED);
+    let out = enter(&mut s, ":skip", READY);
+    assert!(!out.contains("Error"), "{out}");
+    assert!(enter(&mut s, "Y + 1000;", READY).contains("1050"));
+    // Not paused, the frame commands say so, and names are the top level's again.
+    assert!(enter(&mut s, ":stack", READY).contains("no program is paused"));
+    let out = enter(&mut s, "N;", PAUSED);
+    assert!(out.contains("unknown name N") && !out.contains("Expressions see"), "{out}");
+    enter(&mut s, ":abort", READY);
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
 #[test]
 fn ctrl_c_stops_a_long_move_and_pauses() {
     let mut s = start(&history_file("ctrlc"));

@@ -191,7 +191,7 @@ impl Interpreter {
         self.base = base;
         self.file = subr.file;
         self.depth += 1;
-        self.frames.push(FrameInfo { def: subr.def_id });
+        self.frames.push(FrameInfo { def: subr.def_id, base, call: Location { file: caller.1, span } });
         let result = if self.depth.is_multiple_of(STACK_CHECK_EVERY) {
             stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || self.run_body(subr, n_args))
         } else {

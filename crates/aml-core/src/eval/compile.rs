@@ -18,7 +18,14 @@ use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 /// Compiles a parsed source. Returns the unit (with its findings) and the compile errors.
-pub(super) fn compile(interp: &mut Interpreter, file: FileId, program: &ast::Program) -> (Unit, Vec<Diagnostic>) {
+/// With `frame` (an index into the interpreter's frames, at a paused program's prompt), the
+/// top-level statements see that frame's names (see [`Interpreter::inspect_frame`]).
+pub(super) fn compile(
+    interp: &mut Interpreter,
+    file: FileId,
+    program: &ast::Program,
+    frame: Option<usize>,
+) -> (Unit, Vec<Diagnostic>) {
     let Surveyed { subrs: unit_subrs, vars: unit_vars } = interp.surveyed.clone();
     let mut compiler = Compiler {
         interp,
@@ -43,7 +50,14 @@ pub(super) fn compile(interp: &mut Interpreter, file: FileId, program: &ast::Pro
             subrs.push((id, subr));
         }
     }
-    compiler.body = Body::default();
+    let frame = frame.and_then(|index| {
+        let def = compiler.interp.frames.get(index)?.def;
+        Some((index, compiler.interp.defs.get(def as usize)?.clone()))
+    });
+    compiler.body = match &frame {
+        Some((_, subr)) => Body { scope: Some(Scope::of(subr)), in_frame: true, ..Body::default() },
+        None => Body::default(),
+    };
     let top_level: Vec<ast::Stmt> =
         program.stmts.iter().filter(|s| !matches!(s.kind, AstStmt::Subr { .. })).cloned().collect();
     compiler.collect_labels(&top_level);
@@ -56,7 +70,8 @@ pub(super) fn compile(interp: &mut Interpreter, file: FileId, program: &ast::Pro
         }
     }
     compiler.body.open_blocks.pop();
-    let unit = Unit { file, subrs, main: Block { stmts: main, labels }, findings: compiler.findings };
+    let frame = frame.map(|(index, subr)| (index, subr.def_id));
+    let unit = Unit { file, subrs, main: Block { stmts: main, labels }, frame, findings: compiler.findings };
     (unit, compiler.errors)
 }
 
@@ -90,12 +105,39 @@ struct Body {
     labels: HashMap<String, u32>,
     /// The label ids of each block enclosing the statement being compiled.
     open_blocks: Vec<Vec<u32>>,
+    /// Top-level statements compiled in a paused frame: its names are `scope`, and
+    /// otherwise they are the top level's (no slots of their own; every other name global).
+    in_frame: bool,
+}
+
+impl Body {
+    /// Whether statements compile as the top level's (names not in scope are globals, made
+    /// by assignment; an expression statement's value is shown).
+    fn top_level(&self) -> bool {
+        self.scope.is_none() || self.in_frame
+    }
 }
 
 #[derive(Default)]
 struct Scope {
     names: HashMap<String, Binding>,
     n_slots: u32,
+}
+
+impl Scope {
+    /// The names a compiled subroutine's body sees: its slots and statics.
+    fn of(subr: &UserSubr) -> Scope {
+        let mut names: HashMap<String, Binding> = subr
+            .slot_names
+            .iter()
+            .enumerate()
+            .map(|(slot, name)| (name.clone(), Binding::Local(slot as u32)))
+            .collect();
+        for (name, cell) in &subr.static_names {
+            names.insert(name.clone(), Binding::Static(*cell));
+        }
+        Scope { names, n_slots: subr.n_slots as u32 }
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -221,13 +263,16 @@ impl Compiler<'_> {
         self.body.open_blocks.pop();
         let n_slots = self.body.scope.as_ref().map_or(0, |s| s.n_slots) as usize;
         let mut slot_names = vec![String::new(); n_slots];
+        let mut static_names = Vec::new();
         if let Some(scope) = &self.body.scope {
             for (name, binding) in &scope.names {
-                if let Binding::Local(slot) = binding {
-                    slot_names[*slot as usize] = name.clone();
+                match binding {
+                    Binding::Local(slot) => slot_names[*slot as usize] = name.clone(),
+                    Binding::Static(cell) => static_names.push((name.clone(), *cell)),
                 }
             }
         }
+        static_names.sort_by_key(|(_, cell)| *cell);
         let def_id = self.interp.defs.len() as u32;
         let subr = Arc::new(UserSubr {
             def_id,
@@ -237,6 +282,7 @@ impl Compiler<'_> {
             n_required: params.iter().take_while(|p| p.default.is_none()).count(),
             n_slots,
             slot_names,
+            static_names,
             body: Block { stmts, labels },
             file: self.file,
             span,
@@ -391,7 +437,7 @@ impl Compiler<'_> {
         let kind = match &stmt.kind {
             AstStmt::Expr(expr) => {
                 let expr = self.expr(expr);
-                if self.body.scope.is_none() { StmtKind::TopExpr(expr) } else { StmtKind::Expr(expr) }
+                if self.body.top_level() { StmtKind::TopExpr(expr) } else { StmtKind::Expr(expr) }
             }
             AstStmt::Assign { target, value } => self.assign(target, value),
             AstStmt::Subr { name, .. } => {
@@ -514,7 +560,7 @@ impl Compiler<'_> {
             self.findings.push(finding(self.file, ident.span, "NAME", message));
         }
         let id = self.interp.intern(&ident.name);
-        let create = self.body.scope.is_none();
+        let create = self.body.top_level();
         if !create && !self.is_known(&ident.name) {
             let subr = self.body.subr_name.clone().unwrap_or_default();
             let message = format!(

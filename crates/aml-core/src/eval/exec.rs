@@ -70,10 +70,13 @@ pub(crate) enum Flow {
 }
 
 /// An active call, for messages and the debugger: the index of the running definition in
-/// `Interpreter::defs` (a plain index, so a call costs no reference counting for it).
+/// `Interpreter::defs` (a plain index, so a call costs no reference counting for it), where
+/// its slots start on the value stack, and where it was called from.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct FrameInfo {
     pub def: u32,
+    pub base: usize,
+    pub call: Location,
 }
 
 impl Interpreter {
@@ -83,15 +86,26 @@ impl Interpreter {
         RuntimeError::new(kind, message).at(self.location(span)).into()
     }
 
-    /// Runs a unit's top-level statements.
+    /// Runs a unit's top-level statements: in a frame of their own, or in the paused frame
+    /// being inspected (see `Interpreter::inspect_frame`), whose slots its names were compiled to.
     pub(super) fn run_main(&mut self, unit: &Unit) -> Result<Option<Value>, RuntimeError> {
         let saved = (self.base, self.file, self.depth);
-        self.base = self.stack.len();
+        let end = self.stack.len();
+        self.base = match unit.frame {
+            Some((index, def)) => match self.frames.get(index) {
+                Some(frame) if frame.def == def => frame.base,
+                _ => {
+                    let message = "this was compiled in a paused program's frame, which has ended; enter it again";
+                    return Err(RuntimeError::new(ErrorKind::Name, message));
+                }
+            },
+            None => end,
+        };
         self.file = unit.file;
         self.steps = 0;
         self.last_value = None;
         let result = self.exec_block(&unit.main);
-        self.stack.truncate(self.base);
+        self.stack.truncate(end);
         (self.base, self.file, self.depth) = saved;
         match result {
             Ok(_) => Ok(self.last_value.take()),
@@ -209,6 +223,8 @@ impl Interpreter {
             return Err(exc);
         };
         let resume = hook.on_error(self, &exc.err);
+        // Whatever frame the hook looked at, the program goes on at its own.
+        self.inspected = None;
         if self.error_hook.is_none() {
             self.error_hook = Some(hook);
         }
@@ -525,8 +541,12 @@ impl Interpreter {
     }
 
     fn slot_name(&self, slot: u32) -> String {
+        // The frame whose slots are in use: the innermost, or the one a paused program's
+        // prompt runs in.
         self.frames
-            .last()
+            .iter()
+            .rev()
+            .find(|frame| frame.base == self.base)
             .and_then(|frame| self.defs.get(frame.def as usize))
             .and_then(|subr| subr.slot_names.get(slot as usize).cloned())
             .unwrap_or_else(|| format!("local #{slot}"))

@@ -139,11 +139,24 @@ pub struct UserSubr {
     pub(crate) def_id: u32,
     /// The name of each frame slot (parameters first), for messages and the debugger.
     pub slot_names: Vec<String>,
+    /// Its `STATIC` names and their cells.
+    pub(crate) static_names: Vec<(String, u32)>,
     pub(crate) body: ir::Block,
     /// The source it was defined in.
     pub file: FileId,
     /// The span of its declaration.
     pub span: Span,
+}
+
+/// A frame of a paused program, as [`Interpreter::paused_frames`] lists them.
+#[derive(Clone, Debug)]
+pub struct PausedFrame {
+    /// The subroutine running in it, or `<top level>`.
+    pub subr: String,
+    /// Where it is: the statement that failed, or the call of the next frame in.
+    pub location: Option<Location>,
+    /// Its parameters, locals and statics, in slot order (statics last), `None` while unset.
+    pub variables: Vec<(String, Option<Value>)>,
 }
 
 /// What a global name is bound to.
@@ -172,6 +185,9 @@ pub struct Unit {
     file: FileId,
     subrs: Vec<(ir::GlobalId, Arc<UserSubr>)>,
     main: ir::Block,
+    /// The paused frame it was compiled to run in (its index in `Interpreter::frames` and
+    /// the definition running there), if any.
+    frame: Option<(usize, u32)>,
     /// Findings of the static checks (unknown names, wrong arity). They are errors to
     /// `aml check`; a run goes ahead, since a name may be bound by the time it is reached.
     pub findings: Vec<Diagnostic>,
@@ -221,6 +237,9 @@ pub struct Interpreter {
     pub(crate) try_depth: usize,
     /// The active user calls, innermost last.
     pub(crate) frames: Vec<exec::FrameInfo>,
+    /// The frame (an index into `frames`) whose names source compiled now sees, at a paused
+    /// program's prompt (see [`Interpreter::inspect_frame`]).
+    pub(crate) inspected: Option<usize>,
     /// Every subroutine definition compiled so far, by `UserSubr::def_id`.
     pub(crate) defs: Vec<Arc<UserSubr>>,
     /// The span of the system subroutine call running now (for calls it makes back).
@@ -276,6 +295,7 @@ impl Interpreter {
             error_hook: None,
             try_depth: 0,
             frames: Vec::new(),
+            inspected: None,
             defs: Vec::new(),
             returned: None,
             call_span: Span::default(),
@@ -426,6 +446,56 @@ impl Interpreter {
         self.compile_as(name, text, true)
     }
 
+    /// The frames of the program running now (a paused one, when an [`ErrorHook`] is
+    /// looking at it), innermost first and the top level last: the subroutine running in
+    /// each, where it is, and its variables (none listed for the top level, whose variables
+    /// are [`Interpreter::variables`]). `at` is where the innermost frame is (the error's
+    /// location); each outer one is where it called the next.
+    pub fn paused_frames(&self, at: Option<Location>) -> Vec<PausedFrame> {
+        let mut frames = Vec::with_capacity(self.frames.len() + 1);
+        let mut location = at;
+        for frame in self.frames.iter().rev() {
+            let Some(subr) = self.defs.get(frame.def as usize) else { continue };
+            let mut variables: Vec<(String, Option<Value>)> = subr
+                .slot_names
+                .iter()
+                .enumerate()
+                .map(|(slot, name)| (name.clone(), self.stack.get(frame.base + slot).cloned().flatten()))
+                .collect();
+            for (name, cell) in &subr.static_names {
+                variables.push((name.clone(), self.statics.get(*cell as usize).cloned().flatten()));
+            }
+            frames.push(PausedFrame { subr: subr.name.clone(), location, variables });
+            location = Some(frame.call);
+        }
+        frames.push(PausedFrame { subr: "<top level>".to_string(), location, variables: Vec::new() });
+        frames
+    }
+
+    /// Chooses the frame of the running program whose names source compiled from now on
+    /// sees (numbered as [`Interpreter::paused_frames`] lists them: 0 is the innermost): its
+    /// parameters and locals by name, every other name a global, as at the top level. `None`,
+    /// or the top level's number, compiles at the top level again. False (and nothing
+    /// changed) when there is no such frame.
+    pub fn inspect_frame(&mut self, frame: Option<usize>) -> bool {
+        match frame {
+            None => self.inspected = None,
+            Some(n) if n == self.frames.len() => self.inspected = None,
+            Some(n) if n < self.frames.len() => self.inspected = Some(self.frames.len() - 1 - n),
+            Some(_) => return false,
+        }
+        true
+    }
+
+    /// The frame [`Interpreter::inspect_frame`] chose, numbered as it numbers them (the top
+    /// level's number when none is).
+    pub fn inspected_frame(&self) -> usize {
+        match self.inspected {
+            Some(index) if index < self.frames.len() => self.frames.len() - 1 - index,
+            _ => self.frames.len(),
+        }
+    }
+
     fn compile_as(&mut self, name: &str, text: &str, library: bool) -> Result<Unit, Vec<Diagnostic>> {
         let file = self.sources.add(name, text);
         let mut parsed = syntax::parse(text);
@@ -439,7 +509,7 @@ impl Interpreter {
             });
         }
         let mut errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
-        let (unit, compile_errors) = compile::compile(self, file, &parsed.program);
+        let (unit, compile_errors) = compile::compile(self, file, &parsed.program, self.inspected);
         errors.extend(compile_errors);
         if errors.is_empty() {
             Ok(unit)
