@@ -92,3 +92,44 @@ fn a_missing_file_is_a_clear_error() {
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("cannot read no-such-file.aml"));
 }
+
+/// Chains of operators and of calls long enough to overflow the stack of every pass over the
+/// tree (12,450 operands did, in `run`, `check` and piped input, even with a syntax error
+/// elsewhere in the file) are a syntax error with exit status 2.
+#[test]
+fn a_very_long_chain_is_a_syntax_error_not_a_stack_overflow() {
+    let dir = std::env::temp_dir().join(format!("aml-cli-chains-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let terms = |op: &str| vec!["1"; 20_000].join(op);
+    let programs = [
+        format!("X = {};", terms(" + ")),
+        format!("X = {};", terms(" OR ")),
+        format!("X = {};", terms(" | ")),
+        format!("X = <1>; Y = X{};", "(1)".repeat(20_000)),
+        format!("X = {};\nY = ;", terms(" * ")),
+    ];
+    for (n, program) in programs.iter().enumerate() {
+        let path = dir.join(format!("chain{n}.aml"));
+        std::fs::write(&path, program).unwrap_or_else(|e| panic!("{e}"));
+        let file = path.to_string_lossy().into_owned();
+        for args in [vec!["run", file.as_str()], vec!["check", file.as_str()]] {
+            let output = aml().args(&args).output().unwrap_or_else(|e| panic!("{e}"));
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(2), "aml {args:?} of program {n}: {stderr}");
+            assert!(stderr.contains("expression too deep (more than 400 levels"), "{stderr}");
+        }
+        let mut child = aml()
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("{e}"));
+        if let Some(mut stdin) = child.stdin.take() {
+            let _ = stdin.write_all(program.as_bytes());
+        }
+        let output = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "piped program {n}: {stderr}");
+        assert!(stderr.contains("expression too deep"), "{stderr}");
+    }
+}

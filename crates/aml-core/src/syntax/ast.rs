@@ -147,6 +147,25 @@ pub struct Expr {
     pub kind: ExprKind,
     /// Where it was written.
     pub span: Span,
+    /// How deep its tree is (1 for a leaf): the parser bounds it by
+    /// [`crate::syntax::parser::MAX_EXPR_DEPTH`], so every pass over a tree recurses a bounded
+    /// number of times.
+    pub depth: u32,
+}
+
+impl Expr {
+    /// An expression of `kind` at `span`, its depth from its operands'.
+    pub fn new(kind: ExprKind, span: Span) -> Expr {
+        let below = match &kind {
+            ExprKind::Agg(items) => items.iter().map(|e| e.depth).max().unwrap_or(0),
+            ExprKind::Unary(_, operand) => operand.depth,
+            ExprKind::Binary(_, lhs, rhs) => lhs.depth.max(rhs.depth),
+            ExprKind::If(cond, then_value, else_value) => cond.depth.max(then_value.depth).max(else_value.depth),
+            ExprKind::Call(callee, args) => args.iter().map(|e| e.depth).fold(callee.depth, u32::max),
+            _ => 0,
+        };
+        Expr { kind, span, depth: below.saturating_add(1) }
+    }
 }
 
 /// Unary operators.

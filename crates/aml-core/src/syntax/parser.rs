@@ -15,6 +15,12 @@ use crate::source::Span;
 /// error rather than a stack overflow.
 pub const MAX_NESTING: u32 = 200;
 
+/// How deep an expression's tree may be: a chain of operators or calls (`1 + 1 + ... + 1`,
+/// `X(1)(1)...(1)`) adds a level for each, without nesting. Every pass over the tree
+/// (compiling, evaluating, printing, copying, dropping) recurses once per level, so this bounds
+/// them all; a longer chain is a syntax error, not a stack overflow.
+pub const MAX_EXPR_DEPTH: u32 = 400;
+
 /// At most this many errors are collected from one source; the rest would be noise.
 const MAX_ERRORS: usize = 100;
 
@@ -219,6 +225,22 @@ impl Parser {
             }
             self.bump();
         }
+    }
+
+    /// An expression, or an error when its tree is deeper than [`MAX_EXPR_DEPTH`].
+    fn bounded(&mut self, expr: Expr) -> PResult<Expr> {
+        if expr.depth > MAX_EXPR_DEPTH {
+            let message = format!(
+                "expression too deep (more than {MAX_EXPR_DEPTH} levels: a chain of that many operators or calls); split it into statements"
+            );
+            // At the operand or call that went one level too deep, not the whole chain.
+            let at = match &expr.kind {
+                ExprKind::Binary(_, _, rhs) => rhs.span,
+                _ => Span::new(expr.span.end.saturating_sub(1).max(expr.span.start), expr.span.end),
+            };
+            return Err(self.error_at(at, message));
+        }
+        Ok(expr)
     }
 
     fn nested<T>(&mut self, span: Span, f: impl FnOnce(&mut Self) -> PResult<T>) -> PResult<T> {
@@ -488,7 +510,7 @@ impl Parser {
         self.expect_keyword(Keyword::Else, "'ELSE' (an IF expression needs both branches)")?;
         let else_value = self.expr()?;
         let span = start.to(else_value.span);
-        Ok(Expr { kind: ExprKind::If(Box::new(cond), Box::new(then_value), Box::new(else_value)), span })
+        self.bounded(Expr::new(ExprKind::If(Box::new(cond), Box::new(then_value), Box::new(else_value)), span))
     }
 
     fn binary_rest(&mut self, mut lhs: Expr, min_prec: u8) -> PResult<Expr> {
@@ -506,7 +528,7 @@ impl Parser {
                 return Err(self.error_at(span, "comparisons cannot be chained; combine them with AND"));
             }
             let span = lhs.span.to(rhs.span);
-            lhs = Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span };
+            lhs = self.bounded(Expr::new(ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span))?;
         }
         Ok(lhs)
     }
@@ -520,7 +542,7 @@ impl Parser {
         let start = self.bump().span;
         let operand = self.nested(start, |p| p.unary())?;
         let span = start.to(operand.span);
-        Ok(Expr { kind: ExprKind::Unary(op, Box::new(operand)), span })
+        self.bounded(Expr::new(ExprKind::Unary(op, Box::new(operand)), span))
     }
 
     fn postfix(&mut self) -> PResult<Expr> {
@@ -529,7 +551,7 @@ impl Parser {
             self.bump();
             let args = self.comma_list(&TokenKind::RParen, "')' to close the argument list")?;
             let span = expr.span.to(Span::new(expr.span.start, self.prev_end()));
-            expr = Expr { kind: ExprKind::Call(Box::new(expr), args), span };
+            expr = self.bounded(Expr::new(ExprKind::Call(Box::new(expr), args), span))?;
         }
         Ok(expr)
     }
@@ -575,7 +597,7 @@ impl Parser {
                 self.bump();
                 let name = self.ident("a subroutine name after '$'")?;
                 let span = token.span.to(name.span);
-                return Ok(Expr { kind: ExprKind::Quote(name), span });
+                return Ok(Expr::new(ExprKind::Quote(name), span));
             }
             TokenKind::Lt => {
                 self.bump();
@@ -587,7 +609,7 @@ impl Parser {
                 let inner = self.expr()?;
                 self.expect_token(&TokenKind::RParen, "')'")?;
                 let span = token.span.to(Span::new(token.span.start, self.prev_end()));
-                return Ok(Expr { kind: inner.kind, span });
+                return Ok(Expr { span, ..inner });
             }
             TokenKind::Error(_) => {
                 // Already reported by the lexer; stand in for the bad token and go on.
@@ -596,7 +618,7 @@ impl Parser {
             }
             _ => return Err(self.error_here("an expression")),
         };
-        Ok(Expr { kind, span: token.span.to(Span::new(token.span.start, self.prev_end())) })
+        self.bounded(Expr::new(kind, token.span.to(Span::new(token.span.start, self.prev_end()))))
     }
 }
 
