@@ -248,14 +248,7 @@ impl<'a> Host<'a> {
     }
 }
 
-/// What a panic says: its message, or "a panic".
-pub fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
-    panic
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| panic.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic".to_string())
-}
+pub use crate::sim::panic_message;
 
 /// An interpreter for `aml check`: the robot's names bound, the prelude loaded, no robot.
 pub fn checker(info: &RobotInfo) -> Result<Interpreter, SessionError> {

@@ -718,6 +718,31 @@ impl SimRobot {
     }
 }
 
+impl SimRobot {
+    /// Runs a job that steps the physics. A panic inside it (rapier or parry on a geometry
+    /// they cannot hold, which reading the files should have refused) is a `'ROBOT'` error
+    /// for the program, not the end of the process; the cell may be left in a bad state.
+    fn physics_job<T>(&self, job: impl FnOnce(&mut Sim) -> Result<T, RobotFault>) -> Result<T, RobotFault> {
+        let mut sim = self.lock();
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(&mut sim))) {
+            Ok(result) => result,
+            Err(panic) => Err(RobotFault::Other(format!(
+                "the physics failed ({}): the cell may be in a bad state; :reset it or start again",
+                panic_message(&*panic)
+            ))),
+        }
+    }
+}
+
+/// What a panic says: its message, or "a panic".
+pub fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic".to_string())
+}
+
 impl Robot for SimRobot {
     fn info(&self) -> &RobotInfo {
         &self.info
@@ -741,11 +766,11 @@ impl Robot for SimRobot {
     }
 
     fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
-        self.lock().execute_move(request, stop)
+        self.physics_job(|sim| sim.execute_move(request, stop))
     }
 
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault> {
-        self.lock().delay(seconds, stop)
+        self.physics_job(|sim| sim.delay(seconds, stop))
     }
 
     fn time(&self) -> f64 {
@@ -768,5 +793,29 @@ impl Robot for SimRobot {
                 )))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A panic while the physics steps (a library bug) reaches the program as a `'ROBOT'`
+    /// fault with its message, and the robot can still be used.
+    #[test]
+    fn a_panic_in_the_physics_is_a_robot_fault() {
+        let (Ok(model), Ok(world)) = (RobotModel::rs1(), World::workcell()) else { panic!("the built-in cell") };
+        let robot = SimRobot::new(&model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let failed = robot.physics_job(|_| -> Result<(), RobotFault> { panic!("index out of bounds in EPA") });
+        match failed {
+            Err(fault @ RobotFault::Other(_)) => {
+                assert!(fault.to_string().contains("the physics failed (index out of bounds in EPA)"), "{fault}");
+                let error = fault.into_runtime_error(&StopFlag::default());
+                assert_eq!(error.kind, aml_core::diagnostics::ErrorKind::Robot);
+            }
+            other => panic!("{other:?}"),
+        }
+        let mut robot = robot;
+        assert!(robot.delay(0.01, &StopFlag::default()).is_ok());
     }
 }

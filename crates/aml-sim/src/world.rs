@@ -34,7 +34,8 @@
 //! noisy: `position_noise_in` and `rotation_noise_deg` are standard deviations, seeded per
 //! run. [`World::load`] checks everything once and converts to SI.
 
-use crate::description::{M_PER_IN, Shape};
+use crate::description::{M_PER_IN, MAX_LENGTH_M, MIN_SIZE_M, Shape, holdable_size};
+use aml_core::value::format_real;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::collections::HashSet;
@@ -272,11 +273,27 @@ impl World {
     }
 }
 
+/// Numbers as a world file writes them: `<1.0E12, 0.0, 0.0>`.
+fn reals(values: &[f64]) -> String {
+    format!("<{}>", values.iter().map(|v| format_real(*v)).collect::<Vec<_>>().join(", "))
+}
+
+/// The largest length the physics holds, in inches (see [`MAX_LENGTH_M`]).
+const MAX_LENGTH_IN: f64 = MAX_LENGTH_M / M_PER_IN;
+
 fn object_model(object: ObjectFile, dir: &Path) -> Result<WorldObject, WorldError> {
     let bad = |problem: String| WorldError::BadValue { object: object.name.clone(), problem };
     let all_finite = |values: &[f64]| values.iter().all(|v| v.is_finite());
     if !all_finite(&object.position_in) || !all_finite(&object.rotation_deg) {
         return Err(bad("the position and rotation must be finite numbers".to_string()));
+    }
+    let far = |values: &[f64]| values.iter().any(|v| v.abs() > MAX_LENGTH_IN);
+    if far(&object.position_in) {
+        let message = format!(
+            "the position {} is beyond {MAX_LENGTH_IN} in, which the physics holds",
+            reals(&object.position_in)
+        );
+        return Err(bad(message));
     }
     if !(object.friction.is_finite() && object.friction >= 0.0) {
         return Err(bad(format!("friction must be 0 or more, found {}", object.friction)));
@@ -292,7 +309,17 @@ fn object_model(object: ObjectFile, dir: &Path) -> Result<WorldObject, WorldErro
         return Err(bad("it has no shapes".to_string()));
     }
     let positive = |what: &str, v: f64| {
-        if v.is_finite() && v > 0.0 { Ok(v * M_PER_IN) } else { Err(bad(format!("{what} must be above 0, found {v}"))) }
+        if !(v.is_finite() && v > 0.0) {
+            Err(bad(format!("{what} must be above 0, found {v}")))
+        } else if !holdable_size(v * M_PER_IN) {
+            let (low, high) = (MIN_SIZE_M / M_PER_IN, MAX_LENGTH_IN);
+            Err(bad(format!(
+                "{what} must be from {low} to {high} in (what the physics holds), found {}",
+                format_real(v)
+            )))
+        } else {
+            Ok(v * M_PER_IN)
+        }
     };
     let mut shapes = Vec::with_capacity(object.shapes.len());
     for shape in &object.shapes {
@@ -323,11 +350,25 @@ fn object_model(object: ObjectFile, dir: &Path) -> Result<WorldObject, WorldErro
                 }
                 let mesh = crate::mesh::load(&path, &Vector3::from(*scale), M_PER_IN)
                     .map_err(|problem| bad(format!("mesh '{file}': {problem}")))?;
+                if let Some(reach) = mesh.vertices.iter().map(|p| p.coords.amax()).reduce(f64::max)
+                    && reach > MAX_LENGTH_M
+                {
+                    let reach_in = format_real(reach / M_PER_IN);
+                    return Err(bad(format!(
+                        "mesh '{file}' reaches {reach_in} in from its origin; the physics holds {MAX_LENGTH_IN} in"
+                    )));
+                }
                 (*offset_in, *rotation_deg, Shape::Mesh { path, mesh: std::sync::Arc::new(mesh) })
             }
         };
         if !all_finite(&offset) || !all_finite(&rotation) {
             return Err(bad("a shape's offset and rotation must be finite numbers".to_string()));
+        }
+        if far(&offset) {
+            let offset = reals(&offset);
+            return Err(bad(format!(
+                "a shape's offset {offset} is beyond {MAX_LENGTH_IN} in, which the physics holds"
+            )));
         }
         shapes.push((pose_in_deg(offset, rotation), shape));
     }

@@ -22,6 +22,20 @@ mod companion;
 /// Metres per inch.
 pub const M_PER_IN: f64 = 0.0254;
 
+/// The largest length the physics holds (m, 10,000 in): a shape's size and any position of
+/// a link's or an object's shapes. Far beyond any cell, far below where rapier's f32
+/// positions lose the hundredths of a millimetre contacts are measured in (and parry's
+/// queries fail: a fixed box 1e21 in long made EPA index out of bounds).
+pub const MAX_LENGTH_M: f64 = 254.0;
+
+/// The smallest size of a shape the physics holds (m, 0.001 in).
+pub const MIN_SIZE_M: f64 = 2.54e-5;
+
+/// Whether a length is one the physics holds as a shape's size (m).
+pub(crate) fn holdable_size(v: f64) -> bool {
+    (MIN_SIZE_M..=MAX_LENGTH_M).contains(&v)
+}
+
 /// The default robot, embedded so `aml` runs from any directory.
 pub const RS1_URDF: &str = include_str!("../../../../robots/rs1.urdf");
 /// The default robot's companion file.
@@ -634,14 +648,15 @@ fn link_model(link: &urdf_rs::Link, dir: &Path) -> Result<LinkModel, Description
     let mut collisions = Vec::new();
     for collision in &link.collision {
         let positive = |what: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
+            let problem = if !(v.is_finite() && v > 0.0) {
+                format!("must be above 0, found {v}")
+            } else if !holdable_size(v) {
+                let v = aml_core::value::format_real(v);
+                format!("must be from {MIN_SIZE_M} to {MAX_LENGTH_M} m (what the physics holds), found {v}")
             } else {
-                Err(DescriptionError::BadValue {
-                    element: format!("{element} collision {what}"),
-                    problem: format!("must be above 0, found {v}"),
-                })
-            }
+                return Ok(v);
+            };
+            Err(DescriptionError::BadValue { element: format!("{element} collision {what}"), problem })
         };
         let shape = match &collision.geometry {
             urdf_rs::Geometry::Box { size } => {
@@ -668,10 +683,26 @@ fn link_model(link: &urdf_rs::Link, dir: &Path) -> Result<LinkModel, Description
                 }
                 let path = mesh_path(filename, dir).map_err(bad)?;
                 let mesh = crate::mesh::load(&path, &scale, 1.0).map_err(bad)?;
+                if let Some(far) = mesh.vertices.iter().map(|p| p.coords.amax()).reduce(f64::max)
+                    && far > MAX_LENGTH_M
+                {
+                    let far = aml_core::value::format_real(far);
+                    return Err(bad(format!("it reaches {far} m from its origin; the physics holds {MAX_LENGTH_M} m")));
+                }
                 Shape::Mesh { path, mesh: std::sync::Arc::new(mesh) }
             }
         };
-        collisions.push((pose(&element, &collision.origin)?, shape));
+        let at = pose(&element, &collision.origin)?;
+        if at.translation.vector.amax() > MAX_LENGTH_M {
+            return Err(DescriptionError::BadValue {
+                element: format!("{element} collision origin"),
+                problem: format!(
+                    "is {} m from the link; the physics holds {MAX_LENGTH_M} m",
+                    aml_core::value::format_real(at.translation.vector.amax())
+                ),
+            });
+        }
+        collisions.push((at, shape));
     }
     let inertial = &link.inertial;
     let mass = finite(format!("{element} mass"), inertial.mass.value)?;
