@@ -146,6 +146,12 @@ pub fn aml_error(py: Python<'_>, class: &str, message: impl Into<String>) -> PyE
     build().unwrap_or_else(|err| err)
 }
 
+/// The Python exception for a file that exists but is refused (not a regular file, too
+/// large, not text): `OSError` saying why.
+pub fn unreadable(path: &std::path::Path, reason: &str, what: &str) -> PyErr {
+    PyOSError::new_err(format!("cannot read {what} {}: {reason}", path.display()))
+}
+
 /// The Python exception for a file that cannot be read: `FileNotFoundError` (with the file
 /// name) when it does not exist, else `OSError` saying why.
 pub fn file_error(path: &std::path::Path, error: &std::io::Error, what: &str) -> PyErr {

@@ -10,7 +10,7 @@
 //! function is refused (`ShellBusyError`) rather than deadlocking.
 
 use crate::convert::{frame_to_py, from_py, to_py, type_name};
-use crate::errors::{Failure, aml_error, file_error};
+use crate::errors::{Failure, aml_error, file_error, unreadable};
 use aml_core::diagnostics::ErrorKind;
 use aml_core::eval::Output;
 use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
@@ -393,7 +393,13 @@ impl Shell {
     #[pyo3(signature = (path, *, timeout = None))]
     fn run_file(&self, py: Python<'_>, path: PathBuf, timeout: Option<f64>) -> PyResult<()> {
         self.check_open(py)?;
-        let text = std::fs::read_to_string(&path).map_err(|e| file_error(&path, &e, "the program"))?;
+        let text =
+            aml_sim::files::read_text(&path, aml_sim::files::FileKind::Text).map_err(
+                |reason| match std::fs::metadata(&path) {
+                    Err(e) => file_error(&path, &e, "the program"),
+                    Ok(_) => unreadable(&path, &reason, "the program"),
+                },
+            )?;
         self.execute(py, Some(path.display().to_string()), text, timeout).map(|_| ())
     }
 

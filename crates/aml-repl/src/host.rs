@@ -161,7 +161,7 @@ pub fn trace_info(sources: Vec<(String, String)>) -> TraceInfo {
 
 /// Reads a source file, or reports why it cannot be read (exit status 2).
 pub fn read_source(path: &Path) -> Result<String, Status> {
-    std::fs::read_to_string(path).map_err(|err| {
+    aml_sim::files::read_text(path, aml_sim::files::FileKind::Text).map_err(|err| {
         eprintln!("error: cannot read {}: {err}", path.display());
         Status::Syntax
     })

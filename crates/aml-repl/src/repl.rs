@@ -16,6 +16,7 @@ use aml_core::diagnostics::{ErrorKind, Location, RuntimeError};
 use aml_core::eval::{ErrorHook, Interpreter, Resume};
 use aml_core::syntax;
 use aml_sim::SimRobot;
+use aml_sim::files::FileKind;
 use aml_sim::session::{Host, Role};
 use rustyline::completion::{Completer, Pair};
 use rustyline::error::ReadlineError;
@@ -24,7 +25,7 @@ use rustyline::hint::Hinter;
 use rustyline::history::DefaultHistory;
 use rustyline::validate::{ValidationContext, ValidationResult, Validator};
 use rustyline::{Context, Editor, Helper};
-use std::io::{BufRead, IsTerminal, Write};
+use std::io::{BufRead, IsTerminal, Read as _, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
@@ -57,6 +58,8 @@ enum Read {
     /// Ctrl-C at the prompt.
     Interrupted,
     Eof,
+    /// Input that cannot be read on (too long a line, not text): why.
+    Refused(String),
 }
 
 /// Completion and multi-line input for rustyline.
@@ -126,9 +129,34 @@ enum Input {
         names: Arc<Mutex<Vec<String>>>,
     },
     Piped {
-        lines: std::io::Lines<std::io::BufReader<std::io::Stdin>>,
+        reader: std::io::BufReader<std::io::Stdin>,
         line_no: usize,
     },
+}
+
+/// The longest entry piped input may hold (as a program file may: 16 MiB).
+const MAX_PIPED_ENTRY: u64 = 16 << 20;
+
+/// The next line of piped input without its line break (`None` at the end), refused past
+/// `MAX_PIPED_ENTRY` bytes: `/dev/zero` has no line breaks.
+fn piped_line(reader: &mut std::io::BufReader<std::io::Stdin>) -> Option<Result<String, String>> {
+    let mut bytes = Vec::new();
+    match reader.by_ref().take(MAX_PIPED_ENTRY + 1).read_until(b'\n', &mut bytes) {
+        Ok(0) => None,
+        Ok(_) if bytes.len() as u64 > MAX_PIPED_ENTRY => {
+            Some(Err(format!("a line of the input is longer than {} MiB; nothing more is read", MAX_PIPED_ENTRY >> 20)))
+        }
+        Ok(_) => {
+            if bytes.last() == Some(&b'\n') {
+                bytes.pop();
+                if bytes.last() == Some(&b'\r') {
+                    bytes.pop();
+                }
+            }
+            Some(String::from_utf8(bytes).map_err(|_| "the input is not UTF-8 text; nothing more is read".to_string()))
+        }
+        Err(e) => Some(Err(format!("cannot read the input: {e}"))),
+    }
 }
 
 impl Input {
@@ -150,13 +178,21 @@ impl Input {
                     Err(_) => Read::Eof,
                 }
             }
-            Input::Piped { lines, line_no } => {
+            Input::Piped { reader, line_no } => {
                 let mut pending = String::new();
                 loop {
-                    let Some(Ok(line)) = lines.next() else {
-                        return if pending.trim().is_empty() { Read::Eof } else { Read::Entry(pending) };
+                    let line = match piped_line(reader) {
+                        Some(Ok(line)) => line,
+                        Some(Err(why)) => return Read::Refused(why),
+                        None => return if pending.trim().is_empty() { Read::Eof } else { Read::Entry(pending) },
                     };
                     *line_no += 1;
+                    if (pending.len() + line.len()) as u64 > MAX_PIPED_ENTRY {
+                        let cap = MAX_PIPED_ENTRY >> 20;
+                        return Read::Refused(format!(
+                            "an entry of the input is longer than {cap} MiB; nothing more is read"
+                        ));
+                    }
                     if pending.is_empty() && line.trim_start().starts_with(':') {
                         return Read::Entry(line + "\n");
                     }
@@ -215,7 +251,7 @@ pub fn run(cell: &host::Cell) -> Status {
             }
         }
     } else {
-        Input::Piped { lines: std::io::BufReader::new(std::io::stdin()).lines(), line_no: 0 }
+        Input::Piped { reader: std::io::BufReader::new(std::io::stdin()), line_no: 0 }
     };
     let interactive = input.interactive();
     let stop = interp.stop_flag();
@@ -236,6 +272,11 @@ pub fn run(cell: &host::Cell) -> Status {
         let read = lock(&shell).input.read("aml> ", &names);
         match read {
             Read::Eof => break,
+            Read::Refused(why) => {
+                eprintln!("error: {why}");
+                lock(&shell).status = Status::Syntax;
+                break;
+            }
             Read::Interrupted => continue,
             Read::Entry(entry) => {
                 if entry.trim().is_empty() {
@@ -510,7 +551,7 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
 }
 
 fn load(shell: &SharedShell, interp: &mut Interpreter, path: &str) {
-    let text = match std::fs::read_to_string(path) {
+    let text = match aml_sim::files::read_text(Path::new(path), FileKind::Text) {
         Ok(text) => text,
         Err(err) => {
             eprintln!("error: cannot read {path}: {err}");
@@ -712,7 +753,7 @@ impl ErrorHook for Pause {
             let names = completion_names(interp);
             let read = lock(&self.shell).input.read("aml (paused)> ", &names);
             match read {
-                Read::Eof => {
+                Read::Eof | Read::Refused(_) => {
                     interp.inspect_frame(None);
                     lock(&self.shell).paused_at = None;
                     return Resume::Abort;

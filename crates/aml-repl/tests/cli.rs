@@ -133,3 +133,64 @@ fn a_very_long_chain_is_a_syntax_error_not_a_stack_overflow() {
         assert!(stderr.contains("expression too deep"), "{stderr}");
     }
 }
+
+/// Runs aml with `args` (and standard input from `stdin`, if given), killing it after 30 s:
+/// its exit status and standard error, `None` when it had to be killed.
+fn run_bounded(args: &[&str], stdin: Option<&Path>) -> Option<(Option<i32>, String)> {
+    let mut command = aml();
+    command.args(args).stdout(Stdio::null()).stderr(Stdio::piped());
+    if let Some(path) = stdin {
+        command.stdin(std::fs::File::open(path).unwrap_or_else(|e| panic!("{e}")));
+    }
+    let mut child = command.spawn().unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(30) {
+        if let Ok(Some(status)) = child.try_wait() {
+            let mut stderr = String::new();
+            if let Some(mut pipe) = child.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut pipe, &mut stderr);
+            }
+            return Some((status.code(), stderr));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+/// Every file aml reads refuses what is not a regular file: `/dev/zero` as the program, the
+/// robot, the world, a world's base, a companion's URDF, a trace to replay or plot, or piped
+/// input never ended and ate the memory.
+#[test]
+fn dev_zero_is_refused_wherever_a_file_is_read() {
+    let dir = std::env::temp_dir().join(format!("aml-cli-zero-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let program = dir.join("still.aml");
+    std::fs::write(&program, "DELAY(0.01);\n").unwrap_or_else(|e| panic!("{e}"));
+    let world = dir.join("world.toml");
+    std::fs::write(&world, "base = \"/dev/zero\"\n").unwrap_or_else(|e| panic!("{e}"));
+    let companion = dir.join("robot.toml");
+    std::fs::write(&companion, "urdf = \"/dev/zero\"\n").unwrap_or_else(|e| panic!("{e}"));
+    let (program, world, companion) = (program.to_string_lossy(), world.to_string_lossy(), companion.to_string_lossy());
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["run", "/dev/zero"],
+        vec!["check", "/dev/zero"],
+        vec!["run", "--robot", "/dev/zero", &program],
+        vec!["run", "--world", "/dev/zero", &program],
+        vec!["run", "--world", &world, &program],
+        vec!["run", "--robot", &companion, &program],
+        vec!["replay", "/dev/zero"],
+        vec!["plot", "/dev/zero", "--out", "/dev/null"],
+    ];
+    for args in &cases {
+        let Some((code, stderr)) = run_bounded(args, None) else { panic!("aml {args:?} did not end in 30 s") };
+        assert_eq!(code, Some(2), "aml {args:?}: {stderr}");
+        assert!(stderr.contains("cannot read /dev/zero: it is not a regular file"), "aml {args:?}: {stderr}");
+    }
+    let Some((code, stderr)) = run_bounded(&[], Some(Path::new("/dev/zero"))) else {
+        panic!("piped /dev/zero did not end in 30 s")
+    };
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("a line of the input is longer than 16 MiB"), "{stderr}");
+}

@@ -3,6 +3,7 @@
 //! - [`cell`]: a cell from the robot and world files a host names (or the built-ins);
 //! - [`description`]: robot descriptions, a URDF (urdf-rs) plus the companion file, checked
 //!   once, with the language's view as [`aml_core::robot::RobotInfo`];
+//! - [`files`]: reading the files a user names, bounded in size, regular files only;
 //! - [`mesh`]: STL and OBJ collision meshes;
 //! - [`kinematics`]: forward kinematics over the URDF tree, closed-form and numerical inverse
 //!   kinematics;
@@ -20,6 +21,7 @@
 
 pub mod cell;
 pub mod description;
+pub mod files;
 pub mod kinematics;
 pub mod mesh;
 pub mod observe;

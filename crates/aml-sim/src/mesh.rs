@@ -32,7 +32,8 @@ pub fn load(path: &Path, scale: &Vector3<f64>, metres_per_unit: f64) -> Result<M
     if size > MAX_MESH_BYTES {
         return Err(format!("it is {size} bytes, more than the {MAX_MESH_BYTES} a collision mesh may be"));
     }
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read it: {e}"))?;
+    let bytes =
+        crate::files::read_bytes(path, crate::files::FileKind::Mesh).map_err(|e| format!("cannot read it: {e}"))?;
     let extension = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     parse(&bytes, &extension, scale, metres_per_unit)
 }

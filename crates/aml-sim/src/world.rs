@@ -209,8 +209,8 @@ impl World {
 
     /// Loads a world file.
     pub fn load_file(path: &Path) -> Result<World, WorldError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| WorldError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let text = crate::files::read_text(path, crate::files::FileKind::Text)
+            .map_err(|reason| WorldError::Io { path: path.display().to_string(), reason })?;
         World::load(&text, path.parent().unwrap_or(Path::new(".")))
     }
 
@@ -232,8 +232,8 @@ impl World {
             }
             Some(base) => {
                 let path = dir.join(base);
-                let base_text = std::fs::read_to_string(&path)
-                    .map_err(|e| WorldError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+                let base_text = crate::files::read_text(&path, crate::files::FileKind::Text)
+                    .map_err(|reason| WorldError::Io { path: path.display().to_string(), reason })?;
                 let base = World::load_nested(&base_text, path.parent().unwrap_or(Path::new(".")), depth + 1)?;
                 (base.objects, base.vision)
             }

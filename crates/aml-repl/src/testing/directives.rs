@@ -175,7 +175,7 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
         loads: Vec::new(),
         problem: Some(problem),
     };
-    let text = match std::fs::read_to_string(file) {
+    let text = match aml_sim::files::read_text(file, aml_sim::files::FileKind::Text) {
         Ok(text) => text,
         Err(err) => return vec![problem_case(format!("cannot read {}: {err}", file.display()))],
     };

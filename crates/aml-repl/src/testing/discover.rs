@@ -24,7 +24,7 @@ pub(super) fn discover(path: &Path, found: &mut Vec<PathBuf>) -> Result<(), Stri
                 discover(&entry, found)?;
             }
         } else if name.ends_with(".aml")
-            && let Ok(text) = std::fs::read_to_string(&entry)
+            && let Ok(text) = aml_sim::files::read_text(&entry, aml_sim::files::FileKind::Text)
             && syntax::parse(&text)
                 .program
                 .stmts

@@ -69,12 +69,12 @@ pub(super) fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFl
     };
     let mut sources = Vec::new();
     for (path, _) in &case.loads {
-        match std::fs::read_to_string(path) {
+        match aml_sim::files::read_text(path, aml_sim::files::FileKind::Text) {
             Ok(text) => sources.push((path.display().to_string(), text)),
             Err(err) => return error(format!("cannot read {}: {err}", path.display())),
         }
     }
-    match std::fs::read_to_string(&case.file) {
+    match aml_sim::files::read_text(&case.file, aml_sim::files::FileKind::Text) {
         Ok(text) => sources.push((case.file.display().to_string(), text)),
         Err(err) => return error(format!("cannot read {}: {err}", case.file.display())),
     }

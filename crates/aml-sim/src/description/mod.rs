@@ -403,8 +403,8 @@ impl RobotModel {
     /// (with the companion of the same name beside it, if there is one).
     pub fn load_file(path: &Path) -> Result<RobotModel, DescriptionError> {
         let read = |p: &Path| {
-            std::fs::read_to_string(p)
-                .map_err(|e| DescriptionError::Io { path: p.display().to_string(), reason: e.to_string() })
+            crate::files::read_text(p, crate::files::FileKind::Text)
+                .map_err(|reason| DescriptionError::Io { path: p.display().to_string(), reason })
         };
         let dir = path.parent().unwrap_or(Path::new("."));
         if path.extension().is_some_and(|e| e == "toml") {

@@ -243,8 +243,8 @@ const MAX_RECORD_BYTES: usize = 256 << 20;
 impl TraceFile {
     /// Reads a trace file.
     pub fn open(path: &Path) -> Result<TraceFile, TraceError> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| TraceError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let bytes = crate::files::read_bytes(path, crate::files::FileKind::Trace)
+            .map_err(|reason| TraceError::Io { path: path.display().to_string(), reason })?;
         TraceFile::from_bytes(&bytes, &path.display().to_string())
     }
 
