@@ -73,11 +73,35 @@ impl std::fmt::Debug for HostFn {
     }
 }
 
-/// The elements of an aggregate, with a bound on its nesting depth.
+/// The elements of an aggregate, with a bound on its nesting depth and how many values it
+/// stands for.
 #[derive(Clone, Debug, Default)]
 pub struct Agg {
     depth: u16,
+    /// Its elements and theirs, counted through shared storage: what a walk over it visits.
+    size: u64,
     items: AggItems,
+}
+
+/// How many values items stand for: each of them, and what each aggregate among them stands
+/// for (saturating; `depth` 1 means no aggregate is among them).
+fn size_of(items: &[Value], depth: u16) -> u64 {
+    let len = items.len() as u64;
+    if depth <= 1 {
+        return len;
+    }
+    items.iter().fold(len, |total, item| match item {
+        Value::Agg(agg) => total.saturating_add(agg.size),
+        _ => total,
+    })
+}
+
+/// What one element stands for: itself, and what it stands for when it is an aggregate.
+pub(crate) fn weight(value: &Value) -> u64 {
+    match value {
+        Value::Agg(agg) => agg.size.saturating_add(1),
+        _ => 1,
+    }
 }
 
 impl Agg {
@@ -91,9 +115,16 @@ impl Agg {
         self.depth
     }
 
+    /// How many values it stands for: its elements, and those of the aggregates among them,
+    /// counted as often as they appear (`S = <S, S>` doubles it though it shares storage).
+    /// A walk over the aggregate (an element-wise operation, `DISPLAY`) visits that many.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
     /// An empty aggregate with the same depth bound, to pair with new items of the same shape.
     pub(crate) fn clone_shell(&self) -> Agg {
-        Agg { depth: self.depth, items: AggItems::new() }
+        Agg { depth: self.depth, size: 0, items: AggItems::new() }
     }
 
     /// The elements, by value.
@@ -110,6 +141,23 @@ impl Agg {
     pub(crate) fn raise_depth(&mut self, depth: u16) {
         self.depth = self.depth.max(depth);
     }
+
+    /// Replaces the element at `pos` (in range), keeping the count of what it stands for.
+    pub(crate) fn set_item(&mut self, pos: usize, value: Value) {
+        let before = weight(&self.items[pos]);
+        self.items[pos] = value;
+        self.reweigh(pos, before);
+    }
+
+    /// Counts the element at `pos` again after it changed in place (it stood for `before`).
+    pub(crate) fn reweigh(&mut self, pos: usize, before: u64) {
+        self.size = self.size.saturating_sub(before).saturating_add(weight(&self.items[pos]));
+    }
+
+    /// The element at `pos`, mutably, for a change the caller then tells [`Agg::reweigh`].
+    pub(crate) fn item_mut(&mut self, pos: usize) -> &mut Value {
+        &mut self.items[pos]
+    }
 }
 
 /// The nesting depth bound of a value (0 for anything but an aggregate).
@@ -123,7 +171,7 @@ pub(crate) fn depth_of(value: &Value) -> u16 {
 impl Value {
     /// The empty aggregate `<>`.
     pub fn empty_agg() -> Value {
-        Value::Agg(Arc::new(Agg { depth: 1, items: AggItems::new() }))
+        Value::Agg(Arc::new(Agg { depth: 1, size: 0, items: AggItems::new() }))
     }
 
     /// An aggregate of `items`, or a `VALUE` error when it would nest too deeply.
@@ -135,23 +183,27 @@ impl Value {
                 format!("aggregates may nest at most {MAX_AGG_DEPTH} levels deep"),
             ));
         }
-        Ok(Value::Agg(Arc::new(Agg { depth, items: AggItems::from_vec(items) })))
+        let size = size_of(&items, depth);
+        Ok(Value::Agg(Arc::new(Agg { depth, size, items: AggItems::from_vec(items) })))
     }
 
     /// An aggregate of numbers (always within the depth limit).
     pub fn reals(items: impl IntoIterator<Item = f64>) -> Value {
-        Value::Agg(Arc::new(Agg { depth: 1, items: items.into_iter().map(Value::Real).collect() }))
+        let items: AggItems = items.into_iter().map(Value::Real).collect();
+        Value::Agg(Arc::new(Agg { depth: 1, size: items.len() as u64, items }))
     }
 
     /// An aggregate of items whose nesting the caller knows (`depth`, counting this level).
     pub(crate) fn agg_of_depth(depth: u16, items: impl IntoIterator<Item = Value>) -> Value {
-        Value::Agg(Arc::new(Agg { depth, items: items.into_iter().collect() }))
+        let items: AggItems = items.into_iter().collect();
+        Value::Agg(Arc::new(Agg { depth, size: size_of(&items, depth), items }))
     }
 
     /// An aggregate with the same depth bound as `like`, for element-wise results that keep
     /// the shape of their operand.
     pub(crate) fn agg_like(like: &Agg, items: impl Into<AggItems>) -> Value {
-        Value::Agg(Arc::new(Agg { depth: like.depth, items: items.into() }))
+        let items: AggItems = items.into();
+        Value::Agg(Arc::new(Agg { depth: like.depth, size: size_of(&items, like.depth), items }))
     }
 
     /// A string value.

@@ -105,7 +105,7 @@ pub(crate) fn assign_in(target: &mut Value, indices: &[Value], new: Value) -> Re
                 }
                 let agg = Arc::make_mut(arc);
                 for (pos, value) in positions.into_iter().zip(values) {
-                    agg.items_mut()[pos] = value;
+                    agg.set_item(pos, value);
                 }
                 agg.raise_depth(depth);
                 return Ok(());
@@ -117,10 +117,13 @@ pub(crate) fn assign_in(target: &mut Value, indices: &[Value], new: Value) -> Re
                 if depth > MAX_AGG_DEPTH {
                     return Err(depth_error());
                 }
-                agg.items_mut()[pos] = new;
+                agg.set_item(pos, new);
                 agg.raise_depth(depth);
             } else {
-                assign_in(&mut agg.items_mut()[pos], rest, new)?;
+                let before = crate::value::weight(&agg.items()[pos]);
+                let assigned = assign_in(agg.item_mut(pos), rest, new);
+                agg.reweigh(pos, before);
+                assigned?;
                 let depth = depth_of(&agg.items()[pos]) + 1;
                 if depth > MAX_AGG_DEPTH {
                     return Err(depth_error());

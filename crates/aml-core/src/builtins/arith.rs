@@ -496,7 +496,13 @@ pub fn concat(a: Value, b: Value, max_len: usize) -> Result<Value, RuntimeError>
             }
             let mut items = take(a);
             items.extend(take(b));
-            Value::agg(items)
+            let joined = Value::agg(items)?;
+            match &joined {
+                Value::Agg(agg) if agg.size() > max_len as u64 => {
+                    Err(RuntimeError::new(ErrorKind::Value, crate::eval::exec::size_message(max_len as u64)))
+                }
+                _ => Ok(joined),
+            }
         }
     }
 }

@@ -98,10 +98,14 @@ impl Interpreter {
     pub(super) fn invoke_builtin(&mut self, builtin: BuiltinId, args: Vec<Value>, span: Span) -> R<Option<Value>> {
         let location = self.location(span);
         self.call_span = span;
-        (builtin.function())(self, args).map_err(|mut exc| {
+        let result = (builtin.function())(self, args).map_err(|mut exc| {
             exc.err.location.get_or_insert(location);
             exc
-        })
+        })?;
+        match result {
+            Some(value) => self.within_size(value, span).map(Some),
+            None => Ok(None),
+        }
     }
 
     pub(super) fn call_host_exprs(&mut self, host: &HostFn, args: &[Expr], span: Span) -> R<Option<Value>> {

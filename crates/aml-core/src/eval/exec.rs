@@ -304,7 +304,16 @@ impl Interpreter {
                     index_values.push(self.eval(index)?);
                 }
                 let location = self.location(stmt.span);
+                let limit = self.limits.max_agg_len as u64;
                 let target = self.place_mut(*place, stmt.span)?;
+                // What the target stands for can grow by at most what the new value does.
+                let grown = match target {
+                    Value::Agg(agg) => agg.size().saturating_add(crate::value::weight(&value)),
+                    _ => 0,
+                };
+                if grown > limit {
+                    return Err(RuntimeError::new(ErrorKind::Value, size_message(limit)).at(location).into());
+                }
                 builtins::aggregates::assign_in(target, &index_values, value).map_err(|e| e.at(location))?;
             }
             StmtKind::InitNew(place, expr) => {
@@ -540,6 +549,17 @@ impl Interpreter {
         }
     }
 
+    /// `value`, or a `'VALUE'` error at `span` when it is an aggregate that stands for more
+    /// values than [`crate::eval::Limits::max_agg_len`] (see [`crate::value::Agg::size`]).
+    pub(crate) fn within_size(&self, value: Value, span: Span) -> R<Value> {
+        match &value {
+            Value::Agg(agg) if agg.size() > self.limits.max_agg_len as u64 => {
+                Err(self.fail(span, ErrorKind::Value, size_message(self.limits.max_agg_len as u64)))
+            }
+            _ => Ok(value),
+        }
+    }
+
     fn slot_name(&self, slot: u32) -> String {
         // The frame whose slots are in use: the innermost, or the one a paused program's
         // prompt runs in.
@@ -646,7 +666,8 @@ impl Interpreter {
                 for item in items {
                     values.push(self.eval(item)?);
                 }
-                Value::agg(values).map_err(|e| e.at(self.location(expr.span)).into())
+                let value = Value::agg(values).map_err(|e| e.at(self.location(expr.span)))?;
+                self.within_size(value, expr.span)
             }
             ExprKind::Neg(operand) => {
                 let value = self.eval(operand)?;
@@ -748,4 +769,11 @@ pub(crate) fn arity_message(name: &str, min: usize, max: Option<usize>, found: u
         None => format!("at least {min} argument{}", if min == 1 { "" } else { "s" }),
     };
     format!("{name} takes {expected}, found {found}")
+}
+
+/// Why an aggregate is refused for what it stands for.
+pub(crate) fn size_message(limit: u64) -> String {
+    format!(
+        "the aggregate would stand for more than {limit} values (its elements and theirs, an aggregate it holds counted each time it appears)"
+    )
 }
