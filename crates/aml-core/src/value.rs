@@ -329,6 +329,12 @@ impl Value {
                 out.push('\'');
             }
             Value::Agg(agg) => {
+                // A stop (Ctrl-C, the time limit) cuts a long text short; whoever asked for
+                // it reports the stop.
+                if crate::eval::watch::work(agg.items.len() as u64).is_err() {
+                    out.push_str("<...>");
+                    return;
+                }
                 out.push('<');
                 for (idx, item) in agg.items.iter().enumerate() {
                     if idx > 0 {

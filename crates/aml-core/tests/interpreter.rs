@@ -168,6 +168,43 @@ fn a_paused_program_shows_its_frames_and_entries_see_their_names() {
     assert!(run(&mut interp, "N;").is_err());
 }
 
+/// A stop asked for while one long operation runs (here by a host function the operation's
+/// arguments call, as Ctrl-C or the time limit would from another thread) acts inside it:
+/// the element-wise sum, the text of `DISPLAY` and `STRING`, `SUM`, negation, `ABS`,
+/// `ASSERT_NEAR` and a matrix product end with the stop's error, before their result exists
+/// (X is never assigned, nothing is printed). Before, each ran to its end first.
+#[test]
+fn a_stop_acts_inside_a_long_operation_on_an_aggregate() {
+    let cases = [
+        "X = S + STOP_THEN(1);",
+        "DISPLAY(STOP_THEN(1), S);",
+        "X = STRING(STOP_THEN(S));",
+        "X = SUM(STOP_THEN(S));",
+        "X = -STOP_THEN(S);",
+        "X = ABS(STOP_THEN(S));",
+        "ASSERT_NEAR(S, STOP_THEN(S), 0); X = 1;",
+        "X = DOT(M, STOP_THEN(M));",
+    ];
+    for case in cases {
+        let mut interp = Interpreter::new();
+        let output = CaptureOutput::default();
+        interp.set_output(Box::new(output.clone()));
+        let stop = interp.stop_flag();
+        let body: std::sync::Arc<aml_core::value::HostBody> = std::sync::Arc::new(move |mut args| {
+            stop.request(StopReason::Interrupt);
+            Ok(args.pop())
+        });
+        interp.define_host("STOP_THEN", 1, Some(1), body).unwrap_or_else(|e| panic!("{e:?}"));
+        // S stands for 12.6 million values in 48 bytes of storage; M is 400 x 400.
+        let setup = "S = <1>; FOR I = 1 TO 22 DO S = <S, S>; R = IOTA(400); M = <>; FOR I = 1 TO 400 DO M = M | <R>;";
+        assert!(run(&mut interp, setup).is_ok(), "{case}");
+        let error = run(&mut interp, case).err();
+        assert_eq!(error.map(|e| e.kind), Some(ErrorKind::Interrupt), "{case}");
+        assert!(interp.global("X").is_none(), "{case}: the operation finished");
+        assert_eq!(output.take(), "", "{case}");
+    }
+}
+
 #[test]
 fn a_runaway_loop_stops_when_the_flag_is_raised() {
     let mut interp = Interpreter::new();

@@ -174,6 +174,7 @@ pub(crate) fn iota(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value
 fn fold(interp: &Interpreter, name: &str, op: BinOp, start: Value, arg: Value) -> R<Option<Value>> {
     match arg {
         Value::Agg(agg) => {
+            crate::eval::watch::work(agg.items().len() as u64)?;
             let mut acc = start;
             for item in agg.items() {
                 acc = arith::binary(op, acc, item.clone(), &interp.limits)?;

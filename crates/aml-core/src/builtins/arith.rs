@@ -8,6 +8,7 @@
 
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Limits;
+use crate::eval::watch;
 use crate::syntax::ast::BinOp;
 use crate::value::{Agg, AggItems, Value};
 use smallvec::SmallVec;
@@ -225,7 +226,11 @@ pub fn negate(value: Value) -> Result<Value, RuntimeError> {
 }
 
 /// Maps `f` over an aggregate's elements, reusing its storage when nothing else holds it.
-pub(crate) fn map_agg<E>(agg: Arc<Agg>, mut f: impl FnMut(Value) -> Result<Value, E>) -> Result<Value, E> {
+pub(crate) fn map_agg<E: From<RuntimeError>>(
+    agg: Arc<Agg>,
+    mut f: impl FnMut(Value) -> Result<Value, E>,
+) -> Result<Value, E> {
+    watch::work(agg.items().len() as u64)?;
     match Arc::try_unwrap(agg) {
         Ok(owned) => {
             let like = owned.clone_shell();
@@ -270,6 +275,7 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
         (Value::Agg(mut x), Value::Agg(mut y))
             if x.depth() == 1 && y.depth() == 1 && x.items().len() == y.items().len() =>
         {
+            watch::work(x.items().len() as u64)?;
             if let Some(xs) = Arc::get_mut(&mut x) {
                 for (p, q) in xs.items_mut().iter_mut().zip(y.items()) {
                     *p = element(op, p, q)?;
@@ -289,6 +295,7 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
             return Ok(Value::agg_like(&x, items));
         }
         (Value::Agg(mut x), s) if x.depth() == 1 && s.is_number() => {
+            watch::work(x.items().len() as u64)?;
             if let Some(xs) = Arc::get_mut(&mut x) {
                 for p in xs.items_mut().iter_mut() {
                     *p = element(op, p, &s)?;
@@ -302,6 +309,7 @@ fn elementwise(op: BinOp, a: Value, b: Value) -> Result<Value, RuntimeError> {
             return Ok(Value::agg_like(&x, items));
         }
         (s, Value::Agg(mut y)) if y.depth() == 1 && s.is_number() => {
+            watch::work(y.items().len() as u64)?;
             if let Some(ys) = Arc::get_mut(&mut y) {
                 for q in ys.items_mut().iter_mut() {
                     *q = element(op, &s, q)?;
@@ -333,6 +341,7 @@ fn elementwise_rec(op: BinOp, a: Value, b: Value) -> Result<Value, Failure> {
             if x.items().len() != y.items().len() {
                 return Err(Failure::Shape(Value::Agg(x).shape(), Value::Agg(y).shape()));
             }
+            watch::work(x.items().len() as u64)?;
             let like = if x.depth() >= y.depth() { x.clone_shell() } else { y.clone_shell() };
             let mut items = AggItems::with_capacity(x.items().len());
             let ys: AggItems = match Arc::try_unwrap(y) {

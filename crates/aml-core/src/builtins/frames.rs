@@ -98,6 +98,23 @@ pub(crate) fn eulerrot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>
     Ok(Some(matrix3_value(&euler_rotation(v.x, v.y, v.z))))
 }
 
+/// The matrix product `a b`, a block of `a`'s rows at a time so that a stop (Ctrl-C, the
+/// time limit) acts during a large one (3000 x 3000 took 4.9 s, past a 3 s limit).
+fn product_watched(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, RuntimeError> {
+    // About a million multiply-adds a block.
+    let per_row = (a.ncols() * b.ncols()).max(1);
+    let rows = (1_000_000 / per_row).clamp(1, a.nrows().max(1));
+    let mut product = DMatrix::zeros(a.nrows(), b.ncols());
+    let mut start = 0;
+    while start < a.nrows() {
+        let n = rows.min(a.nrows() - start);
+        crate::eval::watch::work((n * per_row) as u64)?;
+        product.rows_mut(start, n).copy_from(&(a.rows(start, n) * b));
+        start += n;
+    }
+    Ok(product)
+}
+
 pub(crate) fn dot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let (a, b) = two(args);
     if let Some(fa) = frame_of(&a) {
@@ -122,7 +139,7 @@ pub(crate) fn dot(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
                     b.shape()
                 )));
             }
-            return Ok(Some(rows_value(&(ma * mb))));
+            return Ok(Some(rows_value(&product_watched(&ma, &mb)?)));
         }
         if let Some(v) = numbers_of(&b) {
             if ma.ncols() != v.len() {

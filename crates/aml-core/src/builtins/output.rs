@@ -3,6 +3,7 @@
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
+use crate::eval::watch;
 use crate::value::Value;
 
 fn joined(args: &[Value]) -> String {
@@ -11,18 +12,23 @@ fn joined(args: &[Value]) -> String {
 
 pub(crate) fn display(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let mut text = joined(&args);
+    watch::check()?;
     text.push('\n');
     interp.output.write(&text);
     Ok(None)
 }
 
 pub(crate) fn write(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    interp.output.write(&joined(&args));
+    let text = joined(&args);
+    watch::check()?;
+    interp.output.write(&text);
     Ok(None)
 }
 
 pub(crate) fn string(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
-    Ok(Some(Value::str(&joined(&args))))
+    let text = joined(&args);
+    watch::check()?;
+    Ok(Some(Value::str(&text)))
 }
 
 pub(crate) fn abort(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {

@@ -68,6 +68,7 @@ fn apart(a: &Value, b: &Value, tolerance: f64, path: &mut Vec<usize>) -> Result<
                 let what = format!("{} elements against {}", x.items().len(), y.items().len());
                 return Ok(Some(Apart::Shapes(path.clone(), what)));
             }
+            crate::eval::watch::work(x.items().len() as u64)?;
             for (index, (p, q)) in x.items().iter().zip(y.items()).enumerate() {
                 path.push(index + 1);
                 let found = apart(p, q, tolerance, path)?;

@@ -14,6 +14,7 @@ mod calls;
 mod compile;
 pub(crate) mod exec;
 pub(crate) mod ir;
+pub(crate) mod watch;
 
 use crate::builtins::{self, BuiltinId};
 use crate::diagnostics::{Diagnostic, ErrorKind, Location, RuntimeError, Severity};
@@ -536,6 +537,7 @@ impl Interpreter {
             global.kind = GlobalKind::Subr;
             global.value = Some(Value::Subr(subr.clone()));
         }
+        let _watch = watch::Watch::new(&self.stop);
         self.run_main(unit)
     }
 
@@ -613,6 +615,7 @@ impl Interpreter {
 
     /// Calls a subroutine value (user or system) with arguments.
     pub fn call(&mut self, callee: &Value, args: Vec<Value>) -> Result<Option<Value>, RuntimeError> {
+        let _watch = watch::Watch::new(&self.stop);
         self.call_value(callee, args, Span::default()).map_err(|exc| exc.into_error())
     }
 
