@@ -284,6 +284,8 @@ pub enum StopReason {
     Interrupt,
     /// The wall-time limit passed.
     Timeout,
+    /// The process was told to end (SIGTERM, SIGHUP): stopped like an interrupt.
+    Terminate,
 }
 
 /// A flag another thread (a Ctrl-C handler, a timer) raises to stop a running program.
@@ -297,6 +299,7 @@ impl StopFlag {
         let code = match reason {
             StopReason::Interrupt => 1,
             StopReason::Timeout => 2,
+            StopReason::Terminate => 3,
         };
         let _ = self.0.compare_exchange(0, code, Ordering::SeqCst, Ordering::SeqCst);
     }
@@ -312,6 +315,7 @@ impl StopFlag {
         match self.0.load(Ordering::SeqCst) {
             1 => Some(StopReason::Interrupt),
             2 => Some(StopReason::Timeout),
+            3 => Some(StopReason::Terminate),
             _ => None,
         }
     }
@@ -325,6 +329,7 @@ impl StopFlag {
     pub fn error(&self) -> RuntimeError {
         match self.reason() {
             Some(StopReason::Timeout) => RuntimeError::new(ErrorKind::Timeout, "the run passed its time limit"),
+            Some(StopReason::Terminate) => RuntimeError::new(ErrorKind::Interrupt, "the process was told to end"),
             _ => RuntimeError::new(ErrorKind::Interrupt, "stopped by the user"),
         }
     }

@@ -9,7 +9,7 @@ use aml_sim::trace::TraceInfo;
 use aml_sim::{Session, SimRobot};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 /// How a command ended, as an exit status.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,7 +24,7 @@ pub enum Status {
     Runtime,
     /// 4: the wall-time limit passed.
     TimeLimit,
-    /// 130: interrupted by Ctrl-C.
+    /// 130: interrupted by Ctrl-C (143 by SIGTERM, 129 by SIGHUP).
     Interrupted,
     /// 101: a bug in aml (a panic), reported and the trace finished.
     Internal,
@@ -39,7 +39,7 @@ impl Status {
             Status::Syntax => 2,
             Status::Runtime => 3,
             Status::TimeLimit => 4,
-            Status::Interrupted => 130,
+            Status::Interrupted => interrupted_code(),
             Status::Internal => 101,
         }
     }
@@ -90,21 +90,45 @@ pub fn report_error(interp: &Interpreter, error: &RuntimeError) {
 
 static STOP_HANDLER: std::sync::OnceLock<StopFlag> = std::sync::OnceLock::new();
 static STOP_REQUESTED: AtomicBool = AtomicBool::new(false);
+/// The signal that told the process to end (SIGTERM, SIGHUP), once one has: its exit status
+/// is 128 plus its number, as a shell reports a process killed by it.
+static TERMINATED_BY: AtomicI32 = AtomicI32::new(0);
 
-/// Routes Ctrl-C to `stop`. A second Ctrl-C while the first is still pending ends the
-/// process at once, for a program stuck where it does not poll the flag.
+/// Routes Ctrl-C (SIGINT) to `stop`, and SIGTERM and SIGHUP (what CI systems, `timeout` and
+/// a closed terminal send first) too: the program stops as for Ctrl-C, its trace is
+/// finished, and the process exits with 143 or 129. A second signal while the first is
+/// still pending ends the process at once, for a program stuck where it does not poll.
 pub fn install_interrupt(stop: &StopFlag) {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     if STOP_HANDLER.set(stop.clone()).is_err() {
         return;
     }
-    let _ = ctrlc::set_handler(|| {
-        if STOP_REQUESTED.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        if let Some(flag) = STOP_HANDLER.get() {
-            flag.request(StopReason::Interrupt);
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else { return };
+    let _ = std::thread::Builder::new().name("aml-signals".to_string()).spawn(move || {
+        for signal in signals.forever() {
+            let reason = if signal == SIGINT {
+                StopReason::Interrupt
+            } else {
+                TERMINATED_BY.store(signal, Ordering::SeqCst);
+                StopReason::Terminate
+            };
+            if STOP_REQUESTED.swap(true, Ordering::SeqCst) {
+                std::process::exit(128 + signal);
+            }
+            if let Some(flag) = STOP_HANDLER.get() {
+                flag.request(reason);
+            }
         }
     });
+}
+
+/// The exit status of a run stopped like an interrupt: 130 for Ctrl-C, 128 plus the signal's
+/// number for one that told the process to end.
+fn interrupted_code() -> u8 {
+    match TERMINATED_BY.load(Ordering::SeqCst) {
+        0 => 130,
+        signal => (128 + signal).clamp(0, 255) as u8,
+    }
 }
 
 /// Marks the pending Ctrl-C as handled (the REPL calls this after each statement).

@@ -184,6 +184,25 @@ fn ctrl_c_finishes_the_trace() {
     );
 }
 
+/// SIGTERM (what CI systems and `timeout` send first) and SIGHUP (a closed terminal) finish
+/// the trace as Ctrl-C does, with the status a shell gives a process the signal ended: 143
+/// and 129. Before, SIGTERM killed the run with its trace unfinished.
+#[test]
+fn sigterm_and_sighup_finish_the_trace() {
+    for (signal, status) in [("TERM", 143), ("HUP", 129)] {
+        let (printed, code, path) = stop_midway(&format!("{signal}.mcap"), signal, 1.0);
+        assert_eq!(code, Some(status), "SIG{signal}");
+        let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
+        check_complete(&trace, &format!("SIG{signal}"));
+        assert!(trace.end_ns as f64 * 1e-9 >= printed);
+        assert!(
+            trace.log.last().is_some_and(|l| l.message.contains("the process was told to end")),
+            "SIG{signal}: {:?}",
+            trace.log.last()
+        );
+    }
+}
+
 #[test]
 fn a_killed_run_leaves_a_trace_cut_short_by_under_900_ms() {
     let (printed, code, path) = stop_midway("killed.mcap", "KILL", 3.0);

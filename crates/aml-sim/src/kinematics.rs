@@ -64,6 +64,9 @@ pub fn tool_frame(model: &RobotModel, aml_positions: &[f64]) -> Frame {
 /// The pose (m) an AML frame asks for, or a `Reach` fault if its matrix is not a rotation.
 fn target_pose(frame: &Frame) -> Result<Isometry3<f64>, RobotFault> {
     let m = frame.rotation;
+    if !m.iter().chain(frame.position.iter()).all(|v| v.is_finite()) {
+        return Err(RobotFault::Reach { reason: "the frame holds a number that is not finite".to_string() });
+    }
     if (m * m.transpose() - Matrix3::identity()).abs().max() > 1e-6 || (m.determinant() - 1.0).abs() > 1e-6 {
         return Err(RobotFault::Reach { reason: "the frame's matrix is not a rotation".to_string() });
     }
@@ -225,6 +228,26 @@ mod tests {
 
     fn rs1() -> RobotModel {
         RobotModel::rs1().unwrap_or_else(|e| panic!("the RS-1 description does not load: {e}"))
+    }
+
+    /// A frame holding NaN or an infinity (a camera's 1e300-degree noise made one) is out of
+    /// reach, not joint values of NaN.
+    #[test]
+    fn a_frame_that_is_not_finite_is_out_of_reach() {
+        let model = rs1();
+        let home = [20.0, 15.0, 20.0, 0.0, 0.0, 0.0, 3.0];
+        let mut rotation = Matrix3::identity();
+        rotation[(0, 1)] = f64::NAN;
+        let bad = [
+            Frame { position: Vector3::new(20.0, 15.0, 10.0), rotation },
+            Frame { position: Vector3::new(f64::INFINITY, 15.0, 10.0), rotation: Matrix3::identity() },
+        ];
+        for frame in bad {
+            match solve(&model, &frame, &home) {
+                Err(RobotFault::Reach { reason }) => assert!(reason.contains("not finite"), "{reason}"),
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     fn close(a: &Vector3<f64>, b: &Vector3<f64>, tolerance: f64) -> bool {

@@ -246,6 +246,13 @@ impl World {
                     if !(value.is_finite() && value >= 0.0) {
                         return Err(WorldError::Parse(format!("vision: {what} must be 0 or more, found {value}")));
                     }
+                    // A standard deviation past these says nothing more (a turn is 360 degrees,
+                    // the cell 10000 in) and makes the camera's frames meaningless.
+                    let most = if what == "rotation_noise_deg" { 180.0 } else { MAX_LENGTH_IN };
+                    if value > most {
+                        let value = format_real(value);
+                        return Err(WorldError::Parse(format!("vision: {what} must be at most {most}, found {value}")));
+                    }
                 }
                 Vision { position_noise: v.position_noise * M_PER_IN, rotation_noise: v.rotation_noise.to_radians() }
             }
@@ -259,6 +266,11 @@ impl World {
         let mut names: HashSet<String> = objects.iter().map(|o| o.name.clone()).collect();
         objects.reserve(file.objects.len());
         for object in file.objects {
+            if object.name.eq_ignore_ascii_case("world") {
+                let problem =
+                    "'world' is the frame everything is placed in (the traces' /tf root); name the object otherwise";
+                return Err(WorldError::BadValue { object: object.name, problem: problem.to_string() });
+            }
             if !names.insert(object.name.clone()) {
                 return Err(WorldError::DuplicateName(object.name));
             }

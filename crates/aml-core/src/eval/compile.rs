@@ -227,9 +227,20 @@ impl Compiler<'_> {
     // ---- subroutines ----
 
     fn subr(&mut self, name: &Ident, params: &[ast::Param], body: &[ast::Stmt], span: Span) -> Option<Arc<UserSubr>> {
-        if let Some(GlobalKind::Constant) = self.global_kind(&name.name) {
-            self.error(name.span, format!("cannot define SUBR {}: {} is a constant", name.name, name.name));
-            return None;
+        match self.global_kind(&name.name) {
+            Some(GlobalKind::Constant) => {
+                self.error(name.span, format!("cannot define SUBR {}: {} is a constant", name.name, name.name));
+                return None;
+            }
+            Some(GlobalKind::Builtin) => {
+                let message = format!(
+                    "cannot define SUBR {0}: {0} is a system subroutine, which a program cannot replace; give yours another name",
+                    name.name
+                );
+                self.error(name.span, message);
+                return None;
+            }
+            _ => {}
         }
         self.body = Body { scope: Some(Scope::default()), subr_name: Some(name.name.clone()), ..Body::default() };
         let mut seen_optional = false;

@@ -121,7 +121,7 @@ impl CompanionSensor {
                 )
             }));
         }
-        let noise = finite(format!("{element} noise_{unit}"), noise.unwrap_or(0.0))?.abs();
+        let noise = at_least_zero(format!("{element} noise_{unit}"), noise.unwrap_or(0.0))?;
         let bias = finite(format!("{element} bias_{unit}"), bias.unwrap_or(0.0))?;
         Ok((finger, axis, noise, bias))
     }
@@ -200,6 +200,14 @@ impl RobotModel {
         if aml_joints.is_empty() {
             return Err(DescriptionError::NoJoints);
         }
+        for (idx, joint) in aml_joints.iter().enumerate() {
+            if let Some(other) = aml_joints[..idx].iter().find(|j| j.urdf_joint == joint.urdf_joint) {
+                return Err(DescriptionError::BadName(format!(
+                    "AML joints {} and {} both drive '{}'; each URDF joint is one AML joint",
+                    other.name, joint.name, self.joints[joint.urdf_joint].name
+                )));
+            }
+        }
         self.aml_joints = aml_joints;
         // Defaults: an acceleration limit of twice the top speed per second, so a full-speed
         // move ramps in half a second.
@@ -223,21 +231,30 @@ impl RobotModel {
             None => self.last_link(),
         };
         self.gripper = match &companion.gripper {
-            Some(gripper) => Some(GripperSpec {
-                left_finger: find_link(&gripper.left_finger)?,
-                right_finger: find_link(&gripper.right_finger)?,
-                grasp_pinch_ozf: finite(
-                    "gripper grasp_pinch_ozf",
-                    gripper.grasp_pinch_ozf.unwrap_or(DEFAULT_GRASP_PINCH_OZF),
-                )?,
-                beam_height_in: finite(
-                    "gripper beam_height_in",
-                    gripper.beam_height_in.unwrap_or(DEFAULT_BEAM_HEIGHT_IN),
-                )?,
-            }),
+            Some(gripper) => {
+                let (left_finger, right_finger) = (find_link(&gripper.left_finger)?, find_link(&gripper.right_finger)?);
+                if left_finger == right_finger {
+                    return Err(DescriptionError::BadValue {
+                        element: "gripper".to_string(),
+                        problem: format!("both fingers are the link '{}'; they must be two links", gripper.left_finger),
+                    });
+                }
+                Some(GripperSpec {
+                    left_finger,
+                    right_finger,
+                    grasp_pinch_ozf: positive(
+                        "gripper grasp_pinch_ozf",
+                        gripper.grasp_pinch_ozf.unwrap_or(DEFAULT_GRASP_PINCH_OZF),
+                    )?,
+                    beam_height_in: at_least_zero(
+                        "gripper beam_height_in",
+                        gripper.beam_height_in.unwrap_or(DEFAULT_BEAM_HEIGHT_IN),
+                    )?,
+                })
+            }
             None => None,
         };
-        self.safety_force_ozf = finite(
+        self.safety_force_ozf = positive(
             "gripper safety_force_ozf",
             companion.gripper.as_ref().and_then(|g| g.safety_force_ozf).unwrap_or(DEFAULT_SAFETY_FORCE_OZF),
         )?;
@@ -327,6 +344,18 @@ impl RobotModel {
             if !is_aml_name(name) {
                 return Err(DescriptionError::BadName(format!("{what} name '{name}' is not an AML name")));
             }
+            let taken = if aml_core::builtins::lookup(name).is_some() {
+                Some("a system subroutine's")
+            } else if in_prelude(name) {
+                Some("a prelude subroutine's")
+            } else {
+                None
+            };
+            if let Some(whose) = taken {
+                return Err(DescriptionError::BadName(format!(
+                    "{what} name {name} is {whose}; the {what} would hide it"
+                )));
+            }
             if let Some(previous) = seen.insert(name.clone(), what) {
                 let whom = if previous == what { format!("two {what}s") } else { format!("a {previous} and a {what}") };
                 return Err(DescriptionError::BadName(format!("the name {name} is given to {whom}")));
@@ -351,5 +380,33 @@ impl RobotModel {
             }
         }
         best
+    }
+}
+
+/// Whether the prelude defines a subroutine of this name (the robot's names may not take it).
+fn in_prelude(name: &str) -> bool {
+    use aml_core::syntax::ast::StmtKind;
+    aml_core::syntax::parse(aml_core::eval::PRELUDE)
+        .program
+        .stmts
+        .iter()
+        .any(|stmt| matches!(&stmt.kind, StmtKind::Subr { name: subr, .. } if subr.name == name))
+}
+
+/// A finite number above 0, or an error naming the element.
+fn positive(element: impl Into<String>, value: f64) -> Result<f64, DescriptionError> {
+    let element = element.into();
+    match finite(element.clone(), value)? {
+        v if v > 0.0 => Ok(v),
+        v => Err(DescriptionError::BadValue { element, problem: format!("must be above 0, found {v}") }),
+    }
+}
+
+/// A finite number of 0 or more, or an error naming the element.
+fn at_least_zero(element: impl Into<String>, value: f64) -> Result<f64, DescriptionError> {
+    let element = element.into();
+    match finite(element.clone(), value)? {
+        v if v >= 0.0 => Ok(v),
+        v => Err(DescriptionError::BadValue { element, problem: format!("must be 0 or more, found {v}") }),
     }
 }
