@@ -109,4 +109,27 @@ fn a_newer_trace_or_someone_elses_mcap_is_refused() {
     assert_eq!(other.err(), Some(TraceError::NotATrace { path: "other.mcap".into() }));
     let message = TraceError::Newer { path: "t.mcap".into(), found: "2".into() }.to_string();
     assert!(message.contains("newer aml"), "{message}");
+    // aml metadata without a format, or with one that is not a number, is damaged (it said
+    // "format , newer than this aml reads").
+    let damaged = |reason: &str| Some(TraceError::Damaged { path: "t.mcap".into(), reason: reason.into() });
+    let unversioned = TraceFile::from_bytes(&mcap_with(Some(("seed", "0"))), "t.mcap");
+    assert_eq!(unversioned.err(), damaged("its aml metadata has no trace_format"));
+    let bad = TraceFile::from_bytes(&mcap_with(Some(("trace_format", "one"))), "t.mcap");
+    assert_eq!(bad.err(), damaged("its trace_format 'one' is not a version number"));
+}
+
+/// A trace damaged in its first chunk (before its metadata) is damaged, not "not an aml
+/// trace".
+#[test]
+fn a_trace_damaged_before_its_metadata_says_so() {
+    let path = scratch("first_chunk.mcap");
+    record(&path);
+    let mut bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{e}"));
+    // The metadata follows the first chunk (the schemas and channels): damage its middle.
+    let metadata = bytes.windows(12).position(|w| w == b"trace_format").unwrap_or_else(|| panic!("no metadata"));
+    bytes[metadata / 2] ^= 0x5a;
+    match TraceFile::from_bytes(&bytes, "first_chunk.mcap") {
+        Err(TraceError::Damaged { reason, .. }) => assert!(reason.contains("before its aml metadata"), "{reason}"),
+        other => panic!("{:?}", other.map(|t| t.cut_short)),
+    }
 }

@@ -521,6 +521,10 @@ impl RobotModel {
         let roots: Vec<usize> = (0..links.len()).filter(|idx| !parent_of.contains_key(idx)).collect();
         let root = match roots.as_slice() {
             [root] => *root,
+            [] if links.is_empty() => {
+                let problem = "it has no links (a URDF is a <robot> element holding <link>s and <joint>s)";
+                return Err(DescriptionError::NotATree(problem.to_string()));
+            }
             [] => return Err(DescriptionError::NotATree("every link has a parent (a cycle)".to_string())),
             many => {
                 let names: Vec<&str> = many.iter().map(|&i| links[i].name.as_str()).collect();

@@ -295,9 +295,17 @@ impl TraceFile {
                     topics.insert(channel.id, channel.topic);
                 }
                 Record::Metadata(metadata) if metadata.name == "aml" => {
-                    let version = metadata.metadata.get("trace_format").cloned().unwrap_or_default();
-                    if version.parse::<u32>().map_or(true, |v| v > FORMAT_VERSION) {
-                        return Err(TraceError::Newer { path: name.to_string(), found: version });
+                    let Some(version) = metadata.metadata.get("trace_format").cloned() else {
+                        return Err(damaged("its aml metadata has no trace_format".to_string()));
+                    };
+                    match version.parse::<u32>() {
+                        Err(_) => {
+                            return Err(damaged(format!("its trace_format '{version}' is not a version number")));
+                        }
+                        Ok(v) if v > FORMAT_VERSION => {
+                            return Err(TraceError::Newer { path: name.to_string(), found: version });
+                        }
+                        Ok(_) => {}
                     }
                     trace.metadata = metadata.metadata;
                     seen_aml = true;
@@ -323,6 +331,10 @@ impl TraceFile {
             }
         }
         if !seen_aml {
+            // Damaged before its metadata: say so, not that it is some other MCAP file.
+            if let Some(why) = trace.cut_short {
+                return Err(damaged(format!("{why}, before its aml metadata")));
+            }
             return Err(TraceError::NotATrace { path: name.to_string() });
         }
         if !finished && trace.cut_short.is_none() {
