@@ -39,7 +39,10 @@ const COMMANDS: [(&str, &str); 19] = [
     (":vars", ":vars  variables and their values (paused: the chosen frame's)"),
     (":subrs", ":subrs  the subroutines defined"),
     (":reset", ":reset  the robot and the world back to the start (variables stay)"),
-    (":trace", ":trace FILE | :trace off  start or stop recording the session to a trace"),
+    (
+        ":trace",
+        ":trace FILE | :trace off  start or stop recording the session to a trace (--force: over a file that is not one)",
+    ),
     (":retry", ":retry  (paused) run the statement that failed again, with any new definitions"),
     (":skip", ":skip  (paused) carry on after the statement that failed"),
     (":abort", ":abort  (paused) end the paused program"),
@@ -365,6 +368,19 @@ fn run_entry(shell: &SharedShell, interp: &mut Interpreter, entry: &str) {
     let _ = std::io::stdout().flush();
 }
 
+/// Whether `path` holds something a trace must not overwrite unasked: a file that is not
+/// empty and does not start as an MCAP file does (an earlier trace may be replaced).
+fn holds_something_else(path: &Path) -> bool {
+    const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+    let Ok(meta) = std::fs::metadata(path) else { return false };
+    if meta.is_file() && meta.len() == 0 {
+        return false;
+    }
+    let mut start = [0u8; 8];
+    let read = std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut start));
+    !(meta.is_file() && read.is_ok() && start == MCAP_MAGIC)
+}
+
 /// Where a paused program's frame is, as `file:line`.
 fn frame_place(interp: &Interpreter, location: Option<Location>) -> String {
     location.map_or("?".to_string(), |l| {
@@ -529,10 +545,21 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 },
                 None => eprintln!("error: no trace is being recorded"),
             },
-            Some(path) => match Host::new(interp, &robot).start_trace(Path::new(path), &host::trace_info(Vec::new())) {
-                Ok(()) => println!("recording to {path} (:trace off to finish it)"),
-                Err(err) => eprintln!("error: {err}"),
-            },
+            Some(path) => {
+                let (force, path) = match path.strip_prefix("--force") {
+                    Some(rest) if rest.starts_with(char::is_whitespace) => (true, rest.trim()),
+                    _ => (false, path),
+                };
+                if !force && holds_something_else(Path::new(path)) {
+                    eprintln!("error: {path} exists and is not an aml trace; :trace --force {path} overwrites it");
+                    lock(shell).status = Status::Runtime;
+                } else {
+                    match Host::new(interp, &robot).start_trace(Path::new(path), &host::trace_info(Vec::new())) {
+                        Ok(()) => println!("recording to {path} (:trace off to finish it)"),
+                        Err(err) => eprintln!("error: {err}"),
+                    }
+                }
+            }
         },
         "retry" | "skip" | "abort" if !paused => eprintln!("error: no program is paused"),
         "retry" => return Decision::Resume(Resume::Retry),

@@ -203,6 +203,43 @@ fn sigterm_and_sighup_finish_the_trace() {
     }
 }
 
+/// Two runs asked to write one trace path at once: the second is refused (exit 2, nothing
+/// written) while the first still writes, so the path holds one whole trace. Before, both
+/// exited 0 and left a corrupt file.
+#[test]
+fn a_second_run_cannot_write_a_trace_another_is_writing() {
+    let path = scratch("shared.mcap");
+    let mut first = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(repo())
+        .args(["run", "--trace"])
+        .arg(&path)
+        .arg("crates/aml-repl/tests/trace/runs_forever.aml")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    // Once it prints, its trace is open.
+    let stdout = first.stdout.take().unwrap_or_else(|| panic!("no stdout"));
+    let mut lines = BufReader::new(stdout).lines();
+    let _ = lines.next();
+    let second = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(repo())
+        .args(["run", "--trace"])
+        .arg(&path)
+        .arg("scripts/frames.aml")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("another run is writing a trace to it now"), "{stderr}");
+    let _ = Command::new("kill").arg("-TERM").arg(first.id().to_string()).status();
+    drop(lines);
+    assert_eq!(first.wait().map(|s| s.code()).unwrap_or(None), Some(143));
+    let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    check_complete(&trace, "the first run's trace");
+    assert!(trace.metadata.get("sources").is_some_and(|s| s.contains("runs_forever.aml")));
+}
+
 #[test]
 fn a_killed_run_leaves_a_trace_cut_short_by_under_900_ms() {
     let (printed, code, path) = stop_midway("killed.mcap", "KILL", 3.0);

@@ -47,7 +47,18 @@ impl ChannelIds {
 
 /// Creates the file with the writer's options.
 pub(super) fn create(path: &Path, library: String) -> Result<McapWriter, String> {
-    let file = File::create(path).map_err(|e| e.to_string())?;
+    // Opened without truncating, then locked: a second run asked to write the same path while
+    // the first still does is refused, instead of both writing one file (and corrupting it).
+    let file =
+        std::fs::OpenOptions::new().write(true).create(true).truncate(false).open(path).map_err(|e| e.to_string())?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err("another run is writing a trace to it now; give this one another path".to_string());
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(e.to_string()),
+    }
+    file.set_len(0).map_err(|e| e.to_string())?;
     let options = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_level(1)
