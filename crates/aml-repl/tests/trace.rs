@@ -142,20 +142,26 @@ fn every_exit_path_finishes_the_trace() {
     assert!(value["error"].as_str().is_some_and(|e| e.contains("[ARITH]")), "{json}");
 }
 
-/// Starts `runs_forever.aml` traced, waits until it has printed a time past `after` seconds,
-/// then sends `signal`; returns the last time it printed, its exit code and the trace path.
-fn stop_midway(name: &str, signal: &str, after: f64) -> (f64, Option<i32>, PathBuf) {
-    let path = scratch(name);
+/// Starts `runs_forever.aml` traced to `path`, with its standard output to read.
+fn run_forever(path: &Path) -> (std::process::Child, std::process::ChildStdout) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
         .current_dir(repo())
         .args(["run", "--trace"])
-        .arg(&path)
+        .arg(path)
         .arg("crates/aml-repl/tests/trace/runs_forever.aml")
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
     let stdout = child.stdout.take().unwrap_or_else(|| panic!("no stdout"));
+    (child, stdout)
+}
+
+/// Starts `runs_forever.aml` traced, waits until it has printed a time past `after` seconds,
+/// then sends `signal`; returns the last time it printed, its exit code and the trace path.
+fn stop_midway(name: &str, signal: &str, after: f64) -> (f64, Option<i32>, PathBuf) {
+    let path = scratch(name);
+    let (mut child, stdout) = run_forever(&path);
     let mut printed = 0.0;
     let started = Instant::now();
     for line in BufReader::new(stdout).lines() {
@@ -209,17 +215,8 @@ fn sigterm_and_sighup_finish_the_trace() {
 #[test]
 fn a_second_run_cannot_write_a_trace_another_is_writing() {
     let path = scratch("shared.mcap");
-    let mut first = Command::new(env!("CARGO_BIN_EXE_aml"))
-        .current_dir(repo())
-        .args(["run", "--trace"])
-        .arg(&path)
-        .arg("crates/aml-repl/tests/trace/runs_forever.aml")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+    let (mut first, stdout) = run_forever(&path);
     // Once it prints, its trace is open.
-    let stdout = first.stdout.take().unwrap_or_else(|| panic!("no stdout"));
     let mut lines = BufReader::new(stdout).lines();
     let _ = lines.next();
     let second = Command::new(env!("CARGO_BIN_EXE_aml"))
