@@ -133,3 +133,31 @@ fn a_trace_damaged_before_its_metadata_says_so() {
         other => panic!("{:?}", other.map(|t| t.cut_short)),
     }
 }
+
+/// A chunk that claims far more than any aml chunk holds (a damaged length, or a zstd bomb:
+/// an inserted 1 GiB chunk took 12.5 s to reject) cuts the trace short there, read no
+/// further and decompressed not at all: what comes before it is shown.
+#[test]
+fn a_chunk_claiming_a_gigabyte_cuts_the_trace_short_there() {
+    let path = scratch("bomb.mcap");
+    record(&path);
+    let mut bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{e}"));
+    let good = TraceFile::from_bytes(&bytes, "good.mcap").unwrap_or_else(|e| panic!("{e}"));
+    // The top-level records: an opcode, a length, the content; chunks are opcode 6.
+    let mut chunks = Vec::new();
+    let mut at = 8;
+    while at + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap_or([0; 8])) as usize;
+        if bytes[at] == 0x06 {
+            chunks.push(at);
+        }
+        at += 9 + len;
+    }
+    assert!(chunks.len() >= 2, "{} chunks", chunks.len());
+    let last = chunks[chunks.len() - 1];
+    bytes[last + 25..last + 33].copy_from_slice(&(1u64 << 30).to_le_bytes());
+    let trace = TraceFile::from_bytes(&bytes, "bomb.mcap").unwrap_or_else(|e| panic!("{e}"));
+    let why = trace.cut_short.clone().unwrap_or_default();
+    assert!(why.contains(&format!("damaged after {last} bytes (a chunk claims 1073741824 bytes")), "{why}");
+    assert!(!trace.joints.is_empty() && trace.joints.len() < good.joints.len());
+}

@@ -240,6 +240,32 @@ struct LogJson {
 /// is about 1 MiB, the scene with meshes a few), far below what a damaged length could claim.
 const MAX_RECORD_BYTES: usize = 256 << 20;
 
+/// Where the first chunk that claims more than [`MAX_RECORD_BYTES`] uncompressed starts, and
+/// what it claims: a scan of the top-level records' headers (opcode, length, and for a chunk
+/// its uncompressed size) that decompresses nothing. `aml` writes chunks of about 1 MiB; a
+/// chunk claiming a gigabyte is damage (or a zstd bomb), and decompressing it before finding
+/// out took 12.5 s.
+fn oversized_chunk(bytes: &[u8]) -> Option<(usize, u64)> {
+    const CHUNK: u8 = 0x06;
+    let mut at = mcap::MAGIC.len();
+    let u64_at = |offset: usize| -> Option<u64> {
+        bytes.get(offset..offset + 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
+    };
+    while at + 9 <= bytes.len() {
+        let opcode = bytes[at];
+        let len = usize::try_from(u64_at(at + 1)?).ok()?;
+        if opcode == CHUNK {
+            // Start time, end time, then the uncompressed size.
+            let claimed = u64_at(at + 9 + 16)?;
+            if claimed > MAX_RECORD_BYTES as u64 {
+                return Some((at, claimed));
+            }
+        }
+        at = at.checked_add(9)?.checked_add(len)?;
+    }
+    None
+}
+
 impl TraceFile {
     /// Reads a trace file.
     pub fn open(path: &Path) -> Result<TraceFile, TraceError> {
@@ -254,6 +280,9 @@ impl TraceFile {
             return Err(TraceError::NotMcap { path: name.to_string() });
         }
         let damaged = |reason: String| TraceError::Damaged { path: name.to_string(), reason };
+        // Read up to a chunk that claims more than any aml chunk holds, and no further.
+        let oversized = oversized_chunk(bytes);
+        let bytes = oversized.map_or(bytes, |(at, _)| &bytes[..at]);
         // Read with a bound on any one record, and chunk checksums checked: a damaged length
         // must not make the reader allocate what the file does not have.
         let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
@@ -329,6 +358,11 @@ impl TraceFile {
                 Record::Footer(_) => finished = true,
                 _ => {}
             }
+        }
+        if let Some((at, claimed)) = oversized {
+            trace.cut_short = Some(format!(
+                "the file is damaged after {at} bytes (a chunk claims {claimed} bytes uncompressed, more than any aml chunk holds); what comes before is shown"
+            ));
         }
         if !seen_aml {
             // Damaged before its metadata: say so, not that it is some other MCAP file.
