@@ -102,10 +102,12 @@ impl Interpreter {
             exc.err.location.get_or_insert(location);
             exc
         })?;
-        match result {
-            Some(value) => self.within_size(value, span).map(Some),
-            None => Ok(None),
+        if let Some(Value::Agg(agg)) = &result
+            && agg.size() > self.limits.max_agg_len as u64
+        {
+            return Err(self.too_large(span));
         }
+        Ok(result)
     }
 
     pub(super) fn call_host_exprs(&mut self, host: &HostFn, args: &[Expr], span: Span) -> R<Option<Value>> {

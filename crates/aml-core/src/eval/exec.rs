@@ -549,15 +549,12 @@ impl Interpreter {
         }
     }
 
-    /// `value`, or a `'VALUE'` error at `span` when it is an aggregate that stands for more
-    /// values than [`crate::eval::Limits::max_agg_len`] (see [`crate::value::Agg::size`]).
-    pub(crate) fn within_size(&self, value: Value, span: Span) -> R<Value> {
-        match &value {
-            Value::Agg(agg) if agg.size() > self.limits.max_agg_len as u64 => {
-                Err(self.fail(span, ErrorKind::Value, size_message(self.limits.max_agg_len as u64)))
-            }
-            _ => Ok(value),
-        }
+    /// The `'VALUE'` error at `span` for an aggregate that stands for more values than
+    /// [`crate::eval::Limits::max_agg_len`] (see [`crate::value::Agg::size`]).
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn too_large(&self, span: Span) -> Box<Exc> {
+        self.fail(span, ErrorKind::Value, size_message(self.limits.max_agg_len as u64))
     }
 
     fn slot_name(&self, slot: u32) -> String {
@@ -667,7 +664,12 @@ impl Interpreter {
                     values.push(self.eval(item)?);
                 }
                 let value = Value::agg(values).map_err(|e| e.at(self.location(expr.span)))?;
-                self.within_size(value, expr.span)
+                if let Value::Agg(agg) = &value
+                    && agg.size() > self.limits.max_agg_len as u64
+                {
+                    return Err(self.too_large(expr.span));
+                }
+                Ok(value)
             }
             ExprKind::Neg(operand) => {
                 let value = self.eval(operand)?;
