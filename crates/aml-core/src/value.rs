@@ -252,7 +252,10 @@ impl Value {
 
     /// The type name and, for short values, the value itself: "a string 'ABC'".
     pub fn describe(&self) -> String {
-        let shown = self.repr();
+        // Only the start is shown, so only the start is written (the value may stand for
+        // millions of elements).
+        let mut shown = String::new();
+        self.write_repr(&mut shown, 64);
         if shown.chars().count() <= 40 {
             format!("{} {}", self.type_name(), shown)
         } else {
@@ -290,8 +293,13 @@ impl Value {
             (Value::Int(a), Value::Int(b)) => a == b,
             (a, b) if a.is_number() && b.is_number() => a.as_f64() == b.as_f64(),
             (Value::Str(a), Value::Str(b)) => a == b,
+            // The same storage is equal (AML has no NaN), however much it stands for; a walk
+            // that a stop cuts short answers no, and the stop acts at the next statement.
             (Value::Agg(a), Value::Agg(b)) => {
-                a.items.len() == b.items.len() && a.items.iter().zip(b.items.iter()).all(|(x, y)| x.aml_eq(y))
+                Arc::ptr_eq(a, b)
+                    || (a.items.len() == b.items.len()
+                        && crate::eval::watch::work(a.items.len() as u64).is_ok()
+                        && a.items.iter().zip(b.items.iter()).all(|(x, y)| x.aml_eq(y)))
             }
             (Value::Subr(a), Value::Subr(b)) => Arc::ptr_eq(a, b),
             (Value::Builtin(a), Value::Builtin(b)) => a == b,
@@ -304,7 +312,7 @@ impl Value {
     /// The value as AML would write it: strings quoted, aggregates in `<...>`.
     pub fn repr(&self) -> String {
         let mut out = String::new();
-        self.write_repr(&mut out);
+        self.write_repr(&mut out, usize::MAX);
         out
     }
 
@@ -317,7 +325,12 @@ impl Value {
         }
     }
 
-    fn write_repr(&self, out: &mut String) {
+    /// Writes the value as [`Value::repr`] does, stopping once `out` holds more than `cap`
+    /// bytes.
+    fn write_repr(&self, out: &mut String, cap: usize) {
+        if out.len() > cap {
+            return;
+        }
         match self {
             Value::Int(value) => {
                 let _ = write!(out, "{value}");
@@ -340,7 +353,10 @@ impl Value {
                     if idx > 0 {
                         out.push_str(", ");
                     }
-                    item.write_repr(out);
+                    item.write_repr(out, cap);
+                    if out.len() > cap {
+                        return;
+                    }
                 }
                 out.push('>');
             }
