@@ -205,6 +205,21 @@ fn a_stop_acts_inside_a_long_operation_on_an_aggregate() {
     }
 }
 
+/// The step budget (fuzzing, sandboxes) covers one long operation too: a walk spends a step
+/// every 16384 values, so `S + 1` over 3 million values is a `'STEPS'` error under a budget of
+/// 100 steps, and its result never exists. Before, it counted as no step at all.
+#[test]
+fn the_step_budget_covers_a_long_operation() {
+    let mut interp = Interpreter::new();
+    interp.set_limits(aml_core::eval::Limits { max_steps: Some(100), ..aml_core::eval::Limits::default() });
+    let error = run(&mut interp, "S = <1>; FOR I = 1 TO 20 DO S = <S, S>; X = S + 1;").err();
+    assert_eq!(error.as_ref().map(|e| e.kind), Some(ErrorKind::StepLimit), "{error:?}");
+    assert!(interp.global("X").is_none(), "the operation finished");
+    // The same program well within the budget's statements, and a small walk, run.
+    interp.set_limits(aml_core::eval::Limits { max_steps: Some(1000), ..aml_core::eval::Limits::default() });
+    assert!(run(&mut interp, "S = <1>; FOR I = 1 TO 5 DO S = <S, S>; X = S + 1;").is_ok());
+}
+
 #[test]
 fn a_runaway_loop_stops_when_the_flag_is_raised() {
     let mut interp = Interpreter::new();

@@ -537,7 +537,7 @@ impl Interpreter {
             global.kind = GlobalKind::Subr;
             global.value = Some(Value::Subr(subr.clone()));
         }
-        let _watch = watch::Watch::new(&self.stop);
+        let _watch = watch::Watch::new(&self.stop, self.limits.max_steps);
         self.run_main(unit)
     }
 
@@ -615,7 +615,7 @@ impl Interpreter {
 
     /// Calls a subroutine value (user or system) with arguments.
     pub fn call(&mut self, callee: &Value, args: Vec<Value>) -> Result<Option<Value>, RuntimeError> {
-        let _watch = watch::Watch::new(&self.stop);
+        let _watch = watch::Watch::new(&self.stop, self.limits.max_steps);
         self.call_value(callee, args, Span::default()).map_err(|exc| exc.into_error())
     }
 
