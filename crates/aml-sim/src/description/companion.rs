@@ -186,13 +186,7 @@ impl RobotModel {
                     scale,
                     max_accel: match joint.max_accel {
                         None => 0.0,
-                        Some(a) if a.is_finite() && a > 0.0 => a,
-                        Some(a) => {
-                            return Err(DescriptionError::BadValue {
-                                element: format!("{element} max_accel"),
-                                problem: format!("must be above 0, found {a}"),
-                            });
-                        }
+                        Some(a) => positive(format!("{element} max_accel"), a)?,
                     },
                 });
             }
@@ -322,18 +316,13 @@ impl RobotModel {
                 home.clone()
             }
         };
-        self.contact_stiffness_ozf_per_in = match companion.contact_stiffness_ozf_per_in {
-            None => DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
-            Some(k) if k.is_finite() && k > 0.0 => k,
-            Some(k) => {
-                return Err(DescriptionError::BadValue {
-                    element: "contact_stiffness_ozf_per_in".to_string(),
-                    problem: format!("must be above 0, found {k}"),
-                });
-            }
-        };
+        self.contact_stiffness_ozf_per_in = positive(
+            "contact_stiffness_ozf_per_in",
+            companion.contact_stiffness_ozf_per_in.unwrap_or(DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN),
+        )?;
         // Every name the language will bind must be an AML name and unique.
         let mut seen = HashMap::new();
+        let prelude = prelude_names();
         let names = self
             .aml_joints
             .iter()
@@ -346,7 +335,7 @@ impl RobotModel {
             }
             let taken = if aml_core::builtins::lookup(name).is_some() {
                 Some("a system subroutine's")
-            } else if in_prelude(name) {
+            } else if prelude.contains(name) {
                 Some("a prelude subroutine's")
             } else {
                 None
@@ -383,23 +372,27 @@ impl RobotModel {
     }
 }
 
-/// Whether the prelude defines a subroutine of this name (the robot's names may not take it).
-fn in_prelude(name: &str) -> bool {
+/// The subroutines the prelude defines (the robot's names may not take them).
+fn prelude_names() -> Vec<String> {
     use aml_core::syntax::ast::StmtKind;
-    aml_core::syntax::parse(aml_core::eval::PRELUDE)
+    let parsed = aml_core::syntax::parse(aml_core::eval::PRELUDE);
+    parsed
         .program
         .stmts
-        .iter()
-        .any(|stmt| matches!(&stmt.kind, StmtKind::Subr { name: subr, .. } if subr.name == name))
+        .into_iter()
+        .filter_map(|stmt| match stmt.kind {
+            StmtKind::Subr { name, .. } => Some(name.name),
+            _ => None,
+        })
+        .collect()
 }
 
 /// A finite number above 0, or an error naming the element.
 fn positive(element: impl Into<String>, value: f64) -> Result<f64, DescriptionError> {
-    let element = element.into();
-    match finite(element.clone(), value)? {
-        v if v > 0.0 => Ok(v),
-        v => Err(DescriptionError::BadValue { element, problem: format!("must be above 0, found {v}") }),
+    if value.is_finite() && value > 0.0 {
+        return Ok(value);
     }
+    Err(DescriptionError::BadValue { element: element.into(), problem: format!("must be above 0, found {value}") })
 }
 
 /// A finite number of 0 or more, or an error naming the element.
