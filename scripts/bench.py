@@ -6,7 +6,8 @@ BENCH.md (the page the README links to). Run through scripts/bench, which builds
 Figures: the simulator jobs against MuJoCo and PyBullet (scripts/bench-sim, which runs the
 peers), the language workloads against CPython and numpy (scripts/bench-lang), trace cost,
 the classic tasks' speed against real time, `aml run` start-up against importing mujoco, and
-the peak memory of a long traced palletizing loop against a short one, and the Python
+the peak memory of a long traced palletizing loop against a short one, what a traced run killed
+outright loses, and the Python
 bindings (shells in two threads against one, from a release wheel).
 """
 import datetime
@@ -50,6 +51,47 @@ def peak_rss(command):
     )
     out = subprocess.run([sys.executable, "-c", probe] + command, cwd=REPO, capture_output=True, text=True, check=True)
     return int(out.stdout.strip().splitlines()[-1])
+
+
+def killed_run_losses(tmp, kills):
+    """Kills the traced palletizing loop with SIGKILL at random simulated times and returns
+    what each trace lost (s). The loop (scripts/sim-jobs/pick_place_loop.aml, with a check
+    after every move) prints its time and 256 kB more once past the chosen time: with nobody
+    reading its output it stops inside that DISPLAY, at a known simulated time, and is killed
+    there at once, the writer as far behind as it was. The loss is that time less the last
+    /joints message the file holds (`aml replay --json`, which reads a trace cut short)."""
+    import random
+    import signal
+    with open(os.path.join(REPO, "scripts", "sim-jobs", "pick_place_loop.aml")) as f:
+        program = f.read()
+    move = "MOVEF(<POINT + <0, 0, HEIGHT + 0.55>, DOWN>);"
+    if move not in program:
+        sys.exit("pick_place_loop.aml no longer has the move the kill benchmark hooks")
+    program = program.replace(move, move + "\n  IF TIME() GE KILL_AT THEN STOP_HERE();")
+    probe = os.path.join(tmp, "killed_loop.aml")
+    with open(probe, "w") as f:
+        f.write("STOP_HERE: SUBR;\n  PAD: NEW 'x';\n  I: NEW 0;\n  FOR I = 1 TO 18 DO PAD = PAD | PAD;\n"
+                "  DISPLAY('at ', TIME(), ' ', PAD);\nEND;\n" + program)
+    losses = []
+    chooser = random.Random(17)
+    for kill in range(kills):
+        when = os.path.join(tmp, "kill_at.aml")
+        with open(when, "w") as f:
+            f.write(f"DURATION = 100;\nKILL_AT = {chooser.uniform(1, 80):.3f};\n")
+        trace = os.path.join(tmp, "killed.mcap")
+        child = subprocess.Popen([AML, "run", "--trace", trace, when, probe], cwd=REPO, stdout=subprocess.PIPE,
+                                 stderr=subprocess.DEVNULL)
+        head = child.stdout.read(40)
+        child.send_signal(signal.SIGKILL)
+        child.wait()
+        killed = float(head.split()[1])
+        answer = subprocess.run([AML, "replay", "--json", trace], cwd=REPO, stdin=subprocess.DEVNULL,
+                                capture_output=True, text=True)
+        kept = json.loads(answer.stdout.splitlines()[0])["duration_s"]
+        print(f"  killed at {killed:.3f} s simulated; the trace holds up to {kept:.3f} s", flush=True)
+        losses.append(killed - kept)
+        os.remove(trace)
+    return losses
 
 
 def section(title):
@@ -160,6 +202,14 @@ def main():
     growth = peaks[60] / peaks[6]
     rows.append(("memory", "peak RSS, 1 h vs 6 min traced", f"{peaks[60] / 1024:.1f} MB", f"6 min {peaks[6] / 1024:.1f} MB",
                  f"{growth:.2f}x", "flat (< 1.2x)", growth < 1.2))
+
+    section("a traced run killed outright (SIGKILL at random times, palletizing loop)")
+    losses = killed_run_losses(tmp, max(2 * RUNS, 10))
+    print(f"lost {statistics.median(losses) * 1e3:.0f} ms median, {max(losses) * 1e3:.0f} ms at most "
+          f"over {len(losses)} kills")
+    rows.append(("trace", "simulated time a killed run loses", f"{max(losses) * 1e3:.0f} ms at most",
+                 "", f"median {statistics.median(losses) * 1e3:.0f} ms, {len(losses)} kills", "< 100 ms",
+                 max(losses) < 0.1))
 
     versions = subprocess.run([peer_python, "-c", "import mujoco, pybullet; print('MuJoCo', mujoco.__version__)"],
                               capture_output=True, text=True).stdout.strip().splitlines()

@@ -6,7 +6,7 @@ SIGKILL), then reads them with a standard MCAP reader and checks, without any of
 code: the channels, their schema names and encodings; message counts per channel against the
 run's tick count; time order; every Foxglove message against Foxglove's official JSON
 schemas; every aml.* message against the schema embedded in the trace; the attachments and
-metadata; and that a killed run's trace gives back everything up to 900 ms before the kill.
+metadata; and that a killed run's trace gives back everything up to 100 ms before the kill.
 
 Usage: verify_traces.py --aml PATH/TO/aml [--schemas DIR] [--out DIR]
 Exit status 0 when every check passed; each failure is printed.
@@ -18,7 +18,6 @@ import signal
 import subprocess
 import sys
 import tempfile
-import time
 
 import jsonschema
 from mcap.reader import NonSeekingReader, make_reader
@@ -141,22 +140,19 @@ def verify_finished(path, label, foxglove, expect_topics):
 
 def verify_killed(aml, path, label):
     """A run killed with SIGKILL midway: a standard reader, reading the file from its start,
-    gets every message up to at most 900 ms of simulated time before the kill (the 500 ms
-    flush interval and the writer's queue)."""
-    program = os.path.join(REPO, "crates", "aml-repl", "tests", "trace", "runs_forever.aml")
-    child = subprocess.Popen([aml, "run", "--trace", path, program], cwd=REPO, stdout=subprocess.PIPE,
-                             stderr=subprocess.DEVNULL, text=True)
-    printed = 0.0
-    deadline = time.time() + 60
-    for line in child.stdout:
-        try:
-            printed = float(line.split()[-1])
-        except (ValueError, IndexError):
-            continue
-        if printed >= 3.0 or time.time() > deadline:
-            break
+    gets every message up to less than 100 ms of simulated time before the kill (aml's
+    MAX_LOSS_NS). The run (killed_at.aml) moves the arm in free space, where the writer falls
+    behind, then stops at a known simulated time, blocked printing to a pipe nobody reads."""
+    when = path + ".kill_at.aml"
+    with open(when, "w") as f:
+        f.write("KILL_AT = 3;\n")
+    program = os.path.join(REPO, "crates", "aml-repl", "tests", "trace", "killed_at.aml")
+    child = subprocess.Popen([aml, "run", "--trace", path, when, program], cwd=REPO, stdout=subprocess.PIPE,
+                             stderr=subprocess.DEVNULL)
+    head = child.stdout.read(40)
     child.send_signal(signal.SIGKILL)
     child.wait()
+    printed = float(head.split()[1])
     recovered = []
     ended_cleanly = True
     with open(path, "rb") as f:
@@ -171,9 +167,9 @@ def verify_killed(aml, path, label):
             print(f"     {label}: the reader stops with {type(error).__name__}, as expected")
     check(not ended_cleanly, f"{label}: the killed run's file reads as complete")
     last = recovered[-1] / 1e9 if recovered else 0.0
-    check(last >= printed - 0.9, f"{label}: recovered up to {last:.3f} s; the run was past {printed:.3f} s")
+    check(printed - last < 0.1, f"{label}: recovered up to {last:.3f} s; the run was killed at {printed:.3f} s")
     check(recovered == [i * TICK_NS for i in range(len(recovered))], f"{label}: the recovered ticks have gaps")
-    print(f"ok: {label}: killed past {printed:.3f} s, {len(recovered)} ticks recovered, up to {last:.3f} s")
+    print(f"ok: {label}: killed at {printed:.3f} s, {len(recovered)} ticks recovered, up to {last:.3f} s")
 
 
 def main():

@@ -1,9 +1,9 @@
 //! Traces written by the real `aml` binary, read back with our reader and with the mcap
 //! crate: every channel of TRACE.md, counts against the tick count, time order, every exit
-//! path finishing the file, a killed process losing under 900 ms, and determinism.
+//! path finishing the file, a killed process losing under 100 ms, and determinism.
 
 use aml_sim::trace::{Channel, TraceFile};
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -237,22 +237,50 @@ fn a_second_run_cannot_write_a_trace_another_is_writing() {
     assert!(trace.metadata.get("sources").is_some_and(|s| s.contains("runs_forever.aml")));
 }
 
+/// A run killed outright (SIGKILL) keeps all but the last 100 ms of simulated time
+/// (`MAX_LOSS_NS`), however far the writer had fallen behind: the arm moves in free space,
+/// whose ticks are quicker than the writer's, and is killed where it stands still in a known
+/// place (`killed_at.aml`: blocked printing to a pipe nobody reads, at the simulated time it
+/// printed first). Before, such a run lost up to 1.9 s.
 #[test]
-fn a_killed_run_leaves_a_trace_cut_short_by_under_900_ms() {
-    let (printed, code, path) = stop_midway("killed.mcap", "KILL", 3.0);
-    assert_eq!(code, None, "killed by a signal");
-    let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
-    assert!(trace.cut_short.is_some(), "the reader should say the trace was cut short");
-    // The process was at least at `printed` when it was killed; the trace holds everything
-    // up to 900 ms before that (the flush interval and the writer's queue), tick by tick.
-    let recovered = trace.joints.last().map_or(0.0, |j| j.t_ns as f64 * 1e-9);
-    assert!(recovered >= printed - 0.9, "recovered up to {recovered} s, the run was past {printed} s");
-    assert!(trace.joints.windows(2).all(|w| w[0].t_ns + 1_000_000 == w[1].t_ns));
-    // The standard reader (the mcap crate) reads the same messages, without a summary.
-    let bytes = std::fs::read(&path).unwrap_or_default();
-    let read = mcap::MessageStream::new(&bytes).map(|s| s.take_while(Result::is_ok).count()).unwrap_or(0);
-    let counted: u64 = trace.counts.values().sum();
-    assert_eq!(read as u64, counted);
+fn a_killed_run_loses_under_100_ms() {
+    for (k, kill_at) in [2.0, 3.5].into_iter().enumerate() {
+        let path = scratch(&format!("killed{k}.mcap"));
+        let when = scratch(&format!("kill_at{k}.aml"));
+        std::fs::write(&when, format!("KILL_AT = {kill_at};\n")).unwrap_or_else(|e| panic!("{e}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_aml"))
+            .current_dir(repo())
+            .args(["run", "--trace"])
+            .arg(&path)
+            .arg(&when)
+            .arg("crates/aml-repl/tests/trace/killed_at.aml")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot run aml: {e}"));
+        let mut stdout = child.stdout.take().unwrap_or_else(|| panic!("no stdout"));
+        let mut head = [0u8; 40];
+        stdout.read_exact(&mut head).unwrap_or_else(|e| panic!("{e}"));
+        let _ = Command::new("kill").arg("-KILL").arg(child.id().to_string()).status();
+        assert_eq!(child.wait().map(|s| s.code()).unwrap_or(Some(0)), None, "killed by a signal");
+        let head = String::from_utf8_lossy(&head);
+        let killed: f64 = head
+            .trim_start_matches("at")
+            .split_whitespace()
+            .next()
+            .and_then(|t| t.parse().ok())
+            .unwrap_or_else(|| panic!("no time in {head:?}"));
+        let trace = TraceFile::open(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert!(trace.cut_short.is_some(), "the reader should say the trace was cut short");
+        let recovered = trace.joints.last().map_or(0.0, |j| j.t_ns as f64 * 1e-9);
+        assert!(killed >= kill_at && killed - recovered < 0.1, "killed at {killed} s, the trace ends at {recovered} s");
+        assert!(trace.joints.windows(2).all(|w| w[0].t_ns + 1_000_000 == w[1].t_ns));
+        // The standard reader (the mcap crate) reads the same messages, without a summary.
+        let bytes = std::fs::read(&path).unwrap_or_default();
+        let read = mcap::MessageStream::new(&bytes).map(|s| s.take_while(Result::is_ok).count()).unwrap_or(0);
+        let counted: u64 = trace.counts.values().sum();
+        assert_eq!(read as u64, counted);
+    }
 }
 
 /// Every message of a trace: topic, log time, bytes.

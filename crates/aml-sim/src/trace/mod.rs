@@ -19,6 +19,7 @@
 
 pub mod channel;
 mod json;
+mod mcap_file;
 mod messages;
 pub mod read;
 pub mod record;
@@ -32,9 +33,15 @@ pub use record::{RecordError, Recorder, TraceInfo, TraceSummary, finish, start};
 /// with a newer one.
 pub const FORMAT_VERSION: u32 = 1;
 
-/// How often the recorder finishes a chunk and flushes the file (simulated ns): a process
-/// killed outright loses at most this much of the run (and the writer's queue). Every chunk
-/// costs the mcap writer an index entry kept until the summary (about 250 bytes), so this
-/// sets how a long run's memory grows: 7,200 chunks, under 2 MB, per simulated hour (at
-/// 40 ms it was 20 MB an hour).
-pub const FLUSH_EVERY_NS: u64 = 500_000_000;
+/// How often the recorder finishes a chunk and flushes the file (simulated ns). A chunk
+/// finished hands everything before it to the system: a process killed outright keeps it.
+/// Every chunk costs an index entry until the summary; `mcap_file.rs` keeps them on disk, so
+/// memory does not grow with the run's length. Chunks of 50 ms at the RS-1 workcell's 1 kHz
+/// are 10 to 60 kB of zstd, compressed within 2 % as well as 500 ms ones.
+pub const FLUSH_EVERY_NS: u64 = 50_000_000;
+
+/// What a process killed outright may lose of a traced run, in simulated time (ns): the run
+/// waits for the writer when it gets this far ahead of what the file holds. It must be more
+/// than [`FLUSH_EVERY_NS`], so that the writer can be a flush behind without the run
+/// waiting; twice that lets the writer overlap the next 50 ms with the last.
+pub const MAX_LOSS_NS: u64 = 100_000_000;

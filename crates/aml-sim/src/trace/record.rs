@@ -3,12 +3,13 @@
 //! rare event messages; the writer thread (`writer.rs`) does the rest.
 
 use super::json::Layout;
+use super::mcap_file::McapFile;
 use super::messages::{
     ErrorEventJson, LOG_ERROR, LOG_INFO, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, ProfilesJson,
     Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
 };
 use super::writer::{self, Batch, Event};
-use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION};
+use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, MAX_LOSS_NS};
 use crate::observe::{HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use aml_core::eval::ProgramEvent;
@@ -18,7 +19,7 @@ use nalgebra::Isometry3;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, SyncSender};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError};
 use std::thread::JoinHandle;
 
 /// The longest statement text a program event carries (characters).
@@ -107,20 +108,20 @@ pub struct Recorder {
     /// threads' allocations (whose shared allocator lock, contended, cost a system call each
     /// time: most of what recording cost job A).
     recycled: Receiver<Batch>,
+    /// The times the writer has flushed the file up to, as it does so.
+    written: Receiver<u64>,
+    /// The latest of them: what a process killed now would leave.
+    written_ns: u64,
     failed: Option<String>,
     /// The sources attached at the start; compiling one of them attaches it no more.
     initial_sources: Vec<(String, String)>,
 }
 
-/// How many events may wait for the writer, and how many ticks' states go in one. The
-/// writer keeps up on average, but not in every phase of a run: the arm in free space ticks
-/// in under 3 µs and formatting and compressing a tick's JSON takes longer, while contact
-/// phases tick slower than the writer. The queue holds 2,560 ticks, tens of milliseconds of
-/// the fast phases, so that the simulation seldom waits (at 32 batches it waited 50-90 ms of
-/// a 0.4 s palletizing run; at 256, under 5 ms). What a killed process can lose: the queue,
-/// 10 ticks being written, 10 being gathered and the 500 ms since the last flush
-/// ([`FLUSH_EVERY_NS`]): 3.1 s of simulated time at most, 500 ms while the writer keeps up.
-/// A full queue is 256 batches of a stride of doubles a tick, 3.7 MB for the RS-1 workcell.
+/// How many events may wait for the writer, and how many ticks' states go in one. What waits
+/// is bounded by simulated time rather than by this ([`MAX_LOSS_NS`]: the run waits for the
+/// writer when it is that far ahead of the file), so the queue only has to be longer than
+/// that: 100 ms is 10 batches at the 1 kHz tick, and the event messages between them. A full
+/// queue would be 256 batches of a stride of doubles a tick, 3.7 MB for the RS-1 workcell.
 const QUEUE: usize = 256;
 const BATCH: usize = 10;
 
@@ -136,8 +137,8 @@ impl Recorder {
     /// and at time 0 the static frames, the URDF, the scene and the starting state.
     pub fn create(path: &Path, sim: &Sim, info: &TraceInfo) -> Result<Recorder, RecordError> {
         let fail = |reason: String| RecordError { path: path.display().to_string(), reason };
-        let mut writer = writer::create(path, format!("aml {}", info.aml_version)).map_err(fail)?;
-        let channels = writer::register(&mut writer).map_err(|e| fail(e.to_string()))?;
+        let mut writer = McapFile::create(path, format!("aml {}", info.aml_version)).map_err(fail)?;
+        let channels = writer.channels();
         let model = sim.model();
         let world = sim.world();
         let mut attach = |name: &str, media_type: &str, data: &str| {
@@ -150,13 +151,13 @@ impl Recorder {
             })
         };
         for (name, text) in &info.sources {
-            attach(&format!("program/{name}"), "text/x-aml", text).map_err(|e| fail(e.to_string()))?;
+            attach(&format!("program/{name}"), "text/x-aml", text).map_err(fail)?;
         }
-        attach("robot.urdf", "application/xml", &model.urdf_text).map_err(|e| fail(e.to_string()))?;
+        attach("robot.urdf", "application/xml", &model.urdf_text).map_err(fail)?;
         if let Some(companion) = &model.companion_text {
-            attach("robot.toml", "application/toml", companion).map_err(|e| fail(e.to_string()))?;
+            attach("robot.toml", "application/toml", companion).map_err(fail)?;
         }
-        attach("world.toml", "application/toml", &world.source).map_err(|e| fail(e.to_string()))?;
+        attach("world.toml", "application/toml", &world.source).map_err(fail)?;
         let metadata = BTreeMap::from([
             ("trace_format".to_string(), FORMAT_VERSION.to_string()),
             ("aml_version".to_string(), info.aml_version.clone()),
@@ -171,9 +172,7 @@ impl Recorder {
             ),
             ("sources".to_string(), info.sources.iter().map(|(name, _)| name.as_str()).collect::<Vec<_>>().join("\n")),
         ]);
-        writer
-            .write_metadata(&mcap::records::Metadata { name: "aml".to_string(), metadata })
-            .map_err(|e| fail(e.to_string()))?;
+        writer.write_metadata(&mcap::records::Metadata { name: "aml".to_string(), metadata }).map_err(fail)?;
 
         // Frames: a link moves with the joints unless no movable joint lies between it and
         // the root; objects move unless fixed. Object frames are the objects' names, unless a
@@ -214,17 +213,17 @@ impl Recorder {
         }
         let scene = scene_update(world, &frame_names[model.links.len()..]);
         let mut sequence = 0;
-        let mut put = |writer: &mut writer::McapWriter, channel: Channel, data: Vec<u8>| {
+        let mut put = |writer: &mut McapFile, channel: Channel, data: Vec<u8>| {
             let header = MessageHeader { channel_id: channels.id(channel), sequence, log_time: 0, publish_time: 0 };
             sequence += 1;
-            writer.write_to_known_channel(&header, &data)
+            writer.write(&header, &data)
         };
         let statics = serde_json::to_vec(&Transforms { transforms: statics }).map_err(|e| fail(e.to_string()))?;
-        put(&mut writer, Channel::TfStatic, statics).map_err(|e| fail(e.to_string()))?;
+        put(&mut writer, Channel::TfStatic, statics).map_err(fail)?;
         let urdf = serde_json::to_vec(&StringJson { data: &model.urdf_text }).map_err(|e| fail(e.to_string()))?;
-        put(&mut writer, Channel::RobotDescription, urdf).map_err(|e| fail(e.to_string()))?;
+        put(&mut writer, Channel::RobotDescription, urdf).map_err(fail)?;
         let scene = serde_json::to_vec(&scene).map_err(|e| fail(e.to_string()))?;
-        put(&mut writer, Channel::Scene, scene).map_err(|e| fail(e.to_string()))?;
+        put(&mut writer, Channel::Scene, scene).map_err(fail)?;
 
         let info_joints = &sim.info().joints;
         let joint_names: Vec<String> = info_joints.iter().map(|j| j.name.clone()).collect();
@@ -234,7 +233,8 @@ impl Recorder {
         let (sender, receiver) = std::sync::mpsc::sync_channel(QUEUE);
         let (give_back, recycled) = std::sync::mpsc::sync_channel(QUEUE + 2);
         let stride = layout.stride();
-        let thread = writer::spawn(writer, channels, layout, sequence, receiver, give_back)
+        let (tell_written, written) = std::sync::mpsc::channel();
+        let thread = writer::spawn(writer, layout, sequence, receiver, give_back, tell_written)
             .map_err(|e| fail(format!("cannot start the trace writer: {e}")))?;
         let mut recorder = Recorder {
             path: path.to_path_buf(),
@@ -257,6 +257,8 @@ impl Recorder {
             pending: Vec::with_capacity(BATCH),
             pending_values: Vec::new(),
             recycled,
+            written,
+            written_ns: 0,
             failed: None,
             initial_sources: info.sources.clone(),
         };
@@ -264,8 +266,9 @@ impl Recorder {
         let state = sim.state();
         let start = recorder.time_of(&state);
         recorder.last_flush_ns = start;
+        recorder.written_ns = start;
         recorder.write_state(&state, start);
-        recorder.send(Event::Flush);
+        recorder.send(Event::Flush { ns: start });
         Ok(recorder)
     }
 
@@ -343,14 +346,38 @@ impl Recorder {
         self.offset_ns + state.ticks * self.dt_ns
     }
 
-    /// Records the tick that just ended. Flushes the file every [`FLUSH_EVERY_NS`].
+    /// Records the tick that just ended. Flushes the file every [`FLUSH_EVERY_NS`], and
+    /// holds the run back while it is [`MAX_LOSS_NS`] ahead of what the file holds.
     fn record_tick(&mut self, state: &SimState<'_>) {
         let ns = self.time_of(state);
         self.ticks += 1;
         self.write_state(state, ns);
         if ns.saturating_sub(self.last_flush_ns) >= FLUSH_EVERY_NS {
             self.last_flush_ns = ns;
-            self.send(Event::Flush);
+            self.send(Event::Flush { ns });
+        }
+        self.keep_within_reach(ns);
+    }
+
+    /// Waits until the file holds the run up to less than [`MAX_LOSS_NS`] before `ns`, so
+    /// that a process killed at any moment loses less than that, however far behind the
+    /// writer had fallen. The flush that gets it there was sent already (a flush goes every
+    /// [`FLUSH_EVERY_NS`], and at this tick if it was due), so the wait ends; and it ends at
+    /// once when the writer has stopped (recording stopped; `finish` says why).
+    fn keep_within_reach(&mut self, ns: u64) {
+        while ns.saturating_sub(self.written_ns) >= MAX_LOSS_NS {
+            let next = match self.written.try_recv() {
+                Ok(written) => Ok(written),
+                Err(TryRecvError::Empty) if self.sender.is_some() => self.written.recv().map_err(|_| ()),
+                Err(_) => Err(()),
+            };
+            match next {
+                Ok(written) => self.written_ns = written,
+                Err(()) => {
+                    self.written_ns = u64::MAX;
+                    return;
+                }
+            }
         }
     }
 
