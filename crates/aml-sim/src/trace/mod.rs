@@ -36,8 +36,8 @@ pub const FORMAT_VERSION: u32 = 1;
 /// How often the recorder finishes a chunk and flushes the file (simulated ns). A chunk
 /// finished hands everything before it to the system: a process killed outright keeps it.
 /// Every chunk costs an index entry until the summary; `mcap_file.rs` keeps them on disk, so
-/// memory does not grow with the run's length. Chunks of 50 ms at the RS-1 workcell's 1 kHz
-/// are 10 to 60 kB of zstd, compressed within 2 % as well as 500 ms ones.
+/// memory does not grow with the run's length. A trace of 50 ms chunks is 12 % larger than
+/// one of 500 ms chunks (the classic tasks: zstd starts afresh at every chunk).
 pub const FLUSH_EVERY_NS: u64 = 50_000_000;
 
 /// What a process killed outright may lose of a traced run, in simulated time (ns): the run

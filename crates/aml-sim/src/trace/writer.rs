@@ -50,12 +50,14 @@ pub(super) fn spawn(
 /// When the queue is empty the writer naps this long and looks again, up to [`NAPS`] times
 /// before it blocks. Waking a blocked thread costs the simulation's thread a system call of
 /// several microseconds, more than a tick, and a spinning writer slows the simulation's
-/// core too (shared caches, and on a VM perhaps a shared physical core); a nap costs neither,
-/// and a 256-batch queue outlasts it many times over.
-const NAP: std::time::Duration = std::time::Duration::from_micros(500);
+/// core too (shared caches, and on a VM perhaps a shared physical core); a nap costs neither.
+/// The run waits for the writer whenever it is [`MAX_LOSS_NS`](super::MAX_LOSS_NS) ahead, so
+/// a nap's length is also how late the writer may start on what the run waits for: 100 µs
+/// naps made the traced palletizing task 2 % quicker than 500 µs ones.
+const NAP: std::time::Duration = std::time::Duration::from_micros(100);
 /// Naps before the writer blocks: an idle recorder (the REPL at its prompt) sleeps for good
 /// after 10 ms.
-const NAPS: u32 = 20;
+const NAPS: u32 = 100;
 
 /// The next event, or `None` when the recorder has hung up.
 fn next_event(events: &Receiver<Event>) -> Option<Event> {
