@@ -161,3 +161,18 @@ fn a_chunk_claiming_a_gigabyte_cuts_the_trace_short_there() {
     assert!(why.contains(&format!("damaged after {last} bytes (a chunk claims 1073741824 bytes")), "{why}");
     assert!(!trace.joints.is_empty() && trace.joints.len() < good.joints.len());
 }
+
+/// An uncompressed chunk whose record runs past the chunk's end (found by `scripts/fuzz`):
+/// the mcap crate's reader subtracted past zero on it, a panic in a debug build (the tests',
+/// Python's development build). Now the trace is damaged there, said where and why.
+#[test]
+fn a_record_running_past_its_chunk_is_damage_not_a_panic() {
+    let found = concat!(env!("CARGO_MANIFEST_DIR"), "/../aml-fuzz/found/trace_file/chunk_record_past_its_end");
+    let bytes = std::fs::read(found).unwrap_or_else(|e| panic!("{e}"));
+    match TraceFile::from_bytes(&bytes, "found.mcap") {
+        Err(TraceError::Damaged { reason, .. }) => {
+            assert!(reason.contains("a record in a chunk runs past the chunk's end"), "{reason}");
+        }
+        other => panic!("{:?}", other.map(|t| t.cut_short)),
+    }
+}

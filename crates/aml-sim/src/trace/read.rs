@@ -240,30 +240,74 @@ struct LogJson {
 /// is about 1 MiB, the scene with meshes a few), far below what a damaged length could claim.
 const MAX_RECORD_BYTES: usize = 256 << 20;
 
-/// Where the first chunk that claims more than [`MAX_RECORD_BYTES`] uncompressed starts, and
-/// what it claims: a scan of the top-level records' headers (opcode, length, and for a chunk
-/// its uncompressed size) that decompresses nothing. `aml` writes chunks of about 1 MiB; a
-/// chunk claiming a gigabyte is damage (or a zstd bomb), and decompressing it before finding
-/// out took 12.5 s.
-fn oversized_chunk(bytes: &[u8]) -> Option<(usize, u64)> {
+/// Where the first chunk that cannot be read safely starts, and what is wrong with it: a scan
+/// of the top-level records' headers that decompresses nothing. A chunk that claims more than
+/// [`MAX_RECORD_BYTES`] uncompressed is damage (or a zstd bomb: `aml` writes chunks of about
+/// 1 MiB, and decompressing one that claimed a gigabyte took 12.5 s before finding out). An
+/// uncompressed chunk whose records run past its end made the mcap crate's reader subtract
+/// past zero (a panic in a debug build; found by `scripts/fuzz`, kept in
+/// `crates/aml-fuzz/found/trace_file/`).
+fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
     const CHUNK: u8 = 0x06;
     let mut at = mcap::MAGIC.len();
     let u64_at = |offset: usize| -> Option<u64> {
-        bytes.get(offset..offset + 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
+        bytes.get(offset..offset.checked_add(8)?).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
     };
-    while at + 9 <= bytes.len() {
+    let u32_at = |offset: usize| -> Option<usize> {
+        bytes.get(offset..offset.checked_add(4)?).map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])) as usize)
+    };
+    // `at` may be anywhere a damaged length sends it, up to the largest usize.
+    while bytes.len().saturating_sub(at) >= 9 {
         let opcode = bytes[at];
         let len = usize::try_from(u64_at(at + 1)?).ok()?;
+        let end = at.checked_add(9)?.checked_add(len)?;
         if opcode == CHUNK {
             // Start time, end time, then the uncompressed size.
             let claimed = u64_at(at + 9 + 16)?;
             if claimed > MAX_RECORD_BYTES as u64 {
-                return Some((at, claimed));
+                return Some((
+                    at,
+                    format!("a chunk claims {claimed} bytes uncompressed, more than any aml chunk holds"),
+                ));
+            }
+            // Then the checksum (4), the compression's name, the records' length, the records.
+            let name_len = u32_at(at + 9 + 28)?;
+            let name_at = at + 9 + 32;
+            let records_len = usize::try_from(u64_at(name_at.checked_add(name_len)?)?).ok()?;
+            let records_at = name_at + name_len + 8;
+            let records_end = records_at.checked_add(records_len)?;
+            if records_end > end {
+                return Some((at, "a chunk's records run past its end".to_string()));
+            }
+            if name_len == 0 {
+                let mut record = records_at;
+                while record < records_end {
+                    let short = records_end - record < 9;
+                    if short || usize::try_from(u64_at(record + 1)?).map_or(true, |l| l > records_end - record - 9) {
+                        return Some((at, "a record in a chunk runs past the chunk's end".to_string()));
+                    }
+                    record += 9 + usize::try_from(u64_at(record + 1)?).ok()?;
+                }
             }
         }
-        at = at.checked_add(9)?.checked_add(len)?;
+        at = end;
     }
     None
+}
+
+/// Whether an attachment record's body holds the parts its header claims (two times, a name,
+/// a media type, the data's length, the data, a checksum). The mcap crate's parser sliced
+/// past the end of a body shorter than its header and checksum (a panic; found by
+/// `scripts/fuzz`, kept in `crates/aml-fuzz/found/trace_file/`).
+fn attachment_fits(body: &[u8]) -> bool {
+    let u32_at = |at: usize| body.get(at..at + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])) as u64);
+    let u64_at = |at: usize| body.get(at..at + 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])));
+    let Some(name) = u32_at(16) else { return false };
+    let Ok(media_at) = usize::try_from(20 + name) else { return false };
+    let Some(media) = u32_at(media_at) else { return false };
+    let Ok(data_len_at) = usize::try_from(media_at as u64 + 4 + media) else { return false };
+    let Some(data) = u64_at(data_len_at) else { return false };
+    (data_len_at as u64 + 8).checked_add(data).and_then(|n| n.checked_add(4)).is_some_and(|n| n <= body.len() as u64)
 }
 
 impl TraceFile {
@@ -280,9 +324,9 @@ impl TraceFile {
             return Err(TraceError::NotMcap { path: name.to_string() });
         }
         let damaged = |reason: String| TraceError::Damaged { path: name.to_string(), reason };
-        // Read up to a chunk that claims more than any aml chunk holds, and no further.
-        let oversized = oversized_chunk(bytes);
-        let bytes = oversized.map_or(bytes, |(at, _)| &bytes[..at]);
+        // Read up to a chunk that cannot be read safely, and no further.
+        let bad = bad_chunk(bytes);
+        let bytes = bad.as_ref().map_or(bytes, |(at, _)| &bytes[..*at]);
         // Read with a bound on any one record, and chunk checksums checked: a damaged length
         // must not make the reader allocate what the file does not have.
         let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
@@ -304,7 +348,11 @@ impl TraceFile {
                     continue;
                 }
                 Ok(mcap::sans_io::linear_reader::LinearReadEvent::Record { data, opcode }) => {
-                    mcap::parse_record(opcode, data)
+                    if opcode == mcap::records::op::ATTACHMENT && !attachment_fits(data) {
+                        Err(mcap::McapError::UnexpectedEoc)
+                    } else {
+                        mcap::parse_record(opcode, data)
+                    }
                 }
                 Err(e) => Err(e),
             };
@@ -359,10 +407,8 @@ impl TraceFile {
                 _ => {}
             }
         }
-        if let Some((at, claimed)) = oversized {
-            trace.cut_short = Some(format!(
-                "the file is damaged after {at} bytes (a chunk claims {claimed} bytes uncompressed, more than any aml chunk holds); what comes before is shown"
-            ));
+        if let Some((at, why)) = bad {
+            trace.cut_short = Some(format!("the file is damaged after {at} bytes ({why}); what comes before is shown"));
         }
         if !seen_aml {
             // Damaged before its metadata: say so, not that it is some other MCAP file.
