@@ -116,10 +116,8 @@ impl Generator<'_> {
         for d in 0..declarations {
             self.locals.push(["L", "M"][d % 2]);
             self.push(["  L", "  M"][d % 2]);
-            {
-                let word = self.pick(&[": NEW ", ": STATIC "]);
-                self.push(word);
-            }
+            let word = self.pick(&[": NEW ", ": STATIC "]);
+            self.push(word);
             self.expr(2);
             self.push(";\n");
         }
@@ -350,10 +348,8 @@ impl Generator<'_> {
             }
             _ => {
                 self.push("DELAY(");
-                {
-                    let word = self.pick(&["0", "0.002", "0.05", "-1"]);
-                    self.push(word);
-                }
+                let word = self.pick(&["0", "0.002", "0.05", "-1"]);
+                self.push(word);
                 self.push(");");
             }
         }
@@ -400,11 +396,16 @@ impl Generator<'_> {
     }
 
     fn args(&mut self, count: usize) {
+        self.exprs(count, 2);
+    }
+
+    /// `count` expressions at `depth`, separated by commas.
+    fn exprs(&mut self, count: usize, depth: u32) {
         for i in 0..count {
             if i > 0 {
                 self.push(", ");
             }
-            self.expr(2);
+            self.expr(depth);
         }
     }
 
@@ -418,12 +419,7 @@ impl Generator<'_> {
         let count = if self.below(64) == 0 { most + 1 } else { least + self.below(most - least + 1) };
         self.push(builtin.name());
         self.push("(");
-        for i in 0..count {
-            if i > 0 {
-                self.push(", ");
-            }
-            self.expr(depth + 1);
-        }
+        self.exprs(count, depth + 1);
         self.push(")");
     }
 
@@ -437,19 +433,12 @@ impl Generator<'_> {
             4 | 5 => {
                 self.push("<");
                 let count = self.below(5);
-                for i in 0..count {
-                    if i > 0 {
-                        self.push(", ");
-                    }
-                    self.expr(depth + 1);
-                }
+                self.exprs(count, depth + 1);
                 self.push(">");
             }
             6 => {
-                {
-                    let word = self.pick(&["- ", "NOT "]);
-                    self.push(word);
-                }
+                let word = self.pick(&["- ", "NOT "]);
+                self.push(word);
                 self.expr(depth + 1);
             }
             7..=9 => {
@@ -487,12 +476,7 @@ impl Generator<'_> {
                 Some((name, params)) => {
                     self.push(&name);
                     self.push("(");
-                    for i in 0..params {
-                        if i > 0 {
-                            self.push(", ");
-                        }
-                        self.expr(depth + 1);
-                    }
+                    self.exprs(params, depth + 1);
                     self.push(")");
                 }
                 None => self.atom(true),
