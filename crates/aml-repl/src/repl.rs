@@ -12,6 +12,8 @@
 //! that of the last statement that failed.
 
 mod help;
+mod jog;
+mod teach;
 
 use crate::host::{self, Status};
 use aml_core::diagnostics::{ErrorKind, Location, RuntimeError};
@@ -33,7 +35,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// The `:` commands, for `:help` and completion.
-const COMMANDS: [(&str, &str); 19] = [
+const COMMANDS: [(&str, &str); 23] = [
     (":help", ":help [NAME]  the commands, or what a builtin or subroutine takes and does"),
     (":load", ":load FILE  define and run a file"),
     (":where", ":where  joint positions and the tool frame"),
@@ -46,6 +48,10 @@ const COMMANDS: [(&str, &str); 19] = [
         ":trace",
         ":trace FILE | :trace off  start or stop recording the session to a trace (--force: over a file that is not one)",
     ),
+    (":jog", ":jog  move a joint or the tool with keys, a step at a time (a teach pendant; Esc leaves)"),
+    (":teach", ":teach NAME [joints]  store the tool frame (or the joint positions) as the variable NAME"),
+    (":points", ":points  the points taught"),
+    (":save", ":save FILE  write the points taught as AML, for aml run FILE PROGRAM (--force: over another file)"),
     (":retry", ":retry  (paused) run the statement that failed again, with any new definitions"),
     (":skip", ":skip  (paused) carry on after the statement that failed"),
     (":abort", ":abort  (paused) end the paused program"),
@@ -234,6 +240,8 @@ struct Shell {
     quit: bool,
     /// Where the paused program stopped, while one is.
     paused_at: Option<Location>,
+    /// The points taught (`:teach`).
+    points: teach::Points,
 }
 
 type SharedShell = Arc<Mutex<Shell>>;
@@ -262,8 +270,15 @@ pub fn run(cell: &host::Cell) -> Status {
     let interactive = input.interactive();
     let stop = interp.stop_flag();
     host::install_interrupt(&stop);
-    let shell =
-        Arc::new(Mutex::new(Shell { input, robot, n_entry: 0, status: Status::Success, quit: false, paused_at: None }));
+    let shell = Arc::new(Mutex::new(Shell {
+        input,
+        robot,
+        n_entry: 0,
+        status: Status::Success,
+        quit: false,
+        paused_at: None,
+        points: teach::Points::default(),
+    }));
     if interactive {
         println!(
             "aml {}: AML on a simulated {}. :help for the commands, Ctrl-D to leave.",
@@ -564,6 +579,42 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 }
             }
         },
+        "teach" => {
+            let taught = lock(shell).points.teach(interp, &robot, &rest);
+            match taught {
+                Ok(shown) => println!("{shown}"),
+                Err(message) => {
+                    eprintln!("error: {message}");
+                    lock(shell).status = Status::Runtime;
+                }
+            }
+        }
+        "points" => println!("{}", lock(shell).points.list()),
+        "jog" => {
+            if let Err(message) = jog::jog(shell, interp) {
+                eprintln!("error: {message}");
+                lock(shell).status = Status::Runtime;
+            }
+        }
+        "save" => {
+            let (force, path) =
+                match argument.map(|a| a.strip_prefix("--force").map_or((false, a), |r| (true, r.trim()))) {
+                    Some((force, path)) if !path.is_empty() => (force, path),
+                    _ => {
+                        eprintln!("error: :save takes a file name");
+                        lock(shell).status = Status::Runtime;
+                        return Decision::Stay;
+                    }
+                };
+            let saved = lock(shell).points.save(Path::new(path), &robot, force);
+            match saved {
+                Ok(message) => println!("{message}"),
+                Err(message) => {
+                    eprintln!("error: {message}");
+                    lock(shell).status = Status::Runtime;
+                }
+            }
+        }
         "retry" | "skip" | "abort" if !paused => eprintln!("error: no program is paused"),
         "retry" => return Decision::Resume(Resume::Retry),
         "skip" => return Decision::Resume(Resume::Skip),

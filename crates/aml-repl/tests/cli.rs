@@ -194,3 +194,62 @@ fn dev_zero_is_refused_wherever_a_file_is_read() {
     assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains("a line of the input is longer than 16 MiB"), "{stderr}");
 }
+
+/// Pipes `entries` into the REPL; returns its exit status, standard output and error.
+fn repl(entries: &str) -> (Option<i32>, String, String) {
+    let mut child = aml()
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start aml: {e}"));
+    if let Some(mut stdin) = child.stdin.take() {
+        let _ = stdin.write_all(entries.as_bytes());
+    }
+    let output = child.wait_with_output().unwrap_or_else(|e| panic!("aml failed: {e}"));
+    let text = |bytes: &[u8]| String::from_utf8_lossy(bytes).into_owned();
+    (output.status.code(), text(&output.stdout), text(&output.stderr))
+}
+
+/// Points taught at the REPL and saved (`:teach`, `:save`) are AML that `aml run FILE
+/// PROGRAM` loads: the taught tool frame and joint positions are where the robot is when the
+/// same move is made again, to 0.00001. `:save` replaces its own file, but not another one
+/// unless told to (`--force`).
+#[test]
+fn taught_points_saved_load_into_a_run() {
+    let dir = std::env::temp_dir().join(format!("aml-cli-teach-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let points = dir.join("points.aml");
+    let _ = std::fs::remove_file(&points);
+    let teach = format!(
+        "MOVE(<JX, JY, JZ, JYAW, JPITCH>, <12, 8, 18, 30, -20>);\n:teach P\n:teach Q joints\n:save {0}\n:save {0}\n",
+        points.display()
+    );
+    let (code, stdout, stderr) = repl(&teach);
+    assert_eq!(code, Some(0), "{stdout}{stderr}");
+    assert!(stdout.contains(&format!("saved 2 points to {}", points.display())), "{stdout}");
+    let saved = std::fs::read_to_string(&points).unwrap_or_else(|e| panic!("{e}"));
+    assert!(saved.starts_with("-- Points taught with aml's :teach, robot rs1, world RS-1 workcell"), "{saved}");
+    let check = dir.join("check.aml");
+    std::fs::write(
+        &check,
+        "MOVE(<JX, JY, JZ, JYAW, JPITCH>, <12, 8, 18, 30, -20>);\n\
+         ASSERT_NEAR(QFRAME(), P, 0.00001);\nASSERT_NEAR(QPOSITION(), Q, 0.00001);\nDISPLAY('same');\n",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let output = aml().arg("run").arg(&points).arg(&check).output().unwrap_or_else(|e| panic!("{e}"));
+    let shown = String::from_utf8_lossy(&output.stdout).into_owned() + &String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(0), "{shown}\n{saved}");
+    assert!(shown.contains("same"), "{shown}");
+
+    // Not over a file :save did not write, unless forced.
+    let other = dir.join("notes.txt");
+    std::fs::write(&other, "my notes\n").unwrap_or_else(|e| panic!("{e}"));
+    let (code, _, stderr) = repl(&format!(":teach P\n:save {}\n", other.display()));
+    assert_eq!(code, Some(3), "{stderr}");
+    assert!(stderr.contains("exists and was not written by :save; :save --force"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&other).unwrap_or_default(), "my notes\n");
+    let (code, _, stderr) = repl(&format!(":teach P\n:save --force {}\n", other.display()));
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(std::fs::read_to_string(&other).unwrap_or_default().contains("P = <<"));
+}

@@ -232,3 +232,35 @@ fn commands_show_the_cell_load_files_and_record_a_trace() {
     assert!(recorded.motions.iter().any(|m| m.event == "end" && m.reason.as_deref() == Some("done")));
     assert!(recorded.program.iter().any(|p| p.text.contains("MOVE(JZ, 15);")));
 }
+
+/// `:jog` with real key presses: a joint a step at a time, the step made finer, the tool
+/// along Z, Esc back to the prompt; then `:teach` stores where the jogging left the arm, and
+/// the speed the session had is back.
+#[test]
+fn jogging_with_keys_then_teaching_the_point() {
+    let mut s = start(&history_file("jog"));
+    enter(&mut s, "MOVE(<JX, JY, JZ>, <10, 15, 18>);", READY);
+    s.send_line(":jog").unwrap_or_else(|e| panic!("{e}"));
+    expect(&mut s, "Esc or q leaves");
+    expect(&mut s, "JX, step 1 in, speed 50 %");
+    // JX: two steps forward, one back with the arrow key, then a finer step.
+    for key in ["+", "+", "\x1b[D", "[", "+"] {
+        s.send(key).unwrap_or_else(|e| panic!("{e}"));
+        std::thread::sleep(Duration::from_millis(150));
+    }
+    expect(&mut s, "JX, step 0.1 in, speed 50 % | JX 11.1 ");
+    // The tool down along Z, a step of 0.1 in.
+    s.send("z").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(150));
+    s.send("-").unwrap_or_else(|e| panic!("{e}"));
+    expect(&mut s, "tool along Z, step 0.1 in");
+    std::thread::sleep(Duration::from_millis(300));
+    s.send("\x1b").unwrap_or_else(|e| panic!("{e}"));
+    expect(&mut s, READY);
+    let out = enter(&mut s, ":teach JOGGED joints", READY);
+    assert!(out.contains("JOGGED = <11.1, 15, 17.9,"), "{out}");
+    let out = enter(&mut s, "SPEED();", READY);
+    assert!(out.contains('1'), "the session's speed should be back: {out}");
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}

@@ -1,0 +1,210 @@
+//! `:jog` (issue 18, part 3): the REPL as a teach pendant. Keys move a joint, or the tool
+//! along or about the world's X, Y and Z, a step at a time; the step and the speed have keys
+//! of their own; one status line shows what moves, the step, the speed and where the arm is;
+//! Esc (or q) leaves. Each step is an AML move run through the session (`DMOVE`, `MOVEF`),
+//! so a trace records it and a step the robot cannot make is reported as any error is.
+
+use super::{SharedShell, lock, short};
+use crate::host;
+use aml_core::Interpreter;
+use aml_sim::SimRobot;
+use aml_sim::session::{Host, Role};
+use nix::sys::termios::{self, LocalFlags, OutputFlags, SetArg, SpecialCharacterIndices, Termios};
+use std::io::{IsTerminal, Read, Write};
+
+/// What the keys move.
+#[derive(Clone, Copy, PartialEq)]
+enum Target {
+    /// A joint, by its index.
+    Joint(usize),
+    /// The tool along a world axis (0 X, 1 Y, 2 Z).
+    Along(usize),
+    /// The tool about a world axis through its point.
+    About(usize),
+}
+
+const AXES: [&str; 3] = ["X", "Y", "Z"];
+const STEPS: [f64; 5] = [0.001, 0.01, 0.1, 1.0, 10.0];
+const SPEEDS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
+
+const KEYS: &str = "jog: 1-9 a joint, x y z the tool along, X Y Z the tool about the world's axes; \
++ or Right/Up a step forward, - or Left/Down back; [ ] the step, < > the speed; Esc or q leaves";
+
+/// The terminal in raw mode (keys one at a time, no echo; reads wait 0.1 s at most), put
+/// back as it was when dropped.
+struct Raw {
+    saved: Termios,
+}
+
+impl Raw {
+    fn enter() -> Result<Raw, String> {
+        let stdin = std::io::stdin();
+        let saved = termios::tcgetattr(&stdin).map_err(|e| format!("cannot set up the terminal: {e}"))?;
+        let mut raw = saved.clone();
+        termios::cfmakeraw(&mut raw);
+        // Output as usual (a newline starts the next line), Ctrl-C still a signal.
+        raw.output_flags |= OutputFlags::OPOST | OutputFlags::ONLCR;
+        raw.local_flags |= LocalFlags::ISIG;
+        raw.control_chars[SpecialCharacterIndices::VMIN as usize] = 0;
+        raw.control_chars[SpecialCharacterIndices::VTIME as usize] = 1;
+        termios::tcsetattr(&stdin, SetArg::TCSANOW, &raw).map_err(|e| format!("cannot set up the terminal: {e}"))?;
+        Ok(Raw { saved })
+    }
+}
+
+impl Drop for Raw {
+    fn drop(&mut self) {
+        let _ = termios::tcsetattr(std::io::stdin(), SetArg::TCSANOW, &self.saved);
+    }
+}
+
+/// A key, or `None` after 0.1 s without one.
+fn key() -> Option<u8> {
+    let mut byte = [0u8; 1];
+    match std::io::stdin().lock().read(&mut byte) {
+        Ok(1) => Some(byte[0]),
+        _ => None,
+    }
+}
+
+/// What a key press asks for.
+enum Press {
+    Step(f64),
+    Choose(Target),
+    Finer,
+    Coarser,
+    Slower,
+    Faster,
+    Leave,
+    Nothing,
+}
+
+/// Reads one key press (an arrow key is three bytes; Esc alone is one).
+fn press(joints: usize) -> Press {
+    let Some(first) = key() else { return Press::Nothing };
+    match first {
+        b'+' | b'=' => Press::Step(1.0),
+        b'-' | b'_' => Press::Step(-1.0),
+        b'1'..=b'9' if usize::from(first - b'1') < joints => Press::Choose(Target::Joint(usize::from(first - b'1'))),
+        b'x' | b'y' | b'z' => Press::Choose(Target::Along(usize::from(first - b'x'))),
+        b'X' | b'Y' | b'Z' => Press::Choose(Target::About(usize::from(first - b'X'))),
+        b'[' => Press::Finer,
+        b']' => Press::Coarser,
+        b'<' | b',' => Press::Slower,
+        b'>' | b'.' => Press::Faster,
+        b'q' | b'Q' => Press::Leave,
+        0x1b => match key() {
+            None => Press::Leave,
+            Some(b'[') => match key() {
+                Some(b'A' | b'C') => Press::Step(1.0),
+                Some(b'B' | b'D') => Press::Step(-1.0),
+                _ => Press::Nothing,
+            },
+            Some(_) => Press::Nothing,
+        },
+        _ => Press::Nothing,
+    }
+}
+
+/// The AML statement that makes one step.
+fn step_statement(target: Target, names: &[String], step: f64, speed: f64) -> String {
+    let step = short(step);
+    let speed = short(speed);
+    match target {
+        Target::Joint(j) => format!("SPEED({speed}); DMOVE({}, {step});", names[j]),
+        Target::Along(axis) => {
+            let mut delta = ["0"; 3];
+            delta[axis] = &step;
+            format!("SPEED({speed}); MOVEF(<QFRAME()(1) + <{}>, QFRAME()(2)>);", delta.join(", "))
+        }
+        Target::About(axis) => {
+            let mut angles = ["0"; 3];
+            angles[axis] = &step;
+            format!("SPEED({speed}); MOVEF(<QFRAME()(1), DOT(EULERROT(<{}>), QFRAME()(2))>);", angles.join(", "))
+        }
+    }
+}
+
+/// The status line: what moves, the step, the speed, the joints and the tool's point.
+fn status(shell: &SharedShell, target: Target, step: f64, speed: f64) -> String {
+    let robot = lock(shell).robot.clone();
+    let sim = robot.lock();
+    let info = sim.info();
+    let (what, unit) = match target {
+        Target::Joint(j) => (info.joints[j].name.clone(), info.joints[j].kind.unit()),
+        Target::Along(axis) => (format!("tool along {}", AXES[axis]), "in"),
+        Target::About(axis) => (format!("tool about {}", AXES[axis]), "deg"),
+    };
+    let joints: Vec<String> =
+        info.joints.iter().zip(sim.positions()).map(|(j, v)| format!("{} {}", j.name, host::rounded(*v, 3))).collect();
+    let p = sim.tool_frame().position;
+    format!(
+        "{what}, step {} {unit}, speed {:.0} % | {} | tool <{}, {}, {}>",
+        short(step),
+        speed * 100.0,
+        joints.join(" "),
+        host::rounded(p.x, 3),
+        host::rounded(p.y, 3),
+        host::rounded(p.z, 3)
+    )
+}
+
+/// `:jog`: runs the pendant until Esc or q.
+pub(super) fn jog(shell: &SharedShell, interp: &mut Interpreter) -> Result<(), String> {
+    if !std::io::stdin().is_terminal() {
+        return Err(":jog needs a terminal (the keys are read one at a time)".to_string());
+    }
+    let robot = lock(shell).robot.clone();
+    let names: Vec<String> = robot.lock().info().joints.iter().map(|j| j.name.clone()).collect();
+    let (mut target, mut step, mut speed) = (Target::Joint(0), 3, 3);
+    let was = run(interp, &robot, "SPEED();").ok().flatten().map(|v| v.repr());
+    println!("{KEYS}");
+    let raw = Raw::enter()?;
+    let mut out = std::io::stdout();
+    let mut show = |text: String| {
+        let _ = write!(out, "\r\x1b[K{text}");
+        let _ = out.flush();
+    };
+    show(status(shell, target, STEPS[step], SPEEDS[speed]));
+    loop {
+        match press(names.len()) {
+            Press::Nothing => continue,
+            Press::Leave => break,
+            Press::Choose(next) => target = next,
+            Press::Finer => step = step.saturating_sub(1),
+            Press::Coarser => step = (step + 1).min(STEPS.len() - 1),
+            Press::Slower => speed = speed.saturating_sub(1),
+            Press::Faster => speed = (speed + 1).min(SPEEDS.len() - 1),
+            Press::Step(sign) => {
+                let statement = step_statement(target, &names, sign * STEPS[step], SPEEDS[speed]);
+                if let Err(error) = run(interp, &robot, &statement) {
+                    println!();
+                    host::report_error(interp, &error);
+                }
+            }
+        }
+        show(status(shell, target, STEPS[step], SPEEDS[speed]));
+    }
+    drop(raw);
+    println!();
+    // The session's own speed again.
+    if let Some(was) = was {
+        let _ = run(interp, &robot, &format!("SPEED({was});"));
+    }
+    Ok(())
+}
+
+/// Runs one line of AML through the session (so that a trace records it).
+fn run(
+    interp: &mut Interpreter,
+    robot: &SimRobot,
+    text: &str,
+) -> Result<Option<aml_core::Value>, aml_core::RuntimeError> {
+    let mut host = Host::new(interp, robot);
+    let Ok(unit) = host.compile("<jog>", text, Role::Program) else { return Ok(None) };
+    host.interp().stop_flag().clear();
+    let result = host.run(&unit);
+    host.interp().stop_flag().clear();
+    host::interrupt_handled();
+    result
+}

@@ -1,0 +1,209 @@
+//! Teaching by pointing (issue 18, part 3): `:teach NAME` stores the tool frame where the
+//! robot stands as the AML variable NAME (`:teach NAME joints`: the joint positions),
+//! `:points` lists what was taught, and `:save FILE` writes it all as AML assignments, with a
+//! comment of when and in which world, that `aml run FILE prog.aml` loads first.
+
+use aml_core::Interpreter;
+use aml_core::builtins::frames::frame_value;
+use aml_core::robot::Frame;
+use aml_core::value::Value;
+use aml_sim::sim::SimRobot;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// What one `:teach` stored.
+enum Pose {
+    Tool(Frame),
+    Joints(Vec<f64>),
+}
+
+struct Point {
+    name: String,
+    pose: Pose,
+    /// Simulated time it was taught at (s).
+    time_s: f64,
+}
+
+/// The points taught in this session, in the order taught (teaching a name again replaces it).
+#[derive(Default)]
+pub(super) struct Points {
+    points: Vec<Point>,
+}
+
+/// A number as a taught point shows and saves it: 6 decimals at most (0.000001 in or deg),
+/// no trailing zeros.
+fn number(value: f64) -> String {
+    crate::host::rounded(value, 6)
+}
+
+/// `<a, b, c>`.
+fn list(values: impl IntoIterator<Item = f64>) -> String {
+    format!("<{}>", values.into_iter().map(number).collect::<Vec<_>>().join(", "))
+}
+
+impl Pose {
+    /// As AML: a frame `<<x, y, z>, EULERROT(<rx, ry, rz>)>` (EULERROT's angles: Rz · Ry · Rx,
+    /// degrees), or the joint positions.
+    fn aml(&self) -> String {
+        match self {
+            Pose::Tool(frame) => {
+                let rotation = nalgebra::Rotation3::from_matrix(&frame.rotation);
+                let (rx, ry, rz) = rotation.euler_angles();
+                let p = frame.position;
+                format!(
+                    "<{}, EULERROT({})>",
+                    list([p.x, p.y, p.z]),
+                    list([rx.to_degrees(), ry.to_degrees(), rz.to_degrees()])
+                )
+            }
+            Pose::Joints(positions) => list(positions.iter().copied()),
+        }
+    }
+
+    fn value(&self) -> Value {
+        match self {
+            Pose::Tool(frame) => frame_value(frame),
+            Pose::Joints(positions) => Value::reals(positions.iter().copied()),
+        }
+    }
+}
+
+/// Whether `name` can be an AML variable's name: a letter, then letters, digits and `_`.
+fn is_name(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars.next().is_some_and(|c| c.is_ascii_alphabetic()) && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+impl Points {
+    /// `:teach NAME [joints]`: stores where the robot is now as NAME, and says what it stored.
+    pub(super) fn teach(
+        &mut self,
+        interp: &mut Interpreter,
+        robot: &SimRobot,
+        args: &[&str],
+    ) -> Result<String, String> {
+        let usage = "usage: :teach NAME (the tool frame) or :teach NAME joints (the joint positions)";
+        let (name, joints) = match args {
+            [name] => (*name, false),
+            [name, kind] if kind.eq_ignore_ascii_case("joints") => (*name, true),
+            _ => return Err(usage.to_string()),
+        };
+        if !is_name(name) {
+            return Err(format!("{name} is not a name for a variable (a letter, then letters, digits and _)"));
+        }
+        let upper = name.to_ascii_uppercase();
+        if aml_core::lexer::Keyword::ALL.iter().any(|k| k.as_str() == upper) {
+            return Err(format!("{upper} is a word of the language, not a name for a variable"));
+        }
+        let (pose, time_s) = {
+            let sim = robot.lock();
+            let pose = if joints { Pose::Joints(sim.positions().to_vec()) } else { Pose::Tool(sim.tool_frame()) };
+            (pose, sim.time())
+        };
+        interp.set_global(&upper, pose.value()).map_err(|e| format!("cannot teach {upper}: {}", e.message))?;
+        let shown = format!("{upper} = {}", pose.aml());
+        self.points.retain(|p| p.name != upper);
+        self.points.push(Point { name: upper, pose, time_s });
+        Ok(shown)
+    }
+
+    /// `:points`: each point taught, as AML, with the time it was taught at.
+    pub(super) fn list(&self) -> String {
+        if self.points.is_empty() {
+            return "  nothing taught yet (:teach NAME)".to_string();
+        }
+        let mut text = String::new();
+        for point in &self.points {
+            let kind = if matches!(point.pose, Pose::Joints(_)) { "joints" } else { "tool frame" };
+            let _ = writeln!(text, "  {} = {}  ({kind}, at {} s)", point.name, point.pose.aml(), number(point.time_s));
+        }
+        text.trim_end().to_string()
+    }
+
+    /// `:save FILE`: writes every point as an AML assignment. Refuses to replace a file that
+    /// is not one it wrote, unless `force`.
+    pub(super) fn save(&self, path: &Path, robot: &SimRobot, force: bool) -> Result<String, String> {
+        if self.points.is_empty() {
+            return Err("nothing taught yet (:teach NAME)".to_string());
+        }
+        const HEAD: &str = "-- Points taught with aml's :teach";
+        if !force && path.exists() {
+            let ours = std::fs::read_to_string(path).is_ok_and(|text| text.starts_with(HEAD));
+            if !ours {
+                return Err(format!(
+                    "{} exists and was not written by :save; :save --force {} replaces it",
+                    path.display(),
+                    path.display()
+                ));
+            }
+        }
+        let (robot_name, world_name) = {
+            let sim = robot.lock();
+            (sim.model().name.clone(), sim.world().name.clone())
+        };
+        let mut text = format!(
+            "{HEAD}, robot {robot_name}, world {world_name}, saved {}.\n-- Load before a program: aml run {} PROGRAM.aml\n",
+            now_utc(),
+            path.display()
+        );
+        for point in &self.points {
+            let kind = if matches!(point.pose, Pose::Joints(_)) { "joint positions" } else { "tool frame" };
+            let _ = writeln!(
+                text,
+                "{} = {};  -- {kind}, taught at {} s simulated",
+                point.name,
+                point.pose.aml(),
+                number(point.time_s)
+            );
+        }
+        std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        Ok(format!(
+            "saved {} point{} to {}",
+            self.points.len(),
+            if self.points.len() == 1 { "" } else { "s" },
+            path.display()
+        ))
+    }
+}
+
+/// The time now, UTC, to the second (`2026-12-17 23:15:02 UTC`).
+fn now_utc() -> String {
+    utc(std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()))
+}
+
+/// Seconds since 1970 as a UTC date and time.
+fn utc(secs: u64) -> String {
+    let (days, rest) = ((secs / 86_400) as i64, secs % 86_400);
+    // Days since 1970-01-01 to a civil date (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02} {:02}:{:02}:{:02} UTC", rest / 3600, rest % 3600 / 60, rest % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_dates_are_the_calendar_s() {
+        for (secs, date) in [
+            (0, "1970-01-01 00:00:00 UTC"),
+            (951_782_400, "2000-02-29 00:00:00 UTC"),
+            (1_797_549_302, "2026-12-17 23:15:02 UTC"),
+            (4_102_444_799, "2099-12-31 23:59:59 UTC"),
+        ] {
+            assert_eq!(super::utc(secs), date);
+        }
+    }
+
+    #[test]
+    fn names_are_checked() {
+        assert!(super::is_name("P1") && super::is_name("bolt_grasp"));
+        assert!(!super::is_name("1P") && !super::is_name("A-B") && !super::is_name(""));
+    }
+}
