@@ -587,6 +587,54 @@ impl Shell {
         frame_to_py(py, &frame)
     }
 
+    /// Stores where the robot is now as the AML variable ``name`` (upper-cased) and returns
+    /// it, as ``:teach`` does at the REPL: the tool frame as an ``aml.Frame``, or with
+    /// ``joints=True`` the joint positions. ``ValueError`` for a name that cannot be a
+    /// variable (not a name, a word of the language, a system subroutine, a robot's name).
+    #[pyo3(signature = (name, *, joints = false))]
+    fn teach(&self, py: Python<'_>, name: String, joints: bool) -> PyResult<Py<PyAny>> {
+        self.check_open(py)?;
+        let name = aml_sim::teach::point_name(&name).map_err(PyValueError::new_err)?;
+        let (frame, positions) = py.detach(|| (self.robot.tool_frame(), self.robot.lock().positions().to_vec()));
+        let value = if joints {
+            Value::reals(positions.iter().copied())
+        } else {
+            aml_core::builtins::frames::frame_value(&frame)
+        };
+        let set = self.with_session(py, |state, _| state.session.interp_mut().set_global(&name, value))?;
+        set.map_err(|e| PyValueError::new_err(format!("cannot teach {name}: {}", e.message)))?;
+        if joints { Ok(PyTuple::new(py, positions)?.into_any().unbind()) } else { frame_to_py(py, &frame) }
+    }
+
+    /// One jog step, as ``:jog`` makes at the REPL: ``target`` is a joint's name (``'JX'``), or
+    /// ``'X'``, ``'Y'``, ``'Z'`` (the tool along the world's axis, ``step`` inches) or ``'RX'``,
+    /// ``'RY'``, ``'RZ'`` (about it through the tool's point, degrees); ``speed`` is the speed
+    /// fraction for this step (the shell's own is kept). A step the robot cannot make raises
+    /// as ``run`` does.
+    #[pyo3(signature = (target, step = 1.0, *, speed = 0.5))]
+    fn jog(&self, py: Python<'_>, target: String, step: f64, speed: f64) -> PyResult<()> {
+        self.check_open(py)?;
+        let names = self.joint_names();
+        let jog = aml_sim::teach::JogTarget::parse(&target, &names).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "{target} is neither a joint ({}) nor X, Y, Z, RX, RY or RZ",
+                names.join(", ")
+            ))
+        })?;
+        if !step.is_finite() {
+            return Err(PyValueError::new_err(format!("a jog step must be a finite number, not {step}")));
+        }
+        if !(speed > 0.0 && speed <= 1.0) {
+            return Err(PyValueError::new_err(format!("a jog speed is a fraction in (0, 1], not {speed}")));
+        }
+        let was = self.execute(py, Some("<jog>".to_string()), "SPEED();".to_string(), None)?;
+        let moved = self.execute(py, Some("<jog>".to_string()), aml_sim::teach::jog_statement(&jog, step, speed), None);
+        if let Some(was) = was {
+            self.execute(py, Some("<jog>".to_string()), format!("SPEED({});", was.repr()), None)?;
+        }
+        moved.map(|_| ())
+    }
+
     /// Every object's true pose in the workcell (inches), by name.
     fn objects<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.check_open(py)?;

@@ -71,6 +71,41 @@ def test_frames_are_numpy_matrices(shell: aml.Shell) -> None:
     assert (tool @ tool.inverse()).isclose(aml.Frame())
 
 
+def test_jogging_and_teaching_from_python(shell: aml.Shell) -> None:
+    """Shell.jog steps as :jog does (a joint, the tool along or about a world axis), keeping
+    the shell's speed; Shell.teach stores the pose as an AML variable and returns it."""
+    shell.run("MOVE(<JX, JY, JZ>, <10, 15, 18>); SPEED(0.8);")
+    shell.jog("jx", 1.5)
+    shell.jog("JX", -0.5, speed=1.0)
+    assert shell.qposition()[0] == pytest.approx(11.0)
+    start = shell.frame().position
+    shell.jog("Z", -0.25)
+    assert shell.frame().position[2] == pytest.approx(start[2] - 0.25, abs=1e-6)
+    shell.jog("RZ", 30)
+    assert shell.qposition()[3] == pytest.approx(30.0, abs=1e-6)
+    assert shell.eval("SPEED()") == pytest.approx(0.8)
+    taught = shell.teach("pick")
+    assert isinstance(taught, aml.Frame) and taught.isclose(shell.frame())
+    assert aml.Frame.from_value(shell.eval("PICK")).isclose(taught)
+    joints = shell.teach("home", joints=True)
+    assert joints == shell.qposition() and shell.eval("HOME") == joints
+    for bad, message in (("1P", "not a name"), ("WHILE", "word of the language"), ("MOVE", "cannot teach MOVE")):
+        with pytest.raises(ValueError, match=message):
+            shell.teach(bad)
+    with pytest.raises(ValueError, match="neither a joint"):
+        shell.jog("W", 1)
+    with pytest.raises(ValueError, match="finite"):
+        shell.jog("JX", math.nan)
+    with pytest.raises(ValueError, match="fraction"):
+        shell.jog("JX", 1, speed=0)
+    with pytest.raises(TypeError):
+        shell.jog("JX", "far")  # type: ignore[arg-type]
+    # A step past a joint's travel is the robot's error, as in a program; the speed is kept.
+    with pytest.raises(aml.LimitError):
+        shell.jog("JX", 1000)
+    assert shell.eval("SPEED()") == pytest.approx(0.8)
+
+
 def test_the_world_is_visible(shell: aml.Shell) -> None:
     assert shell.joint_names[:3] == ["JX", "JY", "JZ"]
     assert len(shell.qposition()) == len(shell.joint_names)
@@ -167,6 +202,8 @@ def test_closed_shell_refuses_everything() -> None:
         lambda: shell.reset(),
         lambda: shell.define("F", lambda: 1),
         lambda: shell["X"],
+        lambda: shell.teach("P"),
+        lambda: shell.jog("JX", 1),
     ):
         with pytest.raises(aml.ShellClosedError):
             call()

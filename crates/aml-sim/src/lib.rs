@@ -28,6 +28,7 @@ pub mod observe;
 pub mod physics;
 pub mod session;
 pub mod sim;
+pub mod teach;
 pub mod trace;
 pub mod trajectory;
 pub mod world;

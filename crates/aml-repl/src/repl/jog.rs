@@ -9,21 +9,10 @@ use crate::host;
 use aml_core::Interpreter;
 use aml_sim::SimRobot;
 use aml_sim::session::{Host, Role};
+use aml_sim::teach::{JogTarget, jog_statement};
 use nix::sys::termios::{self, LocalFlags, OutputFlags, SetArg, SpecialCharacterIndices, Termios};
 use std::io::{IsTerminal, Read, Write};
 
-/// What the keys move.
-#[derive(Clone, Copy, PartialEq)]
-enum Target {
-    /// A joint, by its index.
-    Joint(usize),
-    /// The tool along a world axis (0 X, 1 Y, 2 Z).
-    Along(usize),
-    /// The tool about a world axis through its point.
-    About(usize),
-}
-
-const AXES: [&str; 3] = ["X", "Y", "Z"];
 const STEPS: [f64; 5] = [0.001, 0.01, 0.1, 1.0, 10.0];
 const SPEEDS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
 
@@ -70,7 +59,7 @@ fn key() -> Option<u8> {
 /// What a key press asks for.
 enum Press {
     Step(f64),
-    Choose(Target),
+    Choose(JogTarget),
     Finer,
     Coarser,
     Slower,
@@ -80,14 +69,16 @@ enum Press {
 }
 
 /// Reads one key press (an arrow key is three bytes; Esc alone is one).
-fn press(joints: usize) -> Press {
+fn press(joints: &[String]) -> Press {
     let Some(first) = key() else { return Press::Nothing };
     match first {
         b'+' | b'=' => Press::Step(1.0),
         b'-' | b'_' => Press::Step(-1.0),
-        b'1'..=b'9' if usize::from(first - b'1') < joints => Press::Choose(Target::Joint(usize::from(first - b'1'))),
-        b'x' | b'y' | b'z' => Press::Choose(Target::Along(usize::from(first - b'x'))),
-        b'X' | b'Y' | b'Z' => Press::Choose(Target::About(usize::from(first - b'X'))),
+        b'1'..=b'9' if usize::from(first - b'1') < joints.len() => {
+            Press::Choose(JogTarget::Joint(joints[usize::from(first - b'1')].clone()))
+        }
+        b'x' | b'y' | b'z' => Press::Choose(JogTarget::Along(usize::from(first - b'x'))),
+        b'X' | b'Y' | b'Z' => Press::Choose(JogTarget::About(usize::from(first - b'X'))),
         b'[' => Press::Finer,
         b']' => Press::Coarser,
         b'<' | b',' => Press::Slower,
@@ -106,35 +97,17 @@ fn press(joints: usize) -> Press {
     }
 }
 
-/// The AML statement that makes one step.
-fn step_statement(target: Target, names: &[String], step: f64, speed: f64) -> String {
-    let step = short(step);
-    let speed = short(speed);
-    match target {
-        Target::Joint(j) => format!("SPEED({speed}); DMOVE({}, {step});", names[j]),
-        Target::Along(axis) => {
-            let mut delta = ["0"; 3];
-            delta[axis] = &step;
-            format!("SPEED({speed}); MOVEF(<QFRAME()(1) + <{}>, QFRAME()(2)>);", delta.join(", "))
-        }
-        Target::About(axis) => {
-            let mut angles = ["0"; 3];
-            angles[axis] = &step;
-            format!("SPEED({speed}); MOVEF(<QFRAME()(1), DOT(EULERROT(<{}>), QFRAME()(2))>);", angles.join(", "))
-        }
-    }
-}
-
 /// The status line: what moves, the step, the speed, the joints and the tool's point.
-fn status(shell: &SharedShell, target: Target, step: f64, speed: f64) -> String {
+fn status(shell: &SharedShell, target: &JogTarget, step: f64, speed: f64) -> String {
     let robot = lock(shell).robot.clone();
     let sim = robot.lock();
     let info = sim.info();
-    let (what, unit) = match target {
-        Target::Joint(j) => (info.joints[j].name.clone(), info.joints[j].kind.unit()),
-        Target::Along(axis) => (format!("tool along {}", AXES[axis]), "in"),
-        Target::About(axis) => (format!("tool about {}", AXES[axis]), "deg"),
+    let unit = match target {
+        JogTarget::Joint(name) => info.joints.iter().find(|j| &j.name == name).map_or("", |j| j.kind.unit()),
+        JogTarget::Along(_) => "in",
+        JogTarget::About(_) => "deg",
     };
+    let what = target.describe();
     let joints: Vec<String> =
         info.joints.iter().zip(sim.positions()).map(|(j, v)| format!("{} {}", j.name, host::rounded(*v, 3))).collect();
     let p = sim.tool_frame().position;
@@ -156,7 +129,8 @@ pub(super) fn jog(shell: &SharedShell, interp: &mut Interpreter) -> Result<(), S
     }
     let robot = lock(shell).robot.clone();
     let names: Vec<String> = robot.lock().info().joints.iter().map(|j| j.name.clone()).collect();
-    let (mut target, mut step, mut speed) = (Target::Joint(0), 3, 3);
+    let Some(first) = names.first() else { return Err("the robot has no joints to jog".to_string()) };
+    let (mut target, mut step, mut speed) = (JogTarget::Joint(first.clone()), 3, 3);
     let was = run(interp, &robot, "SPEED();").ok().flatten().map(|v| v.repr());
     println!("{KEYS}");
     let raw = Raw::enter()?;
@@ -165,9 +139,9 @@ pub(super) fn jog(shell: &SharedShell, interp: &mut Interpreter) -> Result<(), S
         let _ = write!(out, "\r\x1b[K{text}");
         let _ = out.flush();
     };
-    show(status(shell, target, STEPS[step], SPEEDS[speed]));
+    show(status(shell, &target, STEPS[step], SPEEDS[speed]));
     loop {
-        match press(names.len()) {
+        match press(&names) {
             Press::Nothing => continue,
             Press::Leave => break,
             Press::Choose(next) => target = next,
@@ -176,14 +150,14 @@ pub(super) fn jog(shell: &SharedShell, interp: &mut Interpreter) -> Result<(), S
             Press::Slower => speed = speed.saturating_sub(1),
             Press::Faster => speed = (speed + 1).min(SPEEDS.len() - 1),
             Press::Step(sign) => {
-                let statement = step_statement(target, &names, sign * STEPS[step], SPEEDS[speed]);
+                let statement = jog_statement(&target, sign * STEPS[step], SPEEDS[speed]);
                 if let Err(error) = run(interp, &robot, &statement) {
                     println!();
                     host::report_error(interp, &error);
                 }
             }
         }
-        show(status(shell, target, STEPS[step], SPEEDS[speed]));
+        show(status(shell, &target, STEPS[step], SPEEDS[speed]));
     }
     drop(raw);
     println!();

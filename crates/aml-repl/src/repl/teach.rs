@@ -8,6 +8,7 @@ use aml_core::builtins::frames::frame_value;
 use aml_core::robot::Frame;
 use aml_core::value::Value;
 use aml_sim::sim::SimRobot;
+use aml_sim::teach::{frame_aml, list, number, point_name};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -30,32 +31,12 @@ pub(super) struct Points {
     points: Vec<Point>,
 }
 
-/// A number as a taught point shows and saves it: 6 decimals at most (0.000001 in or deg),
-/// no trailing zeros.
-fn number(value: f64) -> String {
-    crate::host::rounded(value, 6)
-}
-
-/// `<a, b, c>`.
-fn list(values: impl IntoIterator<Item = f64>) -> String {
-    format!("<{}>", values.into_iter().map(number).collect::<Vec<_>>().join(", "))
-}
-
 impl Pose {
     /// As AML: a frame `<<x, y, z>, EULERROT(<rx, ry, rz>)>` (EULERROT's angles: Rz · Ry · Rx,
     /// degrees), or the joint positions.
     fn aml(&self) -> String {
         match self {
-            Pose::Tool(frame) => {
-                let rotation = nalgebra::Rotation3::from_matrix(&frame.rotation);
-                let (rx, ry, rz) = rotation.euler_angles();
-                let p = frame.position;
-                format!(
-                    "<{}, EULERROT({})>",
-                    list([p.x, p.y, p.z]),
-                    list([rx.to_degrees(), ry.to_degrees(), rz.to_degrees()])
-                )
-            }
+            Pose::Tool(frame) => frame_aml(frame),
             Pose::Joints(positions) => list(positions.iter().copied()),
         }
     }
@@ -66,12 +47,6 @@ impl Pose {
             Pose::Joints(positions) => Value::reals(positions.iter().copied()),
         }
     }
-}
-
-/// Whether `name` can be an AML variable's name: a letter, then letters, digits and `_`.
-fn is_name(name: &str) -> bool {
-    let mut chars = name.chars();
-    chars.next().is_some_and(|c| c.is_ascii_alphabetic()) && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
 impl Points {
@@ -88,13 +63,7 @@ impl Points {
             [name, kind] if kind.eq_ignore_ascii_case("joints") => (*name, true),
             _ => return Err(usage.to_string()),
         };
-        if !is_name(name) {
-            return Err(format!("{name} is not a name for a variable (a letter, then letters, digits and _)"));
-        }
-        let upper = name.to_ascii_uppercase();
-        if aml_core::lexer::Keyword::ALL.iter().any(|k| k.as_str() == upper) {
-            return Err(format!("{upper} is a word of the language, not a name for a variable"));
-        }
+        let upper = point_name(name)?;
         let (pose, time_s) = {
             let sim = robot.lock();
             let pose = if joints { Pose::Joints(sim.positions().to_vec()) } else { Pose::Tool(sim.tool_frame()) };
@@ -199,11 +168,5 @@ mod tests {
         ] {
             assert_eq!(super::utc(secs), date);
         }
-    }
-
-    #[test]
-    fn names_are_checked() {
-        assert!(super::is_name("P1") && super::is_name("bolt_grasp"));
-        assert!(!super::is_name("1P") && !super::is_name("A-B") && !super::is_name(""));
     }
 }
