@@ -81,8 +81,13 @@ def test_jogging_and_teaching_from_python(shell: aml.Shell) -> None:
     start = shell.frame().position
     shell.jog("Z", -0.25)
     assert shell.frame().position[2] == pytest.approx(start[2] - 0.25, abs=1e-6)
+    # About the world's Z through the tool's point: the tool turns, its point stays.
+    before = shell.frame()
     shell.jog("RZ", 30)
-    assert shell.qposition()[3] == pytest.approx(30.0, abs=1e-6)
+    turn = aml.Frame((0, 0, 0), shell.eval("EULERROT(<0, 0, 30>)"))
+    after = shell.frame()
+    assert after.position == pytest.approx(before.position, abs=1e-6)
+    assert np.allclose(np.asarray(after)[:3, :3], np.asarray(turn @ before)[:3, :3], atol=1e-6)
     assert shell.eval("SPEED()") == pytest.approx(0.8)
     taught = shell.teach("pick")
     assert isinstance(taught, aml.Frame) and taught.isclose(shell.frame())
