@@ -19,21 +19,26 @@ fn cli_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("cli")
 }
 
+/// Runs aml with `text` piped into its standard input (the REPL, reading it as a stream).
+fn piped(text: &str) -> std::process::Output {
+    let mut child = aml()
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start aml: {e}"));
+    if let Some(mut stdin) = child.stdin.take() {
+        let _ = stdin.write_all(text.as_bytes());
+    }
+    child.wait_with_output().unwrap_or_else(|e| panic!("aml failed: {e}"))
+}
+
 fn run_case(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let first = text.lines().next().unwrap_or("");
     let (shown, output) = if first.starts_with("-- aml < stdin") {
-        let mut child = aml()
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start aml: {e}"));
-        if let Some(mut stdin) = child.stdin.take() {
-            let _ = stdin.write_all(text.as_bytes());
-        }
-        ("aml < stdin".to_string(), child.wait_with_output().unwrap_or_else(|e| panic!("aml failed: {e}")))
+        ("aml < stdin".to_string(), piped(&text))
     } else {
         let args: Vec<String> = first.trim_start_matches("-- aml").split_whitespace().map(String::from).collect();
         let args: Vec<String> = args.into_iter().map(|a| if a == "FILE" { name.clone() } else { a }).collect();
@@ -118,16 +123,7 @@ fn a_very_long_chain_is_a_syntax_error_not_a_stack_overflow() {
             assert_eq!(output.status.code(), Some(2), "aml {args:?} of program {n}: {stderr}");
             assert!(stderr.contains("expression too deep (more than 400 levels"), "{stderr}");
         }
-        let mut child = aml()
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap_or_else(|e| panic!("{e}"));
-        if let Some(mut stdin) = child.stdin.take() {
-            let _ = stdin.write_all(program.as_bytes());
-        }
-        let output = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
+        let output = piped(program);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "piped program {n}: {stderr}");
         assert!(stderr.contains("expression too deep"), "{stderr}");
@@ -197,16 +193,7 @@ fn dev_zero_is_refused_wherever_a_file_is_read() {
 
 /// Pipes `entries` into the REPL; returns its exit status, standard output and error.
 fn repl(entries: &str) -> (Option<i32>, String, String) {
-    let mut child = aml()
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start aml: {e}"));
-    if let Some(mut stdin) = child.stdin.take() {
-        let _ = stdin.write_all(entries.as_bytes());
-    }
-    let output = child.wait_with_output().unwrap_or_else(|e| panic!("aml failed: {e}"));
+    let output = piped(entries);
     let text = |bytes: &[u8]| String::from_utf8_lossy(bytes).into_owned();
     (output.status.code(), text(&output.stdout), text(&output.stderr))
 }
