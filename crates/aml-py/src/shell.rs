@@ -595,15 +595,14 @@ impl Shell {
     fn teach(&self, py: Python<'_>, name: String, joints: bool) -> PyResult<Py<PyAny>> {
         self.check_open(py)?;
         let name = aml_sim::teach::point_name(&name).map_err(PyValueError::new_err)?;
-        let (frame, positions) = py.detach(|| (self.robot.tool_frame(), self.robot.lock().positions().to_vec()));
-        let value = if joints {
-            Value::reals(positions.iter().copied())
-        } else {
-            aml_core::builtins::frames::frame_value(&frame)
-        };
+        let pose = py.detach(|| aml_sim::teach::Pose::of(&self.robot.lock(), joints));
+        let value = pose.value();
         let set = self.with_session(py, |state, _| state.session.interp_mut().set_global(&name, value))?;
         set.map_err(|e| PyValueError::new_err(format!("cannot teach {name}: {}", e.message)))?;
-        if joints { Ok(PyTuple::new(py, positions)?.into_any().unbind()) } else { frame_to_py(py, &frame) }
+        match pose {
+            aml_sim::teach::Pose::Tool(frame) => frame_to_py(py, &frame),
+            aml_sim::teach::Pose::Joints(positions) => Ok(PyTuple::new(py, positions)?.into_any().unbind()),
+        }
     }
 
     /// One jog step, as ``:jog`` makes at the REPL: ``target`` is a joint's name (``'JX'``), or

@@ -2,7 +2,9 @@
 //! `Shell.jog` and `Shell.teach`): what a jog step runs, which names a taught point may take,
 //! and how a taught pose is written as AML.
 
+use crate::sim::Sim;
 use aml_core::robot::Frame;
+use aml_core::value::Value;
 
 /// What a jog step moves.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,6 +62,36 @@ pub fn frame_aml(frame: &Frame) -> String {
     let (rx, ry, rz) = rotation.euler_angles();
     let p = frame.position;
     format!("<{}, EULERROT({})>", list([p.x, p.y, p.z]), list([rx.to_degrees(), ry.to_degrees(), rz.to_degrees()]))
+}
+
+/// A pose taught: the tool frame, or the joint positions.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Pose {
+    Tool(Frame),
+    Joints(Vec<f64>),
+}
+
+impl Pose {
+    /// Where `sim`'s robot is now: its joint positions with `joints`, else its tool frame.
+    pub fn of(sim: &Sim, joints: bool) -> Pose {
+        if joints { Pose::Joints(sim.positions().to_vec()) } else { Pose::Tool(sim.tool_frame()) }
+    }
+
+    /// As AML source: [`frame_aml`], or the positions as an aggregate.
+    pub fn aml(&self) -> String {
+        match self {
+            Pose::Tool(frame) => frame_aml(frame),
+            Pose::Joints(positions) => list(positions.iter().copied()),
+        }
+    }
+
+    /// As the AML value a taught variable holds (what `QFRAME()` or `QPOSITION()` gives).
+    pub fn value(&self) -> Value {
+        match self {
+            Pose::Tool(frame) => aml_core::builtins::frames::frame_value(frame),
+            Pose::Joints(positions) => Value::reals(positions.iter().copied()),
+        }
+    }
 }
 
 /// The AML statements of one jog step of `step` (in or deg) at speed fraction `speed`. They

@@ -4,19 +4,10 @@
 //! comment of when and in which world, that `aml run FILE prog.aml` loads first.
 
 use aml_core::Interpreter;
-use aml_core::builtins::frames::frame_value;
-use aml_core::robot::Frame;
-use aml_core::value::Value;
 use aml_sim::sim::SimRobot;
-use aml_sim::teach::{frame_aml, list, number, point_name};
+use aml_sim::teach::{Pose, number, point_name};
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// What one `:teach` stored.
-enum Pose {
-    Tool(Frame),
-    Joints(Vec<f64>),
-}
 
 struct Point {
     name: String,
@@ -29,24 +20,6 @@ struct Point {
 #[derive(Default)]
 pub(super) struct Points {
     points: Vec<Point>,
-}
-
-impl Pose {
-    /// As AML: a frame `<<x, y, z>, EULERROT(<rx, ry, rz>)>` (EULERROT's angles: Rz · Ry · Rx,
-    /// degrees), or the joint positions.
-    fn aml(&self) -> String {
-        match self {
-            Pose::Tool(frame) => frame_aml(frame),
-            Pose::Joints(positions) => list(positions.iter().copied()),
-        }
-    }
-
-    fn value(&self) -> Value {
-        match self {
-            Pose::Tool(frame) => frame_value(frame),
-            Pose::Joints(positions) => Value::reals(positions.iter().copied()),
-        }
-    }
 }
 
 impl Points {
@@ -66,8 +39,7 @@ impl Points {
         let upper = point_name(name)?;
         let (pose, time_s) = {
             let sim = robot.lock();
-            let pose = if joints { Pose::Joints(sim.positions().to_vec()) } else { Pose::Tool(sim.tool_frame()) };
-            (pose, sim.time())
+            (Pose::of(&sim, joints), sim.time())
         };
         interp.set_global(&upper, pose.value()).map_err(|e| format!("cannot teach {upper}: {}", e.message))?;
         let shown = format!("{upper} = {}", pose.aml());

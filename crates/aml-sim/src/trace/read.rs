@@ -240,30 +240,35 @@ struct LogJson {
 /// is about 1 MiB, the scene with meshes a few), far below what a damaged length could claim.
 const MAX_RECORD_BYTES: usize = 256 << 20;
 
+/// The little-endian number of `N` bytes at `at`, if the bytes reach that far.
+fn le<const N: usize>(bytes: &[u8], at: usize) -> Option<u64> {
+    let field: [u8; N] = bytes.get(at..at.checked_add(N)?)?.try_into().ok()?;
+    Some(field.iter().rev().fold(0u64, |n, &b| n << 8 | u64::from(b)))
+}
+
+/// A length field (a u64 at `at`, or a u32 with `N` = 4) as a size in memory.
+fn le_len<const N: usize>(bytes: &[u8], at: usize) -> Option<usize> {
+    usize::try_from(le::<N>(bytes, at)?).ok()
+}
+
 /// Where the first chunk that cannot be read safely starts, and what is wrong with it: a scan
 /// of the top-level records' headers that decompresses nothing. A chunk that claims more than
 /// [`MAX_RECORD_BYTES`] uncompressed is damage (or a zstd bomb: `aml` writes chunks of about
 /// 1 MiB, and decompressing one that claimed a gigabyte took 12.5 s before finding out). An
 /// uncompressed chunk whose records run past its end made the mcap crate's reader subtract
 /// past zero (a panic in a debug build; found by `scripts/fuzz`, kept in
-/// `crates/aml-fuzz/found/trace_file/`).
+/// `crates/aml-fuzz/found/trace_file/`). Where the file ends first, the scan stops: the
+/// reader says the file was cut short there.
 fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
     const CHUNK: u8 = 0x06;
     let mut at = mcap::MAGIC.len();
-    let u64_at = |offset: usize| -> Option<u64> {
-        bytes.get(offset..offset.checked_add(8)?).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
-    };
-    let u32_at = |offset: usize| -> Option<usize> {
-        bytes.get(offset..offset.checked_add(4)?).map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])) as usize)
-    };
     // `at` may be anywhere a damaged length sends it, up to the largest usize.
     while bytes.len().saturating_sub(at) >= 9 {
         let opcode = bytes[at];
-        let len = usize::try_from(u64_at(at + 1)?).ok()?;
-        let end = at.checked_add(9)?.checked_add(len)?;
+        let end = at.checked_add(9)?.checked_add(le_len::<8>(bytes, at + 1)?)?;
         if opcode == CHUNK {
             // Start time, end time, then the uncompressed size.
-            let claimed = u64_at(at + 9 + 16)?;
+            let claimed = le::<8>(bytes, at + 9 + 16)?;
             if claimed > MAX_RECORD_BYTES as u64 {
                 return Some((
                     at,
@@ -271,23 +276,21 @@ fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
                 ));
             }
             // Then the checksum (4), the compression's name, the records' length, the records.
-            let name_len = u32_at(at + 9 + 28)?;
+            let name_len = le_len::<4>(bytes, at + 9 + 28)?;
             let name_at = at + 9 + 32;
-            let records_len = usize::try_from(u64_at(name_at.checked_add(name_len)?)?).ok()?;
             let records_at = name_at + name_len + 8;
-            let records_end = records_at.checked_add(records_len)?;
+            let records_end = records_at.checked_add(le_len::<8>(bytes, name_at + name_len)?)?;
             if records_end > end {
                 return Some((at, "a chunk's records run past its end".to_string()));
             }
-            if name_len == 0 {
-                let mut record = records_at;
-                while record < records_end {
-                    let short = records_end - record < 9;
-                    if short || usize::try_from(u64_at(record + 1)?).map_or(true, |l| l > records_end - record - 9) {
-                        return Some((at, "a record in a chunk runs past the chunk's end".to_string()));
-                    }
-                    record += 9 + usize::try_from(u64_at(record + 1)?).ok()?;
+            let mut record = records_at;
+            while name_len == 0 && record < records_end {
+                let room = records_end - record;
+                let len = if room < 9 { usize::MAX } else { le_len::<8>(bytes, record + 1)? };
+                if len > room.saturating_sub(9) {
+                    return Some((at, "a record in a chunk runs past the chunk's end".to_string()));
                 }
+                record += 9 + len;
             }
         }
         at = end;
@@ -300,14 +303,13 @@ fn bad_chunk(bytes: &[u8]) -> Option<(usize, String)> {
 /// past the end of a body shorter than its header and checksum (a panic; found by
 /// `scripts/fuzz`, kept in `crates/aml-fuzz/found/trace_file/`).
 fn attachment_fits(body: &[u8]) -> bool {
-    let u32_at = |at: usize| body.get(at..at + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap_or([0; 4])) as u64);
-    let u64_at = |at: usize| body.get(at..at + 8).map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])));
-    let Some(name) = u32_at(16) else { return false };
-    let Ok(media_at) = usize::try_from(20 + name) else { return false };
-    let Some(media) = u32_at(media_at) else { return false };
-    let Ok(data_len_at) = usize::try_from(media_at as u64 + 4 + media) else { return false };
-    let Some(data) = u64_at(data_len_at) else { return false };
-    (data_len_at as u64 + 8).checked_add(data).and_then(|n| n.checked_add(4)).is_some_and(|n| n <= body.len() as u64)
+    let fits = || -> Option<bool> {
+        let media_at = 20 + le_len::<4>(body, 16)?;
+        let data_len_at = media_at + 4 + le_len::<4>(body, media_at)?;
+        let end = (data_len_at + 8).checked_add(le_len::<8>(body, data_len_at)?)?.checked_add(4)?;
+        Some(end <= body.len())
+    };
+    fits().unwrap_or(false)
 }
 
 impl TraceFile {
