@@ -71,6 +71,96 @@ pub struct SensorInfo {
     pub name: String,
     /// Its unit, for display (`ozf`, `in`).
     pub unit: String,
+    /// The wrist's axis it reads, when it is one of the wrist's force or torque channels:
+    /// what `FORCE` may control.
+    pub wrist: Option<WristAxis>,
+}
+
+/// An axis of the wrist's force/torque sensor, in the tool frame: 0, 1, 2 for X, Y, Z.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WristAxis {
+    /// The force along the axis (ozf).
+    Force(usize),
+    /// The torque about the axis (ozf*in).
+    Torque(usize),
+}
+
+/// How one force-controlled axis of a compliant move yields (in the axis' units: ozf and
+/// inches for a force axis).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Compliance {
+    /// The spring (ozf/in) pulling the axis back towards the move's path; 0 lets it go
+    /// wherever the force takes it.
+    pub stiffness: f64,
+    /// The damping (ozf*s/in): the axis moves at (set-point - force) / damping.
+    pub damping: f64,
+    /// The axis' top speed (in/s), and its speed while it seeks contact.
+    pub speed: Option<f64>,
+}
+
+/// A compliant move's force control (`FORCE`): these wrist axes of the force frame are held
+/// at their set-points while the move's other axes follow its path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceControl {
+    /// Indices into [`RobotInfo::sensors`], each a wrist force axis, no duplicates.
+    pub sensors: Vec<usize>,
+    /// The force the hand is to apply along each axis, as its sensor reads it (ozf).
+    pub setpoints: Vec<f64>,
+    /// The force frame, whose axes the sensors name; `None`: the tool frame.
+    pub frame: Option<Frame>,
+    /// None (the robot's own), one for every axis, or one per axis.
+    pub compliance: Vec<Compliance>,
+}
+
+impl ForceControl {
+    /// The compliance the move gives the `i`th axis, when it gives one.
+    pub fn compliance_of(&self, i: usize) -> Option<Compliance> {
+        match self.compliance.as_slice() {
+            [] => None,
+            [one] => Some(*one),
+            each => each.get(i).copied(),
+        }
+    }
+}
+
+/// A `FORCE` value: the control and the sensor names, for display.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceValue {
+    /// What the move is to do.
+    pub control: ForceControl,
+    /// The axes' sensor names.
+    pub names: Vec<String>,
+}
+
+impl ForceValue {
+    /// How it displays: `FORCE(<'FZ', 'FX'>, <10, 0>)`, with its frame and compliance when
+    /// it has them.
+    pub fn describe(&self) -> String {
+        use crate::value::format_real;
+        let list = |items: Vec<String>| format!("<{}>", items.join(", "));
+        let control = &self.control;
+        let mut out = format!(
+            "FORCE({}, {}",
+            list(self.names.iter().map(|n| format!("'{n}'")).collect()),
+            list(control.setpoints.iter().map(|v| format_real(*v)).collect())
+        );
+        if let Some(frame) = &control.frame {
+            out.push_str(", ");
+            out.push_str(&crate::builtins::frames::frame_value(frame).repr());
+        }
+        let one = |c: &Compliance| {
+            let mut numbers = vec![format_real(c.stiffness), format_real(c.damping)];
+            numbers.extend(c.speed.map(format_real));
+            list(numbers)
+        };
+        match control.compliance.as_slice() {
+            [] => {}
+            [c] => out.push_str(&format!(", {}", one(c))),
+            each => out.push_str(&format!(", {}", list(each.iter().map(one).collect()))),
+        }
+        out.push(')');
+        out
+    }
 }
 
 /// A tool frame: position (in) and rotation matrix.
@@ -142,6 +232,8 @@ pub struct MoveRequest {
     pub speed: f64,
     /// Monitors to check at every control tick; the first to trip stops the move.
     pub monitors: Vec<MonitorSpec>,
+    /// Force control: a compliant move (`FORCE`).
+    pub force: Option<ForceControl>,
 }
 
 impl MoveRequest {

@@ -8,7 +8,7 @@
 
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::UserSubr;
-use crate::robot::MonitorHandle;
+use crate::robot::{ForceValue, MonitorHandle};
 use smallvec::SmallVec;
 use std::fmt::{self, Write};
 use std::sync::Arc;
@@ -37,6 +37,8 @@ pub enum Value {
     Builtin(crate::builtins::BuiltinId),
     /// A monitor made by `MONITOR`.
     Monitor(MonitorHandle),
+    /// A force control made by `FORCE`, for a compliant move.
+    Force(Arc<ForceValue>),
     /// A function the host defined (`Interpreter::define_host`: Python, say).
     Host(Arc<HostFn>),
 }
@@ -247,6 +249,7 @@ impl Value {
             Value::Agg(_) => "an aggregate",
             Value::Subr(_) | Value::Builtin(_) | Value::Host(_) => "a subroutine",
             Value::Monitor(_) => "a monitor",
+            Value::Force(_) => "a force control",
         }
     }
 
@@ -305,6 +308,7 @@ impl Value {
             (Value::Builtin(a), Value::Builtin(b)) => a == b,
             (Value::Host(a), Value::Host(b)) => Arc::ptr_eq(&a.body, &b.body),
             (Value::Monitor(a), Value::Monitor(b)) => a.same(b),
+            (Value::Force(a), Value::Force(b)) => a == b,
             _ => false,
         }
     }
@@ -373,6 +377,7 @@ impl Value {
                 out.push_str(&host.name);
             }
             Value::Monitor(monitor) => out.push_str(&monitor.describe()),
+            Value::Force(force) => out.push_str(&force.describe()),
         }
     }
 }

@@ -45,7 +45,9 @@ use crate::world::World;
 use aml_core::robot::{Frame, MoveOutcome, MoveRequest, RobotFault, RobotInfo, StopFlag, Trip};
 use nalgebra::{Isometry3, Vector3};
 
+mod compliance;
 mod robot;
+use compliance::ForceLoop;
 pub use robot::{SimRobot, panic_message};
 
 /// Newtons in one ounce-force.
@@ -605,7 +607,8 @@ impl Sim {
         result
     }
 
-    /// The ticks of a planned move, with its monitors and the protective stop.
+    /// The ticks of a planned move, with its monitors, its force control and the
+    /// protective stop.
     fn run_move(
         &mut self,
         request: &MoveRequest,
@@ -613,21 +616,34 @@ impl Sim {
         stop: &StopFlag,
     ) -> Result<MoveOutcome, RobotFault> {
         let dt = self.options.physics.dt_s;
+        let mut force = match &request.force {
+            Some(control) => Some(ForceLoop::new(self, control, request.duration)?),
+            None => None,
+        };
         let mut trip: Option<Trip> = None;
         let mut interrupted = false;
         // Forces already there when the move starts (a grip, a contact left pressed by a
         // guarded move) are not a collision; a pair pressing harder than that is.
         let baseline = self.pair_forces();
         let mut k: u64 = 0;
-        let mut targets = self.positions.clone();
-        while (k as f64) * dt < profile.duration() - 1e-9 {
+        // Where the path puts every joint.
+        let mut nominal = self.positions.clone();
+        loop {
+            let path_done = (k as f64) * dt >= profile.duration() - 1e-9;
+            if path_done && force.as_ref().is_none_or(|f| f.finished(k as f64 * dt)) {
+                break;
+            }
             k += 1;
             let t = k as f64 * dt;
             let finishing = t >= profile.duration() - 1e-9;
             let sample = profile.positions(t);
             for (i, &joint) in request.joints.iter().enumerate() {
-                targets[joint] = if finishing && !profile.was_stopped() { request.targets[i] } else { sample[i] };
+                nominal[joint] = if finishing && !profile.was_stopped() { request.targets[i] } else { sample[i] };
             }
+            let targets = match &mut force {
+                Some(force) => force.command(self, &nominal, t, dt)?,
+                None => nominal.clone(),
+            };
             self.tick(&targets);
             if trip.is_none() {
                 'monitors: for (m, monitor) in request.monitors.iter().enumerate() {
@@ -644,6 +660,9 @@ impl Sim {
                             self.notify(&SimEvent::MonitorTripped { request, trip: &tripped });
                             trip = Some(tripped);
                             profile.stop_from(t);
+                            if let Some(force) = &mut force {
+                                force.stop();
+                            }
                             break 'monitors;
                         }
                     }
@@ -659,9 +678,13 @@ impl Sim {
                     return Err(RobotFault::Collision { bodies: bodies.to_vec(), force });
                 }
             }
-            if !interrupted && stop.is_set() {
-                interrupted = true;
+            let out_of_time = force.as_ref().is_some_and(|f| f.out_of_time(t));
+            if (!interrupted && stop.is_set()) || out_of_time {
+                interrupted |= stop.is_set();
                 profile.stop_from(t);
+                if let Some(force) = &mut force {
+                    force.stop();
+                }
             }
         }
         if interrupted {

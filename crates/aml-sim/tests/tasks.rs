@@ -140,6 +140,7 @@ fn guarded_descent(
         duration: None,
         speed: 1.0,
         monitors: vec![],
+        force: None,
     };
     sim.execute_move(&over, &stop).unwrap_or_else(|e| panic!("{e}"));
     let feel = MonitorSpec { sensors: vec![sensor], test: MonitorTest::Outside, low: -1000.0, high };
@@ -150,6 +151,7 @@ fn guarded_descent(
         duration: None,
         speed: 1.0,
         monitors: vec![feel],
+        force: None,
     };
     match sim.execute_move(&down, &stop)? {
         MoveOutcome::Tripped(trip) => Ok((trip, sim.positions()[2])),

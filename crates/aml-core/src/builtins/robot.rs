@@ -6,8 +6,12 @@ use super::frames::{frame_of, frame_value};
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
-use crate::robot::{MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile, Robot, RobotInfo};
+use crate::robot::{
+    Compliance, ForceControl, ForceValue, MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile,
+    Robot, RobotInfo, WristAxis,
+};
 use crate::value::Value;
+use std::sync::Arc;
 
 /// Tolerance on travel limits, so a target computed as 40.000000000001 is still 40.
 const LIMIT_EPS: f64 = 1e-9;
@@ -61,7 +65,14 @@ fn joint_list(info: &RobotInfo, value: &Value) -> Result<(Vec<usize>, bool), Run
     }
 }
 
-fn goal_list(value: &Value, n_joints: usize, single: bool, what: &str) -> Result<Vec<f64>, RuntimeError> {
+/// One number per joint (or axis: `noun` is the singular and plural): `what` names them.
+fn goal_list(
+    value: &Value,
+    n_joints: usize,
+    single: bool,
+    what: &str,
+    noun: [&str; 2],
+) -> Result<Vec<f64>, RuntimeError> {
     if single && let Some(goal) = value.as_f64() {
         return Ok(vec![goal]);
     }
@@ -74,7 +85,7 @@ fn goal_list(value: &Value, n_joints: usize, single: bool, what: &str) -> Result
     if items.len() != n_joints {
         return Err(RuntimeError::new(
             ErrorKind::Shape,
-            format!("{n_joints} joint{} but {} {what}", if n_joints == 1 { "" } else { "s" }, items.len()),
+            format!("{n_joints} {} but {} {what}", noun[usize::from(n_joints != 1)], items.len()),
         ));
     }
     items
@@ -90,12 +101,13 @@ fn goal_list(value: &Value, n_joints: usize, single: bool, what: &str) -> Result
         .collect()
 }
 
-/// The optional arguments of a move: its timing and its monitors.
+/// The optional arguments of a move: its timing, its monitors and its force control.
 #[derive(Default)]
 struct MoveOptions {
     profiles: Vec<Profile>,
     duration: Option<f64>,
     monitors: Vec<MonitorHandle>,
+    force: Option<ForceControl>,
 }
 
 /// A profile `<speed, accel, decel>` from its three numbers, each above 0.
@@ -117,8 +129,8 @@ fn is_profile(value: &Value) -> bool {
 
 /// The optional arguments of a move of `joint_count` joints, told apart by type, in any
 /// order: a profile `<speed, accel, decel>` for every joint, or an aggregate of profiles, one
-/// per joint; a number, the move's duration in seconds (AL's `WITH DURATION`); and monitors
-/// (one, or an aggregate of them).
+/// per joint; a number, the move's duration in seconds (AL's `WITH DURATION`); monitors
+/// (one, or an aggregate of them); and a force control (`FORCE`), which makes it compliant.
 fn move_options(name: &str, extra: &[Value], joint_count: usize) -> Result<MoveOptions, RuntimeError> {
     let mut options = MoveOptions::default();
     for (idx, arg) in extra.iter().enumerate() {
@@ -126,6 +138,16 @@ fn move_options(name: &str, extra: &[Value], joint_count: usize) -> Result<MoveO
         let profiles = match arg {
             Value::Monitor(handle) => {
                 options.monitors.push(handle.clone());
+                continue;
+            }
+            Value::Force(force) => {
+                if options.force.is_some() {
+                    return Err(RuntimeError::new(
+                        ErrorKind::Value,
+                        format!("{name} was given two force controls: give every axis to one FORCE"),
+                    ));
+                }
+                options.force = Some(force.control.clone());
                 continue;
             }
             Value::Agg(agg) if agg.items().iter().all(|i| matches!(i, Value::Monitor(_))) => {
@@ -168,7 +190,7 @@ fn move_options(name: &str, extra: &[Value], joint_count: usize) -> Result<MoveO
                 return Err(RuntimeError::new(
                     ErrorKind::Type,
                     format!(
-                        "argument {position} of {name} must be a profile <speed, accel, decel>, profiles (one per joint), a duration in seconds or monitors, found {}",
+                        "argument {position} of {name} must be a profile <speed, accel, decel>, profiles (one per joint), a duration in seconds, monitors or a FORCE, found {}",
                         other.describe()
                     ),
                 ));
@@ -189,8 +211,9 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
         let robot = robot_of(interp)?;
         let info = robot.info();
         let (joints, single) = joint_list(info, &args[0])?;
-        let goals = goal_list(&args[1], joints.len(), single, if relative { "deltas" } else { "goals" })?;
-        let MoveOptions { profiles, duration, monitors } = move_options(name, &args[2..], joints.len())?;
+        let goals =
+            goal_list(&args[1], joints.len(), single, if relative { "deltas" } else { "goals" }, ["joint", "joints"])?;
+        let MoveOptions { profiles, duration, monitors, force } = move_options(name, &args[2..], joints.len())?;
         let current = robot.positions();
         let mut targets = Vec::with_capacity(joints.len());
         for (&joint, &goal) in joints.iter().zip(&goals) {
@@ -215,7 +238,7 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
             targets.push(target.clamp(spec.min, spec.max));
         }
         let specs = monitors.iter().map(MonitorHandle::spec).collect();
-        (MoveRequest { joints, targets, profiles, duration, speed: interp.speed, monitors: specs }, monitors)
+        (MoveRequest { joints, targets, profiles, duration, speed: interp.speed, monitors: specs, force }, monitors)
     };
     if let Some((joints, goals, error)) = refused {
         if let Some(robot) = interp.robot.as_deref_mut() {
@@ -425,4 +448,109 @@ pub(crate) fn qtrip(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
         Value::reals(trip.positions.iter().copied()),
     ])?;
     Ok(Some(value))
+}
+
+/// The compliance of one axis from `<stiffness, damping>` or `<stiffness, damping, speed>`.
+fn compliance_from(value: &Value) -> Option<Result<Compliance, RuntimeError>> {
+    let items = value.as_agg()?;
+    if !(2..=3).contains(&items.len()) || !items.iter().all(Value::is_number) {
+        return None;
+    }
+    let v: Vec<f64> = items.iter().filter_map(Value::as_f64).collect();
+    let bad = |what: &str| {
+        Some(Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!("the compliance <stiffness, damping [, speed]> needs {what}, found {}", value.repr()),
+        )))
+    };
+    if !(v[0].is_finite() && v[0] >= 0.0) {
+        return bad("a stiffness of 0 or more");
+    }
+    if !(v[1].is_finite() && v[1] > 0.0) {
+        return bad("a damping above 0");
+    }
+    if v.len() == 3 && !(v[2].is_finite() && v[2] > 0.0) {
+        return bad("a speed above 0");
+    }
+    Some(Ok(Compliance { stiffness: v[0], damping: v[1], speed: v.get(2).copied() }))
+}
+
+/// `FORCE(axes, setpoints [, frame] [, compliance])`: a force control for a compliant move.
+pub(crate) fn force(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let robot = robot_of(interp)?;
+    let info = robot.info();
+    let (sensors, single) = sensor_list(info, &args[0], "FORCE")?;
+    for (i, &sensor) in sensors.iter().enumerate() {
+        if sensors[..i].contains(&sensor) {
+            let error = format!("FORCE was given {} twice", info.sensors[sensor].name);
+            return Err(RuntimeError::new(ErrorKind::Value, error).into());
+        }
+        if !matches!(info.sensors[sensor].wrist, Some(WristAxis::Force(_))) {
+            let axes: Vec<&str> = info
+                .sensors
+                .iter()
+                .filter(|s| matches!(s.wrist, Some(WristAxis::Force(_))))
+                .map(|s| s.name.as_str())
+                .collect();
+            let error = if axes.is_empty() {
+                format!("FORCE controls the wrist's force axes, and {} has no wrist force sensor", info.name)
+            } else {
+                format!(
+                    "FORCE controls the wrist's force axes ({}); {} is not one of them",
+                    axes.join(" "),
+                    info.sensors[sensor].name
+                )
+            };
+            return Err(RuntimeError::new(ErrorKind::Value, error).into());
+        }
+    }
+    let setpoints = goal_list(&args[1], sensors.len(), single, "set-points", ["axis", "axes"])?;
+    if let Some(bad) = setpoints.iter().find(|v| !v.is_finite()) {
+        let error = format!("a set-point of FORCE must be a finite number of ozf, found {bad}");
+        return Err(RuntimeError::new(ErrorKind::Value, error).into());
+    }
+    let mut frame = None;
+    let mut compliance = Vec::new();
+    for (idx, arg) in args.iter().enumerate().skip(2) {
+        let position = idx + 1;
+        if let Some(f) = frame_of(arg) {
+            if frame.replace(f).is_some() {
+                return Err(RuntimeError::new(ErrorKind::Value, "FORCE was given two force frames").into());
+            }
+            continue;
+        }
+        let parsed = match compliance_from(arg) {
+            Some(one) => vec![one?],
+            None => match arg.as_agg() {
+                Some(items) if !items.is_empty() && items.iter().all(|i| compliance_from(i).is_some()) => {
+                    if items.len() != sensors.len() {
+                        let error = format!(
+                            "FORCE has {} ax{} but was given {} compliances: give one for every axis, or one for all",
+                            sensors.len(),
+                            if sensors.len() == 1 { "is" } else { "es" },
+                            items.len()
+                        );
+                        return Err(RuntimeError::new(ErrorKind::Value, error).into());
+                    }
+                    items.iter().filter_map(compliance_from).collect::<Result<_, _>>()?
+                }
+                _ => {
+                    return Err(super::arg_type_error(
+                        "FORCE",
+                        position,
+                        "a force frame <<x, y, z>, rotation> or a compliance <stiffness, damping [, speed]>",
+                        arg,
+                    )
+                    .into());
+                }
+            },
+        };
+        if !compliance.is_empty() {
+            return Err(RuntimeError::new(ErrorKind::Value, "FORCE was given two compliances").into());
+        }
+        compliance = parsed;
+    }
+    let names = sensors.iter().map(|&s| info.sensors[s].name.clone()).collect();
+    let control = ForceControl { sensors, setpoints, frame, compliance };
+    Ok(Some(Value::Force(Arc::new(ForceValue { control, names }))))
 }

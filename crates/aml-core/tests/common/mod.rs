@@ -10,6 +10,7 @@
 
 use aml_core::robot::{
     Frame, JointInfo, JointKind, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, SensorInfo, StopFlag, Trip,
+    WristAxis,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -58,7 +59,16 @@ impl TestRobot {
             ],
             sensors: SENSORS
                 .iter()
-                .map(|name| SensorInfo { name: name.to_string(), unit: "ozf".to_string() })
+                .map(|name| SensorInfo {
+                    name: name.to_string(),
+                    unit: "ozf".to_string(),
+                    wrist: match *name {
+                        "FX" => Some(WristAxis::Force(0)),
+                        "FY" => Some(WristAxis::Force(1)),
+                        "FZ" => Some(WristAxis::Force(2)),
+                        _ => None,
+                    },
+                })
                 .collect(),
         };
         TestRobot {
@@ -130,6 +140,9 @@ impl Robot for TestRobot {
     }
 
     fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
+        if request.force.is_some() {
+            return Err(RobotFault::Other("the test robot has no force control".to_string()));
+        }
         let start = self.positions.clone();
         let mut duration: f64 = 0.0;
         for (i, (&joint, &target)) in request.joints.iter().zip(&request.targets).enumerate() {

@@ -3,9 +3,9 @@
 //! the URDF, every problem a [`DescriptionError`] naming the element.
 
 use super::{
-    AmlJoint, Axis, DEFAULT_BEAM_HEIGHT_IN, DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN, DEFAULT_GRASP_PINCH_OZF,
-    DEFAULT_SAFETY_FORCE_OZF, DescriptionError, Finger, GripperSpec, RobotModel, SensorKind, SensorSpec, UrdfJointKind,
-    aml_name_from, finite, is_aml_name,
+    AmlJoint, Axis, ComplianceParams, DEFAULT_BEAM_HEIGHT_IN, DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
+    DEFAULT_GRASP_PINCH_OZF, DEFAULT_SAFETY_FORCE_OZF, DescriptionError, Finger, GripperSpec, RobotModel, SensorKind,
+    SensorSpec, UrdfJointKind, aml_name_from, finite, is_aml_name,
 };
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
@@ -29,6 +29,40 @@ pub(super) struct Companion {
     sensors: Vec<CompanionSensor>,
     home: Option<Vec<f64>>,
     contact_stiffness_ozf_per_in: Option<f64>,
+    compliance: Option<CompanionCompliance>,
+}
+
+/// `[compliance]`: see [`super::ComplianceParams`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CompanionCompliance {
+    stiffness_ozf_per_in: Option<f64>,
+    damping_ozf_s_per_in: Option<f64>,
+    speed_in_s: Option<f64>,
+    settle_ozf: Option<f64>,
+    settle_s: Option<f64>,
+    time_limit_s: Option<f64>,
+}
+
+impl CompanionCompliance {
+    fn checked(&self) -> Result<ComplianceParams, DescriptionError> {
+        let d = ComplianceParams::default();
+        let key = |name: &str| format!("compliance {name}");
+        Ok(ComplianceParams {
+            stiffness_ozf_per_in: at_least_zero(
+                key("stiffness_ozf_per_in"),
+                self.stiffness_ozf_per_in.unwrap_or(d.stiffness_ozf_per_in),
+            )?,
+            damping_ozf_s_per_in: positive(
+                key("damping_ozf_s_per_in"),
+                self.damping_ozf_s_per_in.unwrap_or(d.damping_ozf_s_per_in),
+            )?,
+            speed_in_s: positive(key("speed_in_s"), self.speed_in_s.unwrap_or(d.speed_in_s))?,
+            settle_ozf: positive(key("settle_ozf"), self.settle_ozf.unwrap_or(d.settle_ozf))?,
+            settle_s: at_least_zero(key("settle_s"), self.settle_s.unwrap_or(d.settle_s))?,
+            time_limit_s: positive(key("time_limit_s"), self.time_limit_s.unwrap_or(d.time_limit_s))?,
+        })
+    }
 }
 
 #[derive(Deserialize)]
@@ -144,6 +178,7 @@ impl RobotModel {
             sensors: Vec::new(),
             home: None,
             contact_stiffness_ozf_per_in: None,
+            compliance: None,
         });
         let find_link = |name: &str| {
             link_index
@@ -320,6 +355,10 @@ impl RobotModel {
             "contact_stiffness_ozf_per_in",
             companion.contact_stiffness_ozf_per_in.unwrap_or(DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN),
         )?;
+        self.compliance = match &companion.compliance {
+            Some(compliance) => compliance.checked()?,
+            None => ComplianceParams::default(),
+        };
         // Every name the language will bind must be an AML name and unique.
         let mut seen = HashMap::new();
         let prelude = prelude_names();

@@ -11,7 +11,7 @@
 //! Inside the model everything is SI (m, rad, s) as in the URDF; [`RobotModel::info`] gives
 //! the language its view in AML units.
 
-use aml_core::robot::{JointInfo, JointKind, RobotInfo, SensorInfo};
+use aml_core::robot::{JointInfo, JointKind, RobotInfo, SensorInfo, WristAxis};
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -350,6 +350,49 @@ pub struct RobotModel {
     /// The stiffness of a contact between the arm and fixed geometry, as its force sensors
     /// feel it (ozf per inch of overlap; the companion's `contact_stiffness_ozf_per_in`).
     pub contact_stiffness_ozf_per_in: f64,
+    /// How the wrist's force control yields (the companion's `[compliance]`).
+    pub compliance: ComplianceParams,
+}
+
+/// How a compliant move's force-controlled axes yield, and when such a move has settled (the
+/// companion's `[compliance]`, AML units). A move's `FORCE` may override the first three.
+///
+/// A force axis moves at (set-point - force - stiffness * distance from the path) / damping,
+/// at most at `speed_in_s`, and at that speed towards its set-point while it feels less than
+/// half of it (seeking contact). Against a contact of stiffness k the force settles with a
+/// time constant damping / k, and the control tick's delay keeps it from ringing while
+/// k * tick / damping stays below 1/4: with the RS-1's 10,000 ozf/in contacts, two of them
+/// (both fingertips), 1 ms ticks, damping 200 gives 0.1 and a 10 ms time constant; seeking
+/// at 0.1 in/s presses 2 ozf deeper per tick before the control sees the contact.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComplianceParams {
+    /// The spring pulling a force axis back towards the move's path (ozf/in); 0 (the
+    /// default) lets the force alone place it.
+    pub stiffness_ozf_per_in: f64,
+    /// The damping (ozf*s/in).
+    pub damping_ozf_s_per_in: f64,
+    /// A force axis' top speed, and its speed seeking contact (in/s).
+    pub speed_in_s: f64,
+    /// A force axis within this of its set-point (ozf) ...
+    pub settle_ozf: f64,
+    /// ... for this long (s) has settled: a compliant move without a duration ends when its
+    /// path is done and every force axis has settled ...
+    pub settle_s: f64,
+    /// ... or when this long (s) has passed since it started.
+    pub time_limit_s: f64,
+}
+
+impl Default for ComplianceParams {
+    fn default() -> ComplianceParams {
+        ComplianceParams {
+            stiffness_ozf_per_in: 0.0,
+            damping_ozf_s_per_in: 200.0,
+            speed_in_s: 0.1,
+            settle_ozf: 0.5,
+            settle_s: 0.1,
+            time_limit_s: 10.0,
+        }
+    }
 }
 
 /// The contact stiffness when the companion file gives none (ozf/in): a 16 ozf pinch at
@@ -556,6 +599,7 @@ impl RobotModel {
             tool_link: 0,
             gripper: None,
             safety_force_ozf: DEFAULT_SAFETY_FORCE_OZF,
+            compliance: ComplianceParams::default(),
             home: Vec::new(),
             contact_stiffness_ozf_per_in: DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
         };
@@ -599,6 +643,11 @@ impl RobotModel {
                         SensorKind::Beam => String::new(),
                         SensorKind::WristTorque => "ozf*in".to_string(),
                         _ => "ozf".to_string(),
+                    },
+                    wrist: match (&s.kind, s.axis) {
+                        (SensorKind::WristForce, Some(axis)) => Some(WristAxis::Force(axis.index())),
+                        (SensorKind::WristTorque, Some(axis)) => Some(WristAxis::Torque(axis.index())),
+                        _ => None,
                     },
                 })
                 .collect(),
