@@ -121,3 +121,24 @@ def test_a_session_of_several_sources_is_one_trace(tmp_path: Path) -> None:
     # The clock goes on across the reset.
     assert np.all(np.diff(trace.joints.t) > 0)
     assert trace.joint("JZ")[-1] == pytest.approx(trace.joint("JZ")[0] + 2)
+
+
+def test_the_compliant_insertion_presses_a_plateau_of_ten_ounces(tmp_path: Path) -> None:
+    # scripts/insert_compliant.aml seats the bolt holding FZ at 10 ozf; nothing in the run
+    # presses harder than that (the guarded insertion lands the head with about 44 ozf).
+    path = tmp_path / "compliant.mcap"
+    with aml.Shell(trace=path, output=io.StringIO()) as shell:
+        shell.run_file(SCRIPTS / "insert_compliant.aml")
+    trace = aml.read_trace(path)
+    t, fz = trace.sensors.t, trace.sensor("FZ")
+    assert fz.max() < 10.5
+    # The plateau: the last 0.1 s of the seating move within 0.5 ozf of 10, after which the
+    # hand opens and the force drops to nothing.
+    on = np.flatnonzero(np.abs(fz - 10) <= 0.5)
+    assert on.size >= 100
+    plateau = t[on]
+    assert plateau[-1] - plateau[0] >= 0.099
+    assert np.all(np.diff(plateau) < 0.0015), "one unbroken plateau"
+    # It is reached within 0.1 s of the head landing (FZ rising above its carrying -1.8 ozf).
+    landing = t[np.flatnonzero((fz > 0) & (t > t[np.argmin(fz)]))[0]]
+    assert plateau[0] - landing < 0.1
