@@ -362,11 +362,36 @@ pub trait Robot: Send {
     fn locate(&self, name: &str) -> Result<Frame, RobotFault> {
         Err(RobotFault::Other(format!("{} has no vision sensor to locate '{name}'", self.info().name)))
     }
+    /// Attaches the frame `name` to `to` (an object of the world, `'HAND'` or `'TOOL'`) at
+    /// `offset` in its frame, replacing any frame of that name (AL's `AFFIX ... RIGIDLY`).
+    fn affix(&mut self, name: &str, to: &str, offset: &Frame) -> Result<(), RobotFault> {
+        let _ = (name, to, offset);
+        Err(RobotFault::Other(format!("{} has no affixed frames", self.info().name)))
+    }
+    /// Detaches the frame `name` (AL's `UNFIX`).
+    fn unfix(&mut self, name: &str) -> Result<(), RobotFault> {
+        Err(RobotFault::Other(format!("there is no affixed frame '{name}'")))
+    }
+    /// Where the affixed frame `name` is now, and what it is attached to.
+    fn where_frame(&self, name: &str) -> Result<Affixed, RobotFault> {
+        Err(RobotFault::Other(format!("there is no affixed frame '{name}'")))
+    }
     /// A move to `goals` (as given, absolute or relative) of `joints` was refused before any
     /// motion (`'LIMIT'`), with this message. For a recorder; nothing to do by default.
     fn move_refused(&mut self, joints: &[usize], goals: &[f64], message: &str) {
         let _ = (joints, goals, message);
     }
+}
+
+/// An affixed frame as it is now.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Affixed {
+    /// Where it is (world, in).
+    pub frame: Frame,
+    /// What it is attached to: an object's name, `HAND` or `TOOL`.
+    pub to: String,
+    /// Whether it moves with the hand: attached to the hand, the tool or the part held.
+    pub with_hand: bool,
 }
 
 /// Why a run is being stopped from outside.

@@ -456,3 +456,29 @@ fn a_repl_session_replays_by_name_and_cell_options_are_refused() {
         assert!(err.contains("takes no --") && err.contains("the trace holds the robot, world and seed"), "{err}");
     }
 }
+
+/// Affixed frames hang from their object or link on `/tf_static`: the world's from the start,
+/// one affixed during the run from when it was affixed.
+#[test]
+fn affixed_frames_are_on_tf_static() {
+    let (code, _, path) = traced("affixes.mcap", &["crates/aml-repl/tests/trace/affixes.aml"]);
+    assert_eq!(code, Some(0));
+    let statics: Vec<(u64, serde_json::Value)> = messages(&path)
+        .into_iter()
+        .filter(|(topic, _, _)| topic == "/tf_static")
+        .map(|(_, t, data)| (t, serde_json::from_slice(&data).unwrap_or_else(|e| panic!("{e}"))))
+        .collect();
+    let find = |message: &serde_json::Value, child: &str| {
+        message["transforms"].as_array().and_then(|ts| ts.iter().find(|t| t["child_frame_id"] == child).cloned())
+    };
+    assert_eq!(statics.len(), 2, "{statics:?}");
+    let bore = find(&statics[0].1, "beam_bore").unwrap_or_else(|| panic!("no beam_bore in {:?}", statics[0]));
+    assert_eq!(bore["parent_frame_id"], "beam");
+    // <0, 2, 3> in, in the beam's frame.
+    assert!((bore["translation"]["y"].as_f64().unwrap_or(0.0) - 2.0 * 0.0254).abs() < 1e-9, "{bore}");
+    assert_eq!(find(&statics[0].1, "bolt_tip").map(|t| t["parent_frame_id"].clone()), Some("bolt".into()));
+    let (at, probe) = (&statics[1].0, find(&statics[1].1, "probe").unwrap_or_else(|| panic!("{:?}", statics[1])));
+    assert_eq!(probe["parent_frame_id"], "tool");
+    assert!((probe["translation"]["z"].as_f64().unwrap_or(0.0) - 2.0 * 0.0254).abs() < 1e-9);
+    assert_eq!(*at, 500_000_000, "affixed 0.5 s in");
+}

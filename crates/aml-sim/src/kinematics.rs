@@ -62,7 +62,7 @@ pub fn tool_frame(model: &RobotModel, aml_positions: &[f64]) -> Frame {
 }
 
 /// The pose (m) an AML frame asks for, or a `Reach` fault if its matrix is not a rotation.
-fn target_pose(frame: &Frame) -> Result<Isometry3<f64>, RobotFault> {
+pub fn pose_of_frame(frame: &Frame) -> Result<Isometry3<f64>, RobotFault> {
     let m = frame.rotation;
     if !m.iter().chain(frame.position.iter()).all(|v| v.is_finite()) {
         return Err(RobotFault::Reach { reason: "the frame holds a number that is not finite".to_string() });
@@ -148,7 +148,7 @@ pub fn tool_joint_count(model: &RobotModel) -> usize {
 /// Joint values (AML units) for the joints the tool pose depends on (see
 /// [`tool_joint_count`]) that put the tool at `frame`, starting from the `current` positions.
 pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f64>, RobotFault> {
-    let target = target_pose(frame)?;
+    let target = pose_of_frame(frame)?;
     let info = model.info();
     let n = tool_joint_count(model).min(current.len());
     let mut q = if is_cartesian_wrist(model) { cartesian_guess(model, &target, current) } else { current.to_vec() };

@@ -147,10 +147,34 @@ pub enum SimEvent<'a> {
         force_ozf: f64,
     },
     /// The robot and the world went back to the start, time to 0 (`:reset`); the state is
-    /// the new starting one.
+    /// the new starting one (with the world file's affixed frames only).
     Restarted,
+    /// A frame was affixed (`AFFIX`), or affixed again elsewhere.
+    FrameAffixed {
+        /// Its name.
+        name: &'a str,
+        /// What it hangs from.
+        parent: FrameParent,
+        /// Its pose in the parent's frame (m).
+        offset: &'a Isometry3<f64>,
+    },
+    /// A frame was detached (`UNFIX`).
+    FrameUnfixed {
+        /// Its name.
+        name: &'a str,
+    },
     /// Something the host reports.
     Host(HostEvent<'a>),
+}
+
+/// What an affixed frame hangs from: a link of the robot, or an object of the world (by
+/// their indices).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameParent {
+    /// A link ([`RobotModel::links`](crate::RobotModel)).
+    Link(usize),
+    /// An object of the world.
+    Object(usize),
 }
 
 /// Watches a simulation. Both methods are called on the simulation's thread, in the order

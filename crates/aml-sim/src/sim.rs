@@ -46,6 +46,7 @@ use aml_core::robot::{Frame, MoveOutcome, MoveRequest, RobotFault, RobotInfo, St
 use nalgebra::{Isometry3, Vector3};
 
 mod compliance;
+mod frames;
 mod robot;
 use compliance::ForceLoop;
 pub use robot::{SimRobot, panic_message};
@@ -171,6 +172,8 @@ pub struct Sim {
     link_poses: Vec<Isometry3<f64>>,
     /// Whoever watches the run.
     observers: Observers,
+    /// The affixed frames.
+    frames: Vec<frames::AffixedFrame>,
 }
 
 impl Sim {
@@ -222,6 +225,7 @@ impl Sim {
             ticks: 0,
             link_poses: kinematics::link_poses(model, &model.urdf_positions(&model.home)),
             observers: Observers::default(),
+            frames: frames::world_frames(world),
         };
         sim.sense();
         Ok(sim)

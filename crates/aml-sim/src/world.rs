@@ -30,7 +30,10 @@
 //! local Z), `sphere` (`radius_in`) and `mesh` (`file`, an STL or OBJ relative to the world
 //! file, its coordinates in inches times an optional `scale`: a mesh in millimetres takes
 //! `scale = [0.03937, 0.03937, 0.03937]`). A fixed object's mesh collides as it is (it may
-//! be concave); a free object's as its convex hull. An optional `[vision]` table makes `LOCATE` (the simulated camera)
+//! be concave); a free object's as its convex hull. Named frames affixed to an object
+//! (`frames = [{ name, position_in, rotation_deg }]` or `[[objects.frames]]`, in the
+//! object's frame, names unique in the world and none an object's) are what `WHERE` finds
+//! and `MOVETO` may take as a goal. An optional `[vision]` table makes `LOCATE` (the simulated camera)
 //! noisy: `position_noise_in` and `rotation_noise_deg` are standard deviations, seeded per
 //! run. [`World::load`] checks everything once and converts to SI.
 
@@ -86,6 +89,8 @@ pub struct WorldObject {
     pub world_pose: Isometry3<f64>,
     /// Its shapes with their poses in the object frame (m).
     pub shapes: Vec<(Isometry3<f64>, Shape)>,
+    /// Frames affixed to it, by name, with their poses in the object frame (m).
+    pub frames: Vec<(String, Isometry3<f64>)>,
 }
 
 /// A loaded, checked world.
@@ -153,6 +158,20 @@ struct ObjectFile {
     #[serde(default)]
     rotation_deg: [f64; 3],
     shapes: Vec<ShapeFile>,
+    /// Named frames affixed to the object (`[[objects.frames]]`).
+    #[serde(default)]
+    frames: Vec<FrameFile>,
+}
+
+/// A named frame on an object: its pose in the object's frame.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FrameFile {
+    name: String,
+    #[serde(default)]
+    position_in: [f64; 3],
+    #[serde(default)]
+    rotation_deg: [f64; 3],
 }
 
 #[derive(Deserialize)]
@@ -276,6 +295,26 @@ impl World {
             }
             objects.push(object_model(object, dir)?);
         }
+        // Frames are named across the world, apart from its objects (the traces' /tf has both).
+        let mut frames: Vec<(&str, &str)> = Vec::new();
+        for object in &objects {
+            for (name, _) in &object.frames {
+                let clash = frames
+                    .iter()
+                    .find(|(other, _)| other.eq_ignore_ascii_case(name))
+                    .map(|(_, on)| format!("two frames are named '{name}' (the other is on '{on}')"))
+                    .or_else(|| {
+                        objects
+                            .iter()
+                            .any(|o| o.name.eq_ignore_ascii_case(name))
+                            .then(|| format!("frame '{name}' has the name of an object"))
+                    });
+                if let Some(problem) = clash {
+                    return Err(WorldError::BadValue { object: object.name.clone(), problem });
+                }
+                frames.push((name, &object.name));
+            }
+        }
         Ok(World { name: file.name, source: text.to_string(), objects, vision })
     }
 
@@ -384,7 +423,28 @@ fn object_model(object: ObjectFile, dir: &Path) -> Result<WorldObject, WorldErro
         }
         shapes.push((pose_in_deg(offset, rotation), shape));
     }
+    let mut frames = Vec::with_capacity(object.frames.len());
+    for frame in &object.frames {
+        let name = frame.name.trim();
+        if name.is_empty() {
+            return Err(bad("a frame needs a name".to_string()));
+        }
+        if ["HAND", "TOOL"].iter().any(|n| n.eq_ignore_ascii_case(name)) {
+            return Err(bad(format!("a frame cannot be named '{name}', which names the robot's own")));
+        }
+        if !all_finite(&frame.position_in) || !all_finite(&frame.rotation_deg) {
+            return Err(bad(format!("frame '{name}': its position and rotation must be finite numbers")));
+        }
+        if far(&frame.position_in) {
+            let position = reals(&frame.position_in);
+            return Err(bad(format!(
+                "frame '{name}': {position} is beyond {MAX_LENGTH_IN} in, which the physics holds"
+            )));
+        }
+        frames.push((name.to_string(), pose_in_deg(frame.position_in, frame.rotation_deg)));
+    }
     Ok(WorldObject {
+        frames,
         name: object.name.clone(),
         fixed: object.fixed,
         mass_kg,

@@ -30,6 +30,8 @@ impl SimObserver for Recording {
             SimEvent::MonitorTripped { trip, .. } => format!("monitor {} tripped", trip.monitor),
             SimEvent::ProtectiveStop { bodies, .. } => format!("protective stop {} {}", bodies[0], bodies[1]),
             SimEvent::Restarted => format!("restarted at tick {}", state.ticks),
+            SimEvent::FrameAffixed { name, .. } => format!("affixed {name}"),
+            SimEvent::FrameUnfixed { name } => format!("unfixed {name}"),
             SimEvent::Host(HostEvent::Program(program)) if program.depth == 0 => {
                 format!("{} {}", program.kind.name(), program.text)
             }

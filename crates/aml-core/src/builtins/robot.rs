@@ -7,8 +7,8 @@ use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
 use crate::robot::{
-    Compliance, ForceControl, ForceValue, MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest, Profile,
-    Robot, RobotInfo, WristAxis,
+    Affixed, Compliance, ForceControl, ForceValue, MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest,
+    Profile, Robot, RobotInfo, WristAxis,
 };
 use crate::value::Value;
 use std::sync::Arc;
@@ -553,4 +553,83 @@ pub(crate) fn force(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
     let names = sensors.iter().map(|&s| info.sensors[s].name.clone()).collect();
     let control = ForceControl { sensors, setpoints, frame, compliance };
     Ok(Some(Value::Force(Arc::new(ForceValue { control, names }))))
+}
+
+/// A frame's name: a string that is not empty.
+fn frame_name<'a>(function: &str, n: usize, value: &'a Value) -> Result<&'a str, RuntimeError> {
+    match value {
+        Value::Str(name) if !name.trim().is_empty() => Ok(name.as_str()),
+        other => Err(super::arg_type_error(function, n, "a frame's name (a string)", other)),
+    }
+}
+
+/// `AFFIX(name, to, offset)`: attaches a named frame to an object, the hand or the tool.
+pub(crate) fn affix(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let name = frame_name("AFFIX", 1, &args[0])?;
+    let Value::Str(to) = &args[1] else {
+        return Err(super::arg_type_error("AFFIX", 2, "an object's name, 'HAND' or 'TOOL' (a string)", &args[1]).into());
+    };
+    let Some(offset) = frame_of(&args[2]) else {
+        return Err(super::arg_type_error("AFFIX", 3, "a frame <<x, y, z>, rotation> (its offset)", &args[2]).into());
+    };
+    let stop = interp.stop.clone();
+    let Some(robot) = interp.robot.as_deref_mut() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    };
+    robot.affix(name, to, &offset).map_err(|fault| fault.into_runtime_error(&stop))?;
+    Ok(None)
+}
+
+/// `UNFIX(name)`: detaches an affixed frame.
+pub(crate) fn unfix(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let name = frame_name("UNFIX", 1, &args[0])?;
+    let stop = interp.stop.clone();
+    let Some(robot) = interp.robot.as_deref_mut() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    };
+    robot.unfix(name).map_err(|fault| fault.into_runtime_error(&stop))?;
+    Ok(None)
+}
+
+fn where_is(interp: &Interpreter, function: &str, value: &Value) -> Result<Affixed, RuntimeError> {
+    let name = frame_name(function, 1, value)?;
+    robot_of(interp)?.where_frame(name).map_err(|fault| fault.into_runtime_error(&interp.stop))
+}
+
+/// `WHERE(name)`: an affixed frame now.
+pub(crate) fn where_frame(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    Ok(Some(frame_value(&where_is(interp, "WHERE", &args[0])?.frame)))
+}
+
+/// `MOVETO(what, goal [, options])`: moves the arm so that the affixed frame `what`, which
+/// moves with the hand, arrives at `goal` (a frame, or another affixed frame's name).
+pub(crate) fn move_to(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let name = frame_name("MOVETO", 1, &args[0])?.to_string();
+    let what = where_is(interp, "MOVETO", &args[0])?;
+    if !what.with_hand {
+        let error = format!(
+            "'{name}' is affixed to {}, which the hand does not hold: moving the arm does not move it",
+            what.to
+        );
+        return Err(RuntimeError::new(ErrorKind::Value, error).into());
+    }
+    let goal = match &args[1] {
+        Value::Str(_) => where_is(interp, "MOVETO", &args[1])?.frame,
+        other => frame_of(other).ok_or_else(|| {
+            super::arg_type_error("MOVETO", 2, "a frame <<x, y, z>, rotation> or an affixed frame's name", other)
+        })?,
+    };
+    let robot = robot_of(interp)?;
+    let tool = robot.tool_frame();
+    // The frame in the tool's: it stays so as the arm moves; the tool goes where that puts it.
+    let held_rotation = tool.rotation.transpose() * what.frame.rotation;
+    let held_position = tool.rotation.transpose() * (what.frame.position - tool.position);
+    let rotation = goal.rotation * held_rotation.transpose();
+    let position = goal.position - rotation * held_position;
+    let target = crate::robot::Frame { position, rotation };
+    let joints = robot.solve(&target).map_err(|fault| fault.into_runtime_error(&interp.stop))?;
+    let mut move_args =
+        vec![Value::agg((1..=joints.len()).map(|j| Value::Int(j as i64)).collect())?, Value::reals(joints)];
+    move_args.extend(args.into_iter().skip(2));
+    execute(interp, move_args, false)
 }

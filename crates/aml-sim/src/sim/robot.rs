@@ -7,7 +7,7 @@ use crate::kinematics;
 use crate::observe::SimEvent;
 use crate::physics::PhysicsError;
 use crate::world::World;
-use aml_core::robot::{Frame, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, StopFlag};
+use aml_core::robot::{Affixed, Frame, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, StopFlag};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The simulated robot as the language drives it: a shared handle on a [`Sim`], so the
@@ -89,6 +89,18 @@ impl Robot for SimRobot {
 
     fn time(&self) -> f64 {
         self.lock().time()
+    }
+
+    fn affix(&mut self, name: &str, to: &str, offset: &Frame) -> Result<(), RobotFault> {
+        self.lock().affix(name, to, offset)
+    }
+
+    fn unfix(&mut self, name: &str) -> Result<(), RobotFault> {
+        self.lock().unfix(name)
+    }
+
+    fn where_frame(&self, name: &str) -> Result<Affixed, RobotFault> {
+        self.lock().where_frame(name)
     }
 
     fn move_refused(&mut self, joints: &[usize], goals: &[f64], message: &str) {

@@ -10,7 +10,7 @@ use super::messages::{
 };
 use super::writer::{self, Batch, Event};
 use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, MAX_LOSS_NS};
-use crate::observe::{HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
+use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use aml_core::eval::ProgramEvent;
 use aml_core::robot::{MoveRequest, Trip};
@@ -92,6 +92,9 @@ pub struct Recorder {
     last_flush_ns: u64,
     joint_names: Vec<String>,
     sensor_names: Vec<String>,
+    /// The frames of `/tf`: the links', then the objects'.
+    frame_names: Vec<String>,
+    links: usize,
     moving: Vec<Moving>,
     moves: u32,
     current_move: Option<(u32, u64, Vec<usize>)>,
@@ -211,6 +214,16 @@ impl Recorder {
                 statics.push(transform(0, &frame_names[model.links.len() + idx], &object.world_pose));
             }
         }
+        // Affixed frames hang from their link or object, where they stay.
+        let affixed = sim.affixed_frames();
+        let parent_name = |parent: FrameParent| match parent {
+            FrameParent::Link(i) => frame_names[i].clone(),
+            FrameParent::Object(i) => frame_names[model.links.len() + i].clone(),
+        };
+        let affixed_parents: Vec<String> = affixed.iter().map(|(_, parent, _)| parent_name(*parent)).collect();
+        for ((name, _, offset), parent) in affixed.iter().zip(&affixed_parents) {
+            statics.push(Transform { parent_frame_id: parent, ..transform(0, name, offset) });
+        }
         let scene = scene_update(world, &frame_names[model.links.len()..]);
         let mut sequence = 0;
         let mut put = |writer: &mut McapFile, channel: Channel, data: Vec<u8>| {
@@ -248,6 +261,8 @@ impl Recorder {
             last_flush_ns: 0,
             joint_names,
             sensor_names,
+            links: model.links.len(),
+            frame_names: frame_names.clone(),
             moving,
             moves: 0,
             current_move: None,
@@ -383,6 +398,19 @@ impl Recorder {
 
     /// The simulation started again from time 0 (`:reset`): the trace's clock goes on from
     /// where it was, and the new starting state is recorded.
+    /// A frame affixed during the run, on `/tf_static` from now on.
+    fn frame_affixed(&mut self, state: &SimState<'_>, name: &str, parent: FrameParent, offset: &Isometry3<f64>) {
+        let parent = match parent {
+            FrameParent::Link(i) => self.frame_names.get(i),
+            FrameParent::Object(i) => self.frame_names.get(self.links + i),
+        };
+        let Some(parent) = parent.cloned() else { return };
+        let ns = self.time_of(state);
+        let message =
+            Transforms { transforms: vec![Transform { parent_frame_id: &parent, ..transform(ns, name, offset) }] };
+        self.write(Channel::TfStatic, &message);
+    }
+
     fn restarted(&mut self, state: &SimState<'_>) {
         self.offset_ns = self.now_ns + self.dt_ns;
         self.fresh = true;
@@ -628,6 +656,9 @@ impl SimObserver for Recorder {
             // The move's end says so, with the fault's message.
             SimEvent::ProtectiveStop { .. } => {}
             SimEvent::Restarted => self.restarted(state),
+            SimEvent::FrameAffixed { name, parent, offset } => self.frame_affixed(state, name, parent, offset),
+            // A viewer keeps a frame it was told of; replay reads the program's UNFIX.
+            SimEvent::FrameUnfixed { .. } => {}
             SimEvent::Host(HostEvent::Program(program)) => self.program_event(program),
             SimEvent::Host(HostEvent::Output(text)) => self.output(text),
             SimEvent::Host(HostEvent::Error(message)) => self.error(message),
