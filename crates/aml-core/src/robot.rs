@@ -85,8 +85,8 @@ pub enum WristAxis {
     Torque(usize),
 }
 
-/// How one force-controlled axis of a compliant move yields (in the axis' units: ozf and
-/// inches for a force axis).
+/// How one force-controlled axis of a compliant move yields, in the axis' units: ozf and
+/// inches for a force axis, ozf*in and degrees for a torque axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Compliance {
     /// The spring (ozf/in) pulling the axis back towards the move's path; 0 lets it go
@@ -102,9 +102,10 @@ pub struct Compliance {
 /// at their set-points while the move's other axes follow its path.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ForceControl {
-    /// Indices into [`RobotInfo::sensors`], each a wrist force axis, no duplicates.
+    /// Indices into [`RobotInfo::sensors`], each a wrist force or torque axis, no duplicates.
     pub sensors: Vec<usize>,
-    /// The force the hand is to apply along each axis, as its sensor reads it (ozf).
+    /// The force (ozf) or torque (ozf*in) the hand is to apply along or about each axis, as
+    /// its sensor reads it.
     pub setpoints: Vec<f64>,
     /// The force frame, whose axes the sensors name; `None`: the tool frame.
     pub frame: Option<Frame>,

@@ -214,6 +214,51 @@ fn a_monitor_ends_a_compliant_move() {
     assert_eq!(tripped, Some(1.0));
 }
 
+/// The tool pointing down but tilted 2 degrees about its X axis, so that one fingertip (they
+/// are 1.5 in either side of the tool point along its Y) is 0.1 in lower than the other.
+const TILTED: &str = "MOVEF(DOT(<<14, 18, 0.2>, EULERROT(<180, 0, 0>)>, <<0, 0, 0>, EULERROT(<2, 0, 0>)>));";
+
+#[test]
+fn a_torque_axis_levels_the_tool_on_the_table() {
+    let (mut session, _) = session();
+    run(&mut session, TILTED).unwrap_or_else(|e| panic!("{e}"));
+    // Press 10 ozf while TX yields to zero torque: the tool turns about its point until both
+    // fingertips bear alike.
+    let program = "MOVE(ARM, QPOSITION(ARM), FORCE(<FZ, TX>, <10, 0>)); F = QFRAME(); S = SENSOR(<SLT, SRT, TX, FZ>);";
+    run(&mut session, program).unwrap_or_else(|e| panic!("{e}"));
+    let value = |name: &str| session.interp().global(name).unwrap_or_else(|| panic!("no {name}"));
+    let numbers = |v: &aml_core::value::Value| -> Vec<f64> {
+        fn flat(v: &aml_core::value::Value, out: &mut Vec<f64>) {
+            match v.as_agg() {
+                Some(items) => items.iter().for_each(|i| flat(i, out)),
+                None => out.extend(v.as_f64()),
+            }
+        }
+        let mut out = Vec::new();
+        flat(v, &mut out);
+        out
+    };
+    let (frame, sensors) = (numbers(&value("F")), numbers(&value("S")));
+    // The tool's Z axis (the rotation's third column) points straight down again.
+    let tilt = frame[11].abs().min(1.0).acos().to_degrees();
+    assert!(tilt < 0.05, "still tilted {tilt} degrees: {frame:?}");
+    let [left, right, tx, fz] = [sensors[0], sensors[1], sensors[2], sensors[3]];
+    assert!(tx.abs() <= 0.5 && (fz - 10.0).abs() <= 0.5, "TX {tx}, FZ {fz}");
+    assert!((left - right).abs() < 1.0 && left > 3.0, "the fingertips bear {left} and {right} ozf");
+}
+
+#[test]
+fn without_the_torque_axis_the_tool_stays_tilted() {
+    let (mut session, _) = session();
+    run(&mut session, TILTED).unwrap_or_else(|e| panic!("{e}"));
+    run(&mut session, "MOVE(ARM, QPOSITION(ARM), FORCE(FZ, 10)); F = QFRAME(); S = SENSOR(<SLT, SRT>);")
+        .unwrap_or_else(|e| panic!("{e}"));
+    let sensors = session.interp().global("S").unwrap_or_else(|| panic!("no S"));
+    let tips: Vec<f64> = sensors.as_agg().map(|a| a.iter().filter_map(|v| v.as_f64()).collect()).unwrap_or_default();
+    // One fingertip bears it all.
+    assert!(tips.len() == 2 && (tips[0] - tips[1]).abs() > 8.0, "the fingertips bear {tips:?}");
+}
+
 #[test]
 fn a_set_point_beyond_the_safety_force_is_refused() {
     let (mut session, _) = session();

@@ -410,7 +410,7 @@ static TABLE: &[Def] = &[
         Some(4),
         robot::force,
         "FORCE(axes, setpoints [, frame] [, compliance])",
-        "a force control for a compliant move (AL's WITH FORCE): the wrist axes named (FX, FY, FZ) of the force frame (the tool frame unless given) press with these ozf while the move's other axes follow its path; compliance <stiffness, damping [, speed]> (ozf/in, ozf*s/in, in/s) overrides the robot's, for all axes or one per axis",
+        "a force control for a compliant move (AL's WITH FORCE): the wrist axes named (FX, FY, FZ; TX, TY, TZ) of the force frame (the tool frame unless given) press with these ozf (turn with these ozf*in, about the frame's origin) while the move's other axes follow its path; compliance <stiffness, damping [, speed]> (ozf/in, ozf*s/in, in/s; ozf*in/deg, ozf*in*s/deg, deg/s for torques) overrides the robot's, for all axes or one per axis",
     ),
     robot_def(
         Family::Robot,

@@ -8,7 +8,7 @@ use crate::eval::Interpreter;
 use crate::eval::exec::R;
 use crate::robot::{
     Affixed, Compliance, ForceControl, ForceValue, MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest,
-    Profile, Robot, RobotInfo, WristAxis,
+    Profile, Robot, RobotInfo,
 };
 use crate::value::Value;
 use std::sync::Arc;
@@ -485,18 +485,13 @@ pub(crate) fn force(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
             let error = format!("FORCE was given {} twice", info.sensors[sensor].name);
             return Err(RuntimeError::new(ErrorKind::Value, error).into());
         }
-        if !matches!(info.sensors[sensor].wrist, Some(WristAxis::Force(_))) {
-            let axes: Vec<&str> = info
-                .sensors
-                .iter()
-                .filter(|s| matches!(s.wrist, Some(WristAxis::Force(_))))
-                .map(|s| s.name.as_str())
-                .collect();
+        if info.sensors[sensor].wrist.is_none() {
+            let axes: Vec<&str> = info.sensors.iter().filter(|s| s.wrist.is_some()).map(|s| s.name.as_str()).collect();
             let error = if axes.is_empty() {
-                format!("FORCE controls the wrist's force axes, and {} has no wrist force sensor", info.name)
+                format!("FORCE controls the wrist's force and torque axes, and {} has no wrist sensor", info.name)
             } else {
                 format!(
-                    "FORCE controls the wrist's force axes ({}); {} is not one of them",
+                    "FORCE controls the wrist's force and torque axes ({}); {} is not one of them",
                     axes.join(" "),
                     info.sensors[sensor].name
                 )
@@ -506,7 +501,7 @@ pub(crate) fn force(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
     }
     let setpoints = goal_list(&args[1], sensors.len(), single, "set-points", ["axis", "axes"])?;
     if let Some(bad) = setpoints.iter().find(|v| !v.is_finite()) {
-        let error = format!("a set-point of FORCE must be a finite number of ozf, found {bad}");
+        let error = format!("a set-point of FORCE must be a finite number (ozf, ozf*in), found {bad}");
         return Err(RuntimeError::new(ErrorKind::Value, error).into());
     }
     let mut frame = None;

@@ -66,6 +66,9 @@ impl TestRobot {
                         "FX" => Some(WristAxis::Force(0)),
                         "FY" => Some(WristAxis::Force(1)),
                         "FZ" => Some(WristAxis::Force(2)),
+                        "TX" => Some(WristAxis::Torque(0)),
+                        "TY" => Some(WristAxis::Torque(1)),
+                        "TZ" => Some(WristAxis::Torque(2)),
                         _ => None,
                     },
                 })

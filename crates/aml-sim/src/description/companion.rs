@@ -39,7 +39,11 @@ pub(super) struct CompanionCompliance {
     stiffness_ozf_per_in: Option<f64>,
     damping_ozf_s_per_in: Option<f64>,
     speed_in_s: Option<f64>,
+    rotational_stiffness_ozf_in_per_deg: Option<f64>,
+    rotational_damping_ozf_in_s_per_deg: Option<f64>,
+    rotational_speed_deg_s: Option<f64>,
     settle_ozf: Option<f64>,
+    settle_ozf_in: Option<f64>,
     settle_s: Option<f64>,
     time_limit_s: Option<f64>,
 }
@@ -58,7 +62,20 @@ impl CompanionCompliance {
                 self.damping_ozf_s_per_in.unwrap_or(d.damping_ozf_s_per_in),
             )?,
             speed_in_s: positive(key("speed_in_s"), self.speed_in_s.unwrap_or(d.speed_in_s))?,
+            rotational_stiffness_ozf_in_per_deg: at_least_zero(
+                key("rotational_stiffness_ozf_in_per_deg"),
+                self.rotational_stiffness_ozf_in_per_deg.unwrap_or(d.rotational_stiffness_ozf_in_per_deg),
+            )?,
+            rotational_damping_ozf_in_s_per_deg: positive(
+                key("rotational_damping_ozf_in_s_per_deg"),
+                self.rotational_damping_ozf_in_s_per_deg.unwrap_or(d.rotational_damping_ozf_in_s_per_deg),
+            )?,
+            rotational_speed_deg_s: positive(
+                key("rotational_speed_deg_s"),
+                self.rotational_speed_deg_s.unwrap_or(d.rotational_speed_deg_s),
+            )?,
             settle_ozf: positive(key("settle_ozf"), self.settle_ozf.unwrap_or(d.settle_ozf))?,
+            settle_ozf_in: positive(key("settle_ozf_in"), self.settle_ozf_in.unwrap_or(d.settle_ozf_in))?,
             settle_s: at_least_zero(key("settle_s"), self.settle_s.unwrap_or(d.settle_s))?,
             time_limit_s: positive(key("time_limit_s"), self.time_limit_s.unwrap_or(d.time_limit_s))?,
         })

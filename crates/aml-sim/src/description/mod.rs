@@ -363,7 +363,10 @@ pub struct RobotModel {
 /// time constant damping / k, and the control tick's delay keeps it from ringing while
 /// k * tick / damping stays below 1/4: with the RS-1's 10,000 ozf/in contacts, two of them
 /// (both fingertips), 1 ms ticks, damping 200 gives 0.1 and a 10 ms time constant; seeking
-/// at 0.1 in/s presses 2 ozf deeper per tick before the control sees the contact.
+/// at 0.1 in/s presses 2 ozf deeper per tick before the control sees the contact. Turning,
+/// the two fingertips 1.5 in either side of the tool point stiffen the tool against the
+/// table by 2 * 10,000 * 1.5² ozf*in/rad, 785 ozf*in/deg: damping 10 ozf*in*s/deg gives 0.08
+/// and a 13 ms time constant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ComplianceParams {
     /// The spring pulling a force axis back towards the move's path (ozf/in); 0 (the
@@ -373,8 +376,16 @@ pub struct ComplianceParams {
     pub damping_ozf_s_per_in: f64,
     /// A force axis' top speed, and its speed seeking contact (in/s).
     pub speed_in_s: f64,
+    /// The same for a torque axis, which turns the tool: its spring (ozf*in/deg) ...
+    pub rotational_stiffness_ozf_in_per_deg: f64,
+    /// ... its damping (ozf*in*s/deg) ...
+    pub rotational_damping_ozf_in_s_per_deg: f64,
+    /// ... and its top speed (deg/s).
+    pub rotational_speed_deg_s: f64,
     /// A force axis within this of its set-point (ozf) ...
     pub settle_ozf: f64,
+    /// ... a torque axis within this (ozf*in) ...
+    pub settle_ozf_in: f64,
     /// ... for this long (s) has settled: a compliant move without a duration ends when its
     /// path is done and every force axis has settled ...
     pub settle_s: f64,
@@ -388,7 +399,11 @@ impl Default for ComplianceParams {
             stiffness_ozf_per_in: 0.0,
             damping_ozf_s_per_in: 200.0,
             speed_in_s: 0.1,
+            rotational_stiffness_ozf_in_per_deg: 0.0,
+            rotational_damping_ozf_in_s_per_deg: 10.0,
+            rotational_speed_deg_s: 5.0,
             settle_ozf: 0.5,
+            settle_ozf_in: 0.5,
             settle_s: 0.1,
             time_limit_s: 10.0,
         }

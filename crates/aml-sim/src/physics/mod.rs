@@ -213,7 +213,10 @@ pub struct Physics {
     commanded_held: Option<Isometry3<f64>>,
     /// The overlap of a link collider with a collider of the held object, in the link
     /// collider's frame, by pair, with the relative pose it was found at (its bits).
-    hand_overlaps: PairMap<HandOverlap>,
+    /// By link collider and held collider: a map, as a held part of many shapes makes many
+    /// pairs (a list searched in order was a third of the insertion's time with the bolt's
+    /// fourteen).
+    hand_overlaps: HashMap<(ColliderHandle, ColliderHandle), HandOverlap>,
     /// The held object's colliders, in handle order.
     held_set: Vec<ColliderHandle>,
     /// How deep the held part rested in fixed geometry when the hand took hold of it (m), by
@@ -446,7 +449,7 @@ impl Physics {
             rebuilt: true,
             commanded_links: Vec::new(),
             commanded_held: None,
-            hand_overlaps: PairMap::default(),
+            hand_overlaps: HashMap::new(),
             held_set: Vec::new(),
             resting_depths: PairMap::default(),
         };

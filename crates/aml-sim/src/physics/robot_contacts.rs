@@ -297,9 +297,25 @@ impl Physics {
             }
         }
         if let Some(held) = held {
+            // Bounding spheres that do not meet rule a pair out before its poses are looked at:
+            // of a held part of many shapes, most never come near most links.
+            let sphere = |physics: &Physics, handle: ColliderHandle| {
+                physics
+                    .world
+                    .colliders
+                    .get(handle)
+                    .map(|c| c.shape().compute_bounding_sphere(c.position()).loosened(BOUND_SLACK_M))
+            };
+            let held_spheres: Vec<_> = held_colliders.iter().map(|&h| sphere(self, h)).collect();
             for i in 0..self.link_colliders.len() {
                 let (link_collider, link) = self.link_colliders[i];
-                for &held_collider in &held_colliders {
+                let link_sphere = sphere(self, link_collider);
+                for (&held_collider, held_sphere) in held_colliders.iter().zip(&held_spheres) {
+                    if let (Some(a), Some(b)) = (&link_sphere, held_sphere)
+                        && !a.intersects(b)
+                    {
+                        continue;
+                    }
                     let overlap = self.hand_overlap(link_collider, link, held_collider);
                     if let Some((depth, normal, point)) = self.checked(link_collider, held_collider, overlap, &mut seen)
                     {

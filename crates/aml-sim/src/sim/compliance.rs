@@ -7,47 +7,60 @@
 //! wrist sensor: at (set-point - force - stiffness * distance from the path) / damping, at
 //! most at the compliance's speed, and at that speed towards the set-point while the axis
 //! feels less than half of it (seeking contact), its speed changing no faster than the
-//! joints may accelerate. The tool's orientation and its position along the other axes stay
-//! on the path. Every tick the commanded pose is solved into joint positions; a tick that
-//! would take a joint past its travel (or out of reach) is not taken: the axis holds there.
+//! joints may accelerate. A torque axis turns the tool the same way about the force frame's
+//! axis through its origin (the tool point, for the tool frame), in degrees. The tool's pose
+//! along the other axes stays on the path. Every tick the commanded pose is solved into
+//! joint positions; a tick that would take a joint past its travel (or out of reach) is not
+//! taken: the axes hold there.
 //!
 //! The force is what the sensor reads, the force the hand applies (pressing the tool onto
-//! the table reads positive FZ), so a set-point is written as the monitors read it.
+//! the table reads positive FZ), so a set-point is written as the monitors read it; torques
+//! are about the force frame's origin.
 
 use super::{Sim, Source};
 use crate::description::ComplianceParams;
 use crate::kinematics;
-use aml_core::robot::{ForceControl, RobotFault};
-use nalgebra::{Matrix3, Vector3};
+use aml_core::robot::{ForceControl, Frame, JointKind, RobotFault};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
-/// One force-controlled axis.
+/// One force-controlled axis, in its own units: a force axis in ozf and inches, a torque
+/// axis in ozf*in and degrees.
 #[derive(Clone, Debug)]
 struct Axis {
-    /// 0, 1, 2: X, Y, Z of the force frame.
+    /// 0, 1, 2: the force along X, Y, Z of the force frame; 3, 4, 5: the torque about them.
     index: usize,
-    setpoint_ozf: f64,
-    stiffness_ozf_per_in: f64,
-    damping_ozf_s_per_in: f64,
-    speed_in_s: f64,
-    /// How far the command is from the path along the axis (in).
-    offset_in: f64,
-    /// Its speed now (in/s).
+    setpoint: f64,
+    stiffness: f64,
+    damping: f64,
+    speed: f64,
+    /// How far the command is from the path along (or about) the axis.
+    offset: f64,
+    /// Its speed now.
     speed_now: f64,
     /// Since when it has been within the settling band (s into the move).
     settled_since: Option<f64>,
+}
+
+impl Axis {
+    fn turns(&self) -> bool {
+        self.index >= 3
+    }
 }
 
 /// The force control of one compliant move.
 #[derive(Debug)]
 pub(super) struct ForceLoop {
     axes: Vec<Axis>,
-    /// The force frame's rotation in the world; `None`: the tool frame.
-    frame: Option<Matrix3<f64>>,
-    /// The wrist force sensors by axis (X, Y, Z), as indices into the readings.
-    sensors: [Option<usize>; 3],
-    /// How fast an axis' speed may change (in/s²): the slowest of the arm's linear joints.
-    accel_in_s2: f64,
-    settle_ozf: f64,
+    /// The force frame in the world (in); `None`: the tool frame.
+    frame: Option<Frame>,
+    /// The wrist's force and torque sensors by axis (FX, FY, FZ, TX, TY, TZ), as indices
+    /// into the readings.
+    sensors: [Option<usize>; 6],
+    /// How fast an axis' speed may change: the slowest of the arm's linear joints (in/s²),
+    /// and of its wrist (deg/s²).
+    accel: [f64; 2],
+    /// The settling band of a force axis (ozf) and of a torque axis (ozf*in).
+    settle: [f64; 2],
     settle_s: f64,
     /// When the move ends unless it ended before (s into the move).
     time_limit_s: f64,
@@ -55,67 +68,94 @@ pub(super) struct ForceLoop {
     stopping: bool,
     /// How many of the tool's joints the commanded pose is solved for.
     tool_joints: usize,
-    /// Where the path put the tool at the last tick (in): the force axes do not follow it.
-    last_path: Option<Vector3<f64>>,
+    /// The path's tool frame at the last tick: the force axes do not follow it.
+    last_path: Option<Frame>,
+}
+
+/// The rotation that turns `from` into `to`, as a rotation vector (rad).
+fn turn_between(from: &Matrix3<f64>, to: &Matrix3<f64>) -> Vector3<f64> {
+    Rotation3::from_matrix_unchecked(to * from.transpose()).scaled_axis()
 }
 
 impl ForceLoop {
     /// Checks a move's force control against the robot and sets it up.
     pub(super) fn new(sim: &Sim, control: &ForceControl, duration: Option<f64>) -> Result<ForceLoop, RobotFault> {
         let params: &ComplianceParams = &sim.model.compliance;
-        let mut sensors = [None; 3];
+        let mut sensors = [None; 6];
         for (idx, source) in sim.sources.iter().enumerate() {
-            if let Source::Force(axis) = *source {
-                sensors[axis] = Some(idx);
+            match *source {
+                Source::Force(axis) => sensors[axis] = Some(idx),
+                Source::Torque(axis) => sensors[3 + axis] = Some(idx),
+                _ => {}
             }
         }
         let mut axes = Vec::with_capacity(control.sensors.len());
         for (i, (&sensor, &setpoint)) in control.sensors.iter().zip(&control.setpoints).enumerate() {
-            let Some(&Source::Force(index)) = sim.sources.get(sensor) else {
-                let name = sim.info.sensors.get(sensor).map_or("?", |s| s.name.as_str());
-                return Err(RobotFault::Other(format!("{name} is not a wrist force axis")));
+            let name = sim.info.sensors.get(sensor).map_or("?", |s| s.name.as_str());
+            let index = match sim.sources.get(sensor) {
+                Some(&Source::Force(axis)) => axis,
+                Some(&Source::Torque(axis)) => 3 + axis,
+                _ => return Err(RobotFault::Other(format!("{name} is not an axis of the wrist's force sensor"))),
             };
-            if setpoint.abs() > sim.safety_force_ozf {
+            if index < 3 && setpoint.abs() > sim.safety_force_ozf {
                 return Err(RobotFault::Other(format!(
-                    "FORCE's set-point {} ozf on {} is beyond the safety force of {} ozf",
+                    "FORCE's set-point {} ozf on {name} is beyond the safety force of {} ozf",
                     aml_core::value::format_real(setpoint),
-                    sim.info.sensors[sensor].name,
                     aml_core::value::format_real(sim.safety_force_ozf),
                 )));
             }
             let own = control.compliance_of(i);
+            let (stiffness, damping, speed) = if index < 3 {
+                (params.stiffness_ozf_per_in, params.damping_ozf_s_per_in, params.speed_in_s)
+            } else {
+                (
+                    params.rotational_stiffness_ozf_in_per_deg,
+                    params.rotational_damping_ozf_in_s_per_deg,
+                    params.rotational_speed_deg_s,
+                )
+            };
             axes.push(Axis {
                 index,
-                setpoint_ozf: setpoint,
-                stiffness_ozf_per_in: own.map_or(params.stiffness_ozf_per_in, |c| c.stiffness),
-                damping_ozf_s_per_in: own.map_or(params.damping_ozf_s_per_in, |c| c.damping),
-                speed_in_s: own.and_then(|c| c.speed).unwrap_or(params.speed_in_s),
-                offset_in: 0.0,
+                setpoint,
+                stiffness: own.map_or(stiffness, |c| c.stiffness),
+                damping: own.map_or(damping, |c| c.damping),
+                speed: own.and_then(|c| c.speed).unwrap_or(speed),
+                offset: 0.0,
                 speed_now: 0.0,
                 settled_since: None,
             });
         }
-        if control.frame.is_some()
-            && let Some(axis) = sensors.iter().position(Option::is_none)
-        {
+        // In a frame other than the tool's, a force axis reads all three forces, and a torque
+        // axis all six channels (a torque about another point takes the forces too).
+        let needed = match (&control.frame, axes.iter().any(Axis::turns)) {
+            (None, _) => 0,
+            (Some(_), false) => 3,
+            (Some(_), true) => 6,
+        };
+        if let Some(axis) = sensors[..needed].iter().position(Option::is_none) {
             return Err(RobotFault::Other(format!(
-                "a force frame other than the tool's needs the wrist's force along all three axes; {} has none along {}",
+                "a force frame other than the tool's needs the wrist's {} along all three axes; {} has none {} {}",
+                if axis < 3 { "force" } else { "torque" },
                 sim.info.name,
-                ["X", "Y", "Z"][axis]
+                if axis < 3 { "along" } else { "about" },
+                ["X", "Y", "Z"][axis % 3]
             )));
         }
         let tool_joints = kinematics::tool_joint_count(&sim.model);
-        let accel_in_s2 = sim.info.joints[..tool_joints.min(3)]
-            .iter()
-            .filter(|j| j.kind == aml_core::robot::JointKind::Linear)
-            .map(|j| j.max_accel)
-            .fold(f64::INFINITY, f64::min);
+        let slowest = |kind: JointKind, fallback: f64| {
+            let least = sim.info.joints[..tool_joints.min(sim.info.joints.len())]
+                .iter()
+                .filter(|j| j.kind == kind)
+                .map(|j| j.max_accel)
+                .fold(f64::INFINITY, f64::min);
+            if least.is_finite() { least } else { fallback }
+        };
         Ok(ForceLoop {
             axes,
-            frame: control.frame.map(|f| f.rotation),
+            frame: control.frame,
             sensors,
-            accel_in_s2: if accel_in_s2.is_finite() { accel_in_s2 } else { 40.0 },
-            settle_ozf: params.settle_ozf,
+            accel: [slowest(JointKind::Linear, 40.0), slowest(JointKind::Angular, 360.0)],
+            settle: [params.settle_ozf, params.settle_ozf_in],
             settle_s: params.settle_s,
             time_limit_s: duration.unwrap_or(params.time_limit_s),
             stopping: false,
@@ -129,16 +169,11 @@ impl ForceLoop {
         self.stopping = true;
     }
 
-    /// Whether the axes have come to rest after [`ForceLoop::stop`].
-    fn at_rest(&self) -> bool {
-        self.axes.iter().all(|a| a.speed_now == 0.0)
-    }
-
     /// Whether the move is over once its path is: stopped and at rest, or every axis settled
     /// long enough.
     pub(super) fn finished(&self, t: f64) -> bool {
         if self.stopping {
-            return self.at_rest();
+            return self.axes.iter().all(|a| a.speed_now == 0.0);
         }
         self.axes.iter().all(|a| a.settled_since.is_some_and(|since| t - since >= self.settle_s - 1e-9))
     }
@@ -148,56 +183,66 @@ impl ForceLoop {
         t >= self.time_limit_s - 1e-9
     }
 
-    /// The force frame's axes in the world now.
-    fn axes_now(&self, sim: &Sim) -> Matrix3<f64> {
+    /// The force frame's axes in the world now, and the point its torques are about (in).
+    fn frame_now(&self, sim: &Sim) -> (Matrix3<f64>, Vector3<f64>) {
         match self.frame {
-            Some(rotation) => rotation,
-            None => *sim.link_poses[sim.model.tool_link].rotation.to_rotation_matrix().matrix(),
+            Some(frame) => (frame.rotation, frame.position),
+            None => {
+                let tool = kinematics::frame_of_pose(&sim.link_poses[sim.model.tool_link]);
+                (tool.rotation, tool.position)
+            }
         }
     }
 
-    /// The force the hand applies along each axis of the force frame, as the wrist reads it
-    /// now (ozf).
-    fn forces(&self, sim: &Sim, axes: &Matrix3<f64>) -> Vector3<f64> {
+    /// What the hand applies along and about each axis of the force frame, as the wrist
+    /// reads it now: forces (ozf), then torques about the frame's origin (ozf*in).
+    fn wrench(&self, sim: &Sim, axes: &Matrix3<f64>, centre: &Vector3<f64>) -> [f64; 6] {
         let read = |axis: usize| self.sensors[axis].map_or(0.0, |s| sim.readings[s]);
-        let in_tool = Vector3::new(read(0), read(1), read(2));
-        match self.frame {
-            None => in_tool,
+        let force = Vector3::new(read(0), read(1), read(2));
+        let torque = Vector3::new(read(3), read(4), read(5));
+        let (force, torque) = match self.frame {
+            None => (force, torque),
             Some(_) => {
-                let tool = sim.link_poses[sim.model.tool_link].rotation;
-                axes.transpose() * (tool * in_tool)
+                let tool = kinematics::frame_of_pose(&sim.link_poses[sim.model.tool_link]);
+                let (force, torque) = (tool.rotation * force, tool.rotation * torque);
+                let about_centre = torque + (tool.position - centre).cross(&force);
+                (axes.transpose() * force, axes.transpose() * about_centre)
             }
-        }
+        };
+        [force.x, force.y, force.z, torque.x, torque.y, torque.z]
     }
 
     /// The joint positions to command at `t` for the path's positions `nominal` (every
     /// joint, AML units), from what the wrist felt at the last tick.
     pub(super) fn command(&mut self, sim: &Sim, nominal: &[f64], t: f64, dt: f64) -> Result<Vec<f64>, RobotFault> {
-        let axes = self.axes_now(sim);
-        let forces = self.forces(sim, &axes);
-        let dv = self.accel_in_s2 * dt;
+        let (axes, centre) = self.frame_now(sim);
+        let wrench = self.wrench(sim, &axes, &centre);
         let path = kinematics::tool_frame(&sim.model, nominal);
-        // The path's own motion along a force axis is not followed: the axis' distance from
-        // the path changes by it.
-        let along_path = axes.transpose() * (path.position - self.last_path.unwrap_or(path.position));
-        self.last_path = Some(path.position);
-        let previous: Vec<(f64, f64)> = self.axes.iter().map(|a| (a.offset_in, a.speed_now)).collect();
+        // The path's own motion along (and about) a force axis is not followed: the axis'
+        // distance from the path changes by it.
+        let last = self.last_path.unwrap_or(path);
+        let moved = axes.transpose() * (path.position - last.position);
+        let turned = axes.transpose() * turn_between(&last.rotation, &path.rotation).map(f64::to_degrees);
+        self.last_path = Some(path);
+        let previous: Vec<f64> = self.axes.iter().map(|a| a.offset).collect();
+        let along_path = |axis: &Axis| if axis.turns() { turned[axis.index - 3] } else { moved[axis.index] };
         for axis in &mut self.axes {
-            axis.offset_in -= along_path[axis.index];
-            let force = forces[axis.index];
-            let error = axis.setpoint_ozf - force - axis.stiffness_ozf_per_in * axis.offset_in;
-            let seeking =
-                axis.setpoint_ozf != 0.0 && force * axis.setpoint_ozf.signum() < axis.setpoint_ozf.abs() / 2.0;
+            axis.offset -= along_path(axis);
+            let kind = usize::from(axis.turns());
+            let measured = wrench[axis.index];
+            let error = axis.setpoint - measured - axis.stiffness * axis.offset;
+            let seeking = axis.setpoint != 0.0 && measured * axis.setpoint.signum() < axis.setpoint.abs() / 2.0;
             let wanted = if self.stopping {
                 0.0
             } else if seeking {
-                axis.setpoint_ozf.signum() * axis.speed_in_s
+                axis.setpoint.signum() * axis.speed
             } else {
-                (error / axis.damping_ozf_s_per_in).clamp(-axis.speed_in_s, axis.speed_in_s)
+                (error / axis.damping).clamp(-axis.speed, axis.speed)
             };
+            let dv = self.accel[kind] * dt;
             axis.speed_now += (wanted - axis.speed_now).clamp(-dv, dv);
-            axis.offset_in += axis.speed_now * dt;
-            let settled = !seeking && error.abs() <= self.settle_ozf;
+            axis.offset += axis.speed_now * dt;
+            let settled = !seeking && error.abs() <= self.settle[kind];
             axis.settled_since = match (settled, axis.settled_since) {
                 (true, Some(since)) => Some(since),
                 (true, None) => Some(t),
@@ -209,8 +254,8 @@ impl ForceLoop {
             Err(_) => {
                 // Not past travel: this tick's step is not taken, and the axes stand where
                 // they were (off the path by what it moved).
-                for (axis, (offset, _)) in self.axes.iter_mut().zip(previous) {
-                    axis.offset_in = offset - along_path[axis.index];
+                for (axis, offset) in self.axes.iter_mut().zip(previous) {
+                    axis.offset = offset - along_path(axis);
                     axis.speed_now = 0.0;
                 }
                 self.solve(sim, nominal, &path, &axes)
@@ -218,20 +263,27 @@ impl ForceLoop {
         }
     }
 
-    /// The joints that put the tool on the path moved by the axes' offsets.
-    fn solve(
-        &self,
-        sim: &Sim,
-        nominal: &[f64],
-        path: &aml_core::robot::Frame,
-        axes: &Matrix3<f64>,
-    ) -> Result<Vec<f64>, RobotFault> {
-        let shift: Vector3<f64> = self.axes.iter().map(|a| axes.column(a.index) * a.offset_in).sum();
-        let frame = aml_core::robot::Frame { position: path.position + shift, rotation: path.rotation };
+    /// The joints that put the tool on the path moved (and turned) by the axes' offsets.
+    fn solve(&self, sim: &Sim, nominal: &[f64], path: &Frame, axes: &Matrix3<f64>) -> Result<Vec<f64>, RobotFault> {
         let mut q = nominal.to_vec();
-        if self.axes.iter().all(|a| a.offset_in == 0.0) {
+        if self.axes.iter().all(|a| a.offset == 0.0) {
             return Ok(q);
         }
+        let mut shift = Vector3::zeros();
+        let mut turn = Vector3::zeros();
+        for axis in &self.axes {
+            if axis.turns() {
+                turn += axes.column(axis.index - 3) * axis.offset.to_radians();
+            } else {
+                shift += axes.column(axis.index) * axis.offset;
+            }
+        }
+        let position = path.position + shift;
+        // A turn about the force frame's origin: the tool point for the tool frame.
+        let centre = self.frame.map_or(position, |f| f.position);
+        let rotation = Rotation3::from_scaled_axis(turn);
+        let frame =
+            Frame { position: centre + rotation * (position - centre), rotation: rotation.matrix() * path.rotation };
         let solved = kinematics::solve(&sim.model, &frame, &sim.positions)?;
         q[..self.tool_joints].copy_from_slice(&solved[..self.tool_joints]);
         Ok(q)
