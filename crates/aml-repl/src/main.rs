@@ -3,6 +3,7 @@
 //! 4 time limit, 130 interrupted).
 
 mod host;
+mod plan;
 mod plot;
 mod repl;
 mod replay;
@@ -138,6 +139,24 @@ enum Command {
         #[arg(long, value_name = "SECONDS", default_value_t = 300.0)]
         max_time: f64,
     },
+    /// Plan for a STRIPS task in PDDL: the plan in the IPC format (one action per line, then
+    /// `; cost = N`) on standard output, the search's figures on standard error. Exit 0 with
+    /// a plan, 1 when there is none, 2 for bad PDDL, 4 on the time limit.
+    Plan {
+        /// The domain file.
+        domain: PathBuf,
+        /// The problem file.
+        problem: PathBuf,
+        /// bfs, ucs, astar (optimal with an admissible heuristic) or gbfs.
+        #[arg(long, default_value = "astar")]
+        search: String,
+        /// blind, hmax (admissible), hadd or hff; by default hmax for astar, hff for gbfs.
+        #[arg(long)]
+        heuristic: Option<String>,
+        /// Give up after this many seconds of wall time (exit status 4).
+        #[arg(long, value_name = "SECONDS")]
+        time_limit: Option<f64>,
+    },
     /// Parse and check a program without running it: syntax, unknown names, arity. Several
     /// files are checked in order, each seeing the names the earlier ones define.
     Check {
@@ -152,6 +171,7 @@ fn main() -> ExitCode {
     let refused = match &cli.command {
         Some(Command::Replay { .. }) => cli.cell.refused_by("replay"),
         Some(Command::Plot { .. }) => cli.cell.refused_by("plot"),
+        Some(Command::Plan { .. }) => cli.cell.refused_by("plan"),
         _ => None,
     };
     if let Some(message) = refused {
@@ -172,6 +192,13 @@ fn main() -> ExitCode {
         Some(Command::Replay { file, json, at, line, trip, error }) => {
             replay::run(&file, json, &replay::Jump { at, line, trip, error })
         }
+        Some(Command::Plan { domain, problem, search, heuristic, time_limit }) => plan::run(&plan::Request {
+            domain: &domain,
+            problem: &problem,
+            search: &search,
+            heuristic: heuristic.as_deref(),
+            time_limit,
+        }),
         None => repl::run(&cell),
     };
     ExitCode::from(status.code())

@@ -1,0 +1,16 @@
+//! The task level (textbook chapter 10): STRIPS planning. PDDL in ([`pddl`]: the STRIPS
+//! subset with typing, negative preconditions, equality and constants, every error located),
+//! a grounded task out ([`task`]: facts as bits, actions pruned to what is reachable), and
+//! state-space search over it ([`search`]) with the classic heuristics ([`heuristic`]).
+//!
+//! Pure: no I/O, no clocks but the one a search is given to respect its time limit.
+
+pub mod heuristic;
+pub mod pddl;
+pub mod search;
+pub mod task;
+
+pub use heuristic::Heuristic;
+pub use pddl::{Domain, PddlError, Problem};
+pub use search::{Outcome, Plan, Search, SearchLimits, Stats, search};
+pub use task::Task;

@@ -1,0 +1,1 @@
+(define (problem p) (:domain logistics) (:objects a - block) (:init) (:goal (clear a)))

@@ -1,0 +1,1 @@
+(define (problem p) (:domain blocks) (:objects a - ball) (:init) (:goal (clear a)))

@@ -1,0 +1,3 @@
+; A predicate list never closed.
+(define (domain d)
+  (:predicates (p ?x)

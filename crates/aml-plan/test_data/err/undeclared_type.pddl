@@ -1,0 +1,5 @@
+(define (domain d)
+  (:requirements :typing)
+  (:types block)
+  (:predicates (p ?x - block))
+  (:action a :parameters (?x - ball) :precondition (p ?x) :effect (not (p ?x))))

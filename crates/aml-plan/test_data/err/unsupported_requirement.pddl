@@ -1,0 +1,3 @@
+(define (domain d)
+  (:requirements :strips :conditional-effects)
+  (:predicates (p)))
