@@ -1,7 +1,8 @@
 //! The task level (textbook chapter 10): STRIPS planning. PDDL in ([`pddl`]: the STRIPS
 //! subset with typing, negative preconditions, equality and constants, every error located),
 //! a grounded task out ([`task`]: facts as bits, actions pruned to what is reachable), and
-//! state-space search over it ([`search`]) with the classic heuristics ([`heuristic`]).
+//! state-space search over it ([`search`]) with the classic heuristics ([`heuristic`]), and
+//! a plan's triangle table with the execution monitoring its kernels allow ([`triangle`]).
 //!
 //! Pure: no I/O, no clocks but the one a search is given to respect its time limit.
 
@@ -9,8 +10,10 @@ pub mod heuristic;
 pub mod pddl;
 pub mod search;
 pub mod task;
+pub mod triangle;
 
 pub use heuristic::Heuristic;
 pub use pddl::{Domain, PddlError, Problem};
 pub use search::{Outcome, Plan, Search, SearchLimits, Stats, search};
 pub use task::Task;
+pub use triangle::{Execution, TriangleTable};

@@ -148,7 +148,8 @@ fn run(
     let init = task.initial_state();
     let Some(h0) = evaluator.evaluate(&init) else { return Outcome::Unsolvable };
     let (root, _) = space.add(init, u32::MAX, u32::MAX, 0);
-    let out_of_time = |stats: &Stats| stats.expanded.is_multiple_of(256) && limits.time.is_some_and(|t| start.elapsed() >= t);
+    let out_of_time =
+        |stats: &Stats| stats.expanded.is_multiple_of(256) && limits.time.is_some_and(|t| start.elapsed() >= t);
     if search == Search::Bfs {
         if task.is_goal(&space.states[0]) {
             return Outcome::Plan(space.plan(root));

@@ -156,6 +156,9 @@ enum Command {
         /// Give up after this many seconds of wall time (exit status 4).
         #[arg(long, value_name = "SECONDS")]
         time_limit: Option<f64>,
+        /// Print the plan's triangle table too (as comment lines).
+        #[arg(long)]
+        triangle: bool,
     },
     /// Parse and check a program without running it: syntax, unknown names, arity. Several
     /// files are checked in order, each seeing the names the earlier ones define.
@@ -192,12 +195,13 @@ fn main() -> ExitCode {
         Some(Command::Replay { file, json, at, line, trip, error }) => {
             replay::run(&file, json, &replay::Jump { at, line, trip, error })
         }
-        Some(Command::Plan { domain, problem, search, heuristic, time_limit }) => plan::run(&plan::Request {
+        Some(Command::Plan { domain, problem, search, heuristic, time_limit, triangle }) => plan::run(&plan::Request {
             domain: &domain,
             problem: &problem,
             search: &search,
             heuristic: heuristic.as_deref(),
             time_limit,
+            triangle,
         }),
         None => repl::run(&cell),
     };

@@ -1,5 +1,6 @@
 //! `aml plan DOMAIN PROBLEM`: a STRIPS plan for a PDDL task (aml-plan), printed in the IPC
-//! plan format: one `(action arg ...)` per line, lower case, then `; cost = N`. The search's
+//! plan format: one `(action arg ...)` per line, lower case, then `; cost = N`, and with
+//! `--triangle` the plan's triangle table as comment lines. The search's
 //! figures go to standard error. Exit 0 with a plan, 1 when the search proved there is none,
 //! 2 for a file that cannot be read or bad PDDL, 4 when the time limit passed (or the state
 //! limit was reached).
@@ -17,6 +18,7 @@ pub struct Request<'a> {
     pub search: &'a str,
     pub heuristic: Option<&'a str>,
     pub time_limit: Option<f64>,
+    pub triangle: bool,
 }
 
 fn read(path: &Path) -> Result<String, Status> {
@@ -92,6 +94,16 @@ pub fn run(request: &Request<'_>) -> Status {
                 out.push_str(&format!("({})\n", task.actions[a].name));
             }
             out.push_str(&format!("; cost = {} (unit cost)\n", plan.cost));
+            if request.triangle {
+                // As comments, so the output is still a plan file.
+                out.push_str(
+                    ";\n; triangle table (rows: what each step and the goal need, by the step that supplied it)\n",
+                );
+                let table = aml_plan::TriangleTable::new(&task, &plan.actions);
+                for line in table.display(&task).to_string().lines() {
+                    out.push_str(&format!("; {line}\n"));
+                }
+            }
             print!("{out}");
             eprintln!("{figures}");
             Status::Success

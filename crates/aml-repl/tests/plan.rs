@@ -32,6 +32,15 @@ fn a_plan_is_printed_in_the_ipc_format() {
         "(unstack c a)\n(put-down c)\n(pick-up b)\n(stack b c)\n(pick-up a)\n(stack a b)\n; cost = 6 (unit cost)\n"
     );
     assert!(err.contains("expanded"), "{err}");
+    // With its triangle table as comments: seven rows, the goal's last.
+    let (code, out, _) = plan(&["--triangle"], "blocks/domain.pddl", "blocks/sussman.pddl");
+    assert_eq!(code, Some(0));
+    let table: Vec<&str> = out
+        .lines()
+        .filter(|l| l.strip_prefix(';').is_some_and(|r| r.trim_start().starts_with(|c: char| c.is_ascii_digit())))
+        .collect();
+    assert_eq!(table.len(), 7, "{out}");
+    assert!(table[6].contains("(on b c)") && table[6].contains("(on a b)"), "{out}");
     let (code, out, _) = plan(&["--search", "gbfs"], "gripper/domain.pddl", "gripper/task01.pddl");
     assert_eq!(code, Some(0));
     assert!(out.lines().last().is_some_and(|l| l.starts_with("; cost = ")), "{out}");
