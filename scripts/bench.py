@@ -7,8 +7,8 @@ Figures: the simulator jobs against MuJoCo and PyBullet (scripts/bench-sim, whic
 peers), the language workloads against CPython and numpy (scripts/bench-lang), trace cost,
 the classic tasks' speed against real time, `aml run` start-up against importing mujoco, and
 the peak memory of a long traced palletizing loop against a short one, what a traced run killed
-outright loses, and the Python
-bindings (shells in two threads against one, from a release wheel).
+outright loses, the Python bindings (shells in two threads against one, from a release
+wheel), and the planner against pyperplan (scripts/bench_plan.py).
 """
 import datetime
 import json
@@ -210,6 +210,25 @@ def main():
     rows.append(("trace", "simulated time a killed run loses", f"{max(losses) * 1e3:.0f} ms at most",
                  "", f"median {statistics.median(losses) * 1e3:.0f} ms, {len(losses)} kills", "< 100 ms",
                  max(losses) < 0.1))
+
+    section("planning (scripts/bench_plan.py, beside pyperplan)")
+    planning = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bench_plan.py"), "--aml", AML],
+                              cwd=REPO, capture_output=True, text=True)
+    print(planning.stdout[-3000:])
+    if planning.returncode != 0:
+        sys.exit(f"bench_plan failed:\n{planning.stderr}")
+    for line in planning.stdout.splitlines():
+        m = re.match(r"RESULT (\w+): coverage aml (\d+)/(\d+) pyperplan (\d+)/\d+; both (\d+): median aml ([\d.]+) s "
+                     r"pyperplan ([\d.]+) s; total aml ([\d.]+) s pyperplan ([\d.]+) s \(([\d.]+)x\); plans longer (\d+)", line)
+        if m:
+            config, ours, n, peer, both = m.group(1), int(m.group(2)), int(m.group(3)), int(m.group(4)), int(m.group(5))
+            ratio, longer = float(m.group(10)), int(m.group(11))
+            rows.append(("planning", f"{config} coverage", f"{ours}/{n}", f"pyperplan {peer}/{n}", "", ">= pyperplan",
+                         ours >= peer))
+            rows.append(("planning", f"{config} total time, {both} tasks both solve", f"{m.group(8)} s",
+                         f"pyperplan {m.group(9)} s", f"{ratio:.1f}x", ">= 10x", ratio >= 10))
+            if config == "optimal":
+                rows.append(("planning", "optimal plans longer than pyperplan's", str(longer), "", "", "0", longer == 0))
 
     versions = subprocess.run([peer_python, "-c", "import mujoco, pybullet; print('MuJoCo', mujoco.__version__)"],
                               capture_output=True, text=True).stdout.strip().splitlines()

@@ -75,11 +75,12 @@ fn plan(domain: &Domain, problem: &Problem, search: Search, heuristic: Heuristic
     }
 }
 
-const CONFIGURATIONS: [(Search, Heuristic); 6] = [
+const CONFIGURATIONS: [(Search, Heuristic); 7] = [
     (Search::Bfs, Heuristic::Blind),
     (Search::Ucs, Heuristic::Blind),
     (Search::Astar, Heuristic::Blind),
     (Search::Astar, Heuristic::HMax),
+    (Search::Astar, Heuristic::LmCut),
     (Search::Gbfs, Heuristic::HFf),
     (Search::Gbfs, Heuristic::HAdd),
 ];
@@ -103,6 +104,14 @@ fn every_search_finds_valid_plans_and_the_optimal_ones_agree() {
             validate(&domain, &problem, &found)
                 .unwrap_or_else(|e| panic!("{problem_file} {search:?} {heuristic:?}: {e}"));
             let optimal = search != Search::Gbfs;
+            if optimal {
+                // The admissible estimates of the start: h_max <= LM-cut <= the optimum.
+                let task = Task::ground(&domain, &problem).unwrap_or_else(|e| panic!("{e}"));
+                let init = task.initial_state();
+                let estimate = |h| aml_plan::heuristic::Evaluator::new(&task, h).evaluate(&init).unwrap_or(u64::MAX);
+                let (hmax, lmcut) = (estimate(Heuristic::HMax), estimate(Heuristic::LmCut));
+                assert!(hmax <= lmcut && lmcut <= optimum as u64, "{problem_file}: h_max {hmax}, LM-cut {lmcut}");
+            }
             if optimal {
                 assert_eq!(found.len(), optimum, "{problem_file} {search:?} {heuristic:?}: {found:?}");
             } else {

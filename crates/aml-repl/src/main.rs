@@ -150,7 +150,8 @@ enum Command {
         /// bfs, ucs, astar (optimal with an admissible heuristic) or gbfs.
         #[arg(long, default_value = "astar")]
         search: String,
-        /// blind, hmax (admissible), hadd or hff; by default hmax for astar, hff for gbfs.
+        /// blind, hmax or lmcut (admissible), hadd or hff; by default lmcut for astar, hff for
+        /// gbfs.
         #[arg(long)]
         heuristic: Option<String>,
         /// Give up after this many seconds of wall time (exit status 4).

@@ -35,11 +35,14 @@ pub fn run(request: &Request<'_>) -> Status {
     };
     let default = match search {
         Search::Bfs | Search::Ucs => "blind",
-        Search::Astar => "hmax",
+        Search::Astar => "lmcut",
         Search::Gbfs => "hff",
     };
     let Some(heuristic) = Heuristic::named(request.heuristic.unwrap_or(default)) else {
-        eprintln!("error: --heuristic is blind, hmax, hadd or hff, not '{}'", request.heuristic.unwrap_or_default());
+        eprintln!(
+            "error: --heuristic is blind, hmax, lmcut, hadd or hff, not '{}'",
+            request.heuristic.unwrap_or_default()
+        );
         return Status::Syntax;
     };
     if let Some(t) = request.time_limit
