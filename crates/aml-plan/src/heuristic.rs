@@ -256,13 +256,13 @@ impl Evaluator<'_> {
                 list.clear();
             }
             from_nothing.clear();
-            for a in 0..task.actions.len() {
+            for (a, choice) in pcf.iter().enumerate() {
                 // Only what the relaxation reaches is in the graph.
                 if self.unmet[a] != 0 {
                     continue;
                 }
-                match pcf[a] {
-                    Some(p) => by_pcf[p].push(a),
+                match choice {
+                    Some(p) => by_pcf[*p].push(a),
                     None => from_nothing.push(a),
                 }
             }
@@ -309,8 +309,8 @@ impl Evaluator<'_> {
                 visit(a, &mut frontier, &mut reached, &mut cut);
             }
             while let Some(f) = frontier.pop() {
-                for i in 0..by_pcf[f].len() {
-                    visit(by_pcf[f][i], &mut frontier, &mut reached, &mut cut);
+                for &a in &by_pcf[f] {
+                    visit(a, &mut frontier, &mut reached, &mut cut);
                 }
             }
             cut.sort_unstable();
