@@ -28,7 +28,7 @@ TASKS = [
     (DATA / "gripper/domain.pddl", DATA / "gripper/task02.pddl", 17),
 ]
 OPTIMAL = [["--search", "astar"], ["--search", "astar", "--heuristic", "hmax"]]
-SATISFICING = [["--search", "gbfs"], ["--search", "gbfs", "--heuristic", "hadd"]]
+SATISFICING = [["--search", "gbfs"], ["--search", "gbfs", "--heuristic", "hadd"], ["--search", "gps"]]
 
 
 def sexps(text: str) -> list:

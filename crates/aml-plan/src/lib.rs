@@ -1,11 +1,13 @@
 //! The task level (textbook chapter 10): STRIPS planning. PDDL in ([`pddl`]: the STRIPS
 //! subset with typing, negative preconditions, equality and constants, every error located),
 //! a grounded task out ([`task`]: facts as bits, actions pruned to what is reachable), and
-//! state-space search over it ([`search`]) with the classic heuristics ([`heuristic`]), and
+//! state-space search over it ([`search`]) with the classic heuristics ([`heuristic`]),
+//! means-ends analysis as GPS did it ([`gps`]), and
 //! a plan's triangle table with the execution monitoring its kernels allow ([`triangle`]).
 //!
 //! Pure: no I/O, no clocks but the one a search is given to respect its time limit.
 
+pub mod gps;
 pub mod heuristic;
 pub mod pddl;
 pub mod search;

@@ -85,6 +85,8 @@ pub enum Outcome {
     OutOfTime,
     /// The state limit was reached.
     OutOfMemory,
+    /// An incomplete method (means-ends analysis) found no plan: that proves nothing.
+    GaveUp,
 }
 
 struct Node {

@@ -145,3 +145,28 @@ fn the_validator_refuses_a_wrong_plan() {
     let short = ["unstack c a", "put-down c"].map(String::from);
     assert!(validate(&domain, &problem, &short).is_err_and(|e| e.contains("goal")));
 }
+
+#[test]
+fn means_ends_analysis_finds_valid_plans_not_always_short_ones() {
+    use aml_plan::gps::{GpsLimits, means_ends};
+    for (domain_file, problem_file) in [
+        ("blocks/domain.pddl", "blocks/sussman.pddl"),
+        ("blocks/domain.pddl", "blocks/task01.pddl"),
+        ("blocks/domain.pddl", "blocks/task04.pddl"),
+        ("gripper/domain.pddl", "gripper/task01.pddl"),
+    ] {
+        let (domain, problem) = load(domain_file, problem_file);
+        let task = Task::ground(&domain, &problem).unwrap_or_else(|e| panic!("{e}"));
+        let Outcome::Plan(plan) = means_ends(&task, &GpsLimits::default()) else { panic!("{problem_file}: no plan") };
+        let steps: Vec<String> = plan.actions.iter().map(|&a| task.actions[a].name.clone()).collect();
+        validate(&domain, &problem, &steps).unwrap_or_else(|e| panic!("{problem_file}: {e}: {steps:?}"));
+        if problem_file.ends_with("sussman.pddl") {
+            // The anomaly: one goal at a time undoes the other on the way; 6 steps suffice.
+            assert!(steps.len() > 6, "{steps:?}");
+        }
+    }
+    // On a goal no plan reaches it gives up, which proves nothing (it is incomplete).
+    let (domain, problem) = load("blocks/domain.pddl", "blocks/impossible.pddl");
+    let task = Task::ground(&domain, &problem).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(means_ends(&task, &GpsLimits::default()), Outcome::GaveUp);
+}

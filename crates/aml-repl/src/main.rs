@@ -147,7 +147,8 @@ enum Command {
         domain: PathBuf,
         /// The problem file.
         problem: PathBuf,
-        /// bfs, ucs, astar (optimal with an admissible heuristic) or gbfs.
+        /// bfs, ucs, astar (optimal with an admissible heuristic), gbfs, or gps (means-ends
+        /// analysis, incomplete).
         #[arg(long, default_value = "astar")]
         search: String,
         /// blind, hmax or lmcut (admissible), hadd or hff; by default lmcut for astar, hff for

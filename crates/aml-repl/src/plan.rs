@@ -3,7 +3,7 @@
 //! `--triangle` the plan's triangle table as comment lines. The search's
 //! figures go to standard error. Exit 0 with a plan, 1 when the search proved there is none,
 //! 2 for a file that cannot be read or bad PDDL, 4 when the time limit passed (or the state
-//! limit was reached).
+//! limit was reached, or means-ends analysis, `--search gps`, gave up).
 
 use crate::host::Status;
 use aml_plan::{Domain, Heuristic, Outcome, Problem, Search, SearchLimits, Task};
@@ -29,8 +29,14 @@ fn read(path: &Path) -> Result<String, Status> {
 }
 
 pub fn run(request: &Request<'_>) -> Status {
-    let Some(search) = Search::named(request.search) else {
-        eprintln!("error: --search is bfs, ucs, astar or gbfs, not '{}'", request.search);
+    // Means-ends analysis is not a state-space search; it takes no heuristic.
+    let gps = request.search == "gps";
+    if gps && request.heuristic.is_some() {
+        eprintln!("error: --search gps (means-ends analysis) takes no --heuristic");
+        return Status::Syntax;
+    }
+    let Some(search) = Search::named(if gps { "bfs" } else { request.search }) else {
+        eprintln!("error: --search is bfs, ucs, astar, gbfs or gps, not '{}'", request.search);
         return Status::Syntax;
     };
     let default = match search {
@@ -80,7 +86,13 @@ pub fn run(request: &Request<'_>) -> Status {
         eprintln!("warning: {} is not admissible: A*'s plan may not be optimal", request.heuristic.unwrap_or(default));
     }
     let limits = SearchLimits { time: request.time_limit.map(Duration::from_secs_f64), ..SearchLimits::default() };
-    let (outcome, stats) = aml_plan::search(&task, search, heuristic, &limits);
+    let (outcome, stats) = if gps {
+        let start = std::time::Instant::now();
+        let outcome = aml_plan::gps::means_ends(&task, &aml_plan::gps::GpsLimits::default());
+        (outcome, aml_plan::Stats { seconds: start.elapsed().as_secs_f64(), ..aml_plan::Stats::default() })
+    } else {
+        aml_plan::search(&task, search, heuristic, &limits)
+    };
     let figures = format!(
         "; {} facts, {} actions; expanded {}, generated {}, states {}, {:.3} s",
         task.facts.len(),
@@ -117,6 +129,10 @@ pub fn run(request: &Request<'_>) -> Status {
         }
         Outcome::OutOfTime => {
             eprintln!("no plan within the time limit\n{figures}");
+            Status::TimeLimit
+        }
+        Outcome::GaveUp => {
+            eprintln!("means-ends analysis found no plan (it is incomplete: that proves nothing)\n{figures}");
             Status::TimeLimit
         }
         Outcome::OutOfMemory => {

@@ -56,7 +56,11 @@ fn exit_statuses_say_how_planning_ended() {
     assert!(err.contains("problem_unknown_object.pddl: line 1, column 76: unknown object or constant 'z'"), "{err}");
     let (code, _, err) = plan(&["--search", "dfs"], "blocks/domain.pddl", "blocks/task01.pddl");
     assert_eq!(code, Some(2));
-    assert!(err.contains("--search is bfs, ucs, astar or gbfs"), "{err}");
+    assert!(err.contains("--search is bfs, ucs, astar, gbfs or gps"), "{err}");
+    // Means-ends analysis giving up proves nothing: not 1.
+    let (code, _, err) = plan(&["--search", "gps"], "blocks/domain.pddl", "blocks/impossible.pddl");
+    assert_eq!(code, Some(4), "{err}");
+    assert!(err.contains("proves nothing"), "{err}");
     let (code, _, err) = plan(&[], "blocks/domain.pddl", "blocks/missing.pddl");
     assert_eq!(code, Some(2), "{err}");
     // The limit is looked at every 256 expansions; blind search on 6 blocks needs thousands,
