@@ -2,11 +2,12 @@
 //! subset with typing, negative preconditions, equality and constants, every error located),
 //! a grounded task out ([`task`]: facts as bits, actions pruned to what is reachable), and
 //! state-space search over it ([`search`]) with the classic heuristics ([`heuristic`]),
-//! means-ends analysis as GPS did it ([`gps`]), and
+//! means-ends analysis as GPS did it ([`gps`]), AO* over AND/OR graphs ([`ao`]), and
 //! a plan's triangle table with the execution monitoring its kernels allow ([`triangle`]).
 //!
 //! Pure: no I/O, no clocks but the one a search is given to respect its time limit.
 
+pub mod ao;
 pub mod gps;
 pub mod heuristic;
 pub mod pddl;
