@@ -100,36 +100,7 @@ impl<'t> Evaluator<'t> {
         }
         let max = self.kind == Heuristic::HMax;
         let task = self.task;
-        self.fact_cost.fill(INFINITE);
-        self.heap.clear();
-        for f in 0..task.facts.len() {
-            if Task::holds(state, f) {
-                self.fact_cost[f] = 0;
-                self.supporter[f] = usize::MAX;
-                self.heap.push(Reverse((0, f)));
-            }
-        }
-        for (a, action) in task.actions.iter().enumerate() {
-            self.unmet[a] = action.pre.len();
-            self.action_cost[a] = 0;
-            if action.pre.is_empty() {
-                self.fire(a);
-            }
-        }
-        while let Some(Reverse((cost, f))) = self.heap.pop() {
-            if cost > self.fact_cost[f] {
-                continue;
-            }
-            for i in 0..self.needed_by[f].len() {
-                let a = self.needed_by[f][i];
-                self.action_cost[a] =
-                    if max { self.action_cost[a].max(cost) } else { self.action_cost[a].saturating_add(cost) };
-                self.unmet[a] -= 1;
-                if self.unmet[a] == 0 {
-                    self.fire(a);
-                }
-            }
-        }
+        self.explore(state, max, None);
         let mut h = 0u64;
         for &g in &task.goal {
             let c = self.fact_cost[g];
@@ -184,22 +155,27 @@ impl<'t> Evaluator<'t> {
 }
 
 impl Evaluator<'_> {
-    /// h_max with LM-cut's current costs: every fact's value (`fact_cost`), and for every
-    /// action its costliest precondition then (`None` for none, or when one is unreachable).
-    fn h_max_with_cuts(&mut self, state: &[u64], pcf: &mut [Option<usize>]) {
+    /// The relaxed costs of every fact from `state` (`fact_cost`, with h_add's best
+    /// supporters), an action's cost being the max (h_max) or sum (h_add) of its
+    /// preconditions' plus its own (LM-cut's current cost for LM-cut); with `pcf`, also every
+    /// action's costliest precondition (`None` for none, or when one is unreachable).
+    fn explore(&mut self, state: &[u64], max: bool, mut pcf: Option<&mut [Option<usize>]>) {
         let task = self.task;
         self.fact_cost.fill(INFINITE);
         self.heap.clear();
         for f in 0..task.facts.len() {
             if Task::holds(state, f) {
                 self.fact_cost[f] = 0;
+                self.supporter[f] = usize::MAX;
                 self.heap.push(Reverse((0, f)));
             }
         }
         for (a, action) in task.actions.iter().enumerate() {
             self.unmet[a] = action.pre.len();
             self.action_cost[a] = 0;
-            pcf[a] = None;
+            if let Some(pcf) = pcf.as_deref_mut() {
+                pcf[a] = None;
+            }
             if action.pre.is_empty() {
                 self.fire(a);
             }
@@ -210,11 +186,14 @@ impl Evaluator<'_> {
             }
             for i in 0..self.needed_by[f].len() {
                 let a = self.needed_by[f][i];
+                self.action_cost[a] =
+                    if max { self.action_cost[a].max(cost) } else { self.action_cost[a].saturating_add(cost) };
                 self.unmet[a] -= 1;
-                // Facts come out in order of cost: the last precondition met is the costliest.
                 if self.unmet[a] == 0 {
-                    self.action_cost[a] = cost;
-                    pcf[a] = Some(f);
+                    // Facts come out in order of cost: the last precondition met is the costliest.
+                    if let Some(pcf) = pcf.as_deref_mut() {
+                        pcf[a] = Some(f);
+                    }
                     self.fire(a);
                 }
             }
@@ -236,7 +215,7 @@ impl Evaluator<'_> {
         let mut from_nothing: Vec<usize> = Vec::new();
         let mut total = 0u64;
         loop {
-            self.h_max_with_cuts(state, &mut pcf);
+            self.explore(state, true, Some(&mut pcf));
             let goal_cost = task.goal.iter().map(|&g| self.fact_cost[g]).max().unwrap_or(0);
             if goal_cost == INFINITE {
                 return None;
