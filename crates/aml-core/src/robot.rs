@@ -116,11 +116,16 @@ pub struct ForceControl {
 impl ForceControl {
     /// The compliance the move gives the `i`th axis, when it gives one.
     pub fn compliance_of(&self, i: usize) -> Option<Compliance> {
-        match self.compliance.as_slice() {
-            [] => None,
-            [one] => Some(*one),
-            each => each.get(i).copied(),
-        }
+        one_or_each(&self.compliance, i)
+    }
+}
+
+/// The `i`th of settings given for none, for all at once (one), or for each.
+fn one_or_each<T: Copy>(items: &[T], i: usize) -> Option<T> {
+    match items {
+        [] => None,
+        [one] => Some(*one),
+        each => each.get(i).copied(),
     }
 }
 
@@ -240,11 +245,7 @@ pub struct MoveRequest {
 impl MoveRequest {
     /// The profile of the `i`th joint of the move, when the move has its own.
     pub fn profile_of(&self, i: usize) -> Option<Profile> {
-        match self.profiles.as_slice() {
-            [] => None,
-            [one] => Some(*one),
-            each => each.get(i).copied(),
-        }
+        one_or_each(&self.profiles, i)
     }
 }
 
