@@ -43,6 +43,8 @@ pub enum ErrorKind {
     Reach,
     /// Any other fault the robot reports.
     Robot,
+    /// No plan: the task is unsolvable, or the search gave up (`PLAN`, `PLANEX`).
+    Plan,
     /// `ABORT`: ends the program; not catchable.
     Abort,
     /// Stopped by the user (Ctrl-C); not catchable.
@@ -73,6 +75,7 @@ impl ErrorKind {
             ErrorKind::Collision => "COLLISION",
             ErrorKind::Reach => "REACH",
             ErrorKind::Robot => "ROBOT",
+            ErrorKind::Plan => "PLAN",
             ErrorKind::Abort => "ABORT",
             ErrorKind::Interrupt => "INTERRUPT",
             ErrorKind::Timeout => "TIMEOUT",
@@ -86,7 +89,7 @@ impl ErrorKind {
     }
 
     /// Every kind, in declaration order.
-    pub const ALL: [ErrorKind; 20] = [
+    pub const ALL: [ErrorKind; 21] = [
         ErrorKind::Name,
         ErrorKind::Type,
         ErrorKind::Shape,
@@ -103,6 +106,7 @@ impl ErrorKind {
         ErrorKind::Collision,
         ErrorKind::Reach,
         ErrorKind::Robot,
+        ErrorKind::Plan,
         ErrorKind::Abort,
         ErrorKind::Interrupt,
         ErrorKind::Timeout,
@@ -134,6 +138,7 @@ impl ErrorKind {
             ErrorKind::Collision => "protective stop",
             ErrorKind::Reach => "out of reach",
             ErrorKind::Robot => "robot fault",
+            ErrorKind::Plan => "no plan",
             ErrorKind::Abort => "aborted",
             ErrorKind::Interrupt => "interrupted",
             ErrorKind::Timeout => "time limit",

@@ -41,6 +41,8 @@ pub enum Value {
     Force(Arc<ForceValue>),
     /// A function the host defined (`Interpreter::define_host`: Python, say).
     Host(Arc<HostFn>),
+    /// A plan's triangle table made by `TRIANGLE`.
+    Table(Arc<crate::builtins::plan::TableValue>),
 }
 
 /// What a host function returns when it fails: an AML runtime error of `kind` (catchable by
@@ -250,6 +252,7 @@ impl Value {
             Value::Subr(_) | Value::Builtin(_) | Value::Host(_) => "a subroutine",
             Value::Monitor(_) => "a monitor",
             Value::Force(_) => "a force control",
+            Value::Table(_) => "a triangle table",
         }
     }
 
@@ -309,6 +312,7 @@ impl Value {
             (Value::Host(a), Value::Host(b)) => Arc::ptr_eq(&a.body, &b.body),
             (Value::Monitor(a), Value::Monitor(b)) => a.same(b),
             (Value::Force(a), Value::Force(b)) => a == b,
+            (Value::Table(a), Value::Table(b)) => Arc::ptr_eq(a, b) || a == b,
             _ => false,
         }
     }
@@ -325,6 +329,7 @@ impl Value {
     pub fn display_text(&self) -> String {
         match self {
             Value::Str(text) => text.to_string(),
+            Value::Table(table) => table.text(),
             other => other.repr(),
         }
     }
@@ -378,6 +383,7 @@ impl Value {
             }
             Value::Monitor(monitor) => out.push_str(&monitor.describe()),
             Value::Force(force) => out.push_str(&force.describe()),
+            Value::Table(table) => out.push_str(&table.describe()),
         }
     }
 }

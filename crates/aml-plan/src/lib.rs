@@ -4,6 +4,8 @@
 //! state-space search over it ([`search`]) with the classic heuristics ([`heuristic`]),
 //! means-ends analysis as GPS did it ([`gps`]), AO* over AND/OR graphs ([`ao`]), and
 //! a plan's triangle table with the execution monitoring its kernels allow ([`triangle`]).
+//! Tasks in the textbook's own form (operators with precondition, delete and add lists) are
+//! made into the same domain and problem ([`strips`]).
 //!
 //! Pure: no I/O, no clocks but the one a search is given to respect its time limit.
 
@@ -12,6 +14,7 @@ pub mod gps;
 pub mod heuristic;
 pub mod pddl;
 pub mod search;
+pub mod strips;
 pub mod task;
 pub mod triangle;
 
@@ -19,4 +22,4 @@ pub use heuristic::Heuristic;
 pub use pddl::{Domain, PddlError, Problem};
 pub use search::{Outcome, Plan, Search, SearchLimits, Stats, search};
 pub use task::Task;
-pub use triangle::{Execution, TriangleTable};
+pub use triangle::{Execution, Notation, TriangleTable};

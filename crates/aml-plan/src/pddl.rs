@@ -144,6 +144,13 @@ pub struct Atom {
     pos: Pos,
 }
 
+impl Atom {
+    /// An atom made by a program rather than read from text (it has no place in a file).
+    pub fn new(predicate: impl Into<String>, args: Vec<String>) -> Atom {
+        Atom { predicate: predicate.into(), args, pos: Pos::default() }
+    }
+}
+
 /// An atom or its negation.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Literal {

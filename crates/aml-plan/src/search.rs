@@ -38,17 +38,20 @@ impl Search {
 }
 
 /// When a search gives up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 pub struct SearchLimits {
     /// Wall time.
     pub time: Option<Duration>,
     /// The most states kept.
     pub max_states: usize,
+    /// Asked every 256 expansions, with the clock: whether the caller wants the search to
+    /// stop (an interpreter's Ctrl-C or time limit).
+    pub stop: Option<fn() -> bool>,
 }
 
 impl Default for SearchLimits {
     fn default() -> SearchLimits {
-        SearchLimits { time: None, max_states: 20_000_000 }
+        SearchLimits { time: None, max_states: 20_000_000, stop: None }
     }
 }
 
@@ -87,6 +90,8 @@ pub enum Outcome {
     OutOfMemory,
     /// An incomplete method (means-ends analysis) found no plan: that proves nothing.
     GaveUp,
+    /// The caller's stop hook asked it to stop.
+    Stopped,
 }
 
 struct Node {
@@ -150,8 +155,15 @@ fn run(
     let init = task.initial_state();
     let Some(h0) = evaluator.evaluate(&init) else { return Outcome::Unsolvable };
     let (root, _) = space.add(init, u32::MAX, u32::MAX, 0);
-    let out_of_time =
-        |stats: &Stats| stats.expanded.is_multiple_of(256) && limits.time.is_some_and(|t| start.elapsed() >= t);
+    let out_of_time = |stats: &Stats| -> Option<Outcome> {
+        if !stats.expanded.is_multiple_of(256) {
+            return None;
+        }
+        if limits.stop.is_some_and(|stop| stop()) {
+            return Some(Outcome::Stopped);
+        }
+        limits.time.is_some_and(|t| start.elapsed() >= t).then_some(Outcome::OutOfTime)
+    };
     if search == Search::Bfs {
         if task.is_goal(&space.states[0]) {
             return Outcome::Plan(space.plan(root));
@@ -159,8 +171,8 @@ fn run(
         let mut queue = VecDeque::from([root]);
         while let Some(id) = queue.pop_front() {
             stats.expanded += 1;
-            if out_of_time(stats) {
-                return Outcome::OutOfTime;
+            if let Some(end) = out_of_time(stats) {
+                return end;
             }
             let g = space.nodes[id as usize].g;
             for a in 0..task.actions.len() {
@@ -205,8 +217,8 @@ fn run(
             return Outcome::Plan(space.plan(id));
         }
         stats.expanded += 1;
-        if out_of_time(stats) {
-            return Outcome::OutOfTime;
+        if let Some(end) = out_of_time(stats) {
+            return end;
         }
         let g = space.nodes[idx].g;
         for a in 0..task.actions.len() {

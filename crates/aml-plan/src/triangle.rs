@@ -82,9 +82,38 @@ impl TriangleTable {
         (1..=self.len() + 1).rev().find(|&i| self.kernel(i).iter().all(|&f| Task::holds(state, f)))
     }
 
-    /// The table as text, one line per row: `i | column 0 | ... | A_i`.
+    /// The table as text, one line per row: `i | column 0 | ... | A_i`, facts and actions
+    /// as PDDL writes them (`(on c a)`).
     pub fn display<'a>(&'a self, task: &'a Task) -> TableText<'a> {
-        TableText { table: self, task }
+        TableText { table: self, task, notation: Notation::Pddl }
+    }
+
+    /// The table as [`TriangleTable::display`] gives it, in `notation`.
+    pub fn display_in<'a>(&'a self, task: &'a Task, notation: Notation) -> TableText<'a> {
+        TableText { table: self, task, notation }
+    }
+}
+
+/// How facts and actions are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Notation {
+    /// `(on c a)`, `[unstack c a]`.
+    Pddl,
+    /// `ON(C,A)`, `[UNSTACK(C,A)]`, as the textbook's Fig. 10.14.
+    Textbook,
+}
+
+impl Notation {
+    /// A fact or action named as the task names it (`on c a`), in this notation.
+    pub fn write(self, name: &str) -> String {
+        match self {
+            Notation::Pddl => format!("({name})"),
+            Notation::Textbook => {
+                let mut words = name.split(' ');
+                let head = words.next().unwrap_or_default();
+                crate::strips::fact_text(head, &words.map(str::to_string).collect::<Vec<_>>())
+            }
+        }
     }
 }
 
@@ -93,6 +122,7 @@ impl TriangleTable {
 pub struct TableText<'a> {
     table: &'a TriangleTable,
     task: &'a Task,
+    notation: Notation,
 }
 
 impl fmt::Display for TableText<'_> {
@@ -100,12 +130,16 @@ impl fmt::Display for TableText<'_> {
         let (table, task) = (self.table, self.task);
         let n = table.len();
         let text =
-            |facts: &[usize]| facts.iter().map(|&x| format!("({})", task.facts[x])).collect::<Vec<_>>().join(" ");
+            |facts: &[usize]| facts.iter().map(|&x| self.notation.write(&task.facts[x])).collect::<Vec<_>>().join(" ");
         let mut grid: Vec<Vec<String>> = Vec::new();
         for (r, row) in table.cells.iter().enumerate() {
             let mut line: Vec<String> = row.iter().map(|c| text(c)).collect();
             if r < n {
-                line.push(format!("[{}]", task.actions[table.actions[r]].name));
+                let action = self.notation.write(&task.actions[table.actions[r]].name);
+                line.push(match self.notation {
+                    Notation::Pddl => format!("[{}]", &action[1..action.len() - 1]),
+                    Notation::Textbook => format!("[{action}]"),
+                });
             }
             line.resize(n + 1, String::new());
             grid.push(line);

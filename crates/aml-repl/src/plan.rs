@@ -139,5 +139,10 @@ pub fn run(request: &Request<'_>) -> Status {
             eprintln!("no plan within the state limit ({} states)\n{figures}", limits.max_states);
             Status::TimeLimit
         }
+        Outcome::Stopped => {
+            // `aml plan` gives the search no stop hook; Ctrl-C ends the process.
+            eprintln!("the search was stopped\n{figures}");
+            Status::TimeLimit
+        }
     }
 }

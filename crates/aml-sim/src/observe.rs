@@ -163,6 +163,11 @@ pub enum SimEvent<'a> {
         /// Its name.
         name: &'a str,
     },
+    /// A fault of the world file's (`[[faults]]`) happened.
+    Fault {
+        /// What happened, in words (`fault: 'b' slipped out of the gripper`).
+        message: &'a str,
+    },
     /// Something the host reports.
     Host(HostEvent<'a>),
 }

@@ -46,6 +46,7 @@ use aml_core::robot::{Frame, MoveOutcome, MoveRequest, RobotFault, RobotInfo, St
 use nalgebra::{Isometry3, Vector3};
 
 mod compliance;
+mod faults;
 mod frames;
 mod robot;
 use compliance::ForceLoop;
@@ -174,6 +175,10 @@ pub struct Sim {
     observers: Observers,
     /// The affixed frames.
     frames: Vec<frames::AffixedFrame>,
+    /// Grasps made in the run so far.
+    grasps: u32,
+    /// Where each of the world's faults stands.
+    fault_states: Vec<faults::FaultState>,
 }
 
 impl Sim {
@@ -226,6 +231,8 @@ impl Sim {
             link_poses: kinematics::link_poses(model, &model.urdf_positions(&model.home)),
             observers: Observers::default(),
             frames: frames::world_frames(world),
+            grasps: 0,
+            fault_states: vec![faults::FaultState::default(); world.faults.len()],
         };
         sim.sense();
         Ok(sim)
@@ -391,6 +398,7 @@ impl Sim {
         self.link_poses = poses;
         self.sense();
         self.update_grasp(&tool);
+        self.inject_faults();
         if !self.observers.is_empty() {
             let state = observed_state!(self);
             self.observers.tick(&state);
@@ -517,6 +525,7 @@ impl Sim {
                 if !holds {
                     self.physics.release(&velocity);
                     self.held = None;
+                    self.fault_grasp_ended();
                 }
             }
             None => {
@@ -524,7 +533,7 @@ impl Sim {
                     .contacts
                     .iter()
                     .filter_map(|c| match c.other {
-                        Body::Object(i) if self.physics.is_free(i) => Some(i),
+                        Body::Object(i) if self.physics.is_free(i) && self.physics.slipping() != Some(i) => Some(i),
                         _ => None,
                     })
                     .collect();
@@ -534,6 +543,8 @@ impl Sim {
                         if let Some(pose) = self.physics.object_pose(object) {
                             self.physics.hold(object);
                             self.held = Some(Held { object, in_tool: tool.inverse() * pose });
+                            self.grasps += 1;
+                            self.fault_grasp_made(self.grasps);
                         }
                         break;
                     }

@@ -35,7 +35,11 @@
 //! object's frame, names unique in the world and none an object's) are what `WHERE` finds
 //! and `MOVETO` may take as a goal. An optional `[vision]` table makes `LOCATE` (the simulated camera)
 //! noisy: `position_noise_in` and `rotation_noise_deg` are standard deviations, seeded per
-//! run. [`World::load`] checks everything once and converts to SI.
+//! run. Faults may be injected (`[[faults]]`, for testing how a program copes): `kind =
+//! "drop"` makes the held part slip out of the gripper and fall, `at_s` (simulated seconds)
+//! or `after_s` (default 0.5) after the run's `grasp`-th grasp; `kind = "push"` moves a free
+//! `object` by `by_in` at `at_s`, leaving it at rest. [`World::load`] checks everything once
+//! and converts to SI.
 
 use crate::description::{M_PER_IN, MAX_LENGTH_M, MIN_SIZE_M, Shape, holdable_size};
 use aml_core::value::format_real;
@@ -104,6 +108,8 @@ pub struct World {
     pub objects: Vec<WorldObject>,
     /// How precisely `LOCATE` (the simulated camera) sees them.
     pub vision: Vision,
+    /// Faults injected into every run in it (`[[faults]]`).
+    pub faults: Vec<Fault>,
 }
 
 /// The simulated camera behind `LOCATE`: Gaussian noise on what it reports, seeded per run
@@ -135,6 +141,100 @@ struct WorldFile {
     objects: Vec<ObjectFile>,
     /// The camera; a world without one keeps its base world's.
     vision: Option<Vision>,
+    /// Faults to inject (added to the base world's).
+    #[serde(default)]
+    faults: Vec<FaultFile>,
+}
+
+/// A fault as the file gives it.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum FaultFile {
+    Drop { at_s: Option<f64>, grasp: Option<u32>, after_s: Option<f64> },
+    Push { object: String, at_s: f64, by_in: [f64; 3] },
+}
+
+/// A fault injected into a run: something going wrong that the program did not ask for,
+/// for testing how it copes (execution monitoring, retries).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Fault {
+    /// The held part slips out of the gripper and falls.
+    Drop(DropWhen),
+    /// A free object is pushed aside: moved by an offset at a time, left at rest.
+    Push {
+        /// The object's index in [`World::objects`].
+        object: usize,
+        /// When (simulated s).
+        at_s: f64,
+        /// By how much (world frame, m).
+        by: Vector3<f64>,
+    },
+}
+
+/// When a [`Fault::Drop`] happens.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DropWhen {
+    /// At this simulated time (s), whatever is held then (nothing held: nothing falls).
+    At(f64),
+    /// `after_s` after the hand takes hold of a part for the `n`-th time in the run (if it
+    /// still holds it then).
+    Grasp {
+        /// Which grasp (1 is the first).
+        n: u32,
+        /// How long after it (s).
+        after_s: f64,
+    },
+}
+
+/// How long after its grasp a `drop` fault with `grasp` and no `after_s` happens (s): the
+/// part is lifted by then in the usual pick.
+const DEFAULT_DROP_AFTER_S: f64 = 0.5;
+
+/// The most simulated time a fault may wait for (s): a day.
+const MAX_FAULT_TIME_S: f64 = 86_400.0;
+
+fn fault_model(index: usize, fault: FaultFile, objects: &[WorldObject]) -> Result<Fault, WorldError> {
+    let bad = |problem: String| WorldError::Parse(format!("fault {}: {problem}", index + 1));
+    let time = |what: &str, t: f64| {
+        if t.is_finite() && (0.0..=MAX_FAULT_TIME_S).contains(&t) {
+            Ok(t)
+        } else {
+            Err(bad(format!("{what} must be from 0 to {MAX_FAULT_TIME_S} s, found {}", format_real(t))))
+        }
+    };
+    match fault {
+        FaultFile::Drop { at_s: Some(at), grasp: None, after_s: None } => {
+            Ok(Fault::Drop(DropWhen::At(time("at_s", at)?)))
+        }
+        FaultFile::Drop { at_s: None, grasp: Some(n), after_s } => {
+            if n == 0 {
+                return Err(bad("grasp counts from 1 (the run's first grasp)".into()));
+            }
+            let after_s = time("after_s", after_s.unwrap_or(DEFAULT_DROP_AFTER_S))?;
+            Ok(Fault::Drop(DropWhen::Grasp { n, after_s }))
+        }
+        FaultFile::Drop { at_s: None, grasp: None, .. } => {
+            Err(bad("a drop needs at_s (a time) or grasp (the n-th grasp of the run)".into()))
+        }
+        FaultFile::Drop { at_s: Some(_), grasp: Some(_), .. } => {
+            Err(bad("a drop takes at_s or grasp, not both".into()))
+        }
+        FaultFile::Drop { at_s: Some(_), grasp: None, after_s: Some(_) } => {
+            Err(bad("after_s goes with grasp (with at_s, give the time itself)".into()))
+        }
+        FaultFile::Push { object, at_s, by_in } => {
+            let Some(i) = objects.iter().position(|o| o.name == object) else {
+                return Err(bad(format!("there is no object '{object}' to push")));
+            };
+            if objects[i].fixed {
+                return Err(bad(format!("'{object}' is fixed; only a free object can be pushed")));
+            }
+            if by_in.iter().any(|v| !v.is_finite() || v.abs() > MAX_LENGTH_IN) {
+                return Err(bad(format!("by_in must be within {MAX_LENGTH_IN} in on each axis")));
+            }
+            Ok(Fault::Push { object: i, at_s: time("at_s", at_s)?, by: Vector3::from(by_in) * M_PER_IN })
+        }
+    }
 }
 
 /// How deep `base` worlds may nest (a cycle ends here with an error).
@@ -240,21 +340,21 @@ impl World {
 
     fn load_nested(text: &str, dir: &Path, depth: usize) -> Result<World, WorldError> {
         let file: WorldFile = toml::from_str(text).map_err(|e| WorldError::Parse(e.to_string()))?;
-        let (mut objects, base_vision) = match &file.base {
-            None => (Vec::new(), Vision::default()),
+        let (mut objects, base_vision, mut faults) = match &file.base {
+            None => (Vec::new(), Vision::default(), Vec::new()),
             Some(_) if depth >= MAX_BASE_DEPTH => {
                 return Err(WorldError::Parse(format!("base worlds nest more than {MAX_BASE_DEPTH} deep (a cycle?)")));
             }
             Some(base) if base == "workcell" => {
                 let base = World::load_nested(WORKCELL_TOML, Path::new("robots"), depth + 1)?;
-                (base.objects, base.vision)
+                (base.objects, base.vision, base.faults)
             }
             Some(base) => {
                 let path = dir.join(base);
                 let base_text = crate::files::read_text(&path, crate::files::FileKind::Text)
                     .map_err(|reason| WorldError::Io { path: path.display().to_string(), reason })?;
                 let base = World::load_nested(&base_text, path.parent().unwrap_or(Path::new(".")), depth + 1)?;
-                (base.objects, base.vision)
+                (base.objects, base.vision, base.faults)
             }
         };
         let vision = match file.vision {
@@ -315,7 +415,14 @@ impl World {
                 frames.push((name, &object.name));
             }
         }
-        Ok(World { name: file.name, source: text.to_string(), objects, vision })
+        if !file.without.is_empty() && faults.iter().any(|f| matches!(f, Fault::Push { .. })) {
+            // A base world's push names its object by index.
+            return Err(WorldError::Parse("'without' cannot be used on a base world that pushes objects".into()));
+        }
+        for (i, fault) in file.faults.into_iter().enumerate() {
+            faults.push(fault_model(i, fault, &objects)?);
+        }
+        Ok(World { name: file.name, source: text.to_string(), objects, vision, faults })
     }
 
     /// The object with this name (case-insensitive, as AML names are).

@@ -32,6 +32,7 @@ impl SimObserver for Recording {
             SimEvent::Restarted => format!("restarted at tick {}", state.ticks),
             SimEvent::FrameAffixed { name, .. } => format!("affixed {name}"),
             SimEvent::FrameUnfixed { name } => format!("unfixed {name}"),
+            SimEvent::Fault { message } => message.to_string(),
             SimEvent::Host(HostEvent::Program(program)) if program.depth == 0 => {
                 format!("{} {}", program.kind.name(), program.text)
             }
@@ -147,4 +148,25 @@ fn observers_change_nothing_the_simulation_does() {
         plain.2.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
         observed.2.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     );
+}
+
+#[test]
+fn faults_are_told_once_when_they_happen_and_again_after_a_reset() {
+    let model = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}"));
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
+    let text = "base = \"blocks.toml\"\n\
+                [[faults]]\nkind = \"push\"\nobject = \"b\"\nat_s = 0.01\nby_in = [0, 2, 0]\n\
+                [[faults]]\nkind = \"drop\"\nat_s = 0.02\n";
+    let world = World::load(text, &dir).unwrap_or_else(|e| panic!("{e}"));
+    let robot = SimRobot::new(&model, &world, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let mut session = Session::new(robot, Box::new(DiscardOutput)).unwrap_or_else(|e| panic!("{e}"));
+    let seen = Arc::new(Mutex::new(Seen::default()));
+    session.host().observe(Box::new(Recording(seen.clone())));
+    assert_eq!(run(&mut session, "a", "DELAY(0.05);"), Ok(()));
+    session.robot().lock().reset().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(run(&mut session, "b", "DELAY(0.05);"), Ok(()));
+    let seen = seen.lock().unwrap_or_else(|p| p.into_inner());
+    let faults: Vec<&str> = seen.lines.iter().filter(|l| l.starts_with("fault")).map(String::as_str).collect();
+    let once = ["fault: 'b' was pushed by <0.0, 2.0, 0.0> in", "fault: a drop was due, but the hand held nothing"];
+    assert_eq!(faults, [once, once].concat(), "all: {:#?}", seen.lines);
 }

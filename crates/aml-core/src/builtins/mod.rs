@@ -9,6 +9,7 @@ pub(crate) mod arith;
 pub mod frames;
 pub mod math;
 pub(crate) mod output;
+pub mod plan;
 pub(crate) mod robot;
 pub(crate) mod testing;
 
@@ -34,12 +35,21 @@ pub enum Family {
     Tests,
     /// Motion and sensing.
     Robot,
+    /// Task planning: STRIPS plans, triangle tables, execution monitoring.
+    Planning,
 }
 
 impl Family {
     /// Every family, in the order `:help` lists them.
-    pub const ALL: [Family; 6] =
-        [Family::Robot, Family::Frames, Family::Aggregates, Family::Arithmetic, Family::Output, Family::Tests];
+    pub const ALL: [Family; 7] = [
+        Family::Robot,
+        Family::Frames,
+        Family::Planning,
+        Family::Aggregates,
+        Family::Arithmetic,
+        Family::Output,
+        Family::Tests,
+    ];
 
     /// Its heading.
     pub fn title(self) -> &'static str {
@@ -50,6 +60,7 @@ impl Family {
             Family::Output => "output, errors and control",
             Family::Tests => "tests",
             Family::Robot => "motion and sensing",
+            Family::Planning => "task planning",
         }
     }
 }
@@ -95,6 +106,44 @@ const fn robot_def(
 }
 
 static TABLE: &[Def] = &[
+    // Task planning.
+    def(
+        Family::Planning,
+        "PLAN",
+        2,
+        Some(4),
+        plan::plan_builtin,
+        "PLAN(domain, problem [, search [, time_limit]])",
+        "a STRIPS plan <<'UNSTACK', 'C', 'A'>, ...>: domain PDDL text or <<name, <params>, <pre>, <del>, <add>>, ...>, problem PDDL text or <state, goal>; search 'ASTAR LMCUT' (optimal, the default), 'GBFS HFF', 'BFS', 'UCS', 'GPS'",
+    ),
+    def(
+        Family::Planning,
+        "TRIANGLE",
+        2,
+        Some(4),
+        plan::triangle,
+        "TRIANGLE(domain, problem [, plan [, search]])",
+        "the triangle table of a plan (planned with search if none is given), printed as the textbook's Fig. 10.14",
+    ),
+    def(
+        Family::Planning,
+        "KERNEL",
+        2,
+        Some(2),
+        plan::kernel,
+        "KERNEL(table, i)",
+        "the facts of a triangle table's kernel i (n+1: the goal's)",
+    ),
+    def(Family::Planning, "TABLEPLAN", 1, Some(1), plan::table_plan, "TABLEPLAN(table)", "a triangle table's plan"),
+    def(
+        Family::Planning,
+        "PLANEX",
+        2,
+        Some(4),
+        plan::planex,
+        "PLANEX(table, $SENSE [, bindings [, max_actions]])",
+        "runs a plan under execution monitoring: senses the state ($SENSE returns its facts), runs the action of the highest kernel that holds (the subroutine named like its operator, - as _, or bound by <<'OP', $SUBR>, ...>), replans when none holds; returns the actions run",
+    ),
     // Aggregates.
     def(
         Family::Aggregates,

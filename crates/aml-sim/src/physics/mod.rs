@@ -23,6 +23,7 @@ use rapier3d::prelude::{
 };
 use std::collections::HashMap;
 
+mod faults;
 mod free_ticks;
 mod robot_contacts;
 
@@ -224,6 +225,8 @@ pub struct Physics {
     /// hand feels. A pair presses only beyond it; the rest shrinks as the part lifts off and
     /// is forgotten once the pair parts.
     resting_depths: PairMap<f64>,
+    /// A part slipping out of the hand (a fault), passing through the robot until clear.
+    slipping: Option<usize>,
 }
 
 impl std::fmt::Debug for Physics {
@@ -452,6 +455,7 @@ impl Physics {
             hand_overlaps: HashMap::new(),
             held_set: Vec::new(),
             resting_depths: PairMap::default(),
+            slipping: None,
         };
         physics.robot_reach = physics.robot_reaches();
         Ok(physics)
@@ -480,6 +484,7 @@ impl Physics {
     /// most of a pick-and-place program). The broad phase catches up with the moved colliders
     /// at the next full step.
     pub fn step(&mut self) {
+        self.end_slip_if_clear();
         let robot = self.robot_bodies();
         let budgets = if self.free_ticks { self.clear_of_everything(&robot) } else { None };
         self.last_tick_free = budgets.is_some();

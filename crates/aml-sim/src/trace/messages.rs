@@ -179,6 +179,8 @@ pub(super) fn test_name(test: MonitorTest) -> &'static str {
 
 /// Foxglove's log level INFO.
 pub(super) const LOG_INFO: u8 = 2;
+/// Foxglove's log level WARNING.
+pub(super) const LOG_WARNING: u8 = 3;
 /// Foxglove's log level ERROR.
 pub(super) const LOG_ERROR: u8 = 4;
 

@@ -5,8 +5,8 @@
 use super::json::Layout;
 use super::mcap_file::McapFile;
 use super::messages::{
-    ErrorEventJson, LOG_ERROR, LOG_INFO, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, ProfilesJson,
-    Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
+    ErrorEventJson, LOG_ERROR, LOG_INFO, LOG_WARNING, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson,
+    ProfilesJson, Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
 };
 use super::writer::{self, Batch, Event};
 use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, MAX_LOSS_NS};
@@ -659,6 +659,7 @@ impl SimObserver for Recorder {
             SimEvent::FrameAffixed { name, parent, offset } => self.frame_affixed(state, name, parent, offset),
             // A viewer keeps a frame it was told of; replay reads the program's UNFIX.
             SimEvent::FrameUnfixed { .. } => {}
+            SimEvent::Fault { message } => self.log_line(LOG_WARNING, message),
             SimEvent::Host(HostEvent::Program(program)) => self.program_event(program),
             SimEvent::Host(HostEvent::Output(text)) => self.output(text),
             SimEvent::Host(HostEvent::Error(message)) => self.error(message),
