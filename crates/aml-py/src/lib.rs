@@ -3,13 +3,14 @@
 //! `shell.rs` is `aml.Shell` (an interpreter on a simulated cell, run with the GIL released);
 //! `convert.rs` converts AML values and Python objects both ways, in one place; `errors.rs`
 //! fills in the exceptions of `aml.errors` (defined in Python, rooted at `aml.AmlError`);
-//! `trace.rs` reads traces for `aml.read_trace`. There is no logic here that the CLI cannot
+//! `trace.rs` reads traces for `aml.read_trace`; `plan.rs` is `aml.plan`. There is no logic here that the CLI cannot
 //! reach: everything is the interpreter's, the simulator's or the trace reader's.
 
 use pyo3::prelude::*;
 
 mod convert;
 mod errors;
+mod plan;
 mod shell;
 mod trace;
 
@@ -24,6 +25,7 @@ fn _aml(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<shell::Shell>()?;
     module.add_class::<convert::AmlObject>()?;
     module.add_function(wrap_pyfunction!(trace::read_trace_data, module)?)?;
+    module.add_function(wrap_pyfunction!(plan::plan, module)?)?;
     module.add_function(wrap_pyfunction!(shell::_finish_traces, module)?)?;
     Ok(())
 }

@@ -5,7 +5,8 @@
 ...     shell.run_file("scripts/insert.aml")   # DISPLAY output goes to sys.stdout
 ...     bolt = shell.objects()["bolt"]         # an aml.Frame, inches
 
-See ``help(aml.Shell)`` for the whole API, :func:`read_trace` for traces, and
+See ``help(aml.Shell)`` for the whole API, :func:`read_trace` for traces, :func:`plan` for
+STRIPS plans, and
 :mod:`aml.errors` for the exceptions (all rooted at :class:`AmlError`).
 """
 
@@ -13,7 +14,7 @@ from __future__ import annotations
 
 import atexit
 
-from ._aml import CHANNELS, AmlObject, Shell, __version__, _finish_traces
+from ._aml import CHANNELS, AmlObject, Shell, __version__, _finish_traces, plan
 from .errors import (
     AmlError,
     AmlRuntimeError,
@@ -52,5 +53,6 @@ __all__ = [
     "Trace",
     "TraceError",
     "__version__",
+    "plan",
     "read_trace",
 ]

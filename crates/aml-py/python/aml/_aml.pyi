@@ -2,13 +2,13 @@
 
 import os
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, Protocol, final, overload
 
 from .frame import Frame
 
 __version__: str
-__all__ = ["AmlObject", "CHANNELS", "Shell", "__version__", "_finish_traces", "read_trace_data"]
+__all__ = ["AmlObject", "CHANNELS", "Shell", "__version__", "_finish_traces", "plan", "read_trace_data"]
 
 class _Writer(Protocol):
     def write(self, text: str, /) -> Any: ...
@@ -80,4 +80,16 @@ CHANNELS: tuple[tuple[str, str], ...]
 """A trace's channels as (topic, schema name), in the order a trace registers them."""
 
 def read_trace_data(path: _Path) -> dict[str, Any]: ...
+
+_Fact = str | tuple[str, ...] | list[str]
+_Operator = tuple[str, Sequence[str], Sequence[_Fact], Sequence[_Fact], Sequence[_Fact]]
+
+def plan(
+    domain: str | Sequence[_Operator],
+    problem: str | tuple[Sequence[_Fact], Sequence[_Fact]],
+    search: str | None = None,
+    time_limit: float | None = None,
+) -> list[tuple[str, ...]]:
+    """A STRIPS plan (steps such as ``('UNSTACK', 'C', 'A')``), as AML's ``PLAN`` makes it."""
+
 def _finish_traces() -> None: ...
