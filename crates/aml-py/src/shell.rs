@@ -96,7 +96,9 @@ type Ran<T> = Result<T, String>;
 /// ``.toml``) and ``world`` (a world ``.toml``) replace them; ``seed`` seeds the sensor and
 /// camera noise; ``trace`` records everything from now until :meth:`close` to that MCAP
 /// file; ``output`` is where ``DISPLAY`` writes (any object with ``write``; default
-/// ``sys.stdout``).
+/// ``sys.stdout``). ``live`` (``"HOST:PORT"``, port 0 for a free one; see :attr:`live`)
+/// serves the run to the Foxglove app as it happens, at real time unless ``pace`` (a rate
+/// of real time) says otherwise; ``pace`` alone paces a run without a view.
 #[pyclass(module = "aml", name = "Shell", frozen)]
 pub struct Shell {
     id: u64,
@@ -116,6 +118,8 @@ pub struct Shell {
     /// function that uses its own shell is the common case.
     functions: Functions,
     trace: Option<PathBuf>,
+    /// Where the live view listens.
+    live: Option<String>,
     label: String,
 }
 
@@ -324,7 +328,8 @@ fn arity(py: Python<'_>, func: &Bound<'_, PyAny>, name: &str) -> PyResult<(usize
 #[pymethods]
 impl Shell {
     #[new]
-    #[pyo3(signature = (robot = None, world = None, seed = 0, trace = None, output = None))]
+    #[pyo3(signature = (robot = None, world = None, seed = 0, trace = None, output = None, live = None, pace = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         robot: Option<PathBuf>,
@@ -332,7 +337,15 @@ impl Shell {
         seed: u64,
         trace: Option<PathBuf>,
         output: Option<Py<PyAny>>,
+        live: Option<String>,
+        pace: Option<f64>,
     ) -> PyResult<Shell> {
+        let pace = match pace {
+            None => None,
+            Some(rate) => Some(aml_sim::pace::Pace::new(rate).ok_or_else(|| {
+                PyValueError::new_err(format!("pace is a rate of real time above 0 and up to 1e6, found {rate}"))
+            })?),
+        };
         if let Some(target) = &output
             && !target.bind(py).hasattr("write")?
         {
@@ -362,6 +375,20 @@ impl Shell {
                 .map_err(|e| aml_error(py, "SetupError", format!("cannot record the trace: {e}")))?;
             lock(&TRACING).push((id, sim.clone()));
         }
+        let live = match &live {
+            Some(address) => {
+                let bound = py
+                    .detach(|| session.host().start_live(address))
+                    .map_err(|e| aml_error(py, "SetupError", e.to_string()))?;
+                // With a view, real time unless a pace is given.
+                session.host().set_pace(pace.or(aml_sim::pace::Pace::new(1.0)));
+                Some(bound.to_string())
+            }
+            None => {
+                session.host().set_pace(pace);
+                None
+            }
+        };
         let info = sim.info().clone();
         Ok(Shell {
             id,
@@ -374,6 +401,7 @@ impl Shell {
             host_failure: Arc::new(Mutex::new(None)),
             functions: Arc::new(Mutex::new(Vec::new())),
             trace,
+            live,
             label,
         })
     }
@@ -665,6 +693,13 @@ impl Shell {
         self.trace.as_ref().map(|p| p.display().to_string())
     }
 
+    /// Where the live view listens (``HOST:PORT``; the port chosen when 0 was asked for), or
+    /// None.
+    #[getter]
+    fn live(&self) -> Option<String> {
+        self.live.clone()
+    }
+
     /// Whether the shell is closed.
     #[getter]
     fn closed(&self) -> bool {
@@ -702,6 +737,7 @@ impl Shell {
         };
         self.closed.store(true, Ordering::SeqCst);
         lock(&TRACING).retain(|(id, _)| *id != self.id);
+        py.detach(|| state.session.host().stop_live());
         let finished = py.detach(|| state.session.finish_trace());
         match finished {
             Some(Err(err)) => Err(aml_error(py, "AmlError", format!("the trace could not be finished: {err}"))),

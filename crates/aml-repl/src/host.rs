@@ -5,6 +5,8 @@
 use aml_core::diagnostics::{Diagnostic, ErrorKind, RuntimeError};
 use aml_core::eval::{Interpreter, Output};
 use aml_core::robot::{RobotInfo, StopFlag, StopReason};
+use aml_sim::pace::Pace;
+use aml_sim::session::Host;
 use aml_sim::trace::TraceInfo;
 use aml_sim::{Session, SimRobot};
 use std::io::{IsTerminal, Write};
@@ -154,6 +156,57 @@ pub struct Cell {
     pub world: Option<PathBuf>,
     /// The sensor-noise seed.
     pub seed: u64,
+}
+
+/// How a run is watched as it goes: a live view (its address) and the pace of simulated
+/// time (`Some(None)`: as fast as it goes; `None`: the command's default).
+#[derive(Clone, Debug, Default)]
+pub struct View {
+    /// Serve a live view on this `HOST:PORT`.
+    pub live: Option<String>,
+    /// The pace asked for.
+    pub pace: Option<Option<Pace>>,
+}
+
+impl View {
+    /// Starts the live view and sets the pace on `host`; with a live view and no pace asked
+    /// for, `live_pace` (the REPL's real time, `aml run`'s as fast as it goes). A live view
+    /// that cannot listen is reported (exit status 2).
+    pub fn apply(&self, host: &mut Host<'_>, live_pace: Option<Pace>) -> Result<(), Status> {
+        if let Some(address) = &self.live {
+            start_live(host, address)?;
+        }
+        let pace = self.pace.unwrap_or(if self.live.is_some() { live_pace } else { None });
+        host.set_pace(pace);
+        Ok(())
+    }
+}
+
+/// Starts a live view on `address`, telling the user where (on standard error).
+pub fn start_live(host: &mut Host<'_>, address: &str) -> Result<(), Status> {
+    match host.start_live(address) {
+        Ok(bound) => {
+            eprintln!("live view on ws://{bound} (in Foxglove: Open connection, Foxglove WebSocket)");
+            Ok(())
+        }
+        Err(err) => {
+            eprintln!("error: {err}");
+            Err(Status::Syntax)
+        }
+    }
+}
+
+/// Stops the live view, if one runs, saying what it dropped.
+pub fn stop_live(host: &mut Host<'_>) -> bool {
+    match host.stop_live() {
+        Some(dropped) => {
+            if dropped > 0 {
+                eprintln!("live view: {dropped} batches of messages dropped (the view could not keep up)");
+            }
+            true
+        }
+        None => false,
+    }
 }
 
 /// Builds the simulated cell, or reports why it cannot be built (exit status 2).

@@ -22,6 +22,22 @@ struct Cli {
     command: Option<Command>,
     #[command(flatten)]
     cell: CellArgs,
+    #[command(flatten)]
+    view: ViewArgs,
+}
+
+/// How a run is watched: a live view and the pace of simulated time.
+#[derive(clap::Args, Debug, Clone, Default)]
+struct ViewArgs {
+    /// Serve a live view to the Foxglove app over its WebSocket protocol, on HOST:PORT
+    /// (`--live=HOST:PORT`; default 127.0.0.1:8765).
+    #[arg(long, value_name = "HOST:PORT", global = true, num_args = 0..=1, require_equals = true,
+          default_missing_value = aml_sim::trace::live::DEFAULT_ADDRESS)]
+    live: Option<String>,
+    /// Run simulated time at R times real time (1: real time), or `max` (as fast as it goes).
+    /// Default: max, or with --live real time at the REPL.
+    #[arg(long, value_name = "R", global = true)]
+    pace: Option<String>,
 }
 
 /// The robot and world a program runs on.
@@ -179,13 +195,29 @@ fn main() -> ExitCode {
         Some(Command::Plan { .. }) => cli.cell.refused_by("plan"),
         _ => None,
     };
+    let viewed = cli.view.live.is_some() || cli.view.pace.is_some();
+    let refused = refused.or_else(|| match &cli.command {
+        Some(Command::Run { .. }) | None => None,
+        Some(_) if viewed => Some("--live and --pace go with aml run and the REPL".to_string()),
+        Some(_) => None,
+    });
     if let Some(message) = refused {
         eprintln!("error: {message}");
         return ExitCode::from(host::Status::Syntax.code());
     }
+    let pace = match cli.view.pace.as_deref().map(aml_sim::pace::Pace::parse).transpose() {
+        Ok(pace) => pace,
+        Err(message) => {
+            eprintln!("error: --pace: {message}");
+            return ExitCode::from(host::Status::Syntax.code());
+        }
+    };
+    let view = host::View { live: cli.view.live, pace };
     let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed.unwrap_or(0) };
     let status = match cli.command {
-        Some(Command::Run { files, max_time, trace }) => run::run_files(&files, max_time, trace.as_deref(), &cell),
+        Some(Command::Run { files, max_time, trace }) => {
+            run::run_files(&files, max_time, trace.as_deref(), &cell, &view)
+        }
         Some(Command::Test { paths, jobs, junit, trace_failures, filter, list, max_time }) => {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             testing::run(&testing::Options { paths, jobs, junit, trace_failures, filter, list, max_time }, &cell)
@@ -205,7 +237,7 @@ fn main() -> ExitCode {
             time_limit,
             triangle,
         }),
-        None => repl::run(&cell),
+        None => repl::run(&cell, &view),
     };
     ExitCode::from(status.code())
 }

@@ -35,7 +35,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// The `:` commands, for `:help` and completion.
-const COMMANDS: [(&str, &str); 23] = [
+const COMMANDS: [(&str, &str); 25] = [
     (":help", ":help [NAME]  the commands, or what a builtin or subroutine takes and does"),
     (":load", ":load FILE  define and run a file"),
     (":where", ":where  joint positions and the tool frame"),
@@ -48,6 +48,11 @@ const COMMANDS: [(&str, &str); 23] = [
         ":trace",
         ":trace FILE | :trace off  start or stop recording the session to a trace (--force: over a file that is not one)",
     ),
+    (
+        ":live",
+        ":live [HOST:PORT] | :live off  serve the session live to the Foxglove app (default 127.0.0.1:8765), or stop",
+    ),
+    (":pace", ":pace R | :pace max  run simulated time at R times real time (1: real time), or as fast as it goes"),
     (":jog", ":jog  move a joint or the tool with keys, a step at a time (a teach pendant; Esc leaves)"),
     (":teach", ":teach NAME [joints]  store the tool frame (or the joint positions) as the variable NAME"),
     (":points", ":points  the points taught"),
@@ -242,6 +247,9 @@ struct Shell {
     paused_at: Option<Location>,
     /// The points taught (`:teach`).
     points: teach::Points,
+    /// Whether the user chose a pace (`--pace`, `:pace`); if not, a live view runs at real
+    /// time.
+    pace_chosen: bool,
 }
 
 type SharedShell = Arc<Mutex<Shell>>;
@@ -251,11 +259,14 @@ fn lock(shell: &SharedShell) -> std::sync::MutexGuard<'_, Shell> {
 }
 
 /// Runs the REPL until end of input or `:quit`.
-pub fn run(cell: &host::Cell) -> Status {
+pub fn run(cell: &host::Cell, view: &host::View) -> Status {
     let (mut interp, robot) = match host::session(cell) {
         Ok(session) => session.into_parts(),
         Err(status) => return status,
     };
+    if let Err(status) = view.apply(&mut Host::new(&mut interp, &robot), aml_sim::pace::Pace::new(1.0)) {
+        return status;
+    }
     let input = if std::io::stdin().is_terminal() {
         match terminal_input() {
             Ok(input) => input,
@@ -278,6 +289,7 @@ pub fn run(cell: &host::Cell) -> Status {
         quit: false,
         paused_at: None,
         points: teach::Points::default(),
+        pace_chosen: view.pace.is_some(),
     }));
     if interactive {
         println!(
@@ -322,6 +334,7 @@ pub fn run(cell: &host::Cell) -> Status {
     if let Some(Err(err)) = Host::new(&mut interp, &shell.robot).finish_trace() {
         eprintln!("error: {err}");
     }
+    host::stop_live(&mut Host::new(&mut interp, &shell.robot));
     if interactive { Status::Success } else { shell.status }
 }
 
@@ -549,6 +562,38 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 }
             }
         }
+        "live" => match argument {
+            Some("off") => {
+                let mut host = Host::new(interp, &robot);
+                if !host::stop_live(&mut host) {
+                    eprintln!("error: no live view is running");
+                } else if !lock(shell).pace_chosen {
+                    host.set_pace(None);
+                }
+            }
+            address => {
+                let address = address.unwrap_or(aml_sim::trace::live::DEFAULT_ADDRESS);
+                let mut host = Host::new(interp, &robot);
+                if host::start_live(&mut host, address).is_err() {
+                    lock(shell).status = Status::Runtime;
+                } else if !lock(shell).pace_chosen {
+                    host.set_pace(aml_sim::pace::Pace::new(1.0));
+                    println!("simulated time at real time while the view runs (:pace max for full speed)");
+                }
+            }
+        },
+        "pace" => match argument.map(aml_sim::pace::Pace::parse) {
+            None => eprintln!("error: :pace takes a rate of real time (1 is real time) or max"),
+            Some(Err(message)) => eprintln!("error: {message}"),
+            Some(Ok(pace)) => {
+                Host::new(interp, &robot).set_pace(pace);
+                lock(shell).pace_chosen = true;
+                match pace {
+                    Some(pace) => println!("simulated time at {} times real time", pace.rate()),
+                    None => println!("simulated time as fast as it goes"),
+                }
+            }
+        },
         "trace" => match argument {
             None => eprintln!("error: :trace takes a file name, or off"),
             Some("off") => match Host::new(interp, &robot).finish_trace() {

@@ -1,7 +1,7 @@
 //! `aml run` and `aml check`: the files read, compiled and run (or checked) in order in one
 //! session, and the outcome as an exit status.
 
-use crate::host::{self, Cell, Status};
+use crate::host::{self, Cell, Status, View};
 use aml_sim::session::{self, Role, Watchdog};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -10,7 +10,7 @@ use std::time::Duration;
 /// `aml run FILE...`: the files run in order in one session; the first that fails ends
 /// the run with its status. Every file is read and compiled before anything runs, so a
 /// syntax error in the last file moves no joint.
-pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>, cell: &Cell) -> Status {
+pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>, cell: &Cell, view: &View) -> Status {
     let Ok(texts) = paths.iter().map(|p| host::read_source(p)).collect::<Result<Vec<_>, _>>() else {
         return Status::Syntax;
     };
@@ -31,6 +31,9 @@ pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>,
             eprintln!("error: {err}");
             return Status::Syntax;
         }
+    }
+    if let Err(status) = view.apply(&mut session.host(), None) {
+        return finish(&mut session, status);
     }
     let mut units = Vec::with_capacity(paths.len());
     let mut syntax_errors = false;
@@ -70,6 +73,7 @@ pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>,
 /// Finishes the trace being recorded, if any; a trace that could not be written is reported
 /// (and makes a successful run fail with 3).
 fn finish(session: &mut aml_sim::Session, status: Status) -> Status {
+    host::stop_live(&mut session.host());
     match session.finish_trace() {
         Some(Err(err)) => {
             eprintln!("error: {err}");

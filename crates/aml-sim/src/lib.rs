@@ -25,6 +25,7 @@ pub mod files;
 pub mod kinematics;
 pub mod mesh;
 pub mod observe;
+pub mod pace;
 pub mod physics;
 pub mod session;
 pub mod sim;

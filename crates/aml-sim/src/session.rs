@@ -161,6 +161,36 @@ impl<'a> Host<'a> {
         finished
     }
 
+    /// Starts a live view of the run on `address` (`HOST:PORT`; port 0: a free one),
+    /// replacing one running; where it listens.
+    pub fn start_live(&mut self, address: &str) -> Result<std::net::SocketAddr, trace::live::LiveError> {
+        let bound = trace::live::start(&mut self.robot.lock(), address)?;
+        self.program_events_to_observers();
+        Ok(bound)
+    }
+
+    /// Stops the live view, if one runs; how many events it dropped.
+    pub fn stop_live(&mut self) -> Option<u64> {
+        let mut sim = self.robot.lock();
+        let stopped = trace::live::stop(&mut sim);
+        let observed = sim.is_observed();
+        drop(sim);
+        if !observed {
+            self.interp.set_observer(None);
+        }
+        stopped
+    }
+
+    /// Runs simulated time at `pace` (`None`: as fast as it goes).
+    pub fn set_pace(&mut self, pace: Option<crate::pace::Pace>) {
+        let mut sim = self.robot.lock();
+        sim.remove_observer::<crate::pace::Pacer>();
+        if let Some(pace) = pace {
+            let dt_s = sim.options().physics.dt_s;
+            sim.add_observer(Box::new(crate::pace::Pacer::new(pace, dt_s)));
+        }
+    }
+
     /// Adds another observer of the simulation (a live view, a test's recorder), which is
     /// also told the program's statements, output and errors.
     pub fn observe(&mut self, observer: Box<dyn SimObserver>) {

@@ -6,6 +6,8 @@
 //! - `writer.rs`: that thread, writing zstd-compressed chunks with the mcap crate, flushed
 //!   every [`FLUSH_EVERY_NS`] of simulated time, and the summary when it finishes;
 //! - `json.rs`: the per-tick messages written by hand; `messages.rs`: the others' shapes;
+//! - [`live`]: the live view, a recorder whose writer serves the channels over Foxglove's
+//!   WebSocket protocol instead of writing a file;
 //! - [`read`]: [`TraceFile`], which reads a trace back (also one cut short) for `aml replay`,
 //!   `aml plot` and Python.
 //!
@@ -19,6 +21,7 @@
 
 pub mod channel;
 mod json;
+pub mod live;
 mod mcap_file;
 mod messages;
 pub mod read;

@@ -8,13 +8,12 @@ use super::messages::{
     ErrorEventJson, LOG_ERROR, LOG_INFO, LOG_WARNING, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson,
     ProfilesJson, Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
 };
-use super::writer::{self, Batch, Event};
+use super::writer::{self, Batch, Event, FileOutput, Output};
 use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, MAX_LOSS_NS};
 use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use aml_core::eval::ProgramEvent;
 use aml_core::robot::{MoveRequest, Trip};
-use mcap::records::MessageHeader;
 use nalgebra::Isometry3;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -116,6 +115,10 @@ pub struct Recorder {
     /// The latest of them: what a process killed now would leave.
     written_ns: u64,
     failed: Option<String>,
+    /// Whether it drops what its writer cannot take rather than wait (the live view).
+    lossy: bool,
+    /// What a lossy recorder dropped: events (a batch of ticks' states is one).
+    dropped: u64,
     /// The sources attached at the start; compiling one of them attaches it no more.
     initial_sources: Vec<(String, String)>,
 }
@@ -176,7 +179,22 @@ impl Recorder {
             ("sources".to_string(), info.sources.iter().map(|(name, _)| name.as_str()).collect::<Vec<_>>().join("\n")),
         ]);
         writer.write_metadata(&mcap::records::Metadata { name: "aml".to_string(), metadata }).map_err(fail)?;
+        let output = FileOutput { file: writer, channels };
+        Recorder::begin(output, sim, info.sources.clone(), path.to_path_buf(), false).map_err(fail)
+    }
 
+    /// A recorder writing to `output` what does not change during the run (at time 0: the
+    /// static frames, the URDF, the scene) and then the run. A `lossy` one never holds the
+    /// run back: what its writer cannot take is dropped and counted (the live view).
+    pub(super) fn begin<O: Output>(
+        mut output: O,
+        sim: &Sim,
+        sources: Vec<(String, String)>,
+        path: PathBuf,
+        lossy: bool,
+    ) -> Result<Recorder, String> {
+        let model = sim.model();
+        let world = sim.world();
         // Frames: a link moves with the joints unless no movable joint lies between it and
         // the root; objects move unless fixed. Object frames are the objects' names, unless a
         // link has the name.
@@ -226,17 +244,16 @@ impl Recorder {
         }
         let scene = scene_update(world, &frame_names[model.links.len()..]);
         let mut sequence = 0;
-        let mut put = |writer: &mut McapFile, channel: Channel, data: Vec<u8>| {
-            let header = MessageHeader { channel_id: channels.id(channel), sequence, log_time: 0, publish_time: 0 };
+        let mut put = |output: &mut O, channel: Channel, data: Vec<u8>| {
             sequence += 1;
-            writer.write(&header, &data)
+            output.put(channel, sequence - 1, 0, &data)
         };
-        let statics = serde_json::to_vec(&Transforms { transforms: statics }).map_err(|e| fail(e.to_string()))?;
-        put(&mut writer, Channel::TfStatic, statics).map_err(fail)?;
-        let urdf = serde_json::to_vec(&StringJson { data: &model.urdf_text }).map_err(|e| fail(e.to_string()))?;
-        put(&mut writer, Channel::RobotDescription, urdf).map_err(fail)?;
-        let scene = serde_json::to_vec(&scene).map_err(|e| fail(e.to_string()))?;
-        put(&mut writer, Channel::Scene, scene).map_err(fail)?;
+        let statics = serde_json::to_vec(&Transforms { transforms: statics }).map_err(|e| e.to_string())?;
+        put(&mut output, Channel::TfStatic, statics)?;
+        let urdf = serde_json::to_vec(&StringJson { data: &model.urdf_text }).map_err(|e| e.to_string())?;
+        put(&mut output, Channel::RobotDescription, urdf)?;
+        let scene = serde_json::to_vec(&scene).map_err(|e| e.to_string())?;
+        put(&mut output, Channel::Scene, scene)?;
 
         let info_joints = &sim.info().joints;
         let joint_names: Vec<String> = info_joints.iter().map(|j| j.name.clone()).collect();
@@ -247,10 +264,12 @@ impl Recorder {
         let (give_back, recycled) = std::sync::mpsc::sync_channel(QUEUE + 2);
         let stride = layout.stride();
         let (tell_written, written) = std::sync::mpsc::channel();
-        let thread = writer::spawn(writer, layout, sequence, receiver, give_back, tell_written)
-            .map_err(|e| fail(format!("cannot start the trace writer: {e}")))?;
+        let thread = writer::spawn(output, layout, sequence, receiver, give_back, tell_written)
+            .map_err(|e| format!("cannot start the trace writer: {e}"))?;
         let mut recorder = Recorder {
-            path: path.to_path_buf(),
+            path,
+            lossy,
+            dropped: 0,
             sender: Some(sender),
             thread: Some(thread),
             stride,
@@ -275,7 +294,7 @@ impl Recorder {
             written,
             written_ns: 0,
             failed: None,
-            initial_sources: info.sources.clone(),
+            initial_sources: sources,
         };
         // The state when recording starts: time 0 for `aml run`, later for `:trace` at the REPL.
         let state = sim.state();
@@ -314,12 +333,28 @@ impl Recorder {
     }
 
     fn send_now(&mut self, event: Event) {
-        if let Some(sender) = &self.sender
-            && sender.send(event).is_err()
-        {
+        let Some(sender) = &self.sender else { return };
+        let stopped = if self.lossy {
+            match sender.try_send(event) {
+                Ok(()) => false,
+                Err(std::sync::mpsc::TrySendError::Full(_)) => {
+                    self.dropped += 1;
+                    false
+                }
+                Err(std::sync::mpsc::TrySendError::Disconnected(_)) => true,
+            }
+        } else {
+            sender.send(event).is_err()
+        };
+        if stopped {
             // The writer stopped (a write failed): `finish` says why.
             self.sender = None;
         }
+    }
+
+    /// What a lossy recorder dropped so far (events; a batch of ten ticks is one).
+    pub fn dropped(&self) -> u64 {
+        self.dropped
     }
 
     fn write<T: Serialize>(&mut self, channel: Channel, message: &T) {
@@ -380,6 +415,9 @@ impl Recorder {
     /// [`FLUSH_EVERY_NS`], and at this tick if it was due), so the wait ends; and it ends at
     /// once when the writer has stopped (recording stopped; `finish` says why).
     fn keep_within_reach(&mut self, ns: u64) {
+        if self.lossy {
+            return;
+        }
         while ns.saturating_sub(self.written_ns) >= MAX_LOSS_NS {
             let next = match self.written.try_recv() {
                 Ok(written) => Ok(written),

@@ -1,14 +1,57 @@
 //! The trace's writer thread: it takes what the recorder queues (messages serialised already,
-//! batches of per-tick states, flushes, sources), formats the states (`json.rs`), and writes
-//! everything in order to the [`McapFile`], in zstd chunks, finishing the file with its
-//! summary when the recorder hangs up. After each flush it tells the recorder the simulated
-//! time the file now holds, which the recorder does not let the run get more than
-//! [`MAX_LOSS_NS`](super::MAX_LOSS_NS) ahead of.
+//! batches of per-tick states, flushes, sources), formats the states (`json.rs`), and puts
+//! everything in order to its [`Output`]: the [`McapFile`], in zstd chunks, finished with its
+//! summary when the recorder hangs up, or the live view's server (`live.rs`). After each
+//! flush it tells the recorder the simulated time the output now holds, which the recorder of
+//! a file does not let the run get more than [`MAX_LOSS_NS`](super::MAX_LOSS_NS) ahead of.
 
 use super::Channel;
 use super::json::{Layout, StateJson};
 use super::mcap_file::{ChannelIds, McapFile};
 use mcap::records::MessageHeader;
+
+/// Where the writer thread puts a trace's messages.
+pub(super) trait Output: Send + 'static {
+    /// One message of `channel` at simulated time `ns`, numbered `sequence`.
+    fn put(&mut self, channel: Channel, sequence: u32, ns: u64, data: &[u8]) -> Result<(), String>;
+    /// Everything put so far survives the process being killed.
+    fn flush(&mut self) -> Result<(), String>;
+    /// A program source met during the run.
+    fn attach(&mut self, name: &str, text: &str, ns: u64) -> Result<(), String>;
+    /// The run is over.
+    fn finish(self) -> Result<(), String>;
+}
+
+/// The trace file, with the channel ids it registered.
+pub(super) struct FileOutput {
+    pub(super) file: McapFile,
+    pub(super) channels: ChannelIds,
+}
+
+impl Output for FileOutput {
+    fn put(&mut self, channel: Channel, sequence: u32, ns: u64, data: &[u8]) -> Result<(), String> {
+        let header = MessageHeader { channel_id: self.channels.id(channel), sequence, log_time: ns, publish_time: ns };
+        self.file.write(&header, data)
+    }
+
+    fn flush(&mut self) -> Result<(), String> {
+        self.file.flush()
+    }
+
+    fn attach(&mut self, name: &str, text: &str, ns: u64) -> Result<(), String> {
+        self.file.attach(&mcap::Attachment {
+            log_time: ns,
+            create_time: ns,
+            name: format!("program/{name}"),
+            media_type: "text/x-aml".to_string(),
+            data: std::borrow::Cow::Borrowed(text.as_bytes()),
+        })
+    }
+
+    fn finish(self) -> Result<(), String> {
+        self.file.finish()
+    }
+}
 use std::sync::mpsc::{Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
 
@@ -34,8 +77,8 @@ pub(super) enum Event {
 
 /// Starts the writer thread. `sequence` is the next message's sequence number (the recorder
 /// wrote the first messages itself); the thread returns how many messages the file has.
-pub(super) fn spawn(
-    file: McapFile,
+pub(super) fn spawn<O: Output>(
+    output: O,
     layout: Layout,
     sequence: u32,
     events: Receiver<Event>,
@@ -44,7 +87,7 @@ pub(super) fn spawn(
 ) -> std::io::Result<JoinHandle<Result<u64, String>>> {
     std::thread::Builder::new()
         .name("aml-trace".to_string())
-        .spawn(move || write_loop(file, layout, sequence, &events, &give_back, &written))
+        .spawn(move || write_loop(output, layout, sequence, &events, &give_back, &written))
 }
 
 /// When the queue is empty the writer naps this long and looks again, up to [`NAPS`] times
@@ -74,49 +117,41 @@ fn next_event(events: &Receiver<Event>) -> Option<Event> {
 
 /// The writer thread: formats the states, writes every message in the order given, flushes
 /// when told, and finishes the file when the recorder hangs up. Returns the message count.
-fn write_loop(
-    mut writer: McapFile,
+fn write_loop<O: Output>(
+    mut output: O,
     layout: Layout,
     mut sequence: u32,
     events: &Receiver<Event>,
     give_back: &SyncSender<Batch>,
     written: &Sender<u64>,
 ) -> Result<u64, String> {
-    let channels: ChannelIds = writer.channels();
     let mut messages = u64::from(sequence);
     let mut states = StateJson::new(layout);
-    let mut put = |writer: &mut McapFile, channel: u16, ns: u64, data: &[u8]| {
-        let header = MessageHeader { channel_id: channel, sequence, log_time: ns, publish_time: ns };
+    let mut put = |output: &mut O, channel: Channel, ns: u64, data: &[u8]| {
+        let number = sequence;
         sequence = sequence.wrapping_add(1);
         messages += 1;
-        writer.write(&header, data)
+        output.put(channel, number, ns, data)
     };
     while let Some(event) = next_event(events) {
         match event {
-            Event::Message { channel, ns, data } => put(&mut writer, channels.id(channel), ns, &data)?,
+            Event::Message { channel, ns, data } => put(&mut output, channel, ns, &data)?,
             Event::Flush { ns } => {
-                writer.flush()?;
+                output.flush()?;
                 // The recorder may have finished: nobody to tell.
                 let _ = written.send(ns);
             }
-            Event::Attach { name, text, ns } => writer.attach(&mcap::Attachment {
-                log_time: ns,
-                create_time: ns,
-                name: format!("program/{name}"),
-                media_type: "text/x-aml".to_string(),
-                data: std::borrow::Cow::Borrowed(text.as_bytes()),
-            })?,
+            Event::Attach { name, text, ns } => output.attach(&name, &text, ns)?,
             Event::States { ticks, values } => {
                 let stride = states.stride();
                 for (&(ns, fresh), state) in ticks.iter().zip(values.chunks_exact(stride)) {
-                    states
-                        .format(ns, fresh, state, |channel, data| put(&mut writer, channels.id(channel), ns, data))?;
+                    states.format(ns, fresh, state, |channel, data| put(&mut output, channel, ns, data))?;
                 }
                 // Back to the recorder for its next batch (dropped if it has enough).
                 let _ = give_back.try_send((ticks, values));
             }
         }
     }
-    writer.finish()?;
+    output.finish()?;
     Ok(messages)
 }

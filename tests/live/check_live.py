@@ -1,0 +1,210 @@
+"""The live view against a real client: `aml run --live` served over Foxglove's WebSocket
+protocol, read by the `websockets` package (no code shared with the server).
+
+    python tests/live/check_live.py --aml target/debug/aml
+
+Checks: the channels advertised are the trace's, with their schemas; what is written once
+(/robot_description, /tf_static, /scene) reaches a client that connects later; /joints and
+/tf arrive at the pace's rate (at --pace 1, 1,000 ticks a second within 10 %); two clients at
+once; a client that leaves mid-run changes nothing; a port in use is a clear error (exit 2);
+the run's output is the same with and without the view. Exits 1 on the first failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import websockets
+
+TOPICS = ["/tf", "/tf_static", "/robot_description", "/scene", "/joints", "/sensors", "/program", "/motion", "/monitor", "/log"]
+SUBPROTOCOL = "foxglove.sdk.v1"
+
+
+def fail(message: str) -> None:
+    print(f"FAIL: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def start(aml: str, program: Path, *flags: str) -> tuple[subprocess.Popen[str], str]:
+    """Starts `aml run` with a live view on a free port; the process and the server's URL."""
+    proc = subprocess.Popen(
+        [aml, "run", "--live=127.0.0.1:0", *flags, str(program)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stderr is not None
+    line = proc.stderr.readline()
+    if "live view on ws://" not in line:
+        proc.kill()
+        fail(f"aml did not say where the live view is: {line!r}")
+    return proc, line.split("live view on ", 1)[1].split()[0]
+
+
+class Client:
+    """A Foxglove WebSocket client: the advertised channels, and the messages of those it
+    subscribed to, each with its log time and when it arrived."""
+
+    def __init__(self) -> None:
+        self.channels: dict[str, dict[str, Any]] = {}
+        self.received: dict[str, list[tuple[int, float, bytes]]] = {}
+
+    async def run(self, url: str, topics: list[str], seconds: float) -> None:
+        async with websockets.connect(url, subprotocols=[websockets.Subprotocol(SUBPROTOCOL)], max_size=None) as ws:
+            if ws.subprotocol != SUBPROTOCOL:
+                fail(f"the server chose the subprotocol {ws.subprotocol!r}")
+            by_sub: dict[int, str] = {}
+            subscribed = False
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                try:
+                    message = await asyncio.wait_for(ws.recv(), timeout=max(0.01, end - time.monotonic()))
+                except asyncio.TimeoutError:
+                    break
+                except websockets.ConnectionClosed:
+                    break
+                if isinstance(message, str):
+                    op = json.loads(message)
+                    if op.get("op") == "advertise":
+                        for channel in op["channels"]:
+                            self.channels[channel["topic"]] = channel
+                    if not subscribed and all(t in self.channels for t in topics):
+                        subs = [{"id": i + 1, "channelId": self.channels[t]["id"]} for i, t in enumerate(topics)]
+                        by_sub = {i + 1: t for i, t in enumerate(topics)}
+                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                        subscribed = True
+                else:
+                    if message[0] != 1:
+                        continue
+                    sub, log_time = struct.unpack_from("<IQ", message, 1)
+                    topic = by_sub.get(sub)
+                    if topic is not None:
+                        self.received.setdefault(topic, []).append((log_time, time.monotonic(), message[13:]))
+
+
+def rate_of(samples: list[tuple[int, float, bytes]], skip: float = 0.5) -> float:
+    """Messages a second of wall time, after the first `skip` seconds of them."""
+    if len(samples) < 2:
+        return 0.0
+    start = samples[0][1] + skip
+    later = [s for s in samples if s[1] >= start]
+    if len(later) < 2:
+        return 0.0
+    return (len(later) - 1) / (later[-1][1] - later[0][1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--aml", required=True)
+    aml = parser.parse_args().aml
+    with tempfile.TemporaryDirectory() as tmp:
+        program = Path(tmp) / "still.aml"
+        program.write_text("MOVE(<JX>, <10>);\nDELAY(2.5);\nDISPLAY('done', TIME());\n")
+
+        # One client, the whole protocol.
+        proc, url = start(aml, program, "--pace", "1")
+        client = Client()
+        asyncio.run(client.run(url, ["/joints", "/tf", "/robot_description", "/tf_static", "/scene", "/log"], 2.2))
+        out, err = proc.communicate(timeout=30)
+        if proc.returncode != 0:
+            fail(f"aml run --live exited {proc.returncode}: {err}")
+        if sorted(client.channels) != sorted(TOPICS):
+            fail(f"advertised {sorted(client.channels)}, expected the trace's {sorted(TOPICS)}")
+        for topic, channel in client.channels.items():
+            if channel["encoding"] != "json" or not channel.get("schemaName") or not channel.get("schema"):
+                fail(f"{topic} is advertised without its JSON schema: {channel}")
+        robot = client.received.get("/robot_description", [])
+        if not robot or b"<robot" not in robot[0][2]:
+            fail("a client that connected after the start got no /robot_description")
+        if not client.received.get("/tf_static") or not client.received.get("/scene"):
+            fail("a client that connected after the start got no /tf_static or /scene")
+        for topic in ["/joints", "/tf"]:
+            rate = rate_of(client.received.get(topic, []))
+            # /tf carries every moving frame each tick it moved, and at least once a second.
+            low = 900 if topic == "/joints" else 1
+            if topic == "/joints" and not (900 <= rate <= 1100):
+                fail(f"/joints at {rate:.0f} messages a second at --pace 1, expected 1000 within 10 %")
+            if rate < low:
+                fail(f"{topic} at {rate:.1f} messages a second")
+        joints = client.received["/joints"]
+        sim_span = (joints[-1][0] - joints[0][0]) / 1e9
+        wall_span = joints[-1][1] - joints[0][1]
+        if not (0.9 <= sim_span / wall_span <= 1.1):
+            fail(f"{sim_span:.2f} s of simulated time in {wall_span:.2f} s of wall time at --pace 1")
+        print(f"one client: {len(joints)} /joints at {rate_of(joints):.0f} a second; channels and schemas as the trace's")
+
+        # Two clients at once; the second leaves half-way.
+        proc, url = start(aml, program, "--pace", "1")
+        first, second = Client(), Client()
+
+        async def both() -> None:
+            await asyncio.gather(first.run(url, ["/joints"], 2.2), second.run(url, ["/joints"], 0.8))
+
+        asyncio.run(both())
+        out_live, err = proc.communicate(timeout=30)
+        if proc.returncode != 0:
+            fail(f"aml run with a client that left exited {proc.returncode}: {err}")
+        r1, r2 = rate_of(first.received.get("/joints", [])), rate_of(second.received.get("/joints", []), skip=0.2)
+        if not (900 <= r1 <= 1100 and 900 <= r2 <= 1100):
+            fail(f"two clients got /joints at {r1:.0f} and {r2:.0f} a second")
+        print(f"two clients: {r1:.0f} and {r2:.0f} /joints a second; the second left after 0.8 s")
+
+        # The same output without the view.
+        plain = subprocess.run([aml, "run", str(program)], capture_output=True, text=True, timeout=30)
+        if plain.stdout != out_live:
+            fail(f"the output differs with the live view: {plain.stdout!r} against {out_live!r}")
+
+        # The REPL: `:live` on a free port (then real time), a client, `:live off`.
+        repl = subprocess.Popen(
+            [aml], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        assert repl.stdin is not None and repl.stderr is not None
+        repl.stdin.write(":live 127.0.0.1:0\n")
+        repl.stdin.flush()
+        line = repl.stderr.readline()
+        if "live view on ws://" not in line:
+            repl.kill()
+            fail(f"the REPL's :live said {line!r}")
+        url = line.split("live view on ", 1)[1].split()[0]
+        repl.stdin.write("DELAY(2);\nDELAY(1);\n:live off\nDISPLAY('after', TIME());\n")
+        repl.stdin.close()
+        at_prompt = Client()
+        asyncio.run(at_prompt.run(url, ["/joints", "/program"], 2.6))
+        assert repl.stdout is not None
+        repl_out, repl_err = repl.stdout.read(), repl.stderr.read()
+        repl.wait(timeout=30)
+        if repl.returncode != 0 or "after 3.0" not in repl_out:
+            fail(f"the REPL with :live exited {repl.returncode}: {repl_out!r} {repl_err!r}")
+        r = rate_of(at_prompt.received.get("/joints", []), skip=0.3)
+        if not (900 <= r <= 1100):
+            fail(f"the REPL's live view sent /joints at {r:.0f} a second (real time by default)")
+        if not any(b"DELAY" in m[2] for m in at_prompt.received.get("/program", [])):
+            fail("the REPL's live view sent no /program statement")
+        print(f"the REPL: :live, /joints at {r:.0f} a second at the default real time, :live off")
+
+        # A port in use.
+        with socket.socket() as taken:
+            taken.bind(("127.0.0.1", 0))
+            taken.listen()
+            port = taken.getsockname()[1]
+            refused = subprocess.run(
+                [aml, "run", f"--live=127.0.0.1:{port}", str(program)], capture_output=True, text=True, timeout=30
+            )
+        if refused.returncode != 2 or "cannot listen on 127.0.0.1:" not in refused.stderr:
+            fail(f"a port in use gave exit {refused.returncode}: {refused.stderr!r}")
+        print(f"a port in use: exit 2, {refused.stderr.strip().splitlines()[0]}")
+    print("live view: all checks passed")
+
+
+if __name__ == "__main__":
+    main()
