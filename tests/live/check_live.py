@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import signal
 import socket
 import struct
 import subprocess
@@ -90,6 +91,64 @@ class Client:
                     topic = by_sub.get(sub)
                     if topic is not None:
                         self.received.setdefault(topic, []).append((log_time, time.monotonic(), message[13:]))
+
+
+def playback_request(play: bool, speed: float, seek_ns: int | None, request_id: str) -> bytes:
+    """A client's playback control request (binary opcode 3)."""
+    rid = request_id.encode()
+    return struct.pack("<BBfBQI", 3, 0 if play else 1, speed, 1 if seek_ns is not None else 0, seek_ns or 0, len(rid)) + rid
+
+
+async def check_playback(url: str) -> None:
+    """Against `aml replay --live`: the capabilities, paused at the start with the latched
+    messages sent, play at 2x (the trace's time twice as fast as the wall's), a seek."""
+    async with websockets.connect(url, subprotocols=[websockets.Subprotocol(SUBPROTOCOL)], max_size=None) as ws:
+        info = json.loads(await ws.recv())
+        if not {"playbackControl", "time"} <= set(info.get("capabilities", [])):
+            fail(f"the replay server offers {info.get('capabilities')}, not playbackControl and time")
+        channels: dict[str, Any] = {}
+        while len(channels) < len(TOPICS):
+            op = json.loads(await ws.recv())
+            if op.get("op") == "advertise":
+                channels.update({c["topic"]: c for c in op["channels"]})
+        topics = ["/joints", "/robot_description"]
+        subs = [{"id": i + 1, "channelId": channels[t]["id"]} for i, t in enumerate(topics)]
+        await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+        got: dict[str, list[tuple[int, float]]] = {t: [] for t in topics}
+        states: list[bytes] = []
+
+        async def listen(seconds: float) -> None:
+            end = time.monotonic() + seconds
+            while (left := end - time.monotonic()) > 0:
+                try:
+                    message = await asyncio.wait_for(ws.recv(), timeout=left)
+                except asyncio.TimeoutError:
+                    return
+                if isinstance(message, bytes) and message[0] == 1:
+                    sub, ns = struct.unpack_from("<IQ", message, 1)
+                    got[topics[sub - 1]].append((ns, time.monotonic()))
+                elif isinstance(message, bytes) and message[0] == 5:
+                    states.append(message)
+
+        await listen(0.4)
+        if not got["/robot_description"]:
+            fail("a paused replay sent no /robot_description to a new client")
+        if got["/joints"]:
+            fail(f"a paused replay sent {len(got['/joints'])} /joints")
+        await ws.send(playback_request(True, 2.0, None, "play"))
+        await listen(1.0)
+        joints = got["/joints"]
+        if len(joints) < 100 or not states or b"play" not in states[0]:
+            fail(f"playing: {len(joints)} /joints, playback states {states!r}")
+        later = [j for j in joints if j[1] >= joints[0][1] + 0.2]
+        ratio = (later[-1][0] - later[0][0]) / 1e9 / (later[-1][1] - later[0][1])
+        if not (1.6 <= ratio <= 2.4):
+            fail(f"at speed 2 the trace's time ran {ratio:.2f} times the wall's")
+        got["/joints"].clear()
+        await ws.send(playback_request(True, 1.0, 3_000_000_000, "seek"))
+        await listen(0.4)
+        if not got["/joints"] or min(ns for ns, _ in got["/joints"]) < 3_000_000_000:
+            fail(f"after a seek to 3 s the first /joints was at {got['/joints'][:1]}")
 
 
 def rate_of(samples: list[tuple[int, float, bytes]], skip: float = 0.5) -> float:
@@ -191,6 +250,26 @@ def main() -> None:
         if not any(b"DELAY" in m[2] for m in at_prompt.received.get("/program", [])):
             fail("the REPL's live view sent no /program statement")
         print(f"the REPL: :live, /joints at {r:.0f} a second at the default real time, :live off")
+
+        # A trace served again with the app's playback controls (`aml replay --live`).
+        trace = Path(tmp) / "still.mcap"
+        recorded = subprocess.run([aml, "run", "--trace", str(trace), str(program)], capture_output=True, text=True)
+        if recorded.returncode != 0:
+            fail(f"recording the trace failed: {recorded.stderr}")
+        player = subprocess.Popen(
+            [aml, "replay", "--live=127.0.0.1:0", str(trace)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        assert player.stderr is not None
+        line = player.stderr.readline()
+        if "live on ws://" not in line:
+            player.kill()
+            fail(f"aml replay --live said {line!r}")
+        url = line.split("live on ", 1)[1].split()[0]
+        asyncio.run(check_playback(url))
+        player.send_signal(signal.SIGINT)
+        if player.wait(timeout=30) != 0:
+            fail(f"aml replay --live exited {player.returncode} on Ctrl-C")
+        print("replay --live: paused at the start, play at 2x, seek to 3 s, Ctrl-C ends it with 0")
 
         # A port in use.
         with socket.socket() as taken:

@@ -198,7 +198,19 @@ fn main() -> ExitCode {
     let viewed = cli.view.live.is_some() || cli.view.pace.is_some();
     let refused = refused.or_else(|| match &cli.command {
         Some(Command::Run { .. }) | None => None,
-        Some(_) if viewed => Some("--live and --pace go with aml run and the REPL".to_string()),
+        Some(Command::Replay { .. }) if cli.view.pace.is_some() => {
+            Some("aml replay --live takes no --pace: the app's playback controls set the speed".to_string())
+        }
+        Some(Command::Replay { json, at, line, trip, error, .. })
+            if cli.view.live.is_some() && (*json || at.is_some() || line.is_some() || trip.is_some() || *error) =>
+        {
+            Some(
+                "aml replay --live serves the whole trace: it takes no --json, --at, --line, --trip or --error"
+                    .to_string(),
+            )
+        }
+        Some(Command::Replay { .. }) => None,
+        Some(_) if viewed => Some("--live and --pace go with aml run, aml replay (--live) and the REPL".to_string()),
         Some(_) => None,
     });
     if let Some(message) = refused {
@@ -226,9 +238,10 @@ fn main() -> ExitCode {
         Some(Command::Plot { file, out, channels, from, to, width }) => {
             plot::run(&file, &out, &plot::PlotRequest { channels, from, to, width })
         }
-        Some(Command::Replay { file, json, at, line, trip, error }) => {
-            replay::run(&file, json, &replay::Jump { at, line, trip, error })
-        }
+        Some(Command::Replay { file, json, at, line, trip, error }) => match &view.live {
+            Some(address) => replay::serve(&file, address),
+            None => replay::run(&file, json, &replay::Jump { at, line, trip, error }),
+        },
         Some(Command::Plan { domain, problem, search, heuristic, time_limit, triangle }) => plan::run(&plan::Request {
             domain: &domain,
             problem: &problem,

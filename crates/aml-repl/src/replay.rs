@@ -471,3 +471,23 @@ fn first_line(text: &str) -> &str {
 fn indent(text: &str) -> String {
     text.lines().map(|l| format!("    {l}")).collect::<Vec<_>>().join("\n")
 }
+
+/// `aml replay --live FILE`: the trace served to the Foxglove app with its playback controls
+/// (paused at the start) until Ctrl-C, which ends it with status 0.
+pub fn serve(path: &Path, address: &str) -> Status {
+    let stop = aml_core::robot::StopFlag::default();
+    crate::host::install_interrupt(&stop);
+    let ready = |bound: std::net::SocketAddr| {
+        eprintln!(
+            "serving {} live on ws://{bound} (in Foxglove: Open connection, Foxglove WebSocket; Ctrl-C to stop)",
+            path.display()
+        );
+    };
+    match aml_sim::trace::live::replay(path, address, ready, || stop.is_set()) {
+        Ok(()) => Status::Success,
+        Err(err) => {
+            eprintln!("error: {err}");
+            Status::Syntax
+        }
+    }
+}

@@ -14,7 +14,10 @@ use super::record::Recorder;
 use super::writer::Output;
 use crate::observe::{SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
-use foxglove::websocket::{ChannelView, Client, ServerListener};
+use foxglove::websocket::{
+    Capability, ChannelView, Client, PlaybackCommand, PlaybackControlRequest, PlaybackState, PlaybackStatus,
+    ServerListener,
+};
 use foxglove::{ChannelBuilder, Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -44,6 +47,45 @@ pub enum LiveError {
     /// The channels or the recorder could not be made.
     #[error("the live view could not start: {0}")]
     Start(String),
+}
+
+/// `HOST:PORT` (an IPv6 host may be in brackets).
+fn parse_address(address: &str) -> Result<(&str, u16), LiveError> {
+    address
+        .rsplit_once(':')
+        .and_then(|(host, port)| Some((host.trim_start_matches('[').trim_end_matches(']'), port.parse::<u16>().ok()?)))
+        .filter(|(host, _)| !host.is_empty())
+        .ok_or_else(|| LiveError::Address(address.to_string()))
+}
+
+/// The trace's channels, with their schemas, in `context`, in [`Channel::ALL`]'s order.
+fn make_channels(context: &Arc<Context>) -> Result<Vec<Arc<RawChannel>>, LiveError> {
+    Channel::ALL
+        .iter()
+        .map(|c| {
+            let schema = c.schema();
+            ChannelBuilder::new(c.topic())
+                .context(context)
+                .message_encoding(c.message_encoding())
+                .schema(Schema::new(schema.name(), schema.encoding(), schema.text().as_bytes()))
+                .build_raw()
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| LiveError::Start(e.to_string()))
+}
+
+/// A server on `host:port` for `context`'s channels.
+fn server(host: &str, port: u16, context: &Arc<Context>, listener: Arc<Listener>) -> WebSocketServer {
+    WebSocketServer::new()
+        .name(format!("aml {}", env!("CARGO_PKG_VERSION")))
+        .bind(host, port)
+        .context(context)
+        .listener(listener)
+        .message_backlog_size(CLIENT_BACKLOG)
+}
+
+fn bound_address(host: &str, server: &WebSocketServerHandle) -> SocketAddr {
+    SocketAddr::new(host.parse().unwrap_or(std::net::IpAddr::V4(std::net::Ipv4Addr::LOCALHOST)), server.port())
 }
 
 /// The messages a client is sent again when it subscribes: every `/tf_static` message so
@@ -89,13 +131,36 @@ impl Output for LiveOutput {
     }
 }
 
-/// Sends a subscribing client what was written once.
+/// Sends a subscribing client what was written once; for a replay, takes the app's
+/// playback commands.
 struct Listener {
     channels: Vec<Arc<RawChannel>>,
     latched: Arc<Mutex<Latched>>,
+    playback: Option<Arc<Mutex<Player>>>,
 }
 
 impl ServerListener for Listener {
+    fn on_playback_control_request(&self, request: PlaybackControlRequest) -> Option<PlaybackState> {
+        let player = self.playback.as_ref()?;
+        let mut player = player.lock().unwrap_or_else(|p| p.into_inner());
+        player.playing = request.playback_command == PlaybackCommand::Play;
+        if request.playback_speed.is_finite() && request.playback_speed > 0.0 {
+            player.speed = f64::from(request.playback_speed);
+        }
+        if let Some(seek) = request.seek_time {
+            let to = seek.clamp(player.start_ns, player.end_ns);
+            player.seek = Some(to);
+            player.position_ns = to;
+        }
+        Some(PlaybackState {
+            status: if player.playing { PlaybackStatus::Playing } else { PlaybackStatus::Paused },
+            current_time: player.position_ns,
+            playback_speed: player.speed as f32,
+            did_seek: request.seek_time.is_some(),
+            request_id: Some(request.request_id),
+        })
+    }
+
     fn on_subscribe(&self, client: Client, channel: ChannelView) {
         let Some(which) = Channel::from_topic(channel.topic()) else { return };
         let latched = self.latched.lock().unwrap_or_else(|p| p.into_inner());
@@ -131,38 +196,15 @@ impl LiveView {
     /// Starts a server on `address` (`HOST:PORT`; port 0 picks a free one) serving `sim`'s run
     /// from its state now on.
     pub fn start(sim: &Sim, address: &str) -> Result<LiveView, LiveError> {
-        let (host, port) = address
-            .rsplit_once(':')
-            .and_then(|(host, port)| {
-                Some((host.trim_start_matches('[').trim_end_matches(']'), port.parse::<u16>().ok()?))
-            })
-            .filter(|(host, _)| !host.is_empty())
-            .ok_or_else(|| LiveError::Address(address.to_string()))?;
+        let (host, port) = parse_address(address)?;
         let context = Context::new();
-        let channels = Channel::ALL
-            .iter()
-            .map(|c| {
-                let schema = c.schema();
-                ChannelBuilder::new(c.topic())
-                    .context(&context)
-                    .message_encoding(c.message_encoding())
-                    .schema(Schema::new(schema.name(), schema.encoding(), schema.text().as_bytes()))
-                    .build_raw()
-            })
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| LiveError::Start(e.to_string()))?;
+        let channels = make_channels(&context)?;
         let latched = Arc::new(Mutex::new(Latched::default()));
-        let listener = Arc::new(Listener { channels: channels.clone(), latched: latched.clone() });
-        let server = WebSocketServer::new()
-            .name(format!("aml {}", env!("CARGO_PKG_VERSION")))
-            .bind(host, port)
-            .context(&context)
-            .listener(listener)
-            .message_backlog_size(CLIENT_BACKLOG)
+        let listener = Arc::new(Listener { channels: channels.clone(), latched: latched.clone(), playback: None });
+        let server = server(host, port, &context, listener)
             .start_blocking()
             .map_err(|e| LiveError::Listen { address: address.to_string(), reason: e.to_string() })?;
-        let bound =
-            SocketAddr::new(host.parse().unwrap_or(std::net::IpAddr::V4(std::net::Ipv4Addr::LOCALHOST)), server.port());
+        let bound = bound_address(host, &server);
         let output = LiveOutput { channels, latched };
         let label = PathBuf::from(format!("live view at {bound}"));
         let recorder = Recorder::begin(output, sim, Vec::new(), label, true).map_err(LiveError::Start)?;
@@ -227,4 +269,113 @@ pub fn stop(sim: &mut Sim) -> Option<u64> {
     let dropped = live.dropped();
     live.stop();
     Some(dropped)
+}
+
+/// Where a replay stands: the app's commands change it, the serving loop follows it.
+#[derive(Debug)]
+struct Player {
+    playing: bool,
+    speed: f64,
+    position_ns: u64,
+    /// A seek not yet carried out.
+    seek: Option<u64>,
+    start_ns: u64,
+    end_ns: u64,
+}
+
+/// How often the replay loop wakes (wall time).
+const REPLAY_STEP: std::time::Duration = std::time::Duration::from_millis(5);
+
+/// Whether a channel's messages are written once (sent again after a seek, not as time passes).
+fn written_once(channel: Channel) -> bool {
+    channel.once() || channel == Channel::TfStatic
+}
+
+/// Serves the trace at `path` on `address` to the Foxglove app with its playback controls
+/// (play, pause, speed, seek), paused at the start, until `stopped` says so; `ready` is told
+/// where it listens. A message is sent when the playback time passes its log time; after a
+/// seek the static frames, the URDF and the scene are sent again.
+pub fn replay(
+    path: &std::path::Path,
+    address: &str,
+    ready: impl FnOnce(SocketAddr),
+    stopped: impl Fn() -> bool,
+) -> Result<(), LiveError> {
+    let (host, port) = parse_address(address)?;
+    let (_, mut messages) = super::TraceFile::open_with_messages(path).map_err(|e| LiveError::Start(e.to_string()))?;
+    messages.sort_by_key(|m| m.ns);
+    let start_ns = messages.first().map_or(0, |m| m.ns);
+    let end_ns = messages.last().map_or(0, |m| m.ns);
+    let context = Context::new();
+    let channels = make_channels(&context)?;
+    let latched = Arc::new(Mutex::new(Latched::default()));
+    let player = Arc::new(Mutex::new(Player {
+        playing: false,
+        speed: 1.0,
+        position_ns: start_ns,
+        seek: None,
+        start_ns,
+        end_ns,
+    }));
+    let listener =
+        Arc::new(Listener { channels: channels.clone(), latched: latched.clone(), playback: Some(player.clone()) });
+    let handle = server(host, port, &context, listener)
+        .capabilities([Capability::PlaybackControl, Capability::Time])
+        .playback_time_range(start_ns, end_ns)
+        .start_blocking()
+        .map_err(|e| LiveError::Listen { address: address.to_string(), reason: e.to_string() })?;
+    ready(bound_address(host, &handle));
+    let mut output = LiveOutput { channels, latched: latched.clone() };
+    let send_statics = |output: &mut LiveOutput, until: u64| {
+        for m in messages.iter().filter(|m| written_once(m.channel) && m.ns <= until) {
+            let _ = output.put(m.channel, 0, m.ns, &m.data);
+        }
+    };
+    send_statics(&mut output, start_ns);
+    let mut cursor = 0;
+    let mut last = std::time::Instant::now();
+    while !stopped() {
+        std::thread::sleep(REPLAY_STEP);
+        let now = std::time::Instant::now();
+        let elapsed = now - last;
+        last = now;
+        let (position, playing, seeked) = {
+            let mut p = player.lock().unwrap_or_else(|e| e.into_inner());
+            let seeked = p.seek.take();
+            if p.playing && seeked.is_none() {
+                p.position_ns = (p.position_ns + (elapsed.as_secs_f64() * p.speed * 1e9) as u64).min(p.end_ns);
+            }
+            (p.position_ns, p.playing, seeked)
+        };
+        if let Some(to) = seeked {
+            cursor = messages.partition_point(|m| m.ns < to);
+            latched.lock().unwrap_or_else(|e| e.into_inner()).statics.clear();
+            send_statics(&mut output, to);
+            handle.broadcast_time(to);
+        }
+        if !playing {
+            continue;
+        }
+        while cursor < messages.len() && messages[cursor].ns <= position {
+            let m = &messages[cursor];
+            if !written_once(m.channel) {
+                let _ = output.put(m.channel, 0, m.ns, &m.data);
+            }
+            cursor += 1;
+        }
+        handle.broadcast_time(position);
+        if position >= end_ns {
+            let mut p = player.lock().unwrap_or_else(|e| e.into_inner());
+            p.playing = false;
+            handle.broadcast_playback_state(PlaybackState {
+                status: PlaybackStatus::Ended,
+                current_time: position,
+                playback_speed: p.speed as f32,
+                did_seek: false,
+                request_id: None,
+            });
+        }
+    }
+    handle.stop().wait_blocking();
+    Ok(())
 }

@@ -29,7 +29,9 @@ pub mod record;
 mod writer;
 
 pub use channel::{Channel, Schema};
-pub use read::{JointSample, LogLine, MonitorTrip, Motion, ProgramStep, SensorSample, TraceError, TraceFile};
+pub use read::{
+    JointSample, LogLine, MonitorTrip, Motion, ProgramStep, RawMessage, SensorSample, TraceError, TraceFile,
+};
 pub use record::{RecordError, Recorder, TraceInfo, TraceSummary, finish, start};
 
 /// The version of our trace layout (channels, schemas, metadata). A reader refuses a trace

@@ -182,6 +182,17 @@ pub struct LogLine {
     pub line: u32,
 }
 
+/// A message of a trace as the file holds it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RawMessage {
+    /// Its channel.
+    pub channel: Channel,
+    /// Its log time (simulated ns).
+    pub ns: u64,
+    /// Its bytes (JSON).
+    pub data: Vec<u8>,
+}
+
 /// A trace read into memory.
 #[derive(Clone, Debug, Default)]
 pub struct TraceFile {
@@ -322,6 +333,20 @@ impl TraceFile {
 
     /// Reads a trace from its bytes (`name` is for messages).
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<TraceFile, TraceError> {
+        TraceFile::read(bytes, name, None)
+    }
+
+    /// Reads a trace file and also every message of one of our channels as it is, in the
+    /// file's order (for serving the trace again: `aml replay --live`).
+    pub fn open_with_messages(path: &Path) -> Result<(TraceFile, Vec<RawMessage>), TraceError> {
+        let bytes = crate::files::read_bytes(path, crate::files::FileKind::Trace)
+            .map_err(|reason| TraceError::Io { path: path.display().to_string(), reason })?;
+        let mut messages = Vec::new();
+        let trace = TraceFile::read(&bytes, &path.display().to_string(), Some(&mut messages))?;
+        Ok((trace, messages))
+    }
+
+    fn read(bytes: &[u8], name: &str, mut raw: Option<&mut Vec<RawMessage>>) -> Result<TraceFile, TraceError> {
         if !bytes.starts_with(mcap::MAGIC) {
             return Err(TraceError::NotMcap { path: name.to_string() });
         }
@@ -400,6 +425,9 @@ impl TraceFile {
                         )));
                     };
                     trace.end_ns = trace.end_ns.max(header.log_time);
+                    if let (Some(raw), Some(channel)) = (raw.as_deref_mut(), Channel::from_topic(topic)) {
+                        raw.push(RawMessage { channel, ns: header.log_time, data: data.to_vec() });
+                    }
                     *trace.counts.entry(topic.clone()).or_insert(0) += 1;
                     trace
                         .take(topic, header.log_time, &data)
