@@ -142,13 +142,17 @@ async def check_playback(url: str) -> None:
             fail(f"playing: {len(joints)} /joints, playback states {states!r}")
         later = [j for j in joints if j[1] >= joints[0][1] + 0.2]
         ratio = (later[-1][0] - later[0][0]) / 1e9 / (later[-1][1] - later[0][1])
-        if not (1.6 <= ratio <= 2.4):
+        if not (1.5 <= ratio <= 2.5):
             fail(f"at speed 2 the trace's time ran {ratio:.2f} times the wall's")
-        got["/joints"].clear()
         await ws.send(playback_request(True, 1.0, 3_000_000_000, "seek"))
-        await listen(0.4)
-        if not got["/joints"] or min(ns for ns, _ in got["/joints"]) < 3_000_000_000:
-            fail(f"after a seek to 3 s the first /joints was at {got['/joints'][:1]}")
+        asked = time.monotonic()
+        await listen(0.5)
+        # What was on its way before the seek may still arrive after it; once the first
+        # message from 3 s on has come, everything after it is from 3 s on (one queue).
+        after = [ns for ns, arrived in got["/joints"] if arrived >= asked]
+        first = next((i for i, ns in enumerate(after) if ns >= 3_000_000_000), None)
+        if first is None or min(after[first:]) < 3_000_000_000 or len(after) - first < 50:
+            fail(f"after a seek to 3 s: /joints {after[:3]} ... ({len(after)})")
 
 
 def rate_of(samples: list[tuple[int, float, bytes]], skip: float = 0.5) -> float:

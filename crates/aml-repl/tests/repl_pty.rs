@@ -264,3 +264,35 @@ fn jogging_with_keys_then_teaching_the_point() {
     s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
     let _ = s.expect(expectrl::Eof);
 }
+
+#[test]
+fn a_live_view_and_the_pace_at_the_prompt_and_ctrl_c_while_paced() {
+    let mut s = start(&history_file("live"));
+    let out = enter(&mut s, ":live 127.0.0.1:0", READY);
+    assert!(out.contains("live view on ws://127.0.0.1:"), "{out}");
+    assert!(out.contains("simulated time at real time while the view runs"), "{out}");
+    assert!(enter(&mut s, ":pace 4", READY).contains("simulated time at 4 times real time"));
+    assert!(enter(&mut s, ":pace fast", READY).contains("a pace is a rate of real time"));
+    enter(&mut s, ":live off", READY);
+    assert!(enter(&mut s, ":live off", READY).contains("no live view is running"));
+    assert!(enter(&mut s, ":live nowhere", READY).contains("'nowhere' is not an address"));
+    // Ctrl-C stops a paced move as it stops any: the arm decelerates and the program pauses.
+    // 15 in at 1 in/s is 15 s at real time (a fraction of a second unpaced).
+    enter(&mut s, ":pace 1", READY);
+    s.send_line("MOVE(JX, 5, <1, 10, 10>);").unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(500));
+    s.send(ControlCode::EndOfText).unwrap_or_else(|e| panic!("{e}"));
+    let out = expect(&mut s, PAUSED);
+    assert!(out.contains("interrupted"), "{out}");
+    let out = enter(&mut s, ":where", PAUSED);
+    let jx: f64 = out
+        .split("JX ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no JX in {out}"));
+    assert!(jx > 17.0 && jx < 20.0, "at real time the arm had moved a little when stopped: JX {jx}");
+    enter(&mut s, ":abort", READY);
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
