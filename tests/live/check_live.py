@@ -6,7 +6,7 @@ protocol, read by the `websockets` package (no code shared with the server).
 Checks: the channels advertised are the trace's, with their schemas; what is written once
 (/robot_description, /tf_static, /scene) reaches a client that connects later; /joints and
 /tf arrive at the pace's rate (at --pace 1, 1,000 ticks a second within 10 %); two clients at
-once; a client that leaves mid-run changes nothing; a port in use is a clear error (exit 2);
+once; a client that leaves mid-run, or stops reading, changes nothing; a port in use is a clear error (exit 2);
 the run's output is the same with and without the view. Exits 1 on the first failure.
 """
 
@@ -21,6 +21,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -221,6 +222,42 @@ def main() -> None:
         if not (900 <= r1 <= 1100 and 900 <= r2 <= 1100):
             fail(f"two clients got /joints at {r1:.0f} and {r2:.0f} a second")
         print(f"two clients: {r1:.0f} and {r2:.0f} /joints a second; the second left after 0.8 s")
+
+        # A client that subscribes to everything and then stops reading (its socket fills)
+        # slows nothing: the others get every tick, the run ends on time.
+        proc, url = start(aml, program, "--pace", "1")
+        began = time.monotonic()
+        ended: list[float] = []
+        waiter = threading.Thread(target=lambda: (proc.wait(timeout=60), ended.append(time.monotonic())))
+        waiter.start()
+        reader = Client()
+
+        async def stalled() -> None:
+            async with websockets.connect(
+                url, subprotocols=[websockets.Subprotocol(SUBPROTOCOL)], max_size=None, max_queue=2, close_timeout=0.1
+            ) as ws:
+                await ws.recv()
+                advertised = json.loads(await ws.recv())
+                subs = [{"id": i + 1, "channelId": c["id"]} for i, c in enumerate(advertised["channels"])]
+                await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                await asyncio.sleep(2.6)
+
+        async def stall_and_read() -> None:
+            await asyncio.gather(stalled(), reader.run(url, ["/joints"], 2.2))
+
+        asyncio.run(stall_and_read())
+        waiter.join()
+        assert proc.stdout is not None
+        out = proc.stdout.read()
+        took = ended[0] - began
+        simulated = float(out.split()[-1])
+        r = rate_of(reader.received.get("/joints", []))
+        if proc.returncode != 0 or not (900 <= r <= 1100) or took > simulated + 1.5:
+            fail(
+                f"with a stalled client: exit {proc.returncode}, the other got {r:.0f} /joints a second, "
+                f"the {simulated} s run took {took:.1f} s"
+            )
+        print(f"a stalled client: the other got {r:.0f} /joints a second; the {simulated} s run took {took:.1f} s")
 
         # The same output without the view.
         plain = subprocess.run([aml, "run", str(program)], capture_output=True, text=True, timeout=30)

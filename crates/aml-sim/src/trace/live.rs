@@ -84,6 +84,23 @@ fn server(host: &str, port: u16, context: &Arc<Context>, listener: Arc<Listener>
         .message_backlog_size(CLIENT_BACKLOG)
 }
 
+/// How long stopping a server waits for its clients' connections to close: a client that
+/// stopped reading would otherwise hold the process up until its socket gives in.
+const SHUTDOWN_WAIT: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Stops a server, waiting at most [`SHUTDOWN_WAIT`] (the rest closes in the background).
+fn shut_down(server: WebSocketServerHandle) {
+    let shutdown = server.stop();
+    let (done, finished) = std::sync::mpsc::channel();
+    let waiter = std::thread::Builder::new().name("aml-live-stop".to_string()).spawn(move || {
+        shutdown.wait_blocking();
+        let _ = done.send(());
+    });
+    if waiter.is_ok() {
+        let _ = finished.recv_timeout(SHUTDOWN_WAIT);
+    }
+}
+
 fn bound_address(host: &str, server: &WebSocketServerHandle) -> SocketAddr {
     SocketAddr::new(host.parse().unwrap_or(std::net::IpAddr::V4(std::net::Ipv4Addr::LOCALHOST)), server.port())
 }
@@ -231,7 +248,7 @@ impl LiveView {
     pub fn stop(&mut self) {
         let _ = self.recorder.finish();
         if let Some(server) = self.server.take() {
-            server.stop().wait_blocking();
+            shut_down(server);
         }
     }
 }
@@ -376,6 +393,6 @@ pub fn replay(
             });
         }
     }
-    handle.stop().wait_blocking();
+    shut_down(handle);
     Ok(())
 }
