@@ -38,6 +38,15 @@ const READY: &str = "aml> \r\x1b[5C";
 /// The same for the paused program's prompt.
 const PAUSED: &str = "aml (paused)> \r\x1b[14C";
 
+/// JX as `:where` shows it.
+fn jx_of(out: &str) -> f64 {
+    out.split("JX ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no JX in {out}"))
+}
+
 /// Types a line and waits for the prompt `ready` (what comes back before it is returned),
 /// so that the next line is not typed while a statement is still running.
 fn enter(session: &mut Pty, line: &str, ready: &str) -> String {
@@ -167,12 +176,7 @@ fn ctrl_c_stops_a_long_move_and_pauses() {
     let out = expect(&mut s, PAUSED);
     assert!(out.contains("interrupted"), "{out}");
     let out = enter(&mut s, ":where", PAUSED);
-    let jx: f64 = out
-        .split("JX ")
-        .nth(1)
-        .and_then(|rest| rest.split_whitespace().next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no JX in {out}"));
+    let jx = jx_of(&out);
     assert!(jx > 0.0 && jx < 20.0, "the arm stopped part way: JX {jx}");
     enter(&mut s, ":abort", READY);
     // Ctrl-C at the prompt clears the line; Ctrl-D leaves.
@@ -285,12 +289,7 @@ fn a_live_view_and_the_pace_at_the_prompt_and_ctrl_c_while_paced() {
     let out = expect(&mut s, PAUSED);
     assert!(out.contains("interrupted"), "{out}");
     let out = enter(&mut s, ":where", PAUSED);
-    let jx: f64 = out
-        .split("JX ")
-        .nth(1)
-        .and_then(|rest| rest.split_whitespace().next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no JX in {out}"));
+    let jx = jx_of(&out);
     assert!(jx > 17.0 && jx < 20.0, "at real time the arm had moved a little when stopped: JX {jx}");
     enter(&mut s, ":abort", READY);
     s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
