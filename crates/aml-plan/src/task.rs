@@ -55,6 +55,16 @@ pub enum GroundError {
     TooBig(usize),
 }
 
+/// How a task names a ground fact or action: `on c a`.
+pub fn fact_key(predicate: &str, args: &[impl AsRef<str>]) -> String {
+    let mut key = predicate.to_string();
+    for a in args {
+        key.push(' ');
+        key.push_str(a.as_ref());
+    }
+    key
+}
+
 /// A state: one bit per fact.
 pub type State = Box<[u64]>;
 
@@ -65,14 +75,7 @@ impl Task {
             domain.constants.iter().chain(&problem.objects).map(|t| (t.name.as_str(), t.kind.as_str())).collect();
         let fluent: HashSet<&str> =
             domain.actions.iter().flat_map(|a| a.effect.iter().map(|l| l.atom.predicate.as_str())).collect();
-        let key = |predicate: &str, args: &[&str]| {
-            let mut key = predicate.to_string();
-            for a in args {
-                key.push(' ');
-                key.push_str(a);
-            }
-            key
-        };
+        let key = |predicate: &str, args: &[&str]| fact_key(predicate, args);
         let init_keys: HashSet<String> = problem
             .init
             .iter()
@@ -166,8 +169,13 @@ impl Task {
 
     /// The initial state.
     pub fn initial_state(&self) -> State {
+        self.state_of(self.init.iter().copied())
+    }
+
+    /// The state in which exactly `facts` hold.
+    pub fn state_of(&self, facts: impl IntoIterator<Item = usize>) -> State {
         let mut state = vec![0u64; self.facts.len().div_ceil(64)].into_boxed_slice();
-        for &f in &self.init {
+        for f in facts {
             state[f / 64] |= 1 << (f % 64);
         }
         state

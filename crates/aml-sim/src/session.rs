@@ -150,15 +150,20 @@ impl<'a> Host<'a> {
     /// Finishes the trace being recorded, if any (what ended the run was logged where it
     /// happened: [`Host::run`], [`Host::compile`], [`Host::guarded`], [`Host::log_error`]).
     pub fn finish_trace(&mut self) -> Option<Result<TraceSummary, RecordError>> {
+        self.unobserve(trace::finish)
+    }
+
+    /// Takes an observer off the simulation with `take`; when nobody watches any more,
+    /// statements cost the interpreter one branch again.
+    fn unobserve<T>(&mut self, take: impl FnOnce(&mut crate::sim::Sim) -> T) -> T {
         let mut sim = self.robot.lock();
-        let finished = trace::finish(&mut sim);
+        let taken = take(&mut sim);
         let observed = sim.is_observed();
         drop(sim);
         if !observed {
-            // Nobody listens: statements cost the interpreter one branch again.
             self.interp.set_observer(None);
         }
-        finished
+        taken
     }
 
     /// Starts a live view of the run on `address` (`HOST:PORT`; port 0: a free one),
@@ -171,14 +176,7 @@ impl<'a> Host<'a> {
 
     /// Stops the live view, if one runs; how many events it dropped.
     pub fn stop_live(&mut self) -> Option<u64> {
-        let mut sim = self.robot.lock();
-        let stopped = trace::live::stop(&mut sim);
-        let observed = sim.is_observed();
-        drop(sim);
-        if !observed {
-            self.interp.set_observer(None);
-        }
-        stopped
+        self.unobserve(trace::live::stop)
     }
 
     /// Runs simulated time at `pace` (`None`: as fast as it goes).

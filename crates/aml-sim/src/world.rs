@@ -156,7 +156,7 @@ enum FaultFile {
 
 /// A fault injected into a run: something going wrong that the program did not ask for,
 /// for testing how it copes (execution monitoring, retries).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Fault {
     /// The held part slips out of the gripper and falls.
     Drop(DropWhen),

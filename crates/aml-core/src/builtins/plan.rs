@@ -20,6 +20,7 @@ use crate::eval::watch;
 use crate::value::Value;
 use aml_plan::gps::{GpsLimits, means_ends};
 use aml_plan::strips::{self, Fact, Operator};
+use aml_plan::task::fact_key;
 use aml_plan::{Domain, Heuristic, Notation, Outcome, Problem, Search, SearchLimits, Task, TriangleTable};
 use std::collections::HashMap;
 use std::fmt;
@@ -336,11 +337,7 @@ fn plan_of(planning: &Planning, value: &Value, name: &str) -> Result<Vec<usize>,
     let mut actions = Vec::with_capacity(steps.len());
     for (i, step) in steps.iter().enumerate() {
         let fact = fact_of(step, name)?;
-        let mut key = fact.predicate.to_ascii_lowercase();
-        for a in &fact.args {
-            key.push(' ');
-            key.push_str(&a.to_ascii_lowercase());
-        }
+        let key = fact_key(&fact.predicate, &fact.args).to_ascii_lowercase();
         let text = name_text(&key);
         let Some(&a) = by_name.get(key.as_str()) else {
             return Err(RuntimeError::new(
@@ -409,17 +406,10 @@ fn sensed(planning: &Planning, value: &Value) -> Result<(Box<[u64]>, Problem), R
     let problem = strips::from_state(&planning.domain, &planning.problem, &facts)
         .map_err(|e| RuntimeError::new(ErrorKind::Value, format!("PLANEX: {e}")))?;
     let index: HashMap<&str, usize> = planning.task.facts.iter().enumerate().map(|(i, f)| (f.as_str(), i)).collect();
-    let mut state = vec![0u64; planning.task.facts.len().div_ceil(64)].into_boxed_slice();
-    for atom in &problem.init {
-        let mut key = atom.predicate.clone();
-        for a in &atom.args {
-            key.push(' ');
-            key.push_str(a);
-        }
-        if let Some(&f) = index.get(key.as_str()) {
-            state[f / 64] |= 1 << (f % 64);
-        }
-    }
+    // A fact the task never has (none of its actions needs or makes it) is in no kernel.
+    let state = planning
+        .task
+        .state_of(problem.init.iter().filter_map(|a| index.get(fact_key(&a.predicate, &a.args).as_str()).copied()));
     Ok((state, problem))
 }
 

@@ -57,7 +57,7 @@ impl Sim {
             if self.fault_states[i].spent {
                 continue;
             }
-            let message = match self.world.faults[i].clone() {
+            let message = match self.world.faults[i] {
                 Fault::Drop(when) => {
                     let time = match when {
                         DropWhen::At(t) => Some(t),

@@ -122,7 +122,7 @@ struct LiveOutput {
 
 impl Output for LiveOutput {
     fn put(&mut self, channel: Channel, _sequence: u32, ns: u64, data: &[u8]) -> Result<(), String> {
-        if channel.once() || channel == Channel::TfStatic {
+        if written_once(channel) {
             let mut latched = self.latched.lock().unwrap_or_else(|p| p.into_inner());
             match channel {
                 Channel::TfStatic => latched.statics.push((ns, data.to_vec())),
