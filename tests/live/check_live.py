@@ -3,7 +3,8 @@ protocol, read by the `websockets` package (no code shared with the server).
 
     python tests/live/check_live.py --aml target/debug/aml
 
-Checks: the channels advertised are the trace's, with their schemas; what is written once
+Checks: the channels advertised are the trace's, with their schemas (protobuf by default, JSON
+with --trace-encoding json; /joints and /tf decoded with the schema advertised); what is written once
 (/robot_description, /tf_static, /scene) reaches a client that connects later; /joints and
 /tf arrive at the pace's rate (at --pace 1, 1,000 ticks a second within 10 %); two clients at
 once; a client that leaves mid-run, or stops reading, changes nothing; a port in use is a clear error (exit 2);
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import base64
 import json
 import signal
 import socket
@@ -27,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import websockets
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory, json_format
 
 TOPICS = ["/tf", "/tf_static", "/robot_description", "/scene", "/joints", "/sensors", "/program", "/motion", "/monitor", "/log"]
 SUBPROTOCOL = "foxglove.sdk.v1"
@@ -92,6 +95,40 @@ class Client:
                     topic = by_sub.get(sub)
                     if topic is not None:
                         self.received.setdefault(topic, []).append((log_time, time.monotonic(), message[13:]))
+
+
+def decoder(channel: dict[str, Any]) -> Any:
+    """Decodes a channel's messages with the schema it was advertised with, to a dict."""
+    if channel["encoding"] == "json":
+        return json.loads
+    if channel["encoding"] != "protobuf" or channel.get("schemaEncoding") != "protobuf":
+        fail(f"{channel['topic']} is advertised as {channel['encoding']} / {channel.get('schemaEncoding')}")
+    files = descriptor_pb2.FileDescriptorSet.FromString(base64.b64decode(channel["schema"]))
+    pool = descriptor_pool.DescriptorPool()
+    for file in files.file:
+        pool.Add(file)
+    message = message_factory.GetMessageClass(pool.FindMessageTypeByName(channel["schemaName"]))
+    return lambda data: json_format.MessageToDict(message.FromString(data), preserving_proto_field_name=True)
+
+
+def check_contents(client: Client, encoding: str) -> None:
+    """The channels are advertised in `encoding` (the URDF always JSON), and the last /joints
+    and a /tf decoded with their schemas say where the arm is: JX at 10 in."""
+    for topic, channel in client.channels.items():
+        expected = "json" if topic == "/robot_description" else encoding
+        schema_encoding = {"json": "jsonschema", "protobuf": "protobuf"}[expected]
+        if channel["encoding"] != expected or channel.get("schemaEncoding") != schema_encoding:
+            fail(f"{topic} is advertised as {channel['encoding']}/{channel.get('schemaEncoding')}, expected {expected}")
+        if not channel.get("schemaName") or not channel.get("schema"):
+            fail(f"{topic} is advertised without its schema: {channel}")
+    joints = decoder(client.channels["/joints"])(client.received["/joints"][-1][2])
+    jx = joints["position"][joints["names"].index("JX")]
+    if abs(jx - 10) > 1e-6 or len(joints["velocity"]) != len(joints["names"]):
+        fail(f"the last /joints decoded to {joints}")
+    tf = [decoder(client.channels["/tf"])(m[2]) for m in client.received["/tf"]]
+    frames = {t["child_frame_id"] for message in tf for t in message.get("transforms", [])}
+    if "hand" not in frames:
+        fail(f"/tf decoded to frames {sorted(frames)}")
 
 
 def playback_request(play: bool, speed: float, seek_ns: int | None, request_id: str) -> bytes:
@@ -184,9 +221,7 @@ def main() -> None:
             fail(f"aml run --live exited {proc.returncode}: {err}")
         if sorted(client.channels) != sorted(TOPICS):
             fail(f"advertised {sorted(client.channels)}, expected the trace's {sorted(TOPICS)}")
-        for topic, channel in client.channels.items():
-            if channel["encoding"] != "json" or not channel.get("schemaName") or not channel.get("schema"):
-                fail(f"{topic} is advertised without its JSON schema: {channel}")
+        check_contents(client, "protobuf")
         robot = client.received.get("/robot_description", [])
         if not robot or b"<robot" not in robot[0][2]:
             fail("a client that connected after the start got no /robot_description")
@@ -205,14 +240,15 @@ def main() -> None:
         wall_span = joints[-1][1] - joints[0][1]
         if not (0.9 <= sim_span / wall_span <= 1.1):
             fail(f"{sim_span:.2f} s of simulated time in {wall_span:.2f} s of wall time at --pace 1")
-        print(f"one client: {len(joints)} /joints at {rate_of(joints):.0f} a second; channels and schemas as the trace's")
+        print(f"one client: {len(joints)} /joints at {rate_of(joints):.0f} a second; channels and schemas as the "
+              "trace's, in protobuf, decoded")
 
-        # Two clients at once; the second leaves half-way.
-        proc, url = start(aml, program, "--pace", "1")
+        # Two clients at once, in JSON; the second leaves half-way.
+        proc, url = start(aml, program, "--pace", "1", "--trace-encoding", "json")
         first, second = Client(), Client()
 
         async def both() -> None:
-            await asyncio.gather(first.run(url, ["/joints"], 2.2), second.run(url, ["/joints"], 0.8))
+            await asyncio.gather(first.run(url, ["/joints", "/tf"], 2.2), second.run(url, ["/joints"], 0.8))
 
         asyncio.run(both())
         out_live, err = proc.communicate(timeout=30)
@@ -221,7 +257,8 @@ def main() -> None:
         r1, r2 = rate_of(first.received.get("/joints", [])), rate_of(second.received.get("/joints", []), skip=0.2)
         if not (900 <= r1 <= 1100 and 900 <= r2 <= 1100):
             fail(f"two clients got /joints at {r1:.0f} and {r2:.0f} a second")
-        print(f"two clients: {r1:.0f} and {r2:.0f} /joints a second; the second left after 0.8 s")
+        check_contents(first, "json")
+        print(f"two clients: {r1:.0f} and {r2:.0f} /joints a second in JSON; the second left after 0.8 s")
 
         # A client that subscribes to everything and then stops reading (its socket fills)
         # slows nothing: the others get every tick, the run ends on time.

@@ -1,12 +1,20 @@
 #!/usr/bin/env python3
-"""Independent verification of aml's traces with the Python `mcap` package and `jsonschema`.
+"""Independent verification of aml's traces with the Python `mcap` package, `jsonschema`,
+`mcap-protobuf-support` and protoc (from `grpcio-tools`).
 
-Runs the real `aml` binary to record traces of the classic tasks (and one run killed with
-SIGKILL), then reads them with a standard MCAP reader and checks, without any of aml's own
-code: the channels, their schema names and encodings; message counts per channel against the
-run's tick count; time order; every Foxglove message against Foxglove's official JSON
-schemas; every aml.* message against the schema embedded in the trace; the attachments and
-metadata; and that a killed run's trace gives back everything up to 100 ms before the kill.
+Runs the real `aml` binary to record traces of the classic tasks in protobuf (the default)
+and some in JSON too (and one run killed with SIGKILL), then reads them with a standard MCAP
+reader and checks, without any of aml's own code: the channels, their schema names and
+encodings; message counts per channel against the run's tick count; time order; every
+Foxglove message against Foxglove's official JSON schemas; every aml.* message against its
+JSON schema (embedded in a JSON trace; the repository's for a protobuf one); the attachments
+and metadata; and that a killed run's trace gives back everything up to 100 ms before the
+kill. A protobuf trace's messages are decoded by mcap-protobuf-support with the descriptors
+embedded in the file and put in their JSON shape (below) before they are validated; its
+aml.* descriptors must be what protoc makes of the repository's .proto files (and so must the
+committed .bin files), with the same fields as the JSON schemas, and its Foxglove ones must
+have the fields of Foxglove's official JSON schemas. The insertion recorded both ways must
+give the same messages.
 
 Usage: verify_traces.py --aml PATH/TO/aml [--schemas DIR] [--out DIR]
 Exit status 0 when every check passed; each failure is printed.
@@ -19,8 +27,15 @@ import subprocess
 import sys
 import tempfile
 
+import base64
+import glob
+
 import jsonschema
+from google.protobuf import descriptor_pb2
+from google.protobuf.message import Message
+from mcap.decoder import DecoderFactory as McapDecoderFactory
 from mcap.reader import NonSeekingReader, make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -40,6 +55,8 @@ CHANNELS = {
     "/monitor": "aml.MonitorEvent",
     "/log": "foxglove.Log",
 }
+PROTO_DIR = os.path.join(REPO, "crates", "aml-sim", "schemas", "proto")
+JSON_DIR = os.path.join(REPO, "crates", "aml-sim", "schemas")
 PER_TICK = ["/tf", "/joints", "/sensors"]
 ONCE = ["/tf_static", "/robot_description", "/scene"]
 TICK_NS = 1_000_000
@@ -62,16 +79,92 @@ def official_schemas(folder):
     return schemas
 
 
+class JsonDecoderFactory(McapDecoderFactory):
+    """Decodes the messages of `json` channels."""
+
+    def decoder_for(self, message_encoding, schema):
+        return json.loads if message_encoding == "json" else None
+
+
+def shape(message):
+    """A decoded protobuf message in the JSON shape Foxglove's JSON schemas (and aml's) give:
+    fields by their .proto names, every field without presence, those with presence when set;
+    `google.protobuf.Timestamp`/`Duration` as `{sec, nsec}`; enums as numbers; bytes base64."""
+    if message.DESCRIPTOR.full_name in ("google.protobuf.Timestamp", "google.protobuf.Duration"):
+        return {"sec": message.seconds, "nsec": message.nanos}
+
+    def one(field, value):
+        if field.message_type is not None:
+            return shape(value)
+        if field.type == field.TYPE_BYTES:
+            return base64.b64encode(value).decode()
+        return value
+
+    out = {}
+    for field in message.DESCRIPTOR.fields:
+        value = getattr(message, field.name)
+        if field.message_type is not None and field.message_type.GetOptions().map_entry:
+            value_field = field.message_type.fields_by_name["value"]
+            out[field.name] = {key: one(value_field, v) for key, v in value.items()}
+        elif field.is_repeated:
+            out[field.name] = [one(field, v) for v in value]
+        elif field.has_presence and not message.HasField(field.name):
+            continue
+        else:
+            out[field.name] = one(field, value)
+    return out
+
+
+def compiled_protos(out):
+    """Each aml.* .proto compiled by protoc: {message name: FileDescriptorSet}."""
+    from grpc_tools import protoc
+
+    sets = {}
+    for proto in sorted(glob.glob(os.path.join(PROTO_DIR, "aml.*.proto"))):
+        name = os.path.basename(proto)[: -len(".proto")]
+        target = os.path.join(out, name + ".bin")
+        code = protoc.main(["protoc", f"--proto_path={PROTO_DIR}", "--include_imports",
+                            f"--descriptor_set_out={target}", proto])
+        if not check(code == 0, f"protoc cannot compile {proto}"):
+            continue
+        with open(target, "rb") as f:
+            sets[name] = descriptor_pb2.FileDescriptorSet.FromString(f.read())
+        with open(os.path.join(PROTO_DIR, name + ".bin"), "rb") as f:
+            committed = descriptor_pb2.FileDescriptorSet.FromString(f.read())
+        check(committed == sets[name], f"{name}.bin is not what protoc makes of {name}.proto: run scripts/protos")
+    return sets
+
+
+def message_fields(descriptor_set, name):
+    """The field names of the message `name` (package.Message) in a FileDescriptorSet."""
+    package, _, message = name.rpartition(".")
+    for file in descriptor_set.file:
+        if file.package == package:
+            for m in file.message_type:
+                if m.name == message:
+                    return {f.name for f in m.field}
+    return None
+
+
+def aml_json_schemas():
+    schemas = {}
+    for path in glob.glob(os.path.join(JSON_DIR, "aml.*.json")):
+        with open(path) as f:
+            schemas[os.path.basename(path)[: -len(".json")]] = json.load(f)
+    return schemas
+
+
 def run_aml(aml, trace, args):
     command = [aml, "run", "--trace", trace] + args
     done = subprocess.run(command, cwd=REPO, capture_output=True, text=True, env=dict(os.environ, NO_COLOR="1"))
     return done.returncode
 
 
-def verify_finished(path, label, foxglove, expect_topics):
-    """A trace whose run ended by itself (successfully or not)."""
+def verify_finished(path, label, foxglove, expect_topics, encoding, protos):
+    """A trace whose run ended by itself (successfully or not), in `encoding`. Returns its
+    messages in their JSON shape, by topic."""
     with open(path, "rb") as f:
-        reader = make_reader(f)
+        reader = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
         summary = reader.get_summary()
         if not check(summary is not None, f"{label}: no summary section"):
             return
@@ -79,24 +172,44 @@ def verify_finished(path, label, foxglove, expect_topics):
         topics = {c.topic: (summary.schemas[c.schema_id].name, summary.schemas[c.schema_id].encoding, c.message_encoding)
                   for c in channels.values()}
         check(set(topics) == set(CHANNELS), f"{label}: channels {sorted(topics)}")
-        for topic, (schema, schema_encoding, encoding) in topics.items():
+        for topic, (schema, schema_encoding, message_encoding) in topics.items():
+            # The URDF is JSON in either (std_msgs/String has no official protobuf schema).
+            expected = "json" if topic == "/robot_description" else encoding
             check(schema == CHANNELS.get(topic), f"{label}: {topic} has schema {schema}")
-            check(schema_encoding == "jsonschema", f"{label}: {topic} schema encoding {schema_encoding}")
-            check(encoding == "json", f"{label}: {topic} message encoding {encoding}")
-        embedded = {s.name: json.loads(s.data) for s in summary.schemas.values()}
-        for name, schema in foxglove.items():
-            check(embedded.get(name) == schema, f"{label}: the embedded {name} is not Foxglove's official schema")
+            check(schema_encoding == {"json": "jsonschema", "protobuf": "protobuf"}[expected],
+                  f"{label}: {topic} schema encoding {schema_encoding}")
+            check(message_encoding == expected, f"{label}: {topic} message encoding {message_encoding}")
+        validators = {name: jsonschema.Draft202012Validator(s) for name, s in foxglove.items()}
+        if encoding == "json":
+            embedded = {s.name: json.loads(s.data) for s in summary.schemas.values()}
+            for name, schema in foxglove.items():
+                check(embedded.get(name) == schema, f"{label}: the embedded {name} is not Foxglove's official schema")
+            for name, schema in embedded.items():
+                if name.startswith("aml.") or name == "std_msgs/String":
+                    validators[name] = jsonschema.Draft202012Validator(schema)
+        else:
+            for s in summary.schemas.values():
+                if s.encoding != "protobuf":
+                    validators[s.name] = jsonschema.Draft202012Validator(json.loads(s.data))
+                    continue
+                embedded = descriptor_pb2.FileDescriptorSet.FromString(s.data)
+                fields = message_fields(embedded, s.name)
+                if s.name.startswith("aml."):
+                    check(embedded == protos.get(s.name), f"{label}: the embedded {s.name} is not protoc's of its .proto")
+                    schema = aml_json_schemas()[s.name]
+                    validators[s.name] = jsonschema.Draft202012Validator(schema)
+                else:
+                    schema = foxglove[s.name]
+                check(fields == set(schema["properties"]),
+                      f"{label}: {s.name}'s protobuf fields {sorted(fields or [])} are not its JSON schema's")
 
         counts = {}
         times = {}
         last = -1
         in_order = True
-        validators = {name: jsonschema.Draft202012Validator(s) for name, s in foxglove.items()}
-        for name, schema in embedded.items():
-            if name.startswith("aml.") or name == "std_msgs/String":
-                validators[name] = jsonschema.Draft202012Validator(schema)
         invalid = {}
-        for schema, channel, message in reader.iter_messages(log_time_order=False):
+        shaped = {}
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
             topic = channel.topic
             counts[topic] = counts.get(topic, 0) + 1
             times.setdefault(topic, []).append(message.log_time)
@@ -108,7 +221,8 @@ def verify_finished(path, label, foxglove, expect_topics):
             # first ones, whole seconds, and the last), which keeps the suite quick.
             if topic in PER_TICK and counts[topic] % 20 != 1 and message.log_time % 1_000_000_000:
                 continue
-            data = json.loads(message.data)
+            data = shape(decoded) if isinstance(decoded, Message) else decoded
+            shaped.setdefault(topic, []).append((message.log_time, data))
             errors = list(validators[schema.name].iter_errors(data))
             if errors:
                 invalid.setdefault(topic, (len(errors), errors[0].message))
@@ -134,8 +248,45 @@ def verify_finished(path, label, foxglove, expect_topics):
         aml = metadata.get("aml", {})
         for key in ("aml_version", "trace_format", "seed", "control_period_s", "command_line"):
             check(key in aml, f"{label}: metadata has no {key}")
-        print(f"ok: {label}: {sum(counts.values())} messages, {ticks} ticks, {os.path.getsize(path)} bytes")
-        return counts
+        print(f"ok: {label} ({encoding}): {sum(counts.values())} messages, {ticks} ticks, "
+              f"{os.path.getsize(path)} bytes")
+        return shaped
+
+
+def without_empty(value):
+    """A message's JSON shape without empty lists (protobuf cannot tell one from none)."""
+    if isinstance(value, dict):
+        return {k: without_empty(v) for k, v in value.items() if v != []}
+    if isinstance(value, list):
+        return [without_empty(v) for v in value]
+    return value
+
+
+def close(a, b):
+    """Equal, numbers within 1e-7 (`/tf` poses are rounded: to decimals in JSON, to a binary
+    grid in protobuf)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(close(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(close(x, y) for x, y in zip(a, b))
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return abs(a - b) <= 1e-7
+    return a == b
+
+
+def compare_encodings(label, proto, json_messages):
+    """The same run's messages in protobuf and in JSON, each in its JSON shape."""
+    check(proto.keys() == json_messages.keys(), f"{label}: the two encodings have different channels")
+    for topic in proto:
+        a = [(t, without_empty(m)) for t, m in proto[topic]]
+        b = [(t, without_empty(m)) for t, m in json_messages.get(topic, [])]
+        exact = topic not in ("/tf", "/tf_static", "/scene")
+        same = a == b if exact else close(a, b)
+        if not check(same, f"{label}: {topic} differs between protobuf and JSON"):
+            first = next(((x, y) for x, y in zip(a, b) if x != y), None)
+            print("     first difference:", str(first)[:600])
+    print(f"ok: {label}: protobuf and JSON hold the same messages "
+          f"({sum(len(v) for v in proto.values())} compared)")
 
 
 def verify_killed(aml, path, label):
@@ -187,18 +338,26 @@ def main():
     out = args.out or tempfile.mkdtemp(prefix="aml-traces-")
     os.makedirs(out, exist_ok=True)
 
+    protos = compiled_protos(out)
+    # (label, arguments, exit status, channels that must have messages, encodings)
     runs = [
-        ("insert", ["scripts/insert.aml"], 0, list(CHANNELS)),
-        ("palletize", ["scripts/palletize.aml"], 0, list(CHANNELS)),
-        ("hanoi", ["scripts/hanoi.aml"], 0, list(CHANNELS)),
-        ("no-bolt", ["--world", "tests/worlds/no_bolt.toml", "scripts/insert.aml"], 1, ["/program", "/motion", "/log"]),
-        ("blocked-bore", ["--world", "tests/worlds/blocked_bore.toml", "scripts/insert.aml"], 1, ["/monitor", "/log"]),
+        ("insert", ["scripts/insert.aml"], 0, list(CHANNELS), ["protobuf", "json"]),
+        ("palletize", ["scripts/palletize.aml"], 0, list(CHANNELS), ["protobuf"]),
+        ("hanoi", ["scripts/hanoi.aml"], 0, list(CHANNELS), ["protobuf"]),
+        ("no-bolt", ["--world", "tests/worlds/no_bolt.toml", "scripts/insert.aml"], 1, ["/program", "/motion", "/log"],
+         ["protobuf"]),
+        ("blocked-bore", ["--world", "tests/worlds/blocked_bore.toml", "scripts/insert.aml"], 1, ["/monitor", "/log"],
+         ["protobuf", "json"]),
     ]
-    for label, run_args, status, expect in runs:
-        path = os.path.join(out, label + ".mcap")
-        code = run_aml(aml, path, run_args)
-        check(code == status, f"{label}: aml exited with {code}, expected {status}")
-        verify_finished(path, label, foxglove, expect)
+    for label, run_args, status, expect, encodings in runs:
+        shaped = {}
+        for encoding in encodings:
+            path = os.path.join(out, f"{label}.{encoding}.mcap")
+            code = run_aml(aml, path, ["--trace-encoding", encoding] + run_args)
+            check(code == status, f"{label}: aml exited with {code}, expected {status}")
+            shaped[encoding] = verify_finished(path, label, foxglove, expect, encoding, protos)
+        if len(shaped) == 2 and all(shaped.values()):
+            compare_encodings(label, shaped["protobuf"], shaped["json"])
     verify_killed(aml, os.path.join(out, "killed.mcap"), "killed")
     if failures:
         print(f"{len(failures)} check(s) failed")

@@ -99,6 +99,8 @@ type Ran<T> = Result<T, String>;
 /// ``sys.stdout``). ``live`` (``"HOST:PORT"``, port 0 for a free one; see :attr:`live`)
 /// serves the run to the Foxglove app as it happens, at real time unless ``pace`` (a rate
 /// of real time) says otherwise; ``pace`` alone paces a run without a view.
+/// ``trace_encoding`` is how the trace and the view encode their messages: ``"protobuf"``
+/// (the default) or ``"json"``.
 #[pyclass(module = "aml", name = "Shell", frozen)]
 pub struct Shell {
     id: u64,
@@ -328,7 +330,10 @@ fn arity(py: Python<'_>, func: &Bound<'_, PyAny>, name: &str) -> PyResult<(usize
 #[pymethods]
 impl Shell {
     #[new]
-    #[pyo3(signature = (robot = None, world = None, seed = 0, trace = None, output = None, live = None, pace = None))]
+    #[pyo3(signature = (
+        robot = None, world = None, seed = 0, trace = None, output = None, live = None, pace = None,
+        trace_encoding = "protobuf"
+    ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -339,7 +344,11 @@ impl Shell {
         output: Option<Py<PyAny>>,
         live: Option<String>,
         pace: Option<f64>,
+        trace_encoding: &str,
     ) -> PyResult<Shell> {
+        let encoding = aml_sim::trace::Encoding::from_name(trace_encoding).ok_or_else(|| {
+            PyValueError::new_err(format!("trace_encoding is 'protobuf' or 'json', found '{trace_encoding}'"))
+        })?;
         let pace = match pace {
             None => None,
             Some(rate) => Some(aml_sim::pace::Pace::new(rate).ok_or_else(|| {
@@ -369,7 +378,8 @@ impl Shell {
                 .and_then(|sys| sys.getattr("argv"))
                 .and_then(|argv| argv.extract())
                 .unwrap_or_default();
-            let info = TraceInfo::new(Vec::new(), format!("python {}", argv.join(" ")));
+            let mut info = TraceInfo::new(Vec::new(), format!("python {}", argv.join(" ")));
+            info.encoding = encoding;
             session
                 .start_trace(path, &info)
                 .map_err(|e| aml_error(py, "SetupError", format!("cannot record the trace: {e}")))?;
@@ -378,7 +388,7 @@ impl Shell {
         let live = match &live {
             Some(address) => {
                 let bound = py
-                    .detach(|| session.host().start_live(address))
+                    .detach(|| session.host().start_live(address, encoding))
                     .map_err(|e| aml_error(py, "SetupError", e.to_string()))?;
                 // With a view, real time unless a pace is given.
                 session.host().set_pace(pace.or(aml_sim::pace::Pace::new(1.0)));

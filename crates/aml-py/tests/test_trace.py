@@ -47,6 +47,20 @@ def test_numeric_channels_are_numpy_arrays(insertion_trace: Path) -> None:
         trace["/nope"]
 
 
+def test_a_json_trace_reads_back_the_same(insertion_trace: Path, tmp_path: Path) -> None:
+    path = tmp_path / "insert-json.mcap"
+    with aml.Shell(trace=path, output=io.StringIO(), trace_encoding="json") as shell:
+        shell.run_file(SCRIPTS / "insert.aml")
+    proto, text = aml.read_trace(insertion_trace), aml.read_trace(path)
+    assert (proto.encoding, text.encoding) == ("protobuf", "json")
+    assert np.array_equal(proto.joints.values, text.joints.values)
+    assert np.array_equal(proto.sensors.values, text.sensors.values)
+    assert proto.program == text.program and proto.motion == text.motion and proto.log == text.log
+    assert path.stat().st_size > insertion_trace.stat().st_size
+    with pytest.raises(ValueError, match="'protobuf' or 'json'"):
+        aml.Shell(trace_encoding="xml")  # type: ignore[arg-type]
+
+
 def test_events_are_records(insertion_trace: Path) -> None:
     trace = aml.read_trace(insertion_trace)
     starts = [e for e in trace.program if e["event"] == "statement_start"]

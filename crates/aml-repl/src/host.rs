@@ -7,7 +7,7 @@ use aml_core::eval::{Interpreter, Output};
 use aml_core::robot::{RobotInfo, StopFlag, StopReason};
 use aml_sim::pace::Pace;
 use aml_sim::session::Host;
-use aml_sim::trace::TraceInfo;
+use aml_sim::trace::{Encoding, TraceInfo};
 use aml_sim::{Session, SimRobot};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -182,9 +182,21 @@ impl View {
     }
 }
 
+/// How this process's traces and live views encode their messages (`--trace-encoding`).
+static TRACE_ENCODING: std::sync::OnceLock<Encoding> = std::sync::OnceLock::new();
+
+/// Sets how this process's traces and live views encode their messages (once, at the start).
+pub fn set_trace_encoding(encoding: Encoding) {
+    let _ = TRACE_ENCODING.set(encoding);
+}
+
+fn trace_encoding() -> Encoding {
+    TRACE_ENCODING.get().copied().unwrap_or_default()
+}
+
 /// Starts a live view on `address`, telling the user where (on standard error).
 pub fn start_live(host: &mut Host<'_>, address: &str) -> Result<(), Status> {
-    match host.start_live(address) {
+    match host.start_live(address, trace_encoding()) {
         Ok(bound) => {
             eprintln!("live view on ws://{bound} (in Foxglove: Open connection, Foxglove WebSocket)");
             Ok(())
@@ -231,9 +243,11 @@ pub fn session(cell: &Cell) -> Result<Session, Status> {
 }
 
 /// What a trace of this process records besides the run: the sources known at the start and
-/// the command line.
+/// the command line; and how it encodes its messages.
 pub fn trace_info(sources: Vec<(String, String)>) -> TraceInfo {
-    TraceInfo::new(sources, std::env::args().collect::<Vec<_>>().join(" "))
+    let mut info = TraceInfo::new(sources, std::env::args().collect::<Vec<_>>().join(" "));
+    info.encoding = trace_encoding();
+    info
 }
 
 /// Reads a source file, or reports why it cannot be read (exit status 2).

@@ -24,6 +24,11 @@ struct Cli {
     cell: CellArgs,
     #[command(flatten)]
     view: ViewArgs,
+    /// How traces and the live view encode their messages: protobuf (the default: a third
+    /// of the size) or json (readable with any text tool). `aml replay` and `aml plot` read
+    /// either.
+    #[arg(long, value_name = "ENCODING", global = true, value_parser = ["protobuf", "json"])]
+    trace_encoding: Option<String>,
 }
 
 /// How a run is watched: a live view and the pace of simulated time.
@@ -211,6 +216,11 @@ fn main() -> ExitCode {
         }
         Some(Command::Replay { .. }) => None,
         Some(_) if viewed => Some("--live and --pace go with aml run, aml replay (--live) and the REPL".to_string()),
+        Some(Command::Test { .. }) => None,
+        Some(_) if cli.trace_encoding.is_some() => Some(
+            "--trace-encoding goes with aml run, aml test and the REPL (a replay serves and reads the trace's own)"
+                .to_string(),
+        ),
         Some(_) => None,
     });
     if let Some(message) = refused {
@@ -224,6 +234,9 @@ fn main() -> ExitCode {
             return ExitCode::from(host::Status::Syntax.code());
         }
     };
+    if let Some(encoding) = cli.trace_encoding.as_deref().and_then(aml_sim::trace::Encoding::from_name) {
+        host::set_trace_encoding(encoding);
+    }
     let view = host::View { live: cli.view.live, pace };
     let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed.unwrap_or(0) };
     let status = match cli.command {

@@ -2,7 +2,7 @@
 //! crate: every channel of TRACE.md, counts against the tick count, time order, every exit
 //! path finishing the file, a killed process losing under 100 ms, and determinism.
 
-use aml_sim::trace::{Channel, TraceFile};
+use aml_sim::trace::{Channel, Encoding, TraceFile};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -293,6 +293,46 @@ fn messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
         .collect()
 }
 
+/// A run traced in protobuf (the default) and in JSON reads back the same, and the protobuf
+/// trace is the smaller (by a tenth here); each says its encoding in its channels and metadata.
+#[test]
+fn both_encodings_record_the_same_run() {
+    let (code, proto, proto_path) = traced("encoding-protobuf.mcap", &["scripts/insert.aml"]);
+    assert_eq!(code, Some(0));
+    let (code, json, json_path) = traced("encoding-json.mcap", &["--trace-encoding", "json", "scripts/insert.aml"]);
+    assert_eq!(code, Some(0));
+    assert_eq!((proto.encoding, json.encoding), (Encoding::Protobuf, Encoding::Json));
+    assert_eq!(proto.metadata.get("message_encoding").map(String::as_str), Some("protobuf"));
+    assert_eq!(
+        (proto.joint_names.clone(), proto.sensor_names.clone()),
+        (json.joint_names.clone(), json.sensor_names.clone())
+    );
+    fn same<T: PartialEq + std::fmt::Debug>(what: &str, a: &[T], b: &[T]) {
+        assert_eq!(a.len(), b.len(), "{what}");
+        if let Some((x, y)) = a.iter().zip(b).find(|(x, y)| x != y) {
+            panic!("{what} differ:\n{x:?}\n{y:?}");
+        }
+    }
+    same("joints", &proto.joints, &json.joints);
+    same("sensors", &proto.sensors, &json.sensors);
+    same("program", &proto.program, &json.program);
+    same("motions", &proto.motions, &json.motions);
+    same("trips", &proto.trips, &json.trips);
+    same("log", &proto.log, &json.log);
+    assert_eq!((proto.counts.clone(), proto.end_ns), (json.counts.clone(), json.end_ns));
+    assert!(!proto.motions.is_empty() && !proto.log.is_empty());
+    let size = |path: &Path| std::fs::metadata(path).map_or(0, |m| m.len());
+    assert!(size(&proto_path) < size(&json_path), "{} against {}", size(&proto_path), size(&json_path));
+    let bytes = std::fs::read(&proto_path).unwrap_or_default();
+    let summary = mcap::Summary::read(&bytes).ok().flatten().unwrap_or_else(|| panic!("no summary"));
+    for channel in summary.channels.values() {
+        let expected = if channel.topic == "/robot_description" { "json" } else { "protobuf" };
+        assert_eq!(channel.message_encoding, expected, "{}", channel.topic);
+        let schema = channel.schema.as_ref().map_or("", |s| s.encoding.as_str());
+        assert_eq!(schema, if expected == "json" { "jsonschema" } else { "protobuf" }, "{}", channel.topic);
+    }
+}
+
 #[test]
 fn two_runs_give_identical_messages() {
     let (_, _, first) = traced("same1.mcap", &["scripts/insert.aml"]);
@@ -461,7 +501,9 @@ fn a_repl_session_replays_by_name_and_cell_options_are_refused() {
 /// one affixed during the run from when it was affixed.
 #[test]
 fn affixed_frames_are_on_tf_static() {
-    let (code, _, path) = traced("affixes.mcap", &["crates/aml-repl/tests/trace/affixes.aml"]);
+    // Read as JSON here; the protobuf trace is the same (`both_encodings_record_the_same_run`).
+    let (code, _, path) =
+        traced("affixes.mcap", &["--trace-encoding", "json", "crates/aml-repl/tests/trace/affixes.aml"]);
     assert_eq!(code, Some(0));
     let statics: Vec<(u64, serde_json::Value)> = messages(&path)
         .into_iter()

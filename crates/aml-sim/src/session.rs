@@ -166,10 +166,14 @@ impl<'a> Host<'a> {
         taken
     }
 
-    /// Starts a live view of the run on `address` (`HOST:PORT`; port 0: a free one),
-    /// replacing one running; where it listens.
-    pub fn start_live(&mut self, address: &str) -> Result<std::net::SocketAddr, trace::live::LiveError> {
-        let bound = trace::live::start(&mut self.robot.lock(), address)?;
+    /// Starts a live view of the run on `address` (`HOST:PORT`; port 0: a free one) in
+    /// messages of `encoding`, replacing one running; where it listens.
+    pub fn start_live(
+        &mut self,
+        address: &str,
+        encoding: trace::Encoding,
+    ) -> Result<std::net::SocketAddr, trace::live::LiveError> {
+        let bound = trace::live::start(&mut self.robot.lock(), address, encoding)?;
         self.program_events_to_observers();
         Ok(bound)
     }

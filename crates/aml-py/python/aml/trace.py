@@ -107,6 +107,11 @@ class Trace:
         }
 
     @property
+    def encoding(self) -> str:
+        """How the trace's messages are encoded: ``"protobuf"`` or ``"json"``."""
+        return self.metadata.get("message_encoding", "json")
+
+    @property
     def seed(self) -> int:
         """The sensor-noise seed of the run."""
         return int(self.metadata.get("seed", "0"))

@@ -1,6 +1,36 @@
 //! The channels of a trace and their schemas, declared once: the recorder registers them from
 //! here, the reader dispatches on them, and `aml replay`, `aml plot`, Python and the tests
-//! take their topic names from here. A new channel is a variant here plus its schema file.
+//! take their topic names from here. A new channel is a variant here plus its schema files
+//! (a JSON schema and a .proto, compiled by `scripts/protos`).
+
+use std::borrow::Cow;
+
+/// How a trace's messages are encoded (TRACE.md allows either; the README gives the figures
+/// that chose the default).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Encoding {
+    /// Protobuf, with each schema's FileDescriptorSet embedded: Foxglove's official ones for
+    /// the `foxglove.*` channels, `schemas/proto/` for the `aml.*` ones.
+    #[default]
+    Protobuf,
+    /// JSON, with JSON schemas.
+    Json,
+}
+
+impl Encoding {
+    /// Its name, as `--trace-encoding` and a trace's metadata give it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Encoding::Protobuf => "protobuf",
+            Encoding::Json => "json",
+        }
+    }
+
+    /// The encoding with this name.
+    pub fn from_name(name: &str) -> Option<Encoding> {
+        [Encoding::Protobuf, Encoding::Json].into_iter().find(|e| e.name() == name)
+    }
+}
 
 /// A channel of a trace (TRACE.md), in the order a trace registers them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -73,9 +103,14 @@ impl Channel {
         }
     }
 
-    /// How its messages are encoded.
-    pub const fn message_encoding(self) -> &'static str {
-        "json"
+    /// How its messages are encoded in a trace of `encoding`. `/robot_description` is JSON
+    /// in either: one message, and the `std_msgs/String` that Foxglove's URDF layer reads
+    /// from a topic has no official protobuf schema.
+    pub const fn message_encoding(self, encoding: Encoding) -> &'static str {
+        match (self, encoding) {
+            (Channel::RobotDescription, _) | (_, Encoding::Json) => "json",
+            (_, Encoding::Protobuf) => "protobuf",
+        }
     }
 
     /// Whether it has a message at every tick (and at the start).
@@ -167,9 +202,31 @@ impl Schema {
         }
     }
 
-    /// How the schema itself is written.
-    pub const fn encoding(self) -> &'static str {
-        "jsonschema"
+    /// How the schema itself is written in a trace of `encoding`.
+    pub const fn encoding(self, encoding: Encoding) -> &'static str {
+        match (self, encoding) {
+            (Schema::String, _) | (_, Encoding::Json) => "jsonschema",
+            (_, Encoding::Protobuf) => "protobuf",
+        }
+    }
+
+    /// The schema as a trace of `encoding` embeds it: the JSON schema's text, or the
+    /// FileDescriptorSet of the message and what it imports.
+    pub fn data(self, encoding: Encoding) -> Cow<'static, [u8]> {
+        fn foxglove<T: foxglove::Encode>() -> Cow<'static, [u8]> {
+            T::get_schema().map_or(Cow::Borrowed(&[]), |schema| schema.data)
+        }
+        match (self, encoding) {
+            (Schema::String, _) | (_, Encoding::Json) => Cow::Borrowed(self.text().as_bytes()),
+            (Schema::JointState, _) => Cow::Borrowed(include_bytes!("../../schemas/proto/aml.JointState.bin")),
+            (Schema::Sensors, _) => Cow::Borrowed(include_bytes!("../../schemas/proto/aml.Sensors.bin")),
+            (Schema::ProgramEvent, _) => Cow::Borrowed(include_bytes!("../../schemas/proto/aml.ProgramEvent.bin")),
+            (Schema::MotionEvent, _) => Cow::Borrowed(include_bytes!("../../schemas/proto/aml.MotionEvent.bin")),
+            (Schema::MonitorEvent, _) => Cow::Borrowed(include_bytes!("../../schemas/proto/aml.MonitorEvent.bin")),
+            (Schema::FrameTransforms, _) => foxglove::<foxglove::schemas::FrameTransforms>(),
+            (Schema::SceneUpdate, _) => foxglove::<foxglove::schemas::SceneUpdate>(),
+            (Schema::Log, _) => foxglove::<foxglove::schemas::Log>(),
+        }
     }
 
     /// Its place in [`Schema::ALL`].
@@ -180,7 +237,7 @@ impl Schema {
 
 #[cfg(test)]
 mod tests {
-    use super::{Channel, Schema};
+    use super::{Channel, Encoding, Schema};
 
     #[test]
     fn the_tables_are_in_declaration_order() {
@@ -191,6 +248,7 @@ mod tests {
         for (index, schema) in Schema::ALL.iter().enumerate() {
             assert_eq!(schema.index(), index);
             assert!(schema.text().contains('{'), "{} is not a JSON schema", schema.name());
+            assert!(!schema.data(Encoding::Protobuf).is_empty(), "{} has no protobuf schema", schema.name());
         }
     }
 

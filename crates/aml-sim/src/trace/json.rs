@@ -4,10 +4,7 @@
 //! trace's bytes. Every other message is serialised with serde (`messages.rs`).
 
 use super::Channel;
-
-/// Every frame is in `/tf` at least this often (ns), moved or not, so that a viewer that
-/// seeks into the middle of a trace finds every frame within a second before.
-const TF_KEYFRAME_NS: u64 = 1_000_000_000;
+use super::state::{Keyframes, Names};
 
 /// The fixed parts of the per-tick messages, JSON-escaped once.
 pub(super) struct Layout {
@@ -25,13 +22,9 @@ fn quoted(name: &str) -> String {
 }
 
 impl Layout {
-    pub(super) fn new(
-        joint_names: &[String],
-        units: &[&str],
-        sensor_names: &[String],
-        frames: &[&str],
-        dt_s: f64,
-    ) -> Layout {
+    pub(super) fn new(names: &Names) -> Layout {
+        let Names { joint_names, units, sensor_names, frames, dt_s } = names;
+        let dt_s = *dt_s;
         let list = |items: &mut dyn Iterator<Item = String>| items.collect::<Vec<_>>().join(",");
         let joints_head = format!(
             "{{\"names\":[{}],\"units\":[{}],\"position\":[",
@@ -58,12 +51,6 @@ impl Layout {
             sensor_keys,
             frame_heads,
         }
-    }
-
-    /// Values per state: joint positions, sensor readings, then each moving frame's pose
-    /// (x, y, z, qx, qy, qz, qw).
-    pub(super) fn stride(&self) -> usize {
-        self.joints + self.sensors + 7 * self.frame_heads.len()
     }
 }
 
@@ -138,27 +125,22 @@ pub(super) struct StateJson {
     layout: Layout,
     json: Vec<u8>,
     previous: Vec<f64>,
-    /// Each moving frame's pose as last written, and when.
-    frames: Vec<(Vec<f64>, Option<u64>)>,
+    keyframes: Keyframes,
     float: zmij::Buffer,
     int: itoa::Buffer,
 }
 
 impl StateJson {
     pub(super) fn new(layout: Layout) -> StateJson {
-        let frames = vec![(Vec::new(), None); layout.frame_heads.len()];
+        let keyframes = Keyframes::new(layout.frame_heads.len());
         StateJson {
             layout,
             json: Vec::with_capacity(8192),
             previous: Vec::new(),
-            frames,
+            keyframes,
             float: zmij::Buffer::new(),
             int: itoa::Buffer::new(),
         }
-    }
-
-    pub(super) fn stride(&self) -> usize {
-        self.layout.stride()
     }
 
     /// Formats one state (a stride of values at `ns`; `fresh` when it has no state before it
@@ -208,14 +190,9 @@ impl StateJson {
         let (sec, nsec) = (ns / 1_000_000_000, ns % 1_000_000_000);
         let mut first = true;
         for (frame, (head, pose)) in layout.frame_heads.iter().zip(poses.chunks_exact(7)).enumerate() {
-            let (last_pose, last_ns) = &mut self.frames[frame];
-            let due = fresh || last_ns.is_none_or(|t| ns >= t + TF_KEYFRAME_NS);
-            if !due && last_pose.as_slice() == pose {
+            if !self.keyframes.due(frame, ns, fresh, pose) {
                 continue;
             }
-            last_pose.clear();
-            last_pose.extend_from_slice(pose);
-            *last_ns = Some(ns);
             if !first {
                 json.push(b',');
             }

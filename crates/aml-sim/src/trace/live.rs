@@ -9,9 +9,9 @@
 //! nothing in the run. What is written once at the start (`/tf_static`, `/robot_description`,
 //! `/scene`) is sent again to each client as it subscribes.
 
-use super::Channel;
 use super::record::Recorder;
 use super::writer::Output;
+use super::{Channel, Encoding};
 use crate::observe::{SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use foxglove::websocket::{
@@ -58,16 +58,17 @@ fn parse_address(address: &str) -> Result<(&str, u16), LiveError> {
         .ok_or_else(|| LiveError::Address(address.to_string()))
 }
 
-/// The trace's channels, with their schemas, in `context`, in [`Channel::ALL`]'s order.
-fn make_channels(context: &Arc<Context>) -> Result<Vec<Arc<RawChannel>>, LiveError> {
+/// The trace's channels, with their schemas, in `context`, in [`Channel::ALL`]'s order, for
+/// messages of `encoding`.
+fn make_channels(context: &Arc<Context>, encoding: Encoding) -> Result<Vec<Arc<RawChannel>>, LiveError> {
     Channel::ALL
         .iter()
         .map(|c| {
             let schema = c.schema();
             ChannelBuilder::new(c.topic())
                 .context(context)
-                .message_encoding(c.message_encoding())
-                .schema(Schema::new(schema.name(), schema.encoding(), schema.text().as_bytes()))
+                .message_encoding(c.message_encoding(encoding))
+                .schema(Schema::new(schema.name(), schema.encoding(encoding), schema.data(encoding)))
                 .build_raw()
         })
         .collect::<Result<Vec<_>, _>>()
@@ -211,11 +212,11 @@ impl std::fmt::Debug for LiveView {
 
 impl LiveView {
     /// Starts a server on `address` (`HOST:PORT`; port 0 picks a free one) serving `sim`'s run
-    /// from its state now on.
-    pub fn start(sim: &Sim, address: &str) -> Result<LiveView, LiveError> {
+    /// from its state now on, in messages of `encoding`.
+    pub fn start(sim: &Sim, address: &str, encoding: Encoding) -> Result<LiveView, LiveError> {
         let (host, port) = parse_address(address)?;
         let context = Context::new();
-        let channels = make_channels(&context)?;
+        let channels = make_channels(&context, encoding)?;
         let latched = Arc::new(Mutex::new(Latched::default()));
         let listener = Arc::new(Listener { channels: channels.clone(), latched: latched.clone(), playback: None });
         let server = server(host, port, &context, listener)
@@ -224,7 +225,7 @@ impl LiveView {
         let bound = bound_address(host, &server);
         let output = LiveOutput { channels, latched };
         let label = PathBuf::from(format!("live view at {bound}"));
-        let recorder = Recorder::begin(output, sim, Vec::new(), label, true).map_err(LiveError::Start)?;
+        let recorder = Recorder::begin(output, sim, Vec::new(), label, true, encoding).map_err(LiveError::Start)?;
         Ok(LiveView { recorder, _context: context, server: Some(server), address: bound })
     }
 
@@ -269,12 +270,13 @@ impl SimObserver for LiveView {
     }
 }
 
-/// Starts a live view of `sim` on `address` (replacing one it had); where it listens.
-pub fn start(sim: &mut Sim, address: &str) -> Result<SocketAddr, LiveError> {
+/// Starts a live view of `sim` on `address` in messages of `encoding` (replacing one it
+/// had); where it listens.
+pub fn start(sim: &mut Sim, address: &str, encoding: Encoding) -> Result<SocketAddr, LiveError> {
     if let Some(mut previous) = sim.remove_observer::<LiveView>() {
         previous.stop();
     }
-    let live = LiveView::start(sim, address)?;
+    let live = LiveView::start(sim, address, encoding)?;
     let bound = live.address();
     sim.add_observer(Box::new(live));
     Ok(bound)
@@ -310,8 +312,9 @@ fn written_once(channel: Channel) -> bool {
 
 /// Serves the trace at `path` on `address` to the Foxglove app with its playback controls
 /// (play, pause, speed, seek), paused at the start, until `stopped` says so; `ready` is told
-/// where it listens. A message is sent when the playback time passes its log time; after a
-/// seek the static frames, the URDF and the scene are sent again.
+/// where it listens. A message is sent when the playback time passes its log time, as the
+/// trace has it (in its encoding); after a seek the static frames, the URDF and the scene are
+/// sent again.
 pub fn replay(
     path: &std::path::Path,
     address: &str,
@@ -319,12 +322,13 @@ pub fn replay(
     stopped: impl Fn() -> bool,
 ) -> Result<(), LiveError> {
     let (host, port) = parse_address(address)?;
-    let (_, mut messages) = super::TraceFile::open_with_messages(path).map_err(|e| LiveError::Start(e.to_string()))?;
+    let (trace, mut messages) =
+        super::TraceFile::open_with_messages(path).map_err(|e| LiveError::Start(e.to_string()))?;
     messages.sort_by_key(|m| m.ns);
     let start_ns = messages.first().map_or(0, |m| m.ns);
     let end_ns = messages.last().map_or(0, |m| m.ns);
     let context = Context::new();
-    let channels = make_channels(&context)?;
+    let channels = make_channels(&context, trace.encoding)?;
     let latched = Arc::new(Mutex::new(Latched::default()));
     let player = Arc::new(Mutex::new(Player {
         playing: false,

@@ -14,7 +14,7 @@
 //! attachment and metadata indexes, the summary offsets and the footer, each record serialised
 //! by the mcap crate's own record types.
 
-use super::{Channel, Schema};
+use super::{Channel, Encoding, Schema};
 use binrw::BinWrite;
 use mcap::records::{self, MessageHeader, op};
 use std::collections::BTreeMap;
@@ -79,6 +79,7 @@ pub(super) struct McapFile {
     mute: Arc<AtomicBool>,
     options: mcap::WriteOptions,
     ids: Ids,
+    encoding: Encoding,
     /// Chunks finished in this segment.
     flushes: u32,
     /// The chunk index records of the segments before, serialised, in an unnamed file.
@@ -114,16 +115,17 @@ struct Ids {
 }
 
 /// Adds every schema and channel, in the order of [`Schema::ALL`] and [`Channel::ALL`].
-fn register(writer: &mut mcap::Writer<Sink>) -> mcap::McapResult<Ids> {
+fn register(writer: &mut mcap::Writer<Sink>, encoding: Encoding) -> mcap::McapResult<Ids> {
     let mut schema_ids = [0u16; Schema::ALL.len()];
     for schema in Schema::ALL {
-        schema_ids[schema.index()] = writer.add_schema(schema.name(), schema.encoding(), schema.text().as_bytes())?;
+        schema_ids[schema.index()] =
+            writer.add_schema(schema.name(), schema.encoding(encoding), &schema.data(encoding))?;
     }
     let mut ids = [0u16; Channel::ALL.len()];
     for channel in Channel::ALL {
         let schema = schema_ids[channel.schema().index()];
         ids[channel.index()] =
-            writer.add_channel(schema, channel.topic(), channel.message_encoding(), &BTreeMap::new())?;
+            writer.add_channel(schema, channel.topic(), channel.message_encoding(encoding), &BTreeMap::new())?;
     }
     Ok(Ids { schemas: schema_ids, channels: ChannelIds(ids) })
 }
@@ -175,8 +177,9 @@ impl Summary<'_> {
 }
 
 impl McapFile {
-    /// Creates the file at `path` and registers the trace's schemas and channels.
-    pub(super) fn create(path: &Path, library: String) -> Result<McapFile, String> {
+    /// Creates the file at `path` and registers the trace's schemas and channels, for
+    /// messages of `encoding`.
+    pub(super) fn create(path: &Path, library: String, encoding: Encoding) -> Result<McapFile, String> {
         let file = open(path)?;
         let chunk_indexes = path
             .parent()
@@ -205,12 +208,13 @@ impl McapFile {
         let mute = Arc::new(AtomicBool::new(false));
         let sink = Sink { out: BufWriter::new(file), at: 0, mute: Arc::clone(&mute) };
         let mut writer = options.clone().create(sink).map_err(|e| e.to_string())?;
-        let ids = register(&mut writer).map_err(|e| e.to_string())?;
+        let ids = register(&mut writer, encoding).map_err(|e| e.to_string())?;
         Ok(McapFile {
             writer: Some(writer),
             mute,
             options,
             ids,
+            encoding,
             flushes: 0,
             chunk_indexes: BufWriter::new(chunk_indexes),
             attachment_indexes: Vec::new(),
@@ -255,7 +259,7 @@ impl McapFile {
             let writer = self.options.clone().create(sink);
             self.mute.store(false, Ordering::Relaxed);
             let mut writer = writer.map_err(|e| e.to_string())?;
-            if register(&mut writer).map_err(|e| e.to_string())? != self.ids {
+            if register(&mut writer, self.encoding).map_err(|e| e.to_string())? != self.ids {
                 return Err("a segment of the trace numbered its channels differently".to_string());
             }
             self.writer = Some(writer);
@@ -310,11 +314,15 @@ impl McapFile {
             Summary { sink: &mut sink, crc: crc32fast::Hasher::new(), offsets: Vec::new(), group_start: summary_start };
         for schema in Schema::ALL {
             let id = self.ids.schemas[schema.index()];
-            let header =
-                records::SchemaHeader { id, name: schema.name().to_string(), encoding: schema.encoding().to_string() };
+            let header = records::SchemaHeader {
+                id,
+                name: schema.name().to_string(),
+                encoding: schema.encoding(self.encoding).to_string(),
+            };
             let mut bytes = Vec::new();
             header.write_le(&mut Cursor::new(&mut bytes)).map_err(|e| e.to_string())?;
-            let data = schema.text().as_bytes();
+            let data = schema.data(self.encoding);
+            let data = data.as_ref();
             summary.write_all(&[op::SCHEMA]).map_err(io)?;
             summary.write_all(&((bytes.len() + 4 + data.len()) as u64).to_le_bytes()).map_err(io)?;
             summary.write_all(&bytes).map_err(io)?;
@@ -327,7 +335,7 @@ impl McapFile {
                 id: self.ids.channels.id(channel),
                 schema_id: self.ids.schemas[channel.schema().index()],
                 topic: channel.topic().to_string(),
-                message_encoding: channel.message_encoding().to_string(),
+                message_encoding: channel.message_encoding(self.encoding).to_string(),
                 metadata: BTreeMap::new(),
             };
             put_record(&mut summary, op::CHANNEL, &record).map_err(io)?;
@@ -375,7 +383,8 @@ mod tests {
     fn a_file_of_many_segments_has_one_true_summary() {
         let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
         let path = dir.path().join("segments.mcap");
-        let mut file = McapFile::create(&path, "test".to_string()).unwrap_or_else(|e| panic!("{e}"));
+        let mut file =
+            McapFile::create(&path, "test".to_string(), super::Encoding::Json).unwrap_or_else(|e| panic!("{e}"));
         let joints = file.channels().id(Channel::Joints);
         let log = file.channels().id(Channel::Log);
         let attachment = mcap::Attachment {

@@ -97,14 +97,6 @@ pub(super) struct ProfileJson {
     pub(super) decel: f64,
 }
 
-/// A move's own profile: one for every joint, or one per joint.
-#[derive(Serialize)]
-#[serde(untagged)]
-pub(super) enum ProfilesJson {
-    One(ProfileJson),
-    Each(Vec<ProfileJson>),
-}
-
 #[derive(Serialize)]
 pub(super) struct MonitorJson<'a> {
     pub(super) sensors: Vec<&'a str>,
@@ -123,8 +115,10 @@ pub(super) struct MotionJson<'a> {
     pub(super) goals: Option<&'a [f64]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) start: Option<Vec<f64>>,
+    /// The move's own profiles: none for the joints' defaults, one for every joint, or one
+    /// per joint.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(super) profile: Option<Option<ProfilesJson>>,
+    pub(super) profile: Option<Vec<ProfileJson>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) duration_asked_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -11,8 +11,11 @@
 //! - [`read`]: [`TraceFile`], which reads a trace back (also one cut short) for `aml replay`,
 //!   `aml plot` and Python.
 //!
-//! Messages are JSON with JSON schemas (Foxglove's well-known ones by their exact names, our
-//! `aml.*` ones from `crates/aml-sim/schemas/`). Message times are simulated nanoseconds from
+//! Messages are protobuf (the default) or JSON ([`Encoding`]), with the schemas of that
+//! encoding embedded: Foxglove's well-known ones by their exact names, our `aml.*` ones from
+//! `crates/aml-sim/schemas/` (a JSON schema and a .proto each, with the same fields); the
+//! per-tick messages are written by hand (`state.rs`, `json.rs`), every other message is made
+//! in its JSON shape (`messages.rs`) and encoded through its schema (`proto.rs`). Message times are simulated nanoseconds from
 //! the start of the run, so two runs of the same program, world and seed give identical
 //! messages.
 //!
@@ -24,11 +27,13 @@ mod json;
 pub mod live;
 mod mcap_file;
 mod messages;
+mod proto;
 pub mod read;
 pub mod record;
+mod state;
 mod writer;
 
-pub use channel::{Channel, Schema};
+pub use channel::{Channel, Encoding, Schema};
 pub use read::{
     JointSample, LogLine, MonitorTrip, Motion, ProgramStep, RawMessage, SensorSample, TraceError, TraceFile,
 };
@@ -36,7 +41,8 @@ pub use record::{RecordError, Recorder, TraceInfo, TraceSummary, finish, start};
 
 /// The version of our trace layout (channels, schemas, metadata). A reader refuses a trace
 /// with a newer one.
-pub const FORMAT_VERSION: u32 = 1;
+/// Version 2: messages in protobuf (the default) or JSON, a move's `profile` always a list.
+pub const FORMAT_VERSION: u32 = 2;
 
 /// How often the recorder finishes a chunk and flushes the file (simulated ns). A chunk
 /// finished hands everything before it to the system: a process killed outright keeps it.

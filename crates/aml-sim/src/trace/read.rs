@@ -4,7 +4,7 @@
 //! trace cut short (a killed process, a truncated copy) gives everything before the damage,
 //! and says so.
 
-use super::{Channel, FORMAT_VERSION};
+use super::{Channel, Encoding, FORMAT_VERSION, proto};
 use mcap::records::Record;
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
@@ -189,7 +189,7 @@ pub struct RawMessage {
     pub channel: Channel,
     /// Its log time (simulated ns).
     pub ns: u64,
-    /// Its bytes (JSON).
+    /// Its bytes, in the trace's [`TraceFile::encoding`].
     pub data: Vec<u8>,
 }
 
@@ -198,6 +198,8 @@ pub struct RawMessage {
 pub struct TraceFile {
     /// The `aml` metadata (format, version, seed, command line, ...).
     pub metadata: BTreeMap<String, String>,
+    /// How its messages are encoded (`/robot_description` is JSON in either).
+    pub encoding: Encoding,
     /// Attachments by name: `program/NAME`, `robot.urdf`, `robot.toml`, `world.toml`.
     pub attachments: BTreeMap<String, Vec<u8>>,
     /// Why the file stops early, when it does (a killed run, a truncated copy).
@@ -226,16 +228,27 @@ pub struct TraceFile {
     pub end_ns: u64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, prost::Message)]
 struct JointJson {
+    #[prost(string, repeated, tag = "1")]
     names: Vec<String>,
+    #[prost(string, repeated, tag = "2")]
     units: Vec<String>,
+    #[prost(double, repeated, tag = "3")]
     position: Vec<f64>,
+    #[prost(double, repeated, tag = "4")]
     velocity: Vec<f64>,
 }
 
 #[derive(Deserialize)]
 struct SensorsJson {
+    /// A reading JSON cannot hold (not finite) is null there.
+    values: BTreeMap<String, Option<f64>>,
+}
+
+#[derive(prost::Message)]
+struct SensorsProto {
+    #[prost(btree_map = "string, double", tag = "1")]
     values: BTreeMap<String, f64>,
 }
 
@@ -361,7 +374,8 @@ impl TraceFile {
             .with_validate_chunk_crcs(true);
         let mut reader = mcap::sans_io::linear_reader::LinearReader::new_with_options(options);
         let mut trace = TraceFile::default();
-        let mut topics: HashMap<u16, String> = HashMap::new();
+        // Each channel's topic and whether its messages are protobuf.
+        let mut topics: HashMap<u16, (String, bool)> = HashMap::new();
         let mut finished = false;
         let mut seen_aml = false;
         let mut offset = 0;
@@ -396,7 +410,7 @@ impl TraceFile {
             };
             match record {
                 Record::Channel(channel) => {
-                    topics.insert(channel.id, channel.topic);
+                    topics.insert(channel.id, (channel.topic, channel.message_encoding == "protobuf"));
                 }
                 Record::Metadata(metadata) if metadata.name == "aml" => {
                     let Some(version) = metadata.metadata.get("trace_format").cloned() else {
@@ -411,6 +425,12 @@ impl TraceFile {
                         }
                         Ok(_) => {}
                     }
+                    trace.encoding = match metadata.metadata.get("message_encoding") {
+                        // Format 1 had JSON only.
+                        None => Encoding::Json,
+                        Some(name) => Encoding::from_name(name)
+                            .ok_or_else(|| damaged(format!("its message encoding '{name}' is not one aml writes")))?,
+                    };
                     trace.metadata = metadata.metadata;
                     seen_aml = true;
                 }
@@ -418,7 +438,7 @@ impl TraceFile {
                     trace.attachments.insert(header.name, data.into_owned());
                 }
                 Record::Message { header, data } => {
-                    let Some(topic) = topics.get(&header.channel_id) else {
+                    let Some((topic, protobuf)) = topics.get(&header.channel_id) else {
                         return Err(damaged(format!(
                             "a message on channel {} that was never declared",
                             header.channel_id
@@ -430,7 +450,7 @@ impl TraceFile {
                     }
                     *trace.counts.entry(topic.clone()).or_insert(0) += 1;
                     trace
-                        .take(topic, header.log_time, &data)
+                        .take(topic, *protobuf, header.log_time, &data)
                         .map_err(|reason| damaged(format!("a {topic} message: {reason}")))?;
                 }
                 Record::Footer(_) => finished = true,
@@ -453,43 +473,61 @@ impl TraceFile {
         Ok(trace)
     }
 
-    fn take(&mut self, topic: &str, t_ns: u64, data: &[u8]) -> Result<(), String> {
-        let json = |e: serde_json::Error| e.to_string();
-        match Channel::from_topic(topic) {
-            Some(Channel::Joints) => {
-                let message: JointJson = serde_json::from_slice(data).map_err(json)?;
+    /// Reads one message of `topic` (`protobuf` or JSON).
+    fn take(&mut self, topic: &str, protobuf: bool, t_ns: u64, data: &[u8]) -> Result<(), String> {
+        let Some(channel) = Channel::from_topic(topic) else { return Ok(()) };
+        // A message in its JSON shape, from either encoding.
+        fn shaped<T: serde::de::DeserializeOwned>(channel: Channel, protobuf: bool, data: &[u8]) -> Result<T, String> {
+            if protobuf {
+                serde_json::from_value(proto::to_json(channel.schema(), data)?).map_err(|e| e.to_string())
+            } else {
+                serde_json::from_slice(data).map_err(|e| e.to_string())
+            }
+        }
+        match channel {
+            Channel::Joints => {
+                let message: JointJson = if protobuf {
+                    prost::Message::decode(data).map_err(|e| e.to_string())?
+                } else {
+                    serde_json::from_slice(data).map_err(|e| e.to_string())?
+                };
                 if self.joint_names.is_empty() {
                     self.joint_names = message.names;
                     self.joint_units = message.units;
                 }
                 self.joints.push(JointSample { t_ns, position: message.position, velocity: message.velocity });
             }
-            Some(Channel::Sensors) => {
-                let message: SensorsJson = serde_json::from_slice(data).map_err(json)?;
+            Channel::Sensors => {
+                let values: BTreeMap<String, f64> = if protobuf {
+                    let message: SensorsProto = prost::Message::decode(data).map_err(|e| e.to_string())?;
+                    message.values
+                } else {
+                    let message: SensorsJson = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+                    message.values.into_iter().map(|(name, value)| (name, value.unwrap_or(f64::NAN))).collect()
+                };
                 if self.sensor_names.is_empty() {
-                    self.sensor_names = self.sensor_order(&message.values);
+                    self.sensor_names = self.sensor_order(&values);
                 }
-                let values =
-                    self.sensor_names.iter().map(|n| message.values.get(n).copied().unwrap_or(f64::NAN)).collect();
+                let values = self.sensor_names.iter().map(|n| values.get(n).copied().unwrap_or(f64::NAN)).collect();
                 self.sensors.push(SensorSample { t_ns, values });
             }
-            Some(Channel::Program) => {
-                let mut step: ProgramStep = serde_json::from_slice(data).map_err(json)?;
+            Channel::Program => {
+                let mut step: ProgramStep = shaped(channel, protobuf, data)?;
                 step.t_ns = t_ns;
                 self.program.push(step);
             }
-            Some(Channel::Motion) => {
-                let mut motion: Motion = serde_json::from_slice(data).map_err(json)?;
+            Channel::Motion => {
+                let mut motion: Motion = shaped(channel, protobuf, data)?;
                 motion.t_ns = t_ns;
                 self.motions.push(motion);
             }
-            Some(Channel::Monitor) => {
-                let mut trip: MonitorTrip = serde_json::from_slice(data).map_err(json)?;
+            Channel::Monitor => {
+                let mut trip: MonitorTrip = shaped(channel, protobuf, data)?;
                 trip.t_ns = t_ns;
                 self.trips.push(trip);
             }
-            Some(Channel::Log) => {
-                let line: LogJson = serde_json::from_slice(data).map_err(json)?;
+            Channel::Log => {
+                let line: LogJson = shaped(channel, protobuf, data)?;
                 self.log.push(LogLine {
                     t_ns,
                     level: line.level,
@@ -499,7 +537,7 @@ impl TraceFile {
                 });
             }
             // Read whole by replay through the attachments and metadata, or not needed.
-            Some(Channel::Tf | Channel::TfStatic | Channel::RobotDescription | Channel::Scene) | None => {}
+            Channel::Tf | Channel::TfStatic | Channel::RobotDescription | Channel::Scene => {}
         }
         Ok(())
     }

@@ -2,14 +2,15 @@
 //! thread it only copies each tick's numbers into a batch and queues it, and serialises the
 //! rare event messages; the writer thread (`writer.rs`) does the rest.
 
-use super::json::Layout;
 use super::mcap_file::McapFile;
 use super::messages::{
     ErrorEventJson, LOG_ERROR, LOG_INFO, LOG_WARNING, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson,
-    ProfilesJson, Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
+    Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
 };
+use super::proto;
+use super::state::{Names, StateFormat};
 use super::writer::{self, Batch, Event, FileOutput, Output};
-use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, MAX_LOSS_NS};
+use super::{Channel, Encoding, FLUSH_EVERY_NS, FORMAT_VERSION, MAX_LOSS_NS, Schema};
 use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use aml_core::eval::ProgramEvent;
@@ -33,12 +34,19 @@ pub struct TraceInfo {
     pub command_line: String,
     /// The version of the program recording (`aml --version`).
     pub aml_version: String,
+    /// How its messages are encoded.
+    pub encoding: Encoding,
 }
 
 impl TraceInfo {
     /// The sources known at the start and the command line, from this version of aml.
     pub fn new(sources: Vec<(String, String)>, command_line: String) -> TraceInfo {
-        TraceInfo { sources, command_line, aml_version: env!("CARGO_PKG_VERSION").to_string() }
+        TraceInfo {
+            sources,
+            command_line,
+            aml_version: env!("CARGO_PKG_VERSION").to_string(),
+            encoding: Encoding::default(),
+        }
     }
 }
 
@@ -115,6 +123,8 @@ pub struct Recorder {
     /// The latest of them: what a process killed now would leave.
     written_ns: u64,
     failed: Option<String>,
+    /// How its messages are encoded.
+    encoding: Encoding,
     /// Whether it drops what its writer cannot take rather than wait (the live view).
     lossy: bool,
     /// What a lossy recorder dropped: events (a batch of ticks' states is one).
@@ -143,7 +153,7 @@ impl Recorder {
     /// and at time 0 the static frames, the URDF, the scene and the starting state.
     pub fn create(path: &Path, sim: &Sim, info: &TraceInfo) -> Result<Recorder, RecordError> {
         let fail = |reason: String| RecordError { path: path.display().to_string(), reason };
-        let mut writer = McapFile::create(path, format!("aml {}", info.aml_version)).map_err(fail)?;
+        let mut writer = McapFile::create(path, format!("aml {}", info.aml_version), info.encoding).map_err(fail)?;
         let channels = writer.channels();
         let model = sim.model();
         let world = sim.world();
@@ -166,6 +176,7 @@ impl Recorder {
         attach("world.toml", "application/toml", &world.source).map_err(fail)?;
         let metadata = BTreeMap::from([
             ("trace_format".to_string(), FORMAT_VERSION.to_string()),
+            ("message_encoding".to_string(), info.encoding.name().to_string()),
             ("aml_version".to_string(), info.aml_version.clone()),
             ("seed".to_string(), sim.options().seed.to_string()),
             ("control_period_s".to_string(), sim.options().physics.dt_s.to_string()),
@@ -180,18 +191,20 @@ impl Recorder {
         ]);
         writer.write_metadata(&mcap::records::Metadata { name: "aml".to_string(), metadata }).map_err(fail)?;
         let output = FileOutput { file: writer, channels };
-        Recorder::begin(output, sim, info.sources.clone(), path.to_path_buf(), false).map_err(fail)
+        Recorder::begin(output, sim, info.sources.clone(), path.to_path_buf(), false, info.encoding).map_err(fail)
     }
 
     /// A recorder writing to `output` what does not change during the run (at time 0: the
-    /// static frames, the URDF, the scene) and then the run. A `lossy` one never holds the
-    /// run back: what its writer cannot take is dropped and counted (the live view).
+    /// static frames, the URDF, the scene) and then the run, in messages of `encoding`. A
+    /// `lossy` one never holds the run back: what its writer cannot take is dropped and
+    /// counted (the live view).
     pub(super) fn begin<O: Output>(
         mut output: O,
         sim: &Sim,
         sources: Vec<(String, String)>,
         path: PathBuf,
         lossy: bool,
+        encoding: Encoding,
     ) -> Result<Recorder, String> {
         let model = sim.model();
         let world = sim.world();
@@ -248,23 +261,28 @@ impl Recorder {
             sequence += 1;
             output.put(channel, sequence - 1, 0, &data)
         };
-        let statics = serde_json::to_vec(&Transforms { transforms: statics }).map_err(|e| e.to_string())?;
+        let statics = proto::encode(encoding, Schema::FrameTransforms, &Transforms { transforms: statics })?;
         put(&mut output, Channel::TfStatic, statics)?;
+        // JSON in either encoding (`Channel::message_encoding`).
         let urdf = serde_json::to_vec(&StringJson { data: &model.urdf_text }).map_err(|e| e.to_string())?;
         put(&mut output, Channel::RobotDescription, urdf)?;
-        let scene = serde_json::to_vec(&scene).map_err(|e| e.to_string())?;
+        let scene = proto::encode(encoding, Schema::SceneUpdate, &scene)?;
         put(&mut output, Channel::Scene, scene)?;
 
         let info_joints = &sim.info().joints;
-        let joint_names: Vec<String> = info_joints.iter().map(|j| j.name.clone()).collect();
-        let joint_units: Vec<&str> = info_joints.iter().map(|j| j.kind.unit()).collect();
-        let sensor_names: Vec<String> = sim.info().sensors.iter().map(|s| s.name.clone()).collect();
-        let layout = Layout::new(&joint_names, &joint_units, &sensor_names, &moving_names, sim.options().physics.dt_s);
+        let names = Names {
+            joint_names: info_joints.iter().map(|j| j.name.clone()).collect(),
+            units: info_joints.iter().map(|j| j.kind.unit().to_string()).collect(),
+            sensor_names: sim.info().sensors.iter().map(|s| s.name.clone()).collect(),
+            frames: moving_names.iter().map(|n| n.to_string()).collect(),
+            dt_s: sim.options().physics.dt_s,
+        };
         let (sender, receiver) = std::sync::mpsc::sync_channel(QUEUE);
         let (give_back, recycled) = std::sync::mpsc::sync_channel(QUEUE + 2);
-        let stride = layout.stride();
+        let stride = names.stride();
         let (tell_written, written) = std::sync::mpsc::channel();
-        let thread = writer::spawn(output, layout, sequence, receiver, give_back, tell_written)
+        let states = StateFormat::new(&names, encoding);
+        let thread = writer::spawn(output, states, stride, sequence, receiver, give_back, tell_written)
             .map_err(|e| format!("cannot start the trace writer: {e}"))?;
         let mut recorder = Recorder {
             path,
@@ -278,8 +296,8 @@ impl Recorder {
             offset_ns: 0,
             now_ns: 0,
             last_flush_ns: 0,
-            joint_names,
-            sensor_names,
+            joint_names: names.joint_names,
+            sensor_names: names.sensor_names,
             links: model.links.len(),
             frame_names: frame_names.clone(),
             moving,
@@ -294,6 +312,7 @@ impl Recorder {
             written,
             written_ns: 0,
             failed: None,
+            encoding,
             initial_sources: sources,
         };
         // The state when recording starts: time 0 for `aml run`, later for `:trace` at the REPL.
@@ -359,7 +378,7 @@ impl Recorder {
 
     fn write<T: Serialize>(&mut self, channel: Channel, message: &T) {
         if self.sender.is_some() {
-            let data = serde_json::to_vec(message);
+            let data = proto::encode(self.encoding, channel.schema(), message);
             self.write_serialised(channel, data);
         }
     }
@@ -553,10 +572,10 @@ impl Recorder {
     }
 
     /// Queues a message serialised by the caller (who may borrow the recorder to build it).
-    fn write_serialised(&mut self, channel: Channel, data: serde_json::Result<Vec<u8>>) {
+    fn write_serialised(&mut self, channel: Channel, data: Result<Vec<u8>, String>) {
         match data {
             Ok(data) => self.send(Event::Message { channel, ns: self.now_ns, data }),
-            Err(e) => self.failed = Some(e.to_string()),
+            Err(e) => self.failed = Some(e),
         }
     }
 
@@ -581,13 +600,13 @@ impl Recorder {
             joints,
             goals: Some(&request.targets),
             start: Some(request.joints.iter().map(|&j| state.positions[j]).collect()),
-            profile: Some(profiles_json(&request.profiles)),
+            profile: profiles_json(&request.profiles),
             duration_asked_s: request.duration,
             speed_fraction: Some(request.speed),
             monitors: Some(monitors),
             ..MotionJson::default()
         };
-        let data = serde_json::to_vec(&message);
+        let data = proto::encode(self.encoding, Schema::MotionEvent, &message);
         self.write_serialised(Channel::Motion, data);
         self.current_move = Some((number, self.now_ns, request.joints.clone()));
     }
@@ -607,7 +626,7 @@ impl Recorder {
             end: Some(joints.iter().map(|&j| state.positions[j]).collect()),
             ..MotionJson::default()
         };
-        let data = serde_json::to_vec(&json);
+        let data = proto::encode(self.encoding, Schema::MotionEvent, &json);
         self.write_serialised(Channel::Motion, data);
     }
 
@@ -624,7 +643,7 @@ impl Recorder {
             message: Some(message),
             ..MotionJson::default()
         };
-        let data = serde_json::to_vec(&json);
+        let data = proto::encode(self.encoding, Schema::MotionEvent, &json);
         self.write_serialised(Channel::Motion, data);
     }
 
@@ -726,12 +745,9 @@ pub fn finish(sim: &mut Sim) -> Option<Result<TraceSummary, RecordError>> {
     Some(recorder.finish())
 }
 
-/// A move's own profiles as the trace has them: null, one profile, or one per joint.
-fn profiles_json(profiles: &[aml_core::robot::Profile]) -> Option<ProfilesJson> {
+/// A move's own profiles as the trace has them: none for the joints' defaults, one profile
+/// for every joint, or one per joint.
+fn profiles_json(profiles: &[aml_core::robot::Profile]) -> Option<Vec<ProfileJson>> {
     let json = |p: &aml_core::robot::Profile| ProfileJson { speed: p.speed, accel: p.accel, decel: p.decel };
-    match profiles {
-        [] => None,
-        [one] => Some(ProfilesJson::One(json(one))),
-        each => Some(ProfilesJson::Each(each.iter().map(json).collect())),
-    }
+    (!profiles.is_empty()).then(|| profiles.iter().map(json).collect())
 }

@@ -1,13 +1,13 @@
 //! The trace's writer thread: it takes what the recorder queues (messages serialised already,
-//! batches of per-tick states, flushes, sources), formats the states (`json.rs`), and puts
+//! batches of per-tick states, flushes, sources), formats the states (`state.rs`), and puts
 //! everything in order to its [`Output`]: the [`McapFile`], in zstd chunks, finished with its
 //! summary when the recorder hangs up, or the live view's server (`live.rs`). After each
 //! flush it tells the recorder the simulated time the output now holds, which the recorder of
 //! a file does not let the run get more than [`MAX_LOSS_NS`](super::MAX_LOSS_NS) ahead of.
 
 use super::Channel;
-use super::json::{Layout, StateJson};
 use super::mcap_file::{ChannelIds, McapFile};
+use super::state::StateFormat;
 use mcap::records::MessageHeader;
 
 /// Where the writer thread puts a trace's messages.
@@ -79,7 +79,8 @@ pub(super) enum Event {
 /// wrote the first messages itself); the thread returns how many messages the file has.
 pub(super) fn spawn<O: Output>(
     output: O,
-    layout: Layout,
+    states: StateFormat,
+    stride: usize,
     sequence: u32,
     events: Receiver<Event>,
     give_back: SyncSender<Batch>,
@@ -87,7 +88,7 @@ pub(super) fn spawn<O: Output>(
 ) -> std::io::Result<JoinHandle<Result<u64, String>>> {
     std::thread::Builder::new()
         .name("aml-trace".to_string())
-        .spawn(move || write_loop(output, layout, sequence, &events, &give_back, &written))
+        .spawn(move || write_loop(output, states, stride, sequence, &events, &give_back, &written))
 }
 
 /// When the queue is empty the writer naps this long and looks again, up to [`NAPS`] times
@@ -119,14 +120,14 @@ fn next_event(events: &Receiver<Event>) -> Option<Event> {
 /// when told, and finishes the file when the recorder hangs up. Returns the message count.
 fn write_loop<O: Output>(
     mut output: O,
-    layout: Layout,
+    mut states: StateFormat,
+    stride: usize,
     mut sequence: u32,
     events: &Receiver<Event>,
     give_back: &SyncSender<Batch>,
     written: &Sender<u64>,
 ) -> Result<u64, String> {
     let mut messages = u64::from(sequence);
-    let mut states = StateJson::new(layout);
     let mut put = |output: &mut O, channel: Channel, ns: u64, data: &[u8]| {
         let number = sequence;
         sequence = sequence.wrapping_add(1);
@@ -143,7 +144,6 @@ fn write_loop<O: Output>(
             }
             Event::Attach { name, text, ns } => output.attach(&name, &text, ns)?,
             Event::States { ticks, values } => {
-                let stride = states.stride();
                 for (&(ns, fresh), state) in ticks.iter().zip(values.chunks_exact(stride)) {
                     states.format(ns, fresh, state, |channel, data| put(&mut output, channel, ns, data))?;
                 }

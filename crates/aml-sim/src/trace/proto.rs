@@ -1,0 +1,148 @@
+//! Protobuf traces: every message but the per-tick ones is made in its JSON shape (the
+//! structs of `messages.rs`, the scene's value) and encoded through its schema's descriptor
+//! with prost-reflect's dynamic messages, so the two encodings of a trace carry the same
+//! fields by construction; the reader decodes the same way back to that shape. The
+//! descriptors are the ones a trace embeds ([`Schema::data`]): Foxglove's official ones (from
+//! the foxglove crate) and ours (`schemas/proto/`). The per-tick messages are written by hand
+//! in `state.rs`, as the JSON ones are.
+//!
+//! The one place the shapes differ is time: Foxglove's JSON schemas have `{sec, nsec}` where
+//! its protobuf ones have `google.protobuf.Timestamp`/`Duration`, which protobuf's JSON
+//! mapping writes as RFC 3339 text; [`from_json`] converts them on the way.
+
+use super::{Encoding, Schema};
+use prost_reflect::{DescriptorPool, DeserializeOptions, DynamicMessage, Kind, MessageDescriptor, SerializeOptions};
+use serde_json::Value;
+use std::sync::OnceLock;
+
+/// The descriptor of each schema's message, made once.
+fn descriptor(schema: Schema) -> Result<&'static MessageDescriptor, String> {
+    static DESCRIPTORS: OnceLock<Vec<Result<MessageDescriptor, String>>> = OnceLock::new();
+    let all = DESCRIPTORS.get_or_init(|| {
+        Schema::ALL
+            .iter()
+            .map(|schema| {
+                let pool = DescriptorPool::decode(schema.data(Encoding::Protobuf).as_ref())
+                    .map_err(|e| format!("the protobuf schema {} is broken: {e}", schema.name()))?;
+                pool.get_message_by_name(schema.name())
+                    .ok_or_else(|| format!("the protobuf schema {} does not define its message", schema.name()))
+            })
+            .collect()
+    });
+    all[schema.index()].as_ref().map_err(Clone::clone)
+}
+
+/// A message of `schema`, given in its JSON shape, encoded as protobuf. Unknown fields are
+/// an error: a field added to the JSON and not to the .proto is caught by the first test.
+pub(super) fn from_json(schema: Schema, mut value: Value) -> Result<Vec<u8>, String> {
+    let descriptor = descriptor(schema)?;
+    times_to_rfc3339(&mut value, descriptor);
+    let options = DeserializeOptions::new().deny_unknown_fields(true);
+    let message = DynamicMessage::deserialize_with_options(descriptor.clone(), value, &options)
+        .map_err(|e| format!("a {} message does not fit its protobuf schema: {e}", schema.name()))?;
+    Ok(prost::Message::encode_to_vec(&message))
+}
+
+/// A protobuf message of `schema` in its JSON shape (field names as in the .proto, every
+/// field present, enums as numbers). Timestamps stay in protobuf's JSON mapping (RFC 3339).
+pub(super) fn to_json(schema: Schema, data: &[u8]) -> Result<Value, String> {
+    let descriptor = descriptor(schema)?;
+    let message = DynamicMessage::decode(descriptor.clone(), data).map_err(|e| e.to_string())?;
+    let options = SerializeOptions::new()
+        .use_proto_field_name(true)
+        .skip_default_fields(false)
+        .use_enum_numbers(true)
+        .stringify_64_bit_integers(false);
+    message.serialize_with_options(serde_json::value::Serializer, &options).map_err(|e| e.to_string())
+}
+
+/// Encodes a message for `encoding`: JSON as serde writes it, or protobuf through its schema.
+pub(super) fn encode<T: serde::Serialize>(encoding: Encoding, schema: Schema, message: &T) -> Result<Vec<u8>, String> {
+    match encoding {
+        Encoding::Json => serde_json::to_vec(message).map_err(|e| e.to_string()),
+        Encoding::Protobuf => from_json(schema, serde_json::to_value(message).map_err(|e| e.to_string())?),
+    }
+}
+
+/// Rewrites, in place, every `{sec, nsec}` in `value` where `descriptor` has a
+/// `google.protobuf.Timestamp` or `Duration` as protobuf's JSON mapping writes them.
+fn times_to_rfc3339(value: &mut Value, descriptor: &MessageDescriptor) {
+    let Value::Object(fields) = value else { return };
+    for field in descriptor.fields() {
+        let Kind::Message(inner) = field.kind() else { continue };
+        let Some(value) = fields.get_mut(field.name()) else { continue };
+        let convert = |value: &mut Value| match inner.full_name() {
+            "google.protobuf.Timestamp" => {
+                if let Some((sec, nsec)) = sec_nsec(value) {
+                    *value = Value::String(rfc3339(sec, nsec));
+                }
+            }
+            "google.protobuf.Duration" => {
+                if let Some((sec, nsec)) = sec_nsec(value) {
+                    *value = Value::String(format!("{sec}.{nsec:09}s"));
+                }
+            }
+            _ => times_to_rfc3339(value, &inner),
+        };
+        match value {
+            Value::Array(items) if field.is_list() => items.iter_mut().for_each(convert),
+            value => convert(value),
+        }
+    }
+}
+
+fn sec_nsec(value: &Value) -> Option<(u64, u32)> {
+    let sec = value.get("sec")?.as_u64()?;
+    let nsec = u32::try_from(value.get("nsec")?.as_u64()?).ok().filter(|n| *n < 1_000_000_000)?;
+    Some((sec, nsec))
+}
+
+/// `sec` seconds and `nsec` nanoseconds after the Unix epoch, in RFC 3339 (UTC).
+fn rfc3339(sec: u64, nsec: u32) -> String {
+    let days = (sec / 86_400) as i64;
+    let rest = sec % 86_400;
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}.{nsec:09}Z", rest / 3600, rest / 60 % 60, rest % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Schema, from_json, rfc3339, to_json};
+    use serde_json::json;
+
+    #[test]
+    fn times_in_rfc3339() {
+        assert_eq!(rfc3339(0, 0), "1970-01-01T00:00:00.000000000Z");
+        assert_eq!(rfc3339(1_548_054_420, 76_657_283), "2019-01-21T07:07:00.076657283Z");
+        assert_eq!(rfc3339(951_782_400, 1), "2000-02-29T00:00:00.000000001Z");
+    }
+
+    #[test]
+    fn a_log_line_goes_through_foxglove_s_schema() {
+        let line = json!({"timestamp": {"sec": 3, "nsec": 500}, "level": 3, "message": "slip", "name": "aml",
+            "file": "p.aml", "line": 7});
+        let data = from_json(Schema::Log, line).unwrap_or_else(|e| panic!("{e}"));
+        let decoded: foxglove::schemas::Log = prost::Message::decode(data.as_slice()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((decoded.level, decoded.message.as_str(), decoded.line), (3, "slip", 7));
+        assert_eq!(decoded.timestamp, Some(foxglove::schemas::Timestamp::new(3, 500)));
+    }
+
+    #[test]
+    fn an_aml_message_round_trips_and_unknown_fields_are_refused() {
+        let trip = json!({"move": 4, "monitor": 1, "sensor": "FX", "value": 2.5, "test": "outside", "low": -1.0,
+            "high": 1.0, "time_s": 0.25, "positions": [1.0, 2.0]});
+        let data = from_json(Schema::MonitorEvent, trip.clone()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(to_json(Schema::MonitorEvent, &data), Ok(trip));
+        let error = from_json(Schema::MonitorEvent, json!({"move": 1, "extra": 2})).err().unwrap_or_default();
+        assert!(error.contains("aml.MonitorEvent") && error.contains("extra"), "{error}");
+    }
+}

@@ -1,0 +1,294 @@
+//! The per-tick messages (`/joints`, `/sensors`, `/tf`), formatted on the writer thread from
+//! the states the recorder queues: as JSON (`json.rs`) or as protobuf, here. Both write the
+//! same fields; the protobuf ones are put together from their parts encoded once (the names,
+//! each sensor's map key) and the numbers of the tick, with `/tf`'s transforms the foxglove
+//! crate's own message types.
+
+use super::json::{Layout, StateJson};
+use super::{Channel, Encoding};
+use foxglove::schemas::{FrameTransform, Quaternion, Timestamp, Vector3};
+use prost::encoding::{self, WireType};
+
+/// Every frame is in `/tf` at least this often (ns), moved or not, so that a viewer that
+/// seeks into the middle of a trace finds every frame within a second before.
+const TF_KEYFRAME_NS: u64 = 1_000_000_000;
+
+/// What the per-tick messages name: the joints (with their units), the sensors and the
+/// moving frames, and the control period (for velocities).
+#[derive(Clone, Debug)]
+pub(super) struct Names {
+    pub(super) joint_names: Vec<String>,
+    pub(super) units: Vec<String>,
+    pub(super) sensor_names: Vec<String>,
+    pub(super) frames: Vec<String>,
+    pub(super) dt_s: f64,
+}
+
+impl Names {
+    /// Values per state: joint positions, sensor readings, then each moving frame's pose
+    /// (x, y, z, qx, qy, qz, qw).
+    pub(super) fn stride(&self) -> usize {
+        self.joint_names.len() + self.sensor_names.len() + 7 * self.frames.len()
+    }
+}
+
+/// Which frames `/tf` carries at a tick: those that moved since they were last written, and
+/// every one at the start and at least once a [`TF_KEYFRAME_NS`].
+pub(super) struct Keyframes {
+    /// Each moving frame's pose as last written, and when.
+    frames: Vec<(Vec<f64>, Option<u64>)>,
+}
+
+impl Keyframes {
+    pub(super) fn new(frames: usize) -> Keyframes {
+        Keyframes { frames: vec![(Vec::new(), None); frames] }
+    }
+
+    /// Whether `frame`, at `pose` at `ns`, is written now; if so, it is remembered as written.
+    pub(super) fn due(&mut self, frame: usize, ns: u64, fresh: bool, pose: &[f64]) -> bool {
+        let (last_pose, last_ns) = &mut self.frames[frame];
+        let due = fresh || last_ns.is_none_or(|t| ns >= t + TF_KEYFRAME_NS);
+        if !due && last_pose.as_slice() == pose {
+            return false;
+        }
+        last_pose.clear();
+        last_pose.extend_from_slice(pose);
+        *last_ns = Some(ns);
+        true
+    }
+}
+
+/// A `/tf` pose's numbers on a binary grid, as the JSON ones are rounded to decimals:
+/// positions to 2^-24 m (0.06 µm; JSON's 0.1 µm) and quaternions to 2^-30 (1e-9 in JSON). A
+/// number on the grid has its low mantissa bits zero, which zstd takes in little space: the
+/// trace's `/tf` is a third smaller, with nothing lost a viewer could show.
+fn on_grid(value: f64, bits: i32) -> f64 {
+    let unit = 2f64.powi(bits);
+    let scaled = (value * unit).round();
+    if scaled.is_finite() { scaled / unit } else { value }
+}
+
+/// The per-tick messages' formatter of a trace's encoding.
+pub(super) enum StateFormat {
+    Json(Box<StateJson>),
+    Protobuf(Box<StateProto>),
+}
+
+impl StateFormat {
+    pub(super) fn new(names: &Names, encoding: Encoding) -> StateFormat {
+        match encoding {
+            Encoding::Json => StateFormat::Json(Box::new(StateJson::new(Layout::new(names)))),
+            Encoding::Protobuf => StateFormat::Protobuf(Box::new(StateProto::new(names))),
+        }
+    }
+
+    /// Formats one state (a stride of values at `ns`; `fresh` when it has no state before it
+    /// to take velocities from) and hands `/joints`, `/sensors` and `/tf` to `put` in turn.
+    pub(super) fn format<E>(
+        &mut self,
+        ns: u64,
+        fresh: bool,
+        state: &[f64],
+        put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        match self {
+            StateFormat::Json(json) => json.format(ns, fresh, state, put),
+            StateFormat::Protobuf(proto) => proto.format(ns, fresh, state, put),
+        }
+    }
+}
+
+/// The protobuf formatter: `aml.JointState` and `aml.Sensors` from their parts,
+/// `foxglove.FrameTransforms` from one [`FrameTransform`] kept per frame.
+pub(super) struct StateProto {
+    joints: usize,
+    sensors: usize,
+    dt_s: f64,
+    /// `aml.JointState`'s `names` and `units`, encoded.
+    joints_head: Vec<u8>,
+    /// Each sensor's map entry up to its value: the entry's key and length, the name's field,
+    /// and the value's key (the 8 bytes of the double follow).
+    sensor_entries: Vec<Vec<u8>>,
+    transforms: Vec<FrameTransform>,
+    keyframes: Keyframes,
+    previous: Vec<f64>,
+    velocity: Vec<f64>,
+    buffer: Vec<u8>,
+}
+
+impl StateProto {
+    fn new(names: &Names) -> StateProto {
+        let mut joints_head = Vec::new();
+        encoding::string::encode_repeated(1, &names.joint_names, &mut joints_head);
+        encoding::string::encode_repeated(2, &names.units, &mut joints_head);
+        let sensor_entries = names
+            .sensor_names
+            .iter()
+            .map(|name| {
+                let mut key = Vec::new();
+                encoding::string::encode(1, name, &mut key);
+                let mut entry = Vec::new();
+                encoding::encode_key(1, WireType::LengthDelimited, &mut entry);
+                encoding::encode_varint((key.len() + 9) as u64, &mut entry);
+                entry.extend_from_slice(&key);
+                encoding::encode_key(2, WireType::SixtyFourBit, &mut entry);
+                entry
+            })
+            .collect();
+        let transforms = names
+            .frames
+            .iter()
+            .map(|frame| FrameTransform {
+                timestamp: None,
+                parent_frame_id: "world".to_string(),
+                child_frame_id: frame.clone(),
+                translation: None,
+                rotation: None,
+            })
+            .collect();
+        StateProto {
+            joints: names.joint_names.len(),
+            sensors: names.sensor_names.len(),
+            dt_s: names.dt_s,
+            joints_head,
+            sensor_entries,
+            transforms,
+            keyframes: Keyframes::new(names.frames.len()),
+            previous: Vec::new(),
+            velocity: Vec::new(),
+            buffer: Vec::with_capacity(4096),
+        }
+    }
+
+    fn format<E>(
+        &mut self,
+        ns: u64,
+        fresh: bool,
+        state: &[f64],
+        mut put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let (positions, rest) = state.split_at(self.joints);
+        let (readings, poses) = rest.split_at(self.sensors);
+        let buffer = &mut self.buffer;
+        buffer.clear();
+        buffer.extend_from_slice(&self.joints_head);
+        encoding::double::encode_packed(3, positions, buffer);
+        self.velocity.clear();
+        if fresh || self.previous.len() != positions.len() {
+            self.velocity.resize(positions.len(), 0.0);
+        } else {
+            self.velocity.extend(positions.iter().zip(&self.previous).map(|(p, q)| (p - q) / self.dt_s));
+        }
+        encoding::double::encode_packed(4, &self.velocity, buffer);
+        // The servo follows its command exactly: the same numbers again.
+        encoding::double::encode_packed(5, positions, buffer);
+        put(Channel::Joints, buffer)?;
+        self.previous.clear();
+        self.previous.extend_from_slice(positions);
+
+        buffer.clear();
+        for (entry, value) in self.sensor_entries.iter().zip(readings) {
+            buffer.extend_from_slice(entry);
+            buffer.extend_from_slice(&value.to_le_bytes());
+        }
+        put(Channel::Sensors, buffer)?;
+
+        buffer.clear();
+        let timestamp = u32::try_from(ns / 1_000_000_000)
+            .ok()
+            .and_then(|sec| Timestamp::new_checked(sec, (ns % 1_000_000_000) as u32))
+            .unwrap_or(Timestamp::MAX);
+        for (frame, (transform, pose)) in self.transforms.iter_mut().zip(poses.chunks_exact(7)).enumerate() {
+            if !self.keyframes.due(frame, ns, fresh, pose) {
+                continue;
+            }
+            let &[x, y, z, qx, qy, qz, qw] = pose else { continue };
+            let (p, q) = (|v| on_grid(v, 24), |v| on_grid(v, 30));
+            transform.timestamp = Some(timestamp);
+            transform.translation = Some(Vector3 { x: p(x), y: p(y), z: p(z) });
+            transform.rotation = Some(Quaternion { x: q(qx), y: q(qy), z: q(qz), w: q(qw) });
+            encoding::message::encode(1, transform, buffer);
+        }
+        put(Channel::Tf, buffer)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Names, StateFormat};
+    use crate::trace::{Channel, Encoding, Schema, proto};
+    use std::collections::BTreeMap;
+
+    fn names() -> Names {
+        Names {
+            joint_names: vec!["JX".into(), "JR".into()],
+            units: vec!["in".into(), "deg".into()],
+            sensor_names: vec!["FX".into(), "LT".into(), "GRIPPER".into()],
+            frames: vec!["gripper".into()],
+            dt_s: 0.001,
+        }
+    }
+
+    /// Both encodings' messages of two ticks, each as a JSON value (protobuf's decoded).
+    fn messages(encoding: Encoding) -> Vec<(Channel, serde_json::Value)> {
+        let mut format = StateFormat::new(&names(), encoding);
+        let mut out = Vec::new();
+        let ticks = [
+            (0, true, [1.0, -2.0, 0.5, 0.0, 3.25, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0]),
+            (1_000_000, false, [1.5, -2.0, -0.5, 1e-300, 3.25, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0]),
+            (2_000_000, false, [1.5, -2.0, -0.5, 1e-300, 3.25, 0.1, 0.2, 0.3125, 0.0, 0.0, 0.6, 0.8]),
+        ];
+        for (ns, fresh, state) in ticks {
+            let result: Result<(), String> = format.format(ns, fresh, &state, |channel, data| {
+                let value = match encoding {
+                    Encoding::Json => serde_json::from_slice(data).map_err(|e| e.to_string())?,
+                    Encoding::Protobuf => proto::to_json(channel.schema(), data)?,
+                };
+                out.push((channel, value));
+                Ok(())
+            });
+            result.unwrap_or_else(|e| panic!("{e}"));
+        }
+        out
+    }
+
+    /// The two encodings carry the same joints and sensors, and the same frames at the same
+    /// ticks (the poses rounded, JSON's to decimals, protobuf's to a binary grid).
+    #[test]
+    fn protobuf_and_json_carry_the_same() {
+        let json = messages(Encoding::Json);
+        let proto = messages(Encoding::Protobuf);
+        assert_eq!(json.len(), proto.len());
+        for ((channel, a), (other, b)) in json.iter().zip(&proto) {
+            assert_eq!(channel, other);
+            match channel {
+                Channel::Joints | Channel::Sensors => assert_eq!(a, b, "{}", channel.topic()),
+                _ => {
+                    let frames = |v: &serde_json::Value| {
+                        v["transforms"]
+                            .as_array()
+                            .map(|t| {
+                                t.iter()
+                                    .map(|t| (t["child_frame_id"].clone(), t["translation"]["z"].as_f64()))
+                                    .collect::<Vec<_>>()
+                            })
+                            .unwrap_or_default()
+                    };
+                    let (a, b) = (frames(a), frames(b));
+                    assert_eq!(a.len(), b.len());
+                    for ((frame, z), (other, w)) in a.iter().zip(&b) {
+                        assert_eq!(frame, other);
+                        assert!((z.unwrap_or(f64::NAN) - w.unwrap_or(f64::NAN)).abs() < 1e-7, "{z:?} {w:?}");
+                    }
+                }
+            }
+        }
+        // The second tick moved no frame: an empty /tf.
+        assert_eq!(proto[5].1["transforms"], serde_json::json!([]));
+        let sensors: BTreeMap<String, f64> =
+            serde_json::from_value(proto[4].1["values"].clone()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(sensors["LT"], 1e-300);
+        assert_eq!(proto[3].1["velocity"], serde_json::json!([500.0, 0.0]));
+        assert_eq!(Channel::Tf.schema(), Schema::FrameTransforms);
+    }
+}
