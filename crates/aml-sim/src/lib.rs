@@ -19,6 +19,7 @@
 //! - [`session`]: the one host session every host (CLI, REPL, `aml test`, Python) runs AML
 //!   through.
 
+pub mod calendar;
 pub mod cell;
 pub mod description;
 pub mod files;

@@ -99,19 +99,8 @@ fn sec_nsec(value: &Value) -> Option<(u64, u32)> {
 
 /// `sec` seconds and `nsec` nanoseconds after the Unix epoch, in RFC 3339 (UTC).
 fn rfc3339(sec: u64, nsec: u32) -> String {
-    let days = (sec / 86_400) as i64;
-    let rest = sec % 86_400;
-    // Howard Hinnant's civil_from_days.
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}.{nsec:09}Z", rest / 3600, rest / 60 % 60, rest % 60)
+    let crate::calendar::Civil { year, month, day, hour, minute, second } = crate::calendar::civil(sec);
+    format!("{year:04}-{month:02}-{day:02}T{hour:02}:{minute:02}:{second:02}.{nsec:09}Z")
 }
 
 #[cfg(test)]
