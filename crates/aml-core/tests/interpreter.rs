@@ -373,3 +373,13 @@ fn a_program_compiled_as_a_library_defines_without_running() {
     // Syntax errors anywhere in it are still reported.
     assert!(interp.compile_library("bad.aml", "GO: SUBR; END;\nDISPLAY(;\n").is_err());
 }
+
+/// `RESULT` keeps each name's latest value, in the order the names were first reported.
+#[test]
+fn results_keep_the_latest_value_in_first_order() {
+    let mut interp = Interpreter::new();
+    run(&mut interp, "RESULT('b', 1); RESULT('a', <2, 3>); RESULT('b', 'late');").unwrap_or_else(|e| panic!("{e:?}"));
+    let names: Vec<&str> = interp.results().iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["b", "a"]);
+    assert!(matches!(&interp.results()[0].1, aml_core::Value::Str(s) if s.as_str() == "late"));
+}

@@ -3,7 +3,7 @@
 //! `shell.rs` is `aml.Shell` (an interpreter on a simulated cell, run with the GIL released);
 //! `convert.rs` converts AML values and Python objects both ways, in one place; `errors.rs`
 //! fills in the exceptions of `aml.errors` (defined in Python, rooted at `aml.AmlError`);
-//! `trace.rs` reads traces for `aml.read_trace`; `plan.rs` is `aml.plan`. There is no logic here that the CLI cannot
+//! `trace.rs` reads traces for `aml.read_trace`; `plan.rs` is `aml.plan`; `sweep.rs` is one run of `aml.sweep`. There is no logic here that the CLI cannot
 //! reach: everything is the interpreter's, the simulator's or the trace reader's.
 
 use pyo3::prelude::*;
@@ -12,6 +12,7 @@ mod convert;
 mod errors;
 mod plan;
 mod shell;
+mod sweep;
 mod trace;
 
 /// The native module behind the `aml` Python package.
@@ -27,5 +28,8 @@ fn _aml(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(trace::read_trace_data, module)?)?;
     module.add_function(wrap_pyfunction!(plan::plan, module)?)?;
     module.add_function(wrap_pyfunction!(shell::_finish_traces, module)?)?;
+    module.add_function(wrap_pyfunction!(sweep::_run_sweep_case, module)?)?;
+    module.add_function(wrap_pyfunction!(sweep::_jitter_offset, module)?)?;
+    module.add_function(wrap_pyfunction!(sweep::_interrupt_runs, module)?)?;
     Ok(())
 }

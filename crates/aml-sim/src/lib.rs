@@ -30,6 +30,7 @@ pub mod pace;
 pub mod physics;
 pub mod session;
 pub mod sim;
+pub mod sweep;
 pub mod teach;
 pub mod trace;
 pub mod trajectory;

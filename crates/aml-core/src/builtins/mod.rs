@@ -326,6 +326,15 @@ static TABLE: &[Def] = &[
     ),
     def(
         Family::Output,
+        "RESULT",
+        2,
+        Some(2),
+        output::result,
+        "RESULT('name', value)",
+        "reports a named number, string or aggregate for the run's row in a sweep",
+    ),
+    def(
+        Family::Output,
         "TIME",
         0,
         Some(0),

@@ -31,6 +31,47 @@ pub(crate) fn string(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> 
     Ok(Some(Value::str(&text)))
 }
 
+/// `RESULT(name, value)`: reports a named number, string or aggregate of them for the run's
+/// row in a sweep (`aml.sweep`, `aml sweep`); a name reported again keeps its latest value.
+pub(crate) fn result(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let mut args = args.into_iter();
+    let (name, value) = (args.next().unwrap_or(Value::Int(0)), args.next().unwrap_or(Value::Int(0)));
+    let Value::Str(name) = name else {
+        return Err(RuntimeError::new(
+            ErrorKind::Type,
+            format!("RESULT's first argument is the result's name, a string, found {}", name.type_name()),
+        )
+        .into());
+    };
+    let name = name.trim().to_string();
+    if name.is_empty() || name.len() > 64 || !name.chars().all(|c| c.is_alphanumeric() || "_-.".contains(c)) {
+        return Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!("RESULT's name '{name}' is not a column name (letters, digits, _ - ., at most 64)"),
+        )
+        .into());
+    }
+    fn reportable(value: &Value) -> bool {
+        match value {
+            Value::Int(_) | Value::Real(_) | Value::Str(_) => true,
+            Value::Agg(agg) => agg.items().iter().all(reportable),
+            _ => false,
+        }
+    }
+    if !reportable(&value) {
+        return Err(RuntimeError::new(
+            ErrorKind::Type,
+            format!("RESULT reports a number, a string or an aggregate of them, found {}", value.type_name()),
+        )
+        .into());
+    }
+    match interp.results.iter_mut().find(|(n, _)| *n == name) {
+        Some((_, old)) => *old = value,
+        None => interp.results.push((name, value)),
+    }
+    Ok(None)
+}
+
 pub(crate) fn abort(_: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
     let message = if args.is_empty() { "ABORT".to_string() } else { joined(&args) };
     Err(RuntimeError::new(ErrorKind::Abort, message).into())

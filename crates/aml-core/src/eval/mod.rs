@@ -250,6 +250,8 @@ pub struct Interpreter {
     pub(crate) surveyed: compile::Surveyed,
     /// Who watches the program run, if anyone.
     pub(crate) observer: Option<Box<dyn Observer>>,
+    /// What the program reported with `RESULT`, by name, in the order first reported.
+    pub(crate) results: Vec<(String, Value)>,
     /// Whether an interrupt (Ctrl-C) is offered to the error hook like a runtime error, so
     /// that the REPL can pause the program rather than end it.
     pub(crate) pause_on_interrupt: bool,
@@ -302,6 +304,7 @@ impl Interpreter {
             call_span: Span::default(),
             surveyed: compile::Surveyed::default(),
             observer: None,
+            results: Vec::new(),
             pause_on_interrupt: false,
         };
         for id in BuiltinId::all() {
@@ -311,6 +314,12 @@ impl Interpreter {
             interp.bind(name, GlobalKind::Constant, Value::Int(value));
         }
         interp
+    }
+
+    /// What the program reported with `RESULT(name, value)`: each name's latest value, in
+    /// the order the names were first reported (a sweep's columns, `aml.sweep`).
+    pub fn results(&self) -> &[(String, Value)] {
+        &self.results
     }
 
     /// Sets the run limits.

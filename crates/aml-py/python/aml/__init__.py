@@ -6,7 +6,7 @@
 ...     bolt = shell.objects()["bolt"]         # an aml.Frame, inches
 
 See ``help(aml.Shell)`` for the whole API, :func:`read_trace` for traces, :func:`plan` for
-STRIPS plans, and
+STRIPS plans, :func:`sweep` for a program over thousands of randomised worlds, and
 :mod:`aml.errors` for the exceptions (all rooted at :class:`AmlError`).
 """
 
@@ -29,6 +29,7 @@ from .errors import (
     TraceError,
 )
 from .frame import Frame
+from .sweep import SweepResult, SweepSummary, sweep
 from .trace import Channel, Trace, read_trace
 
 # Traces of shells never closed are finished when Python exits.
@@ -50,9 +51,12 @@ __all__ = [
     "ShellBusyError",
     "ShellClosedError",
     "StackEntry",
+    "SweepResult",
+    "SweepSummary",
     "Trace",
     "TraceError",
     "__version__",
     "plan",
     "read_trace",
+    "sweep",
 ]

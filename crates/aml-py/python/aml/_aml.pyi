@@ -8,7 +8,18 @@ from typing import Any, Literal, Protocol, final, overload
 from .frame import Frame
 
 __version__: str
-__all__ = ["AmlObject", "CHANNELS", "Shell", "__version__", "_finish_traces", "plan", "read_trace_data"]
+__all__ = [
+    "AmlObject",
+    "CHANNELS",
+    "Shell",
+    "__version__",
+    "_finish_traces",
+    "_interrupt_runs",
+    "_jitter_offset",
+    "_run_sweep_case",
+    "plan",
+    "read_trace_data",
+]
 
 class _Writer(Protocol):
     def write(self, text: str, /) -> Any: ...
@@ -98,3 +109,6 @@ def plan(
     """A STRIPS plan (steps such as ``('UNSTACK', 'C', 'A')``), as AML's ``PLAN`` makes it."""
 
 def _finish_traces() -> None: ...
+def _run_sweep_case(spec: dict[str, Any]) -> dict[str, Any]: ...
+def _jitter_offset(key: str, n: int, radius: float) -> tuple[float, float]: ...
+def _interrupt_runs(clear: bool = False) -> None: ...

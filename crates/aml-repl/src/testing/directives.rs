@@ -281,18 +281,5 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
 /// The `n`th jitter offset of a test (in): a deterministic draw from the test's name, so
 /// every run and every machine tries the same worlds.
 pub(super) fn shift(test: &str, n: usize, radius_in: f64) -> [f64; 2] {
-    // SplitMix64 over a hash of the name and the variant number.
-    let mut state =
-        test.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
-    state ^= (n as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    let mut next = || {
-        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
-    // Uniform over the disc of the radius.
-    let (r, angle) = (radius_in * next().sqrt(), std::f64::consts::TAU * next());
-    [r * angle.cos(), r * angle.sin()]
+    aml_sim::sweep::jitter_offset(test, n, radius_in)
 }

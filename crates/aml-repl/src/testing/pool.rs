@@ -33,22 +33,13 @@ pub(super) struct CaseResult {
 
 /// The cell a case runs in: its robot, its world with the jitter applied, its seed.
 pub(super) fn cell_of(case: &Case) -> Result<SimRobot, String> {
-    let model = aml_sim::cell::robot_model(case.robot.as_deref()).map_err(|e| e.to_string())?;
     // `world: workcell` names the built-in one.
     let world_path = case.world.as_deref().filter(|p| *p != Path::new("workcell"));
-    let mut world = aml_sim::cell::world(world_path).map_err(|e| e.to_string())?;
-    if let Some((objects, [dx, dy])) = &case.shift {
-        for name in objects {
-            let object = world
-                .objects
-                .iter_mut()
-                .find(|o| o.name.eq_ignore_ascii_case(name))
-                .ok_or_else(|| format!("jitter: the world {} has no object '{name}'", world.name))?;
-            object.world_pose.translation.vector.x += dx * aml_sim::description::M_PER_IN;
-            object.world_pose.translation.vector.y += dy * aml_sim::description::M_PER_IN;
-        }
-    }
-    aml_sim::cell::simulate(&model, &world, case.seed).map_err(|e| e.to_string())
+    let shift = case
+        .shift
+        .as_ref()
+        .map(|(objects, offset_in)| aml_sim::sweep::Shift { objects: objects.clone(), offset_in: *offset_in });
+    aml_sim::sweep::cell(case.robot.as_deref(), world_path, case.seed, shift.as_ref())
 }
 
 /// Runs one case in a fresh interpreter, robot and world.
