@@ -163,3 +163,25 @@ def test_ctrl_c_returns_the_rows_done(tmp_path: Path) -> None:
         assert 0 < len(rows) < 200 and all(r["outcome"] == "ok" for r in rows), backend
         assert [r["run"] for r in rows] == sorted(r["run"] for r in rows)
         assert time.monotonic() - started < 30, backend
+
+
+def test_the_module_cli_writes_parquet_and_the_plot(tmp_path: Path, serial: aml.SweepResult) -> None:
+    import subprocess
+    import sys
+
+    import pyarrow.parquet  # type: ignore[import-not-found, import-untyped, unused-ignore]
+
+    out, png = tmp_path / "rows.parquet", tmp_path / "success.png"
+    done = subprocess.run(
+        [sys.executable, "-m", "aml", "sweep", str(REACH), "--jitter", "feeder", "0.3", "12", "--seeds", "0..1",
+         "--out", str(out), "--plot", str(png), "--backend", "serial"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith(str(serial.summary()).splitlines()[0])
+    table = pyarrow.parquet.read_table(out)
+    assert table.column("outcome").to_pylist() == [r["outcome"] for r in serial]
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    bad = subprocess.run([sys.executable, "-m", "aml", "sweep", str(REACH), "--seeds", "x"], capture_output=True,
+                         text=True, timeout=60)
+    assert bad.returncode == 2 and "not a seed" in bad.stderr

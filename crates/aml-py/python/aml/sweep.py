@@ -206,8 +206,8 @@ class SweepSummary:
         return [(edges[i], edges[i + 1], ok, n) for i, (ok, n) in enumerate(counts)]
 
     def __str__(self) -> str:
-        lines = [f"{self.ok} of {self.runs} runs ok ({100 * self.success_rate:.1f} %); "
-                 + ", ".join(f"{n} {o}" for o, n in self.outcomes.items() if n and o != "ok")]
+        others = ", ".join(f"{n} {o}" for o, n in self.outcomes.items() if n and o != "ok")
+        lines = [f"{self.ok} of {self.runs} runs ok ({100 * self.success_rate:.1f} %)" + (f"; {others}" if others else "")]
         worlds = self.by_world()
         if len(worlds) > 1:
             lines.append("by world:")
@@ -500,6 +500,68 @@ def sweep(
         bar.close()
     ordered = [rows[i] for i in sorted(rows)]
     return SweepResult(ordered, interrupted or len(ordered) < len(runs), shift[1] if shift else None)
+
+
+def _seeds(text: str) -> list[int]:
+    """`1..1000`, `1,2,5..8`: as `aml test` and `aml sweep` take seeds."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        low, dots, high = part.strip().partition("..")
+        try:
+            seeds += list(range(int(low), int(high) + 1)) if dots else [int(low)]
+        except ValueError:
+            raise ValueError(f"'{part}' is not a seed or a range of seeds like 1..5") from None
+    return seeds
+
+
+def _main(argv: list[str] | None = None) -> int:
+    """``python -m aml sweep``: what ``aml sweep`` hands over for the Ray backend, ``--plot``
+    and Parquet (the same options)."""
+    import argparse
+    import json
+
+    parser = argparse.ArgumentParser(prog="aml sweep", description="A program over worlds, seeds and jitter offsets.")
+    parser.add_argument("files", nargs="+")
+    parser.add_argument("--robot")
+    parser.add_argument("--world", action="append", default=[], help="a world file (repeat); workcell: the built-in")
+    parser.add_argument("--seeds", default="0")
+    parser.add_argument("--jitter", nargs=3, metavar=("OBJ[,OBJ]", "AMOUNT", "COUNT"))
+    parser.add_argument("--backend", default="process", choices=["serial", "process", "ray"])
+    parser.add_argument("--address")
+    parser.add_argument("--workers", type=int)
+    parser.add_argument("--out")
+    parser.add_argument("--plot")
+    parser.add_argument("--trace-failures")
+    parser.add_argument("--timeout", type=float)
+    args = parser.parse_args(argv)
+    try:
+        jitter = None
+        if args.jitter:
+            jitter = (args.jitter[0], float(args.jitter[1]), int(args.jitter[2]))
+        worlds = [None if w == "workcell" else w for w in args.world] or None
+        table = sweep(args.files, worlds=worlds, seeds=_seeds(args.seeds), jitter=jitter, robot=args.robot,
+                      backend=args.backend, address=args.address, workers=args.workers,
+                      trace_failures=args.trace_failures, timeout=args.timeout)
+    except (ValueError, TypeError, FileNotFoundError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    if args.out:
+        if args.out.endswith(".parquet"):
+            import pyarrow.parquet  # type: ignore[import-not-found, import-untyped, unused-ignore]
+
+            pyarrow.parquet.write_table(table.to_arrow(), args.out)
+        elif args.out.endswith(".json"):
+            with open(args.out, "w", encoding="utf-8") as f:
+                json.dump(table.rows, f, indent=2, default=str)
+        else:
+            table.to_csv(args.out)
+    if args.plot:
+        table.plot(args.plot)
+    print(table.summary())
+    if table.interrupted:
+        print(f"interrupted: {len(table)} runs done")
+        return 130
+    return 0
 
 
 __all__ = ["COLUMNS", "RETRIES", "SweepResult", "SweepSummary", "sweep"]

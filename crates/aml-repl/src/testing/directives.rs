@@ -65,7 +65,7 @@ impl Case {
     }
 }
 
-pub(super) fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+pub(crate) fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
     let mut seeds = Vec::new();
     for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         if let Some((low, high)) = part.split_once("..") {

@@ -27,6 +27,7 @@ mod pool;
 
 use crate::host::{Cell, Status};
 use aml_core::robot::StopFlag;
+pub(crate) use directives::parse_seeds;
 use directives::{Case, Settings, cases_of};
 use discover::discover;
 use junit::junit;
