@@ -188,6 +188,23 @@ def main():
     rows.append(("python", "a Python function called from AML", f"{figures['callback_s'] * 1e6:.1f} us/call", "", "",
                  "", None))
 
+    section("sweeps (scripts/bench_sweep.py, a release wheel, Ray on this machine)")
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "ray==2.61.0"],
+                   check=True)
+    sweeps = json.loads(run_measured([python, "scripts/bench_sweep.py", "--aml", AML])[1])
+    print(json.dumps(sweeps, indent=1))
+    for name in ("process", "ray"):
+        one, two = sweeps[f"{name}_1_runs_per_s"], sweeps[f"{name}_2_runs_per_s"]
+        rows.append(("sweep", f"{name} backend, 2 workers vs 1 (insertion runs/s)", f"{two:.1f}/s", f"1 worker {one:.1f}/s",
+                     f"{two / one:.2f}x", ">= 1.8x", two / one >= 1.8))
+    rows.append(("sweep", "two aml run at once vs one after the other", "", "", f"{sweeps['two_aml_runs_speedup']:.2f}x",
+                 "(the machine's ceiling)", None))
+    for name in ("process", "ray"):
+        overhead, inside = sweeps[f"{name}_overhead_s"], sweeps[f"{name}_over_engine_s"]
+        rows.append(("sweep", f"{name} backend, overhead per run vs aml run", f"{overhead * 1e3:+.1f} ms",
+                     f"aml run {sweeps['aml_run_s'] * 1e3:.0f} ms", f"{inside * 1e3:+.1f} ms over the run itself",
+                     "<= 20 ms" if name == "ray" else "", overhead <= 0.02 if name == "ray" else None))
+
     section("memory over run length (traced palletizing loop)")
     peaks = {}
     for minutes in (6, 60):

@@ -165,42 +165,7 @@ enum Command {
     /// parallel: a row per run (outcome, error, times, what it reported with RESULT) and the
     /// success rates, by world and by jitter distance. A failing run is a row, not a failure
     /// of the sweep (exit 0; 130 on Ctrl-C, with the rows done).
-    Sweep {
-        /// The program's file(s), run in order in one session.
-        #[arg(required = true, num_args = 1..)]
-        files: Vec<PathBuf>,
-        /// World files, comma-separated or repeated (`workcell`: the built-in one).
-        #[arg(long, value_name = "FILE,...", value_delimiter = ',')]
-        worlds: Vec<PathBuf>,
-        /// Seeds: `1..1000`, `1,2,5..8` (default: --seed).
-        #[arg(long, value_name = "SEEDS")]
-        seeds: Option<String>,
-        /// Move the objects (`feeder` or `feeder,bolt`) by COUNT offsets drawn uniformly over
-        /// the disc of AMOUNT inches, the same for every world and seed.
-        #[arg(long, num_args = 3, value_names = ["OBJ[,OBJ]", "AMOUNT", "COUNT"])]
-        jitter: Option<Vec<String>>,
-        /// serial, process (a local pool, the default) or ray (through the Python package).
-        #[arg(long, default_value = "process")]
-        backend: String,
-        /// The Ray cluster to use (`ray.init(address)`).
-        #[arg(long, value_name = "ADDR")]
-        address: Option<String>,
-        /// Runs at once (default: one per core).
-        #[arg(short = 'j', long, value_name = "N")]
-        workers: Option<usize>,
-        /// Write the rows to FILE: .csv, .json, or .parquet (through the Python package).
-        #[arg(long, value_name = "FILE")]
-        out: Option<PathBuf>,
-        /// Draw the success rate against the jitter distance to a PNG (through the Python package).
-        #[arg(long, value_name = "PNG")]
-        plot: Option<PathBuf>,
-        /// Keep the MCAP trace of every run that did not end ok in DIR.
-        #[arg(long, value_name = "DIR")]
-        trace_failures: Option<PathBuf>,
-        /// Each run's wall-time limit (s).
-        #[arg(long, value_name = "SECONDS")]
-        timeout: Option<f64>,
-    },
+    Sweep(sweep::Options),
     /// Plan for a STRIPS task in PDDL: the plan in the IPC format (one action per line, then
     /// `; cost = N`) on standard output, the search's figures on standard error. Exit 0 with
     /// a plan, 1 when there is none, 2 for bad PDDL, 4 on the time limit.
@@ -231,14 +196,6 @@ enum Command {
         #[arg(required = true, num_args = 1..)]
         files: Vec<PathBuf>,
     },
-}
-
-/// `--jitter OBJ[,OBJ] AMOUNT COUNT`.
-fn sweep_jitter(words: &[String]) -> Result<(String, f64, usize), String> {
-    let [objects, amount, count] = words else { return Err("takes OBJ[,OBJ] AMOUNT COUNT".to_string()) };
-    let amount = amount.parse::<f64>().map_err(|_| format!("'{amount}' is not a distance in inches"))?;
-    let count = count.parse::<usize>().map_err(|_| format!("'{count}' is not a count of offsets"))?;
-    Ok((objects.clone(), amount, count))
 }
 
 fn main() -> ExitCode {
@@ -297,41 +254,7 @@ fn main() -> ExitCode {
             testing::run(&testing::Options { paths, jobs, junit, trace_failures, filter, list, max_time }, &cell)
         }
         Some(Command::Check { files }) => run::check_files(&files, cell.robot.as_deref()),
-        Some(Command::Sweep {
-            files,
-            worlds,
-            seeds,
-            jitter,
-            backend,
-            address,
-            workers,
-            out,
-            plot,
-            trace_failures,
-            timeout,
-        }) => {
-            let jitter = match jitter.as_deref().map(sweep_jitter).transpose() {
-                Ok(jitter) => jitter,
-                Err(message) => {
-                    eprintln!("error: --jitter: {message}");
-                    return ExitCode::from(host::Status::Syntax.code());
-                }
-            };
-            let options = sweep::Options {
-                files,
-                worlds,
-                seeds,
-                jitter,
-                backend,
-                address,
-                workers,
-                out,
-                plot,
-                trace_failures,
-                timeout,
-            };
-            sweep::run(&options, &cell)
-        }
+        Some(Command::Sweep(options)) => sweep::run(&options, &cell),
         Some(Command::Plot { file, out, channels, from, to, width }) => {
             plot::run(&file, &out, &plot::PlotRequest { channels, from, to, width })
         }

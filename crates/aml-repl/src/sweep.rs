@@ -13,31 +13,55 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-/// What `aml sweep` was asked to do.
-#[derive(Clone, Debug)]
+/// What `aml sweep` was asked to do: the program over worlds, seeds and jitter offsets, each
+/// run on a fresh cell, in parallel: a row per run (outcome, error, times, what it reported
+/// with RESULT) and the success rates, by world and by jitter distance. A failing run is a
+/// row, not a failure of the sweep (exit 0; 130 on Ctrl-C, with the rows done).
+#[derive(clap::Args, Clone, Debug)]
 pub struct Options {
-    /// The program's files, run in order.
+    /// The program's file(s), run in order in one session.
+    #[arg(required = true, num_args = 1..)]
     pub files: Vec<PathBuf>,
-    /// World files (`workcell` for the built-in one); none: the cell's world.
+    /// World files, comma-separated or repeated (`workcell`: the built-in one; default: --world).
+    #[arg(long, value_name = "FILE,...", value_delimiter = ',')]
     pub worlds: Vec<PathBuf>,
-    /// Seeds, as `aml test` takes them (`1..1000`, `1,2,5..8`); none: the cell's seed.
+    /// Seeds: `1..1000`, `1,2,5..8` (default: --seed).
+    #[arg(long, value_name = "SEEDS")]
     pub seeds: Option<String>,
-    /// `OBJ[,OBJ]`, the amount (in) and the count.
-    pub jitter: Option<(String, f64, usize)>,
-    /// `serial`, `process` or `ray`.
+    /// Move the objects (`feeder` or `feeder,bolt`) by COUNT offsets drawn uniformly over the
+    /// disc of AMOUNT inches, the same for every world and seed.
+    #[arg(long, num_args = 3, value_names = ["OBJ[,OBJ]", "AMOUNT", "COUNT"])]
+    pub jitter: Option<Vec<String>>,
+    /// serial, process (a local pool, the default) or ray (through the Python package).
+    #[arg(long, default_value = "process")]
     pub backend: String,
-    /// The Ray cluster's address.
+    /// The Ray cluster to use (`ray.init(address)`).
+    #[arg(long, value_name = "ADDR")]
     pub address: Option<String>,
-    /// Runs at once.
+    /// Runs at once (default: one per core).
+    #[arg(short = 'j', long, value_name = "N")]
     pub workers: Option<usize>,
-    /// Where to write the rows (`.csv`, `.json`, `.parquet`).
+    /// Write the rows to FILE: .csv, .json, or .parquet (through the Python package).
+    #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Where to draw the success curve (PNG).
+    /// Draw the success rate against the jitter distance to a PNG (through the Python package).
+    #[arg(long, value_name = "PNG")]
     pub plot: Option<PathBuf>,
-    /// Where to keep the traces of runs that did not end ok.
+    /// Keep the MCAP trace of every run that did not end ok in DIR.
+    #[arg(long, value_name = "DIR")]
     pub trace_failures: Option<PathBuf>,
     /// Each run's wall-time limit (s).
+    #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
+    /// A column worked out after each run: NAME=AML expression (repeat for more).
+    #[arg(long = "metric", value_name = "NAME=EXPR")]
+    pub metrics: Vec<String>,
+}
+
+/// The checked `--jitter` (objects, amount, count) and `--metric`s (name, expression).
+struct Parsed {
+    jitter: Option<(String, f64, usize)>,
+    metrics: Vec<(String, String)>,
 }
 
 /// One run: its spec and the row's first columns.
@@ -55,14 +79,17 @@ pub fn run(options: &Options, cell: &Cell) -> Status {
     let python_only = options.backend == "ray"
         || options.plot.is_some()
         || options.out.as_ref().is_some_and(|p| p.extension().is_some_and(|e| e == "parquet"));
-    if let Err(message) = check(options) {
-        eprintln!("error: {message}");
-        return Status::Syntax;
-    }
+    let parsed = match check(options) {
+        Ok(parsed) => parsed,
+        Err(message) => {
+            eprintln!("error: {message}");
+            return Status::Syntax;
+        }
+    };
     if python_only {
-        return in_python(options, cell);
+        return in_python(options, &parsed, cell);
     }
-    let runs = match runs(options, cell) {
+    let runs = match runs(options, &parsed, cell) {
         Ok(runs) => runs,
         Err(message) => {
             eprintln!("error: {message}");
@@ -82,7 +109,7 @@ pub fn run(options: &Options, cell: &Cell) -> Status {
         eprintln!("error: cannot write {}: {e}", out.display());
         return Status::Runtime;
     }
-    print!("{}", summary(&done, options.jitter.as_ref().map(|j| j.1)));
+    print!("{}", summary(&done, parsed.jitter.as_ref().map(|j| j.1)));
     if done.len() < runs.len() {
         println!("interrupted: {} of {} runs done", done.len(), runs.len());
         return Status::Interrupted;
@@ -90,7 +117,7 @@ pub fn run(options: &Options, cell: &Cell) -> Status {
     Status::Success
 }
 
-fn check(options: &Options) -> Result<(), String> {
+fn check(options: &Options) -> Result<Parsed, String> {
     if !["serial", "process", "ray"].contains(&options.backend.as_str()) {
         return Err(format!("--backend is serial, process or ray, found '{}'", options.backend));
     }
@@ -102,7 +129,17 @@ fn check(options: &Options) -> Result<(), String> {
     {
         return Err(format!("--timeout is a number of seconds above 0, found {t}"));
     }
-    if let Some((objects, amount, count)) = &options.jitter {
+    let jitter = match options.jitter.as_deref() {
+        None => None,
+        Some([objects, amount, count]) => {
+            let amount =
+                amount.parse::<f64>().map_err(|_| format!("--jitter: '{amount}' is not a distance in inches"))?;
+            let count = count.parse::<usize>().map_err(|_| format!("--jitter: '{count}' is not a count of offsets"))?;
+            Some((objects.clone(), amount, count))
+        }
+        Some(_) => return Err("--jitter takes OBJ[,OBJ] AMOUNT COUNT".to_string()),
+    };
+    if let Some((objects, amount, count)) = &jitter {
         if objects.split(',').any(|o| o.trim().is_empty()) {
             return Err(format!("--jitter names objects, OBJ[,OBJ], found '{objects}'"));
         }
@@ -117,12 +154,22 @@ fn check(options: &Options) -> Result<(), String> {
     {
         return Err(format!("--out is a .csv, .json or .parquet file, found {}", out.display()));
     }
-    Ok(())
+    let metrics = options
+        .metrics
+        .iter()
+        .map(|m| match m.split_once('=') {
+            Some((name, expression)) if !name.trim().is_empty() && !expression.trim().is_empty() => {
+                Ok((name.trim().to_string(), expression.trim().to_string()))
+            }
+            _ => Err(format!("--metric is NAME=AML expression, like bolt_z=LOCATE('bolt')(1)(3); found '{m}'")),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Parsed { jitter, metrics })
 }
 
 /// Every run, in the order of the rows: worlds, then seeds, then jitter offsets (as
 /// `aml.sweep` orders and draws them).
-fn runs(options: &Options, cell: &Cell) -> Result<Vec<Run>, String> {
+fn runs(options: &Options, parsed: &Parsed, cell: &Cell) -> Result<Vec<Run>, String> {
     let mut sources = Vec::new();
     for path in &options.files {
         let text = aml_sim::files::read_text(path, aml_sim::files::FileKind::Text)
@@ -138,7 +185,7 @@ fn runs(options: &Options, cell: &Cell) -> Result<Vec<Run>, String> {
         Some(text) => crate::testing::parse_seeds(text)?,
         None => vec![cell.seed],
     };
-    let offsets: Vec<(Option<usize>, [f64; 2])> = match &options.jitter {
+    let offsets: Vec<(Option<usize>, [f64; 2])> = match &parsed.jitter {
         None => vec![(None, [0.0, 0.0])],
         Some((objects, amount, count)) => {
             let key = objects.split(',').map(|o| o.trim().to_lowercase()).collect::<Vec<_>>().join(",");
@@ -146,7 +193,7 @@ fn runs(options: &Options, cell: &Cell) -> Result<Vec<Run>, String> {
         }
     };
     let objects: Vec<String> =
-        options.jitter.as_ref().map(|(o, ..)| o.split(',').map(|s| s.trim().to_string()).collect()).unwrap_or_default();
+        parsed.jitter.as_ref().map(|(o, ..)| o.split(',').map(|s| s.trim().to_string()).collect()).unwrap_or_default();
     let mut runs = Vec::new();
     for world in &worlds {
         for &seed in &seeds {
@@ -161,7 +208,7 @@ fn runs(options: &Options, cell: &Cell) -> Result<Vec<Run>, String> {
                         seed,
                         shift: jitter.map(|_| Shift { objects: objects.clone(), offset_in: offset }),
                         timeout_s: options.timeout,
-                        metrics: Vec::new(),
+                        metrics: parsed.metrics.clone(),
                         trace_failure: options.trace_failures.as_ref().map(|d| d.join(format!("run-{index:05}.mcap"))),
                     },
                     world: world.as_ref().map_or("workcell".to_string(), |w| w.display().to_string()),
@@ -375,7 +422,7 @@ fn summary(rows: &[(&Run, &RunRow)], amount: Option<f64>) -> String {
 
 /// Hands the sweep to `python3 -m aml sweep` (`AML_PYTHON` names another interpreter), which
 /// has the Ray backend, the plot and Parquet, over the same engine.
-fn in_python(options: &Options, cell: &Cell) -> Status {
+fn in_python(options: &Options, parsed: &Parsed, cell: &Cell) -> Status {
     let python = std::env::var("AML_PYTHON").unwrap_or_else(|_| "python3".to_string());
     let mut command = std::process::Command::new(&python);
     command.args(["-m", "aml", "sweep"]).args(&options.files);
@@ -399,7 +446,10 @@ fn in_python(options: &Options, cell: &Cell) -> Status {
     flag("--plot", options.plot.as_ref().map(|p| p.display().to_string()));
     flag("--trace-failures", options.trace_failures.as_ref().map(|p| p.display().to_string()));
     flag("--timeout", options.timeout.map(|t| t.to_string()));
-    if let Some((objects, amount, count)) = &options.jitter {
+    for (name, expression) in &parsed.metrics {
+        command.arg("--metric").arg(format!("{name}={expression}"));
+    }
+    if let Some((objects, amount, count)) = &parsed.jitter {
         command.arg("--jitter").arg(objects).arg(amount.to_string()).arg(count.to_string());
     }
     match command.status() {

@@ -40,7 +40,8 @@ fn rows_of(path: &Path) -> Vec<serde_json::Value> {
 #[test]
 fn rows_and_rates_the_same_serial_or_pooled() {
     let (pooled, serial) = (scratch("pooled.json"), scratch("serial.json"));
-    let args = ["tests/sweep/reach.aml", "--jitter", "feeder", "0.3", "12", "--seeds", "0..1"];
+    let args =
+        ["tests/sweep/reach.aml", "--jitter", "feeder", "0.3", "12", "--seeds", "0..1", "--metric", "z=QPOSITION(JZ)"];
     let (code, out, err) = sweep(&[&args[..], &["-j", "2", "--out", pooled.to_str().unwrap_or("")]].concat());
     assert_eq!(code, Some(0), "{err}");
     let (code, again, err) =
@@ -59,6 +60,8 @@ fn rows_and_rates_the_same_serial_or_pooled() {
         let expected = if distance > 0.2 { "abort" } else { "ok" };
         assert_eq!(row["outcome"], expected, "{row}");
         assert!((row["offset"].as_f64().unwrap_or(-1.0) - distance).abs() < 1e-5, "{row}");
+        let z = row["z"].as_f64().unwrap_or(0.0);
+        assert_eq!((z - 18.0).abs() < 1e-6, expected == "ok", "{row}");
     }
 }
 
@@ -103,6 +106,7 @@ fn bad_options_are_refused() {
         (vec!["tests/sweep/reach.aml", "--timeout", "0"], "--timeout is a number of seconds above 0"),
         (vec!["no/such.aml"], "cannot read the program no/such.aml"),
         (vec!["tests/sweep/reach.aml", "-j", "0"], "--workers is 1 or more"),
+        (vec!["tests/sweep/reach.aml", "--metric", "z"], "--metric is NAME=AML expression"),
     ] {
         let (code, _, err) = sweep(&args);
         assert_eq!(code, Some(2), "{args:?}: {err}");

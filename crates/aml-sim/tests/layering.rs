@@ -1,6 +1,7 @@
 //! The crate's layering, checked on its sources: the simulation (and everything below it)
-//! knows no consumer of its ticks. `trace/` and `session.rs` depend on `sim`, never the other
-//! way, so a live view or any other observer attaches without touching the simulator.
+//! knows no consumer of its ticks. `trace/`, `session.rs` and `sweep.rs` (a run on a session)
+//! depend on `sim`, never the other way, so a live view or any other observer attaches
+//! without touching the simulator.
 
 use std::path::{Path, PathBuf};
 
@@ -21,7 +22,7 @@ fn the_simulator_knows_no_trace_and_no_session() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     sources(&src, &mut files);
-    let consumers = ["trace/", "session.rs", "lib.rs"];
+    let consumers = ["trace/", "session.rs", "sweep.rs", "lib.rs"];
     let lower: Vec<&PathBuf> = files
         .iter()
         .filter(|f| {

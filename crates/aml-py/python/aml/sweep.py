@@ -146,12 +146,7 @@ class SweepResult:
         worlds = sorted({r["world"] for r in self.rows}, key=str)
         for world in worlds:
             rows = [r for r in self.rows if r["world"] == world]
-            points = SweepSummary(rows, self._amount).jitter_bins(bins)
-            xs = [(lo + hi) / 2 for lo, hi, _, n in points if n]
-            ys = [100 * ok / n for _, _, ok, n in points if n]
-            axes.plot(xs, ys, marker="o", label=str(world))
-            for x, y, (_, _, ok, n) in zip(xs, ys, [p for p in points if p[3]]):
-                axes.annotate(f"{ok}/{n}", (x, y), textcoords="offset points", xytext=(0, 6), ha="center", fontsize=8)
+            SweepSummary(rows, self._amount).draw(axes, label=str(world), bins=bins)
         axes.set_xlabel("jitter distance (in)")
         axes.set_ylabel("runs that ended ok (%)")
         axes.set_ylim(-5, 110)
@@ -204,6 +199,16 @@ class SweepSummary:
             counts[at][0] += row["outcome"] == "ok"
             counts[at][1] += 1
         return [(edges[i], edges[i + 1], ok, n) for i, (ok, n) in enumerate(counts)]
+
+    def draw(self, axes: Any, *, label: str | None = None, bins: int = 6) -> None:
+        """Draws the success rate (%) against the jitter distance on matplotlib ``axes``, a
+        point per bin with runs in it, each marked with its count of runs ok."""
+        points = [b for b in self.jitter_bins(bins) if b[3]]
+        xs = [(lo + hi) / 2 for lo, hi, _, _ in points]
+        ys = [100 * ok / n for _, _, ok, n in points]
+        axes.plot(xs, ys, marker="o", label=label)
+        for x, y, (_, _, ok, n) in zip(xs, ys, points):
+            axes.annotate(f"{ok}/{n}", (x, y), textcoords="offset points", xytext=(0, 6), ha="center", fontsize=8)
 
     def __str__(self) -> str:
         others = ", ".join(f"{n} {o}" for o, n in self.outcomes.items() if n and o != "ok")
@@ -533,15 +538,22 @@ def _main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plot")
     parser.add_argument("--trace-failures")
     parser.add_argument("--timeout", type=float)
+    parser.add_argument("--metric", action="append", default=[], metavar="NAME=EXPR")
     args = parser.parse_args(argv)
     try:
         jitter = None
         if args.jitter:
             jitter = (args.jitter[0], float(args.jitter[1]), int(args.jitter[2]))
         worlds = [None if w == "workcell" else w for w in args.world] or None
+        metrics = {}
+        for metric in args.metric:
+            name, equals, expression = metric.partition("=")
+            if not (equals and name.strip() and expression.strip()):
+                raise ValueError(f"--metric is NAME=AML expression, found {metric!r}")
+            metrics[name.strip()] = expression.strip()
         table = sweep(args.files, worlds=worlds, seeds=_seeds(args.seeds), jitter=jitter, robot=args.robot,
                       backend=args.backend, address=args.address, workers=args.workers,
-                      trace_failures=args.trace_failures, timeout=args.timeout)
+                      trace_failures=args.trace_failures, timeout=args.timeout, metrics=metrics)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
