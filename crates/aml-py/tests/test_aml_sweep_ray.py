@@ -32,7 +32,8 @@ def same(rows: aml.SweepResult) -> list[dict[str, Any]]:
 
 
 def test_ray_gives_the_process_backend_s_rows(cluster: None) -> None:
-    args: dict[str, Any] = {"jitter": ("feeder,bolt", 0.15, 100), "seeds": range(2), "timeout": 120}
+    # Displacements of up to 0.03 in: the taught points seat the bolt within about 0.02 in.
+    args: dict[str, Any] = {"jitter": ("feeder,bolt", 0.03, 100), "seeds": range(2), "timeout": 120}
     started = time.monotonic()
     on_ray = aml.sweep(SCRIPTS / "insert.aml", backend="ray", **args)
     took = time.monotonic() - started
@@ -41,7 +42,7 @@ def test_ray_gives_the_process_backend_s_rows(cluster: None) -> None:
     assert same(on_ray) == same(local)
     summary = on_ray.summary()
     REPORT.append(f"ray sweep: the insertion over 200 jittered worlds in {took:.0f} s; {summary.ok}/200 ok")
-    # Taught points: near them the bolt is seated, far from them it is not.
+    # Seated near where the feeder was taught, not far from it (README, Sweeps).
     assert 0 < summary.ok < 200 and {r["outcome"] for r in on_ray} <= {"ok", "abort", "error"}
 
 
