@@ -204,9 +204,12 @@ pub fn run(spec: &RunSpec, interrupt: Option<&StopFlag>) -> RunRow {
     };
     drop(watchdog);
     let mut results = session.interp().results().to_vec();
-    // The metrics, in the state the run left (a stopped run's stop is cleared first).
+    // The metrics, in the state the run left (a stopped run's stop is cleared first), under
+    // a time limit of their own (the run's), so that a metric that never ends ends the row.
     if !spec.metrics.is_empty() {
         session.stop_flag().clear();
+        let _metrics_watchdog =
+            Watchdog::start(session.stop_flag(), spec.timeout_s.map(Duration::from_secs_f64), interrupt.cloned());
         for (name, expression) in &spec.metrics {
             let value = session
                 .compile(&format!("metric {name}"), &format!("{expression};"), Role::Program)
@@ -279,5 +282,14 @@ mod tests {
         let row = run(&measured, None);
         assert_eq!(row.results.len(), 1);
         assert!(matches!(row.results[0].1, aml_core::value::Value::Real(t) if (t - 0.5).abs() < 1e-9));
+        // A metric that never ends is stopped by the time limit; its cell is empty.
+        let endless = RunSpec {
+            timeout_s: Some(0.3),
+            metrics: vec![("f".into(), "F()".into())],
+            ..spec("F: SUBR; WHILE 1 DO X = 1; END;")
+        };
+        let row = run(&endless, None);
+        assert_eq!(row.outcome, RunOutcome::Ok);
+        assert!(matches!(&row.results[0].1, aml_core::value::Value::Str(s) if s.is_empty()));
     }
 }
