@@ -153,6 +153,16 @@ def test_a_killed_worker_s_run_is_retried_and_no_row_is_lost(tmp_path: Path) -> 
 
 def test_ctrl_c_returns_the_rows_done(tmp_path: Path) -> None:
     program = slow_program(tmp_path)
+    # Ctrl-C as Python takes it in a terminal, whatever this process was started with (a
+    # shell's background job starts with SIGINT ignored, and Python then keeps it so).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        interrupt_both(program)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def interrupt_both(program: Path) -> None:
     for backend in ("serial", "process"):
         timer = threading.Timer(4.0, lambda: os.kill(os.getpid(), signal.SIGINT))
         timer.start()
