@@ -1,7 +1,8 @@
 //! Python bindings for aml, built with maturin into the `aml` package (`aml._aml`).
 //!
 //! `shell.rs` is `aml.Shell` (an interpreter on a simulated cell, run with the GIL released);
-//! `convert.rs` converts AML values and Python objects both ways, in one place; `errors.rs`
+//! `convert.rs` converts AML values and Python objects both ways, in one place; `host_fn.rs`
+//! makes a Python function an AML subroutine (`Shell.define`); `errors.rs`
 //! fills in the exceptions of `aml.errors` (defined in Python, rooted at `aml.AmlError`);
 //! `trace.rs` reads traces for `aml.read_trace`; `plan.rs` is `aml.plan`; `sweep.rs` is one run of `aml.sweep`. There is no logic here that the CLI cannot
 //! reach: everything is the interpreter's, the simulator's or the trace reader's.
@@ -10,6 +11,7 @@ use pyo3::prelude::*;
 
 mod convert;
 mod errors;
+mod host_fn;
 mod plan;
 mod shell;
 mod sweep;

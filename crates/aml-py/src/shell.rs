@@ -11,10 +11,11 @@
 
 use crate::convert::{frame_to_py, from_py, to_py, type_name};
 use crate::errors::{Failure, aml_error, file_error, unreadable};
+use crate::host_fn;
 use aml_core::diagnostics::ErrorKind;
 use aml_core::eval::Output;
 use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
-use aml_core::value::{HostError, Value};
+use aml_core::value::Value;
 use aml_sim::session::{Role, Watchdog, panic_message};
 use aml_sim::trace::TraceInfo;
 use aml_sim::{Session, SimRobot};
@@ -36,7 +37,7 @@ const POLL: Duration = Duration::from_millis(20);
 /// The worker thread's stack (the interpreter grows its own on deep recursion).
 const WORKER_STACK: usize = 8 << 20;
 
-fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
+pub(crate) fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     mutex.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
@@ -85,7 +86,7 @@ pub fn _finish_traces() {
 
 /// The Python functions a shell's program may call, by name; `None` once the collector has
 /// cleared them.
-type Functions = Arc<Mutex<Vec<(String, Option<Py<PyAny>>)>>>;
+pub(crate) type Functions = Arc<Mutex<Vec<(String, Option<Py<PyAny>>)>>>;
 
 /// What a run on the worker thread gave: its result, or the panic's message.
 type Ran<T> = Result<T, String>;
@@ -291,42 +292,6 @@ impl Shell {
     }
 }
 
-/// How many positional arguments a Python callable takes: (fewest, most or `None`).
-fn arity(py: Python<'_>, func: &Bound<'_, PyAny>, name: &str) -> PyResult<(usize, Option<usize>)> {
-    let Ok(signature) = py.import("inspect")?.call_method1("signature", (func,)) else {
-        return Ok((0, None)); // a builtin without a signature: let Python check the call
-    };
-    let parameter = py.import("inspect")?.getattr("Parameter")?;
-    let kind_of = |attr: &str| parameter.getattr(attr);
-    let (positional_only, positional, var_positional, keyword_only) = (
-        kind_of("POSITIONAL_ONLY")?,
-        kind_of("POSITIONAL_OR_KEYWORD")?,
-        kind_of("VAR_POSITIONAL")?,
-        kind_of("KEYWORD_ONLY")?,
-    );
-    let empty = parameter.getattr("empty")?;
-    let (mut min, mut max) = (0usize, Some(0usize));
-    for param in signature.getattr("parameters")?.call_method0("values")?.try_iter()? {
-        let param = param?;
-        let kind = param.getattr("kind")?;
-        let required = param.getattr("default")?.is(&empty);
-        if kind.eq(&positional_only)? || kind.eq(&positional)? {
-            max = max.map(|m| m + 1);
-            if required {
-                min += 1;
-            }
-        } else if kind.eq(&var_positional)? {
-            max = None;
-        } else if kind.eq(&keyword_only)? && required {
-            let param_name: String = param.getattr("name")?.extract()?;
-            return Err(PyValueError::new_err(format!(
-                "{name}: the Python function needs the keyword argument '{param_name}', which AML cannot pass"
-            )));
-        }
-    }
-    Ok((min, max))
-}
-
 #[pymethods]
 impl Shell {
     #[new]
@@ -517,7 +482,7 @@ impl Shell {
             return Err(PyTypeError::new_err(format!("define() needs a callable, found a {}", type_name(&function))));
         }
         let upper = name.to_ascii_uppercase();
-        let (min, max) = arity(py, &function, &upper)?;
+        let (min, max) = host_fn::arity(py, &function, &upper)?;
         let index = {
             let mut functions = lock(&self.functions);
             let index = functions.iter().position(|(name, _)| *name == upper).unwrap_or(functions.len());
@@ -527,46 +492,7 @@ impl Shell {
             functions[index].1 = Some(function.unbind());
             index
         };
-        let functions = self.functions.clone();
-        let slot = self.host_failure.clone();
-        let who = upper.clone();
-        let body = Arc::new(move |args: Vec<Value>| -> Result<Option<Value>, HostError> {
-            Python::attach(|py| {
-                let func = lock(&functions)[index].1.as_ref().map(|f| f.clone_ref(py)).ok_or_else(|| HostError {
-                    kind: ErrorKind::Value,
-                    message: format!("{who}: its Python function is gone (the shell was collected)"),
-                })?;
-                let items = args
-                    .iter()
-                    .map(|v| to_py(py, v))
-                    .collect::<PyResult<Vec<_>>>()
-                    .and_then(|items| PyTuple::new(py, items))
-                    .map_err(|e| HostError {
-                        kind: ErrorKind::Type,
-                        message: format!("{who}: cannot pass the arguments to Python: {e}"),
-                    })?;
-                match func.bind(py).call1(items) {
-                    Ok(result) if result.is_none() => Ok(None),
-                    Ok(result) => from_py(&result).map(Some).map_err(|what| HostError {
-                        kind: ErrorKind::Type,
-                        message: format!("{who} returned something AML cannot hold: {what}"),
-                    }),
-                    Err(err) => {
-                        let interrupted = err.is_instance_of::<PyKeyboardInterrupt>(py);
-                        let class =
-                            err.get_type(py).name().map(|n| n.to_string()).unwrap_or_else(|_| "Exception".to_string());
-                        let message = if interrupted {
-                            format!("interrupted in {who}")
-                        } else {
-                            format!("{who} raised {class}: {}", err.value(py))
-                        };
-                        *lock(&slot) = Some((message.clone(), err));
-                        let kind = if interrupted { ErrorKind::Interrupt } else { ErrorKind::User };
-                        Err(HostError { kind, message })
-                    }
-                }
-            })
-        });
+        let body = host_fn::calling(self.functions.clone(), index, self.host_failure.clone(), upper.clone());
         let defined =
             self.with_session(py, move |state, _| state.session.interp_mut().define_host(&upper, min, max, body))?;
         defined.map_err(|e| PyValueError::new_err(e.message))
