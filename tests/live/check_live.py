@@ -229,8 +229,11 @@ def main() -> None:
             fail("a client that connected after the start got no /tf_static or /scene")
         for topic in ["/joints", "/tf"]:
             rate = rate_of(client.received.get(topic, []))
-            # /tf carries every moving frame each tick it moved, and at least once a second.
+            # /tf carries the moving frames at 100 Hz when they moved (and at events), and
+            # every frame at least once a second.
             low = 900 if topic == "/joints" else 1
+            if topic == "/tf" and rate > 150:
+                fail(f"/tf at {rate:.0f} messages a second at --pace 1, expected 100 and the events'")
             if topic == "/joints" and not (900 <= rate <= 1100):
                 fail(f"/joints at {rate:.0f} messages a second at --pace 1, expected 1000 within 10 %")
             if rate < low:

@@ -57,7 +57,10 @@ CHANNELS = {
 }
 PROTO_DIR = os.path.join(REPO, "crates", "aml-sim", "schemas", "proto")
 JSON_DIR = os.path.join(REPO, "crates", "aml-sim", "schemas")
-PER_TICK = ["/tf", "/joints", "/sensors"]
+PER_TICK = ["/joints", "/sensors"]
+# Sampled when validated (every 20th message): the per-tick channels and /tf.
+SAMPLED = PER_TICK + ["/tf"]
+EVENTS = ["/program", "/motion", "/monitor", "/log"]
 ONCE = ["/tf_static", "/robot_description", "/scene"]
 TICK_NS = 1_000_000
 
@@ -219,7 +222,7 @@ def verify_finished(path, label, foxglove, expect_topics, encoding, protos):
             check(message.publish_time == message.log_time, f"{label}: publish time differs from log time")
             # Every message of the event channels; every 20th of the per-tick ones (and the
             # first ones, whole seconds, and the last), which keeps the suite quick.
-            if topic in PER_TICK and counts[topic] % 20 != 1 and message.log_time % 1_000_000_000:
+            if topic in SAMPLED and counts[topic] % 20 != 1 and message.log_time % 1_000_000_000:
                 continue
             data = shape(decoded) if isinstance(decoded, Message) else decoded
             shaped.setdefault(topic, []).append((message.log_time, data))
@@ -236,6 +239,20 @@ def verify_finished(path, label, foxglove, expect_topics, encoding, protos):
         for topic in PER_TICK:
             check(counts.get(topic) == ticks + 1, f"{label}: {counts.get(topic)} {topic} messages for {ticks} ticks")
             check(times[topic] == [i * TICK_NS for i in range(ticks + 1)], f"{label}: {topic} is not one message per tick")
+        # /tf: at the ticks of its schedule (every tf_every_ticks from the start), and before
+        # an event's message (the poses of the tick it happened after) and at the end.
+        aml_metadata = {m.name: m.metadata for m in reader.iter_metadata()}.get("aml", {})
+        every = int(aml_metadata.get("tf_every_ticks", "1"))
+        event_ticks = {t // TICK_NS * TICK_NS for topic in EVENTS for t in times.get(topic, [])}
+        off_schedule = [t for t in times.get("/tf", []) if (t // TICK_NS) % every and t not in event_ticks and t != end]
+        check(not off_schedule, f"{label}: /tf at {off_schedule[:5]} (ns), off its schedule of every {every} ticks")
+        check(all(t % TICK_NS == 0 for t in times.get("/tf", [])), f"{label}: /tf between ticks")
+        check(len(times.get("/tf", [])) == len(set(times.get("/tf", []))), f"{label}: two /tf at one time")
+        # Where a move ended (after moving), /tf has the poses it ended at.
+        tf_times = set(times.get("/tf", []))
+        ends = [t for t, m in shaped.get("/motion", []) if m.get("event") == "end" and (m.get("duration_s") or 0) > 0]
+        missing = [t for t in ends if t not in tf_times]
+        check(not missing, f"{label}: no /tf where moves ended, at {missing[:5]} (ns)")
         for topic in ONCE:
             check(counts.get(topic) == 1, f"{label}: {counts.get(topic)} {topic} messages")
         check(summary.statistics.message_count == sum(counts.values()), f"{label}: statistics disagree with the messages")

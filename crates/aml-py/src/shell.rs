@@ -101,7 +101,8 @@ type Ran<T> = Result<T, String>;
 /// serves the run to the Foxglove app as it happens, at real time unless ``pace`` (a rate
 /// of real time) says otherwise; ``pace`` alone paces a run without a view.
 /// ``trace_encoding`` is how the trace and the view encode their messages: ``"protobuf"``
-/// (the default) or ``"json"``.
+/// (the default) or ``"json"``; ``tf_rate`` how often (Hz) they give the moving frames'
+/// poses on ``/tf`` (default 100; 1000 for every tick; and at every event).
 #[pyclass(module = "aml", name = "Shell", frozen)]
 pub struct Shell {
     id: u64,
@@ -295,9 +296,11 @@ impl Shell {
 #[pymethods]
 impl Shell {
     #[new]
+    // `tf_rate`'s default is `Format::DEFAULT_TF_RATE_HZ`, written out so that the signature
+    // Python sees shows it.
     #[pyo3(signature = (
         robot = None, world = None, seed = 0, trace = None, output = None, live = None, pace = None,
-        trace_encoding = "protobuf"
+        trace_encoding = "protobuf", tf_rate = 100.0
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -310,10 +313,14 @@ impl Shell {
         live: Option<String>,
         pace: Option<f64>,
         trace_encoding: &str,
+        tf_rate: f64,
     ) -> PyResult<Shell> {
         let encoding = aml_sim::trace::Encoding::from_name(trace_encoding).ok_or_else(|| {
             PyValueError::new_err(format!("trace_encoding is 'protobuf' or 'json', found '{trace_encoding}'"))
         })?;
+        let format = aml_sim::trace::Format { encoding, ..Default::default() }
+            .with_tf_rate(tf_rate)
+            .map_err(|e| PyValueError::new_err(format!("tf_rate: {e}")))?;
         let pace = match pace {
             None => None,
             Some(rate) => Some(aml_sim::pace::Pace::new(rate).ok_or_else(|| {
@@ -344,7 +351,7 @@ impl Shell {
                 .and_then(|argv| argv.extract())
                 .unwrap_or_default();
             let mut info = TraceInfo::new(Vec::new(), format!("python {}", argv.join(" ")));
-            info.encoding = encoding;
+            info.format = format;
             session
                 .start_trace(path, &info)
                 .map_err(|e| aml_error(py, "SetupError", format!("cannot record the trace: {e}")))?;
@@ -353,7 +360,7 @@ impl Shell {
         let live = match &live {
             Some(address) => {
                 let bound = py
-                    .detach(|| session.host().start_live(address, encoding))
+                    .detach(|| session.host().start_live(address, format))
                     .map_err(|e| aml_error(py, "SetupError", e.to_string()))?;
                 // With a view, real time unless a pace is given.
                 session.host().set_pace(pace.or(aml_sim::pace::Pace::new(1.0)));

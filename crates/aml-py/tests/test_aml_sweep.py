@@ -151,28 +151,40 @@ def test_a_killed_worker_s_run_is_retried_and_no_row_is_lost(tmp_path: Path) -> 
     assert all(r["t"] == pytest.approx(40) for r in rows)
 
 
-def test_ctrl_c_returns_the_rows_done(tmp_path: Path) -> None:
+def test_ctrl_c_returns_the_rows_done(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     program = slow_program(tmp_path)
     # Ctrl-C as Python takes it in a terminal, whatever this process was started with (a
     # shell's background job starts with SIGINT ignored, and Python then keeps it so).
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        interrupt_both(program)
+        interrupt_both(program, monkeypatch)
     finally:
         signal.signal(signal.SIGINT, previous)
 
 
-def interrupt_both(program: Path) -> None:
+def interrupt_both(program: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib
+
+    engine = importlib.import_module("aml.sweep")  # the module (aml.sweep is its function)
+    step = engine._Progress.step
     for backend in ("serial", "process"):
-        timer = threading.Timer(4.0, lambda: os.kill(os.getpid(), signal.SIGINT))
-        timer.start()
+        # Ctrl-C half a second after the first row is done, however long the pool took to
+        # start (a loaded machine took more than 4 s).
+        first = threading.Event()
+
+        def stepped(self: Any, n: int = 1, first: threading.Event = first) -> None:
+            step(self, n)
+            if not first.is_set():
+                first.set()
+                threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+
+        monkeypatch.setattr(engine._Progress, "step", stepped)
         started = time.monotonic()
         rows = aml.sweep(program, seeds=range(200), backend=backend, workers=2)
-        timer.cancel()
-        assert rows.interrupted, backend
+        assert first.is_set() and rows.interrupted, backend
         assert 0 < len(rows) < 200 and all(r["outcome"] == "ok" for r in rows), backend
         assert [r["run"] for r in rows] == sorted(r["run"] for r in rows)
-        assert time.monotonic() - started < 30, backend
+        assert time.monotonic() - started < 60, backend
 
 
 def test_the_module_cli_writes_parquet_and_the_plot(tmp_path: Path, serial: aml.SweepResult) -> None:

@@ -61,6 +61,21 @@ def test_a_json_trace_reads_back_the_same(insertion_trace: Path, tmp_path: Path)
         aml.Shell(trace_encoding="xml")  # type: ignore[arg-type]
 
 
+def test_tf_rate_sets_how_often_tf_is_written(tmp_path: Path) -> None:
+    counts = {}
+    for rate in (1000.0, 100.0):
+        path = tmp_path / f"tf-{rate:.0f}.mcap"
+        with aml.Shell(trace=path, output=io.StringIO(), tf_rate=rate) as shell:
+            shell.run("DMOVE(<JX, JY>, <3, 2>);")
+        counts[rate] = aml.read_trace(path).counts["/tf"]
+    assert counts[1000.0] > 9 * counts[100.0] > 0
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="tf_rate"):
+            aml.Shell(tf_rate=bad)
+    with pytest.raises(TypeError):
+        aml.Shell(tf_rate="fast")  # type: ignore[arg-type]
+
+
 def test_events_are_records(insertion_trace: Path) -> None:
     trace = aml.read_trace(insertion_trace)
     starts = [e for e in trace.program if e["event"] == "statement_start"]

@@ -7,7 +7,7 @@ use aml_core::eval::{Interpreter, Output};
 use aml_core::robot::{RobotInfo, StopFlag, StopReason};
 use aml_sim::pace::Pace;
 use aml_sim::session::Host;
-use aml_sim::trace::{Encoding, TraceInfo};
+use aml_sim::trace::{Format, TraceInfo};
 use aml_sim::{Session, SimRobot};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -182,21 +182,22 @@ impl View {
     }
 }
 
-/// How this process's traces and live views encode their messages (`--trace-encoding`).
-static TRACE_ENCODING: std::sync::OnceLock<Encoding> = std::sync::OnceLock::new();
+/// How this process's traces and live views write their messages (`--trace-encoding`,
+/// `--tf-rate`).
+static TRACE_FORMAT: std::sync::OnceLock<Format> = std::sync::OnceLock::new();
 
-/// Sets how this process's traces and live views encode their messages (once, at the start).
-pub fn set_trace_encoding(encoding: Encoding) {
-    let _ = TRACE_ENCODING.set(encoding);
+/// Sets how this process's traces and live views write their messages (once, at the start).
+pub fn set_trace_format(format: Format) {
+    let _ = TRACE_FORMAT.set(format);
 }
 
-fn trace_encoding() -> Encoding {
-    TRACE_ENCODING.get().copied().unwrap_or_default()
+fn trace_format() -> Format {
+    TRACE_FORMAT.get().copied().unwrap_or_default()
 }
 
 /// Starts a live view on `address`, telling the user where (on standard error).
 pub fn start_live(host: &mut Host<'_>, address: &str) -> Result<(), Status> {
-    match host.start_live(address, trace_encoding()) {
+    match host.start_live(address, trace_format()) {
         Ok(bound) => {
             eprintln!("live view on ws://{bound} (in Foxglove: Open connection, Foxglove WebSocket)");
             Ok(())
@@ -243,10 +244,10 @@ pub fn session(cell: &Cell) -> Result<Session, Status> {
 }
 
 /// What a trace of this process records besides the run: the sources known at the start and
-/// the command line; and how it encodes its messages.
+/// the command line; and how it writes its messages.
 pub fn trace_info(sources: Vec<(String, String)>) -> TraceInfo {
     let mut info = TraceInfo::new(sources, std::env::args().collect::<Vec<_>>().join(" "));
-    info.encoding = trace_encoding();
+    info.format = trace_format();
     info
 }
 

@@ -25,11 +25,16 @@ struct Cli {
     cell: CellArgs,
     #[command(flatten)]
     view: ViewArgs,
-    /// How traces and the live view encode their messages: protobuf (the default: a third
-    /// of the size) or json (readable with any text tool). `aml replay` and `aml plot` read
+    /// How traces and the live view encode their messages: protobuf (the default: a fifth
+    /// smaller) or json (readable with any text tool). `aml replay` and `aml plot` read
     /// either.
     #[arg(long, value_name = "ENCODING", global = true, value_parser = ["protobuf", "json"])]
     trace_encoding: Option<String>,
+    /// How often traces and the live view give the moving frames' poses on /tf, in Hz
+    /// (default 100: every tenth tick; 1000 for every tick), and at every event and the end.
+    /// /joints and /sensors are every tick whatever it is.
+    #[arg(long, value_name = "HZ", global = true, allow_negative_numbers = true)]
+    tf_rate: Option<f64>,
 }
 
 /// How a run is watched: a live view and the pace of simulated time.
@@ -207,8 +212,14 @@ fn main() -> ExitCode {
         _ => None,
     };
     let viewed = cli.view.live.is_some() || cli.view.pace.is_some();
+    let recording = cli.trace_encoding.is_some() || cli.tf_rate.is_some();
     let refused = refused.or_else(|| match &cli.command {
         Some(Command::Run { .. }) | None => None,
+        Some(command) if recording && !matches!(command, Command::Test { .. }) => Some(
+            "--trace-encoding and --tf-rate go with aml run, aml test and the REPL (a replay serves and reads the \
+             trace's own)"
+                .to_string(),
+        ),
         Some(Command::Replay { .. }) if cli.view.pace.is_some() => {
             Some("aml replay --live takes no --pace: the app's playback controls set the speed".to_string())
         }
@@ -222,11 +233,6 @@ fn main() -> ExitCode {
         }
         Some(Command::Replay { .. }) => None,
         Some(_) if viewed => Some("--live and --pace go with aml run, aml replay (--live) and the REPL".to_string()),
-        Some(Command::Test { .. }) => None,
-        Some(_) if cli.trace_encoding.is_some() => Some(
-            "--trace-encoding goes with aml run, aml test and the REPL (a replay serves and reads the trace's own)"
-                .to_string(),
-        ),
         Some(_) => None,
     });
     if let Some(message) = refused {
@@ -240,9 +246,20 @@ fn main() -> ExitCode {
             return ExitCode::from(host::Status::Syntax.code());
         }
     };
+    let mut format = aml_sim::trace::Format::default();
     if let Some(encoding) = cli.trace_encoding.as_deref().and_then(aml_sim::trace::Encoding::from_name) {
-        host::set_trace_encoding(encoding);
+        format.encoding = encoding;
     }
+    if let Some(hz) = cli.tf_rate {
+        match format.with_tf_rate(hz) {
+            Ok(with_rate) => format = with_rate,
+            Err(message) => {
+                eprintln!("error: --tf-rate: {message}");
+                return ExitCode::from(host::Status::Syntax.code());
+            }
+        }
+    }
+    host::set_trace_format(format);
     let view = host::View { live: cli.view.live, pace };
     let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed.unwrap_or(0) };
     let status = match cli.command {

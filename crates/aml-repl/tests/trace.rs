@@ -56,6 +56,15 @@ fn check_complete(trace: &TraceFile, what: &str) {
     for topic in Channel::ALL.into_iter().filter(|c| c.once()).map(Channel::topic) {
         assert_eq!(count(topic), 1, "{what}: {topic}");
     }
+    // /tf at 100 Hz, at most, and before events: fewer than a tenth of the ticks and the
+    // events, more than none when anything moved.
+    let events: u64 = ["/program", "/motion", "/monitor", "/log"].into_iter().map(count).sum();
+    assert!(
+        count("/tf") <= ticks(trace) / 10 + 1 + events + 1,
+        "{what}: {} /tf for {} ticks",
+        count("/tf"),
+        ticks(trace)
+    );
     assert!(trace.joints.windows(2).all(|w| w[0].t_ns + 1_000_000 == w[1].t_ns), "{what}: a tick is missing");
     assert!(trace.program.windows(2).all(|w| w[0].t_ns <= w[1].t_ns), "{what}: program events out of order");
     for key in ["aml_version", "trace_format", "seed", "control_period_s", "command_line", "sources"] {
@@ -92,6 +101,41 @@ fn the_insertion_trace_has_every_channel() {
     // Joints and sensors by name, in the robot's order.
     assert_eq!(trace.joint_names, ["JX", "JY", "JZ", "JYAW", "JPITCH", "JROLL", "GRIPPER"]);
     assert_eq!(trace.sensor_names.first().map(String::as_str), Some("SLP"));
+}
+
+/// `--tf-rate` sets how often `/tf` has the moving frames: at 1000 Hz every tick the arm
+/// moved (the metadata says every 1 tick), at the default 100 Hz a tenth as many; a rate
+/// that is not a positive number of Hz is refused before anything runs.
+#[test]
+fn tf_rate_sets_how_often_tf_is_written() {
+    let program = scratch("tf_rate.aml");
+    std::fs::write(&program, "DMOVE(<JX, JY>, <3, 2>);\n").unwrap_or_else(|e| panic!("{e}"));
+    let program = program.to_string_lossy().into_owned();
+    let (code, every_tick, _) = traced("tf_every_tick.mcap", &["--tf-rate", "1000", &program]);
+    assert_eq!(code, Some(0));
+    let (code, default, _) = traced("tf_default.mcap", &[&program]);
+    assert_eq!(code, Some(0));
+    let tf = |trace: &TraceFile| trace.counts.get("/tf").copied().unwrap_or(0);
+    assert_eq!(every_tick.metadata.get("tf_every_ticks").map(String::as_str), Some("1"));
+    assert_eq!(default.metadata.get("tf_every_ticks").map(String::as_str), Some("10"));
+    assert!(tf(&every_tick) > 9 * tf(&default) && tf(&default) > 5, "{} against {}", tf(&every_tick), tf(&default));
+    for bad in ["0", "-5", "nan", "fast"] {
+        let output = Command::new(env!("CARGO_BIN_EXE_aml"))
+            .current_dir(repo())
+            .args(["run", "--tf-rate", bad, &program])
+            .output()
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(output.status.code(), Some(2), "--tf-rate {bad}");
+        assert!(String::from_utf8_lossy(&output.stderr).contains("--tf-rate"), "--tf-rate {bad}: {output:?}");
+    }
+    // A replay serves the trace's own.
+    let output = Command::new(env!("CARGO_BIN_EXE_aml"))
+        .current_dir(repo())
+        .args(["replay", "--tf-rate", "10", "x.mcap"])
+        .output()
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--tf-rate go with aml run"), "{output:?}");
 }
 
 #[test]

@@ -167,13 +167,13 @@ impl<'a> Host<'a> {
     }
 
     /// Starts a live view of the run on `address` (`HOST:PORT`; port 0: a free one) in
-    /// messages of `encoding`, replacing one running; where it listens.
+    /// messages of `format`, replacing one running; where it listens.
     pub fn start_live(
         &mut self,
         address: &str,
-        encoding: trace::Encoding,
+        format: trace::Format,
     ) -> Result<std::net::SocketAddr, trace::live::LiveError> {
-        let bound = trace::live::start(&mut self.robot.lock(), address, encoding)?;
+        let bound = trace::live::start(&mut self.robot.lock(), address, format)?;
         self.program_events_to_observers();
         Ok(bound)
     }

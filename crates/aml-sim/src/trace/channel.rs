@@ -32,10 +32,50 @@ impl Encoding {
     }
 }
 
+/// How a trace or a live view writes its messages: the encoding, and how often `/tf` carries
+/// the moving frames' poses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Format {
+    pub encoding: Encoding,
+    /// `/tf`'s rate in Hz (`--tf-rate`): the poses at every tick whose number since the start
+    /// is a multiple of the control rate over this (rounded, at least every tick), and at
+    /// every event (a move's start and end, a statement, a trip, a log line) and at the end,
+    /// so that the last pose before anything happens is exact. `/joints` and `/sensors` are
+    /// every tick whatever this is.
+    pub tf_rate_hz: f64,
+}
+
+impl Format {
+    /// `/tf`'s default rate: ten ticks of the 1 kHz control period, more than a display shows.
+    pub const DEFAULT_TF_RATE_HZ: f64 = 100.0;
+
+    /// This format with `/tf` at `hz`, which must be a positive number of Hz.
+    pub fn with_tf_rate(self, hz: f64) -> Result<Format, String> {
+        if hz.is_finite() && hz > 0.0 {
+            Ok(Format { tf_rate_hz: hz, ..self })
+        } else {
+            Err(format!("the /tf rate is a number of Hz more than 0, found {hz}"))
+        }
+    }
+
+    /// `/tf` at every how many ticks of `dt_s`.
+    pub fn tf_every(self, dt_s: f64) -> u32 {
+        let ticks = (1.0 / (self.tf_rate_hz * dt_s)).round();
+        if ticks.is_finite() && ticks >= 1.0 { ticks.min(f64::from(u32::MAX)) as u32 } else { 1 }
+    }
+}
+
+impl Default for Format {
+    fn default() -> Format {
+        Format { encoding: Encoding::default(), tf_rate_hz: Format::DEFAULT_TF_RATE_HZ }
+    }
+}
+
 /// A channel of a trace (TRACE.md), in the order a trace registers them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Channel {
-    /// Every moving frame's pose, each tick it moved (and at least once a second).
+    /// Every moving frame's pose, at the [`Format`]'s rate when it moved (and at least once a
+    /// second).
     Tf,
     /// The frames that never move, once at the start.
     TfStatic,
@@ -113,9 +153,10 @@ impl Channel {
         }
     }
 
-    /// Whether it has a message at every tick (and at the start).
+    /// Whether it has a message at every tick (and at the start): `/joints` and `/sensors`
+    /// (`/tf` is at its [`Format`]'s rate).
     pub const fn per_tick(self) -> bool {
-        matches!(self, Channel::Tf | Channel::Joints | Channel::Sensors)
+        matches!(self, Channel::Joints | Channel::Sensors)
     }
 
     /// Whether it has exactly one message, at the start.

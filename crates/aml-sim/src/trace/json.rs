@@ -125,14 +125,13 @@ pub(super) struct StateJson {
     layout: Layout,
     json: Vec<u8>,
     previous: Vec<f64>,
-    keyframes: Keyframes,
+    pub(super) keyframes: Keyframes,
     float: zmij::Buffer,
     int: itoa::Buffer,
 }
 
 impl StateJson {
-    pub(super) fn new(layout: Layout) -> StateJson {
-        let keyframes = Keyframes::new(layout.frame_heads.len());
+    pub(super) fn new(layout: Layout, keyframes: Keyframes) -> StateJson {
         StateJson {
             layout,
             json: Vec::with_capacity(8192),
@@ -144,7 +143,7 @@ impl StateJson {
     }
 
     /// Formats one state (a stride of values at `ns`; `fresh` when it has no state before it
-    /// to take velocities from) and hands `/joints`, `/sensors` and `/tf` to `put` in turn.
+    /// to take velocities from) and hands `/joints`, `/sensors` and, when due, `/tf` to `put`.
     pub(super) fn format<E>(
         &mut self,
         ns: u64,
@@ -153,7 +152,7 @@ impl StateJson {
         mut put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
     ) -> Result<(), E> {
         let layout = &self.layout;
-        let (json, float, int) = (&mut self.json, &mut self.float, &mut self.int);
+        let (json, float) = (&mut self.json, &mut self.float);
         let (positions, rest) = state.split_at(layout.joints);
         let (readings, poses) = rest.split_at(layout.sensors);
         json.clear();
@@ -184,7 +183,19 @@ impl StateJson {
         }
         json.extend_from_slice(b"}}");
         put(Channel::Sensors, json)?;
+        if self.keyframes.scheduled(ns, fresh, poses) { self.tf(ns, fresh, poses, put) } else { Ok(()) }
+    }
 
+    /// `/tf` of the frames due at `ns`, if any is.
+    pub(super) fn tf<E>(
+        &mut self,
+        ns: u64,
+        fresh: bool,
+        poses: &[f64],
+        mut put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let layout = &self.layout;
+        let (json, int, float) = (&mut self.json, &mut self.int, &mut self.float);
         json.clear();
         json.extend_from_slice(b"{\"transforms\":[");
         let (sec, nsec) = (ns / 1_000_000_000, ns % 1_000_000_000);
@@ -209,7 +220,8 @@ impl StateJson {
             json.extend_from_slice(b"}}");
         }
         json.extend_from_slice(b"]}");
-        put(Channel::Tf, json)
+        // No frame moved: no message.
+        if first { Ok(()) } else { put(Channel::Tf, json) }
     }
 }
 

@@ -11,7 +11,7 @@
 
 use super::record::Recorder;
 use super::writer::Output;
-use super::{Channel, Encoding};
+use super::{Channel, Encoding, Format};
 use crate::observe::{SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use foxglove::websocket::{
@@ -212,11 +212,11 @@ impl std::fmt::Debug for LiveView {
 
 impl LiveView {
     /// Starts a server on `address` (`HOST:PORT`; port 0 picks a free one) serving `sim`'s run
-    /// from its state now on, in messages of `encoding`.
-    pub fn start(sim: &Sim, address: &str, encoding: Encoding) -> Result<LiveView, LiveError> {
+    /// from its state now on, in messages of `format`.
+    pub fn start(sim: &Sim, address: &str, format: Format) -> Result<LiveView, LiveError> {
         let (host, port) = parse_address(address)?;
         let context = Context::new();
-        let channels = make_channels(&context, encoding)?;
+        let channels = make_channels(&context, format.encoding)?;
         let latched = Arc::new(Mutex::new(Latched::default()));
         let listener = Arc::new(Listener { channels: channels.clone(), latched: latched.clone(), playback: None });
         let server = server(host, port, &context, listener)
@@ -225,7 +225,7 @@ impl LiveView {
         let bound = bound_address(host, &server);
         let output = LiveOutput { channels, latched };
         let label = PathBuf::from(format!("live view at {bound}"));
-        let recorder = Recorder::begin(output, sim, Vec::new(), label, true, encoding).map_err(LiveError::Start)?;
+        let recorder = Recorder::begin(output, sim, Vec::new(), label, true, format).map_err(LiveError::Start)?;
         Ok(LiveView { recorder, _context: context, server: Some(server), address: bound })
     }
 
@@ -270,13 +270,13 @@ impl SimObserver for LiveView {
     }
 }
 
-/// Starts a live view of `sim` on `address` in messages of `encoding` (replacing one it
-/// had); where it listens.
-pub fn start(sim: &mut Sim, address: &str, encoding: Encoding) -> Result<SocketAddr, LiveError> {
+/// Starts a live view of `sim` on `address` in messages of `format` (replacing one it had);
+/// where it listens.
+pub fn start(sim: &mut Sim, address: &str, format: Format) -> Result<SocketAddr, LiveError> {
     if let Some(mut previous) = sim.remove_observer::<LiveView>() {
         previous.stop();
     }
-    let live = LiveView::start(sim, address, encoding)?;
+    let live = LiveView::start(sim, address, format)?;
     let bound = live.address();
     sim.add_observer(Box::new(live));
     Ok(bound)

@@ -1,18 +1,19 @@
-//! The trace's MCAP file, written by the mcap crate in segments so that a run of any length
-//! keeps a bounded index in memory.
+//! The trace's MCAP file: the mcap crate's writer for the file's start, its schemas and
+//! channels, attachments and metadata, and the messages' chunks put together here.
 //!
 //! A trace finishes a chunk every [`FLUSH_EVERY_NS`](super::FLUSH_EVERY_NS) of simulated time
-//! (so a killed run loses little), 72,000 chunks an hour. The mcap crate's writer keeps an
-//! index entry of about 150 bytes for every chunk until it writes the summary, so one writer
-//! for the whole run would grow by 11 MB an hour. Here a writer writes one segment of
-//! [`SEGMENT_FLUSHES`] chunks and is then finished: the file does not get its summary (the
-//! sink drops what the writer writes then), the trace takes its chunk indexes and writes them
-//! to an unnamed temporary file, and a new writer goes on where it stopped (its start, the
-//! magic and header, dropped too; its first chunk repeats the schemas and channels, which MCAP
-//! allows, a few kilobytes a minute). At the end the trace writes the summary itself: the
-//! schemas, channels, statistics, the chunk indexes copied back from the temporary file, the
-//! attachment and metadata indexes, the summary offsets and the footer, each record serialised
-//! by the mcap crate's own record types.
+//! (so a killed run loses little). The crate's writer streams every record of a chunk into
+//! zstd as it comes, field by field (seven small writes a message), which cost more than
+//! compressing them did: the writer thread, not the simulation, set the pace of a traced run.
+//! Here a chunk's messages are serialised into memory with the crate's record types and the
+//! chunk is compressed in one call when it is finished, its Chunk record (the crate's
+//! `ChunkHeader`) written to the file between the crate writer's records, through the one
+//! sink they share. The crate's writer holds no chunk index then (it writes no messages), so
+//! memory does not grow with a run's length: the chunks' indexes wait in an unnamed temporary
+//! file until the summary. At the end the trace writes the summary itself: the schemas,
+//! channels, statistics, the chunk indexes, the attachment and metadata indexes the crate's
+//! writer kept, the summary offsets and the footer, each record serialised by the mcap
+//! crate's own record types.
 
 use super::{Channel, Encoding, Schema};
 use binrw::BinWrite;
@@ -21,11 +22,15 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufWriter, Cursor, Seek, SeekFrom, Write};
 use std::path::Path;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 
-/// Chunks per segment: at one chunk every 50 ms, 51 s of the run, an index of about 150 kB.
-const SEGMENT_FLUSHES: u32 = 1024;
+/// A chunk is finished when it holds this much (uncompressed), if no flush came first.
+const CHUNK_SIZE: usize = 1 << 20;
+
+/// zstd's level for the chunks: its fastest positive one. Negative (faster) levels took the
+/// writer thread's instructions down by a tenth (-1) to a quarter (-4) and made job A's trace
+/// 4 % to 30 % larger; at 1 the writer already keeps up with the simulation.
+const ZSTD_LEVEL: i32 = 1;
 
 /// The id the file gave each channel.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -37,57 +42,81 @@ impl ChannelIds {
     }
 }
 
-/// Where the segments' writers write: the file, with the position they take offsets from,
-/// and a switch that drops what a segment writes that the file must not hold (shared with
-/// the [`McapFile`], which turns it while the writer holds the sink; one thread uses both,
-/// the atomic only lets the file be made on another).
-struct Sink {
+/// The file, where it is, and whether what is written is dropped (the crate writer's own
+/// summary, which the file must not hold).
+struct Shared {
     out: BufWriter<File>,
     at: u64,
-    mute: Arc<AtomicBool>,
+    mute: bool,
+}
+
+/// Where the crate's writer writes, and the chunks are written: the [`Shared`] file (one
+/// thread uses it; the lock only lets the file be made on another).
+#[derive(Clone)]
+struct Sink(Arc<Mutex<Shared>>);
+
+impl Sink {
+    fn lock(&self) -> MutexGuard<'_, Shared> {
+        self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
 }
 
 impl Write for Sink {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        if self.mute.load(Ordering::Relaxed) {
+        let mut shared = self.lock();
+        if shared.mute {
             return Ok(buf.len());
         }
-        let written = self.out.write(buf)?;
-        self.at += written as u64;
+        let written = shared.out.write(buf)?;
+        shared.at += written as u64;
         Ok(written)
     }
 
     fn flush(&mut self) -> io::Result<()> {
-        if self.mute.load(Ordering::Relaxed) { Ok(()) } else { self.out.flush() }
+        let mut shared = self.lock();
+        if shared.mute { Ok(()) } else { shared.out.flush() }
     }
 }
 
 impl Seek for Sink {
-    /// Only the position: a trace is written front to back (the writers do not seek back).
+    /// Only the position: a trace is written front to back (the writer does not seek back).
     fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
         match pos {
-            SeekFrom::Current(0) => Ok(self.at),
+            SeekFrom::Current(0) => Ok(self.lock().at),
             _ => Err(io::Error::new(io::ErrorKind::Unsupported, "a trace is written front to back")),
         }
     }
 }
 
+/// The messages of the chunk being put together.
+struct Chunk {
+    /// Its records, serialised.
+    records: Vec<u8>,
+    /// The first and last message's times.
+    times: Option<(u64, u64)>,
+    compressor: zstd::bulk::Compressor<'static>,
+    compressed: Vec<u8>,
+}
+
+/// The indexes the crate's writer kept: of its chunk, the attachments and the metadata.
+struct Indexes {
+    chunks: Vec<records::ChunkIndex>,
+    attachments: Vec<records::AttachmentIndex>,
+    metadata: Vec<records::MetadataIndex>,
+}
+
 /// A trace's MCAP file being written.
 pub(super) struct McapFile {
-    /// This segment's writer (`None` only while one segment hands over to the next).
+    /// The crate's writer (`None` once it failed).
     writer: Option<mcap::Writer<Sink>>,
-    mute: Arc<AtomicBool>,
-    options: mcap::WriteOptions,
+    sink: Sink,
     ids: Ids,
     encoding: Encoding,
-    /// Chunks finished in this segment.
-    flushes: u32,
-    /// The chunk index records of the segments before, serialised, in an unnamed file.
+    chunk: Chunk,
+    /// The chunk index records, serialised, in an unnamed file.
     chunk_indexes: BufWriter<File>,
-    attachment_indexes: Vec<records::AttachmentIndex>,
-    metadata_indexes: Vec<records::MetadataIndex>,
-    /// The segments' statistics added up.
-    stats: records::Statistics,
+    /// Messages and chunks written here, and the messages by channel id.
+    messages: records::Statistics,
 }
 
 /// Creates the file, locked against a second run writing the same path.
@@ -165,14 +194,14 @@ impl Write for Summary<'_> {
 impl Summary<'_> {
     /// Ends a group of records of one opcode (none written: no group).
     fn end_group(&mut self, opcode: u8) {
-        if self.sink.at > self.group_start {
+        if self.sink.lock().at > self.group_start {
             self.offsets.push(records::SummaryOffset {
                 group_opcode: opcode,
                 group_start: self.group_start,
-                group_length: self.sink.at - self.group_start,
+                group_length: self.sink.lock().at - self.group_start,
             });
         }
-        self.group_start = self.sink.at;
+        self.group_start = self.sink.lock().at;
     }
 }
 
@@ -189,37 +218,38 @@ impl McapFile {
             .map_err(|e| format!("cannot make a temporary file for the trace's index: {e}"))?;
         let options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
-            .compression_level(1)
+            .compression_level(ZSTD_LEVEL.unsigned_abs())
             .compression_threads(0)
             // Each chunk is written whole when it is finished: no seeking back to patch its
             // length, and a killed run never leaves a chunk with a placeholder length.
             .disable_seeking(true)
-            // Chunks are indexed by their time range in the summary; a message index per chunk
-            // would add little for seeking and cost a quarter of the file.
             .emit_message_indexes(false)
-            .chunk_size(Some(1 << 20))
-            // A segment's writer writes its summary into the muted sink (the crate keeps the
+            // The writer writes its summary into the muted sink (the crate keeps the
             // attachment and metadata indexes only for it); its checksums are not worked out.
             .emit_summary_offsets(false)
             .calculate_data_section_crc(false)
             .calculate_summary_section_crc(false)
             .profile("")
             .library(library);
-        let mute = Arc::new(AtomicBool::new(false));
-        let sink = Sink { out: BufWriter::new(file), at: 0, mute: Arc::clone(&mute) };
-        let mut writer = options.clone().create(sink).map_err(|e| e.to_string())?;
+        let sink = Sink(Arc::new(Mutex::new(Shared { out: BufWriter::new(file), at: 0, mute: false })));
+        let mut writer = options.create(sink.clone()).map_err(|e| e.to_string())?;
         let ids = register(&mut writer, encoding).map_err(|e| e.to_string())?;
+        // The schemas and channels (in the crate's first chunk) before any message.
+        writer.flush().map_err(|e| e.to_string())?;
+        let compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).map_err(|e| format!("cannot start zstd: {e}"))?;
         Ok(McapFile {
             writer: Some(writer),
-            mute,
-            options,
+            sink,
             ids,
             encoding,
-            flushes: 0,
+            chunk: Chunk {
+                records: Vec::with_capacity(CHUNK_SIZE / 4),
+                times: None,
+                compressor,
+                compressed: Vec::new(),
+            },
             chunk_indexes: BufWriter::new(chunk_indexes),
-            attachment_indexes: Vec::new(),
-            metadata_indexes: Vec::new(),
-            stats: records::Statistics::default(),
+            messages: records::Statistics::default(),
         })
     }
 
@@ -232,84 +262,131 @@ impl McapFile {
         self.writer.as_mut().ok_or_else(|| "the trace's writer failed earlier".to_string())
     }
 
-    /// Writes a message on a channel of [`McapFile::channels`].
+    /// Writes a message on a channel of [`McapFile::channels`] (into the chunk being put
+    /// together; it goes to the file when the chunk is finished).
     pub(super) fn write(&mut self, header: &MessageHeader, data: &[u8]) -> Result<(), String> {
-        self.writer()?.write_to_known_channel(header, data).map_err(|e| e.to_string())
+        let records = &mut self.chunk.records;
+        let start = records.len();
+        records.push(op::MESSAGE);
+        records.extend_from_slice(&(22 + data.len() as u64).to_le_bytes());
+        let mut cursor = Cursor::new(&mut *records);
+        cursor.set_position((start + 9) as u64);
+        header.write_le(&mut cursor).map_err(|e| e.to_string())?;
+        records.extend_from_slice(data);
+        let ns = header.log_time;
+        self.chunk.times = Some(self.chunk.times.map_or((ns, ns), |(first, last)| (first.min(ns), last.max(ns))));
+        let stats = &mut self.messages;
+        stats.message_start_time = if stats.message_count == 0 { ns } else { stats.message_start_time.min(ns) };
+        stats.message_end_time = stats.message_end_time.max(ns);
+        stats.message_count += 1;
+        *stats.channel_message_counts.entry(header.channel_id).or_insert(0) += 1;
+        if self.chunk.records.len() >= CHUNK_SIZE { self.write_chunk() } else { Ok(()) }
     }
 
-    /// Writes an attachment.
+    /// Compresses the chunk being put together, if it holds any message, and writes it to
+    /// the file, its index to the temporary file.
+    fn write_chunk(&mut self) -> Result<(), String> {
+        let Some((start, end)) = self.chunk.times.take() else { return Ok(()) };
+        let chunk = &mut self.chunk;
+        chunk.compressed.clear();
+        chunk.compressed.reserve(zstd::zstd_safe::compress_bound(chunk.records.len()));
+        chunk
+            .compressor
+            .compress_to_buffer(&chunk.records, &mut chunk.compressed)
+            .map_err(|e| format!("cannot compress a chunk: {e}"))?;
+        let header = records::ChunkHeader {
+            message_start_time: start,
+            message_end_time: end,
+            uncompressed_size: chunk.records.len() as u64,
+            uncompressed_crc: crc32fast::hash(&chunk.records),
+            compression: "zstd".to_string(),
+            compressed_size: chunk.compressed.len() as u64,
+        };
+        let mut head = Vec::with_capacity(64);
+        header.write_le(&mut Cursor::new(&mut head)).map_err(|e| e.to_string())?;
+        let length = (head.len() + chunk.compressed.len()) as u64;
+        let io = |e: io::Error| e.to_string();
+        let chunk_start_offset = {
+            let mut shared = self.sink.lock();
+            let offset = shared.at;
+            shared.out.write_all(&[op::CHUNK]).map_err(io)?;
+            shared.out.write_all(&length.to_le_bytes()).map_err(io)?;
+            shared.out.write_all(&head).map_err(io)?;
+            shared.out.write_all(&chunk.compressed).map_err(io)?;
+            shared.at += 9 + length;
+            offset
+        };
+        let index = records::ChunkIndex {
+            message_start_time: start,
+            message_end_time: end,
+            chunk_start_offset,
+            chunk_length: 9 + length,
+            message_index_offsets: BTreeMap::new(),
+            message_index_length: 0,
+            compression: "zstd".to_string(),
+            compressed_size: chunk.compressed.len() as u64,
+            uncompressed_size: chunk.records.len() as u64,
+        };
+        put_record(&mut self.chunk_indexes, op::CHUNK_INDEX, &index).map_err(io)?;
+        self.messages.chunk_count += 1;
+        chunk.records.clear();
+        Ok(())
+    }
+
+    /// Writes an attachment (after the messages before it).
     pub(super) fn attach(&mut self, attachment: &mcap::Attachment<'_>) -> Result<(), String> {
+        self.write_chunk()?;
         self.writer()?.attach(attachment).map_err(|e| e.to_string())
     }
 
-    /// Writes a metadata record.
+    /// Writes a metadata record (after the messages before it).
     pub(super) fn write_metadata(&mut self, metadata: &records::Metadata) -> Result<(), String> {
+        self.write_chunk()?;
         self.writer()?.write_metadata(metadata).map_err(|e| e.to_string())
     }
 
     /// Finishes the chunk and hands what was written to the system, so that a process killed
-    /// from now on leaves it readable. Every [`SEGMENT_FLUSHES`] chunks, starts a segment.
+    /// from now on leaves it readable.
     pub(super) fn flush(&mut self) -> Result<(), String> {
-        self.writer()?.flush().map_err(|e| e.to_string())?;
-        self.flushes += 1;
-        if self.flushes >= SEGMENT_FLUSHES {
-            self.flushes = 0;
-            let sink = self.end_segment()?;
-            self.mute.store(true, Ordering::Relaxed);
-            let writer = self.options.clone().create(sink);
-            self.mute.store(false, Ordering::Relaxed);
-            let mut writer = writer.map_err(|e| e.to_string())?;
-            if register(&mut writer, self.encoding).map_err(|e| e.to_string())? != self.ids {
-                return Err("a segment of the trace numbered its channels differently".to_string());
-            }
-            self.writer = Some(writer);
-        }
-        Ok(())
-    }
-
-    /// Ends the segment: its last chunk written, its summary dropped, its indexes and
-    /// statistics taken. Returns the sink for the next segment or the summary.
-    fn end_segment(&mut self) -> Result<Sink, String> {
-        let mut writer = self.writer.take().ok_or_else(|| "the trace's writer failed earlier".to_string())?;
-        writer.flush().map_err(|e| e.to_string())?;
-        self.mute.store(true, Ordering::Relaxed);
-        let summary = writer.finish();
-        let sink = writer.into_inner();
-        self.mute.store(false, Ordering::Relaxed);
-        let summary = summary.map_err(|e| e.to_string())?;
-        for index in &summary.chunk_indexes {
-            put_record(&mut self.chunk_indexes, op::CHUNK_INDEX, index).map_err(|e| e.to_string())?;
-        }
-        self.attachment_indexes.extend(summary.attachment_indexes);
-        self.metadata_indexes.extend(summary.metadata_indexes);
-        if let Some(segment) = summary.stats {
-            let stats = &mut self.stats;
-            if segment.message_count > 0 {
-                if stats.message_count == 0 {
-                    stats.message_start_time = segment.message_start_time;
-                }
-                stats.message_start_time = stats.message_start_time.min(segment.message_start_time);
-                stats.message_end_time = stats.message_end_time.max(segment.message_end_time);
-            }
-            stats.message_count += segment.message_count;
-            stats.schema_count = segment.schema_count;
-            stats.channel_count = segment.channel_count;
-            stats.attachment_count += segment.attachment_count;
-            stats.metadata_count += segment.metadata_count;
-            stats.chunk_count += segment.chunk_count;
-            for (channel, count) in segment.channel_message_counts {
-                *stats.channel_message_counts.entry(channel).or_insert(0) += count;
-            }
-        }
-        Ok(sink)
+        self.write_chunk()?;
+        self.sink.lock().out.flush().map_err(|e| e.to_string())
     }
 
     /// Ends the data section and writes the summary (see the module's comment) and the footer.
     pub(super) fn finish(mut self) -> Result<(), String> {
-        let mut sink = self.end_segment()?;
+        self.write_chunk()?;
+        // The crate writer's summary, into the muted sink: the indexes and counts it kept.
+        let mut writer = self.writer.take().ok_or_else(|| "the trace's writer failed earlier".to_string())?;
+        writer.flush().map_err(|e| e.to_string())?;
+        self.sink.lock().mute = true;
+        let summary = writer.finish();
+        drop(writer);
+        self.sink.lock().mute = false;
+        let summary = summary.map_err(|e| e.to_string())?;
+        let mut stats = summary.stats.unwrap_or_default();
+        let messages = &self.messages;
+        if messages.message_count > 0 {
+            stats.message_start_time = if stats.message_count == 0 {
+                messages.message_start_time
+            } else {
+                stats.message_start_time.min(messages.message_start_time)
+            };
+            stats.message_end_time = stats.message_end_time.max(messages.message_end_time);
+        }
+        stats.message_count += messages.message_count;
+        stats.chunk_count += messages.chunk_count;
+        for (channel, count) in &messages.channel_message_counts {
+            *stats.channel_message_counts.entry(*channel).or_insert(0) += count;
+        }
+        let summary_indexes = Indexes {
+            chunks: summary.chunk_indexes,
+            attachments: summary.attachment_indexes,
+            metadata: summary.metadata_indexes,
+        };
+        let mut sink = self.sink.clone();
         let io = |e: io::Error| e.to_string();
         put_record(&mut sink, op::DATA_END, &records::DataEnd { data_section_crc: 0 }).map_err(io)?;
-        let summary_start = sink.at;
+        let summary_start = sink.lock().at;
         let mut summary =
             Summary { sink: &mut sink, crc: crc32fast::Hasher::new(), offsets: Vec::new(), group_start: summary_start };
         for schema in Schema::ALL {
@@ -341,21 +418,25 @@ impl McapFile {
             put_record(&mut summary, op::CHANNEL, &record).map_err(io)?;
         }
         summary.end_group(op::CHANNEL);
-        put_record(&mut summary, op::STATISTICS, &self.stats).map_err(io)?;
+        put_record(&mut summary, op::STATISTICS, &stats).map_err(io)?;
         summary.end_group(op::STATISTICS);
+        // The crate writer's chunk (the schemas and channels) first, then the messages'.
+        for index in &summary_indexes.chunks {
+            put_record(&mut summary, op::CHUNK_INDEX, index).map_err(io)?;
+        }
         let mut chunk_indexes = self.chunk_indexes.into_inner().map_err(|e| e.error().to_string())?;
         chunk_indexes.seek(SeekFrom::Start(0)).map_err(io)?;
         io::copy(&mut chunk_indexes, &mut summary).map_err(io)?;
         summary.end_group(op::CHUNK_INDEX);
-        for index in &self.attachment_indexes {
+        for index in &summary_indexes.attachments {
             put_record(&mut summary, op::ATTACHMENT_INDEX, index).map_err(io)?;
         }
         summary.end_group(op::ATTACHMENT_INDEX);
-        for index in &self.metadata_indexes {
+        for index in &summary_indexes.metadata {
             put_record(&mut summary, op::METADATA_INDEX, index).map_err(io)?;
         }
         summary.end_group(op::METADATA_INDEX);
-        let summary_offset_start = summary.sink.at;
+        let summary_offset_start = summary.sink.lock().at;
         for offset in std::mem::take(&mut summary.offsets) {
             put_record(&mut summary, op::SUMMARY_OFFSET, &offset).map_err(io)?;
         }
@@ -373,16 +454,16 @@ impl McapFile {
 
 #[cfg(test)]
 mod tests {
-    use super::{Channel, McapFile, SEGMENT_FLUSHES};
+    use super::{CHUNK_SIZE, Channel, McapFile};
     use mcap::records::MessageHeader;
 
-    /// A file of three segments (and a bit) reads back whole, through its summary and
-    /// linearly, in the mcap crate's reader: every chunk indexed where it is, every message
-    /// counted, the attachments and metadata of the first segment found.
+    /// A file of thousands of chunks reads back whole, through its summary and linearly, in
+    /// the mcap crate's reader: every chunk indexed where it is, every message counted, the
+    /// attachments and metadata found.
     #[test]
-    fn a_file_of_many_segments_has_one_true_summary() {
+    fn a_file_of_many_chunks_has_one_true_summary() {
         let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
-        let path = dir.path().join("segments.mcap");
+        let path = dir.path().join("chunks.mcap");
         let mut file =
             McapFile::create(&path, "test".to_string(), super::Encoding::Json).unwrap_or_else(|e| panic!("{e}"));
         let joints = file.channels().id(Channel::Joints);
@@ -397,7 +478,7 @@ mod tests {
         file.attach(&attachment).unwrap_or_else(|e| panic!("{e}"));
         let metadata = mcap::records::Metadata { name: "aml".to_string(), metadata: Default::default() };
         file.write_metadata(&metadata).unwrap_or_else(|e| panic!("{e}"));
-        let flushes = 3 * SEGMENT_FLUSHES as u64 + 17;
+        let flushes = 3089;
         let mut sequence = 0;
         for flush in 0..flushes {
             for tick in 0..3u64 {
@@ -419,8 +500,7 @@ mod tests {
         assert_eq!((stats.message_start_time, stats.message_end_time), (0, (total - 1) * 1_000_000));
         assert_eq!(stats.channel_message_counts.get(&joints), Some(&(flushes * 2)));
         assert_eq!(stats.chunk_count as usize, summary.chunk_indexes.len());
-        // One chunk a flush, and the first, of the schemas and channels, that the attachment
-        // (written outside chunks) closed.
+        // One chunk a flush, and the crate writer's first, of the schemas and channels.
         assert_eq!(summary.chunk_indexes.len() as u64, flushes + 1);
         assert_eq!((stats.attachment_count, summary.attachment_indexes.len()), (1, 1));
         assert_eq!((stats.metadata_count, summary.metadata_indexes.len()), (1, 1));
@@ -443,5 +523,31 @@ mod tests {
             read += 1;
         }
         assert_eq!(read, total);
+    }
+
+    /// Without a flush, a chunk is finished when it holds [`CHUNK_SIZE`]: messages of 2.5
+    /// chunks' worth make three chunks (and the crate writer's first), all read back.
+    #[test]
+    fn a_full_chunk_is_finished() {
+        let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+        let path = dir.path().join("full.mcap");
+        let mut file =
+            McapFile::create(&path, "test".to_string(), super::Encoding::Protobuf).unwrap_or_else(|e| panic!("{e}"));
+        let joints = file.channels().id(Channel::Joints);
+        let data = vec![7u8; 10_000];
+        let count = (CHUNK_SIZE * 5 / 2 / data.len()) as u64;
+        for n in 0..count {
+            let header = MessageHeader { channel_id: joints, sequence: n as u32, log_time: n, publish_time: n };
+            file.write(&header, &data).unwrap_or_else(|e| panic!("{e}"));
+        }
+        file.finish().unwrap_or_else(|e| panic!("{e}"));
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{e}"));
+        let summary = mcap::Summary::read(&bytes).unwrap_or_else(|e| panic!("{e}")).unwrap_or_else(|| panic!("none"));
+        assert_eq!(summary.chunk_indexes.len(), 4);
+        let read: Vec<u64> = mcap::MessageStream::new(&bytes)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .map(|m| m.unwrap_or_else(|e| panic!("{e}")).log_time)
+            .collect();
+        assert_eq!(read, (0..count).collect::<Vec<_>>());
     }
 }

@@ -33,7 +33,7 @@ pub mod record;
 mod state;
 mod writer;
 
-pub use channel::{Channel, Encoding, Schema};
+pub use channel::{Channel, Encoding, Format, Schema};
 pub use read::{
     JointSample, LogLine, MonitorTrip, Motion, ProgramStep, RawMessage, SensorSample, TraceError, TraceFile,
 };

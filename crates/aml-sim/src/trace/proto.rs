@@ -10,26 +10,23 @@
 //! its protobuf ones have `google.protobuf.Timestamp`/`Duration`, which protobuf's JSON
 //! mapping writes as RFC 3339 text; [`from_json`] converts them on the way.
 
-use super::{Encoding, Schema};
+use super::{Channel, Encoding, Schema};
 use prost_reflect::{DescriptorPool, DeserializeOptions, DynamicMessage, Kind, MessageDescriptor, SerializeOptions};
 use serde_json::Value;
 use std::sync::OnceLock;
 
-/// The descriptor of each schema's message, made once.
+/// The descriptor of each schema's message, made when first asked for (decoding a schema's
+/// descriptors takes a fraction of a millisecond, and a run without a trace needs none).
 fn descriptor(schema: Schema) -> Result<&'static MessageDescriptor, String> {
-    static DESCRIPTORS: OnceLock<Vec<Result<MessageDescriptor, String>>> = OnceLock::new();
-    let all = DESCRIPTORS.get_or_init(|| {
-        Schema::ALL
-            .iter()
-            .map(|schema| {
-                let pool = DescriptorPool::decode(schema.data(Encoding::Protobuf).as_ref())
-                    .map_err(|e| format!("the protobuf schema {} is broken: {e}", schema.name()))?;
-                pool.get_message_by_name(schema.name())
-                    .ok_or_else(|| format!("the protobuf schema {} does not define its message", schema.name()))
-            })
-            .collect()
+    static DESCRIPTORS: [OnceLock<Result<MessageDescriptor, String>>; Schema::ALL.len()] =
+        [const { OnceLock::new() }; Schema::ALL.len()];
+    let made = DESCRIPTORS[schema.index()].get_or_init(|| {
+        let pool = DescriptorPool::decode(schema.data(Encoding::Protobuf).as_ref())
+            .map_err(|e| format!("the protobuf schema {} is broken: {e}", schema.name()))?;
+        pool.get_message_by_name(schema.name())
+            .ok_or_else(|| format!("the protobuf schema {} does not define its message", schema.name()))
     });
-    all[schema.index()].as_ref().map_err(Clone::clone)
+    made.as_ref().map_err(Clone::clone)
 }
 
 /// A message of `schema`, given in its JSON shape, encoded as protobuf. Unknown fields are
@@ -54,6 +51,16 @@ pub(super) fn to_json(schema: Schema, data: &[u8]) -> Result<Value, String> {
         .use_enum_numbers(true)
         .stringify_64_bit_integers(false);
     message.serialize_with_options(serde_json::value::Serializer, &options).map_err(|e| e.to_string())
+}
+
+/// A message of `channel` given as JSON text, as the channel has it in `encoding`: the text
+/// itself, or protobuf through its schema.
+pub(super) fn from_json_text(encoding: Encoding, channel: Channel, text: Vec<u8>) -> Result<Vec<u8>, String> {
+    if channel.message_encoding(encoding) == "json" {
+        return Ok(text);
+    }
+    let value = serde_json::from_slice(&text).map_err(|e| format!("a {} message is not JSON: {e}", channel.topic()))?;
+    from_json(channel.schema(), value)
 }
 
 /// Encodes a message for `encoding`: JSON as serde writes it, or protobuf through its schema.

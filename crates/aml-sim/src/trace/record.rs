@@ -10,7 +10,7 @@ use super::messages::{
 use super::proto;
 use super::state::{Names, StateFormat};
 use super::writer::{self, Batch, Event, FileOutput, Output};
-use super::{Channel, Encoding, FLUSH_EVERY_NS, FORMAT_VERSION, MAX_LOSS_NS, Schema};
+use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS, Schema};
 use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use aml_core::eval::ProgramEvent;
@@ -34,8 +34,8 @@ pub struct TraceInfo {
     pub command_line: String,
     /// The version of the program recording (`aml --version`).
     pub aml_version: String,
-    /// How its messages are encoded.
-    pub encoding: Encoding,
+    /// How its messages are encoded, and `/tf`'s rate.
+    pub format: Format,
 }
 
 impl TraceInfo {
@@ -45,7 +45,7 @@ impl TraceInfo {
             sources,
             command_line,
             aml_version: env!("CARGO_PKG_VERSION").to_string(),
-            encoding: Encoding::default(),
+            format: Format::default(),
         }
     }
 }
@@ -123,8 +123,6 @@ pub struct Recorder {
     /// The latest of them: what a process killed now would leave.
     written_ns: u64,
     failed: Option<String>,
-    /// How its messages are encoded.
-    encoding: Encoding,
     /// Whether it drops what its writer cannot take rather than wait (the live view).
     lossy: bool,
     /// What a lossy recorder dropped: events (a batch of ticks' states is one).
@@ -153,7 +151,8 @@ impl Recorder {
     /// and at time 0 the static frames, the URDF, the scene and the starting state.
     pub fn create(path: &Path, sim: &Sim, info: &TraceInfo) -> Result<Recorder, RecordError> {
         let fail = |reason: String| RecordError { path: path.display().to_string(), reason };
-        let mut writer = McapFile::create(path, format!("aml {}", info.aml_version), info.encoding).map_err(fail)?;
+        let mut writer =
+            McapFile::create(path, format!("aml {}", info.aml_version), info.format.encoding).map_err(fail)?;
         let channels = writer.channels();
         let model = sim.model();
         let world = sim.world();
@@ -176,7 +175,8 @@ impl Recorder {
         attach("world.toml", "application/toml", &world.source).map_err(fail)?;
         let metadata = BTreeMap::from([
             ("trace_format".to_string(), FORMAT_VERSION.to_string()),
-            ("message_encoding".to_string(), info.encoding.name().to_string()),
+            ("message_encoding".to_string(), info.format.encoding.name().to_string()),
+            ("tf_every_ticks".to_string(), info.format.tf_every(sim.options().physics.dt_s).to_string()),
             ("aml_version".to_string(), info.aml_version.clone()),
             ("seed".to_string(), sim.options().seed.to_string()),
             ("control_period_s".to_string(), sim.options().physics.dt_s.to_string()),
@@ -191,11 +191,11 @@ impl Recorder {
         ]);
         writer.write_metadata(&mcap::records::Metadata { name: "aml".to_string(), metadata }).map_err(fail)?;
         let output = FileOutput { file: writer, channels };
-        Recorder::begin(output, sim, info.sources.clone(), path.to_path_buf(), false, info.encoding).map_err(fail)
+        Recorder::begin(output, sim, info.sources.clone(), path.to_path_buf(), false, info.format).map_err(fail)
     }
 
     /// A recorder writing to `output` what does not change during the run (at time 0: the
-    /// static frames, the URDF, the scene) and then the run, in messages of `encoding`. A
+    /// static frames, the URDF, the scene) and then the run, in messages of `format`. A
     /// `lossy` one never holds the run back: what its writer cannot take is dropped and
     /// counted (the live view).
     pub(super) fn begin<O: Output>(
@@ -204,8 +204,9 @@ impl Recorder {
         sources: Vec<(String, String)>,
         path: PathBuf,
         lossy: bool,
-        encoding: Encoding,
+        format: Format,
     ) -> Result<Recorder, String> {
+        let encoding = format.encoding;
         let model = sim.model();
         let world = sim.world();
         // Frames: a link moves with the joints unless no movable joint lies between it and
@@ -281,8 +282,8 @@ impl Recorder {
         let (give_back, recycled) = std::sync::mpsc::sync_channel(QUEUE + 2);
         let stride = names.stride();
         let (tell_written, written) = std::sync::mpsc::channel();
-        let states = StateFormat::new(&names, encoding);
-        let thread = writer::spawn(output, states, stride, sequence, receiver, give_back, tell_written)
+        let states = StateFormat::new(&names, encoding, format.tf_every(names.dt_s));
+        let thread = writer::spawn(output, states, encoding, stride, sequence, receiver, give_back, tell_written)
             .map_err(|e| format!("cannot start the trace writer: {e}"))?;
         let mut recorder = Recorder {
             path,
@@ -312,7 +313,6 @@ impl Recorder {
             written,
             written_ns: 0,
             failed: None,
-            encoding,
             initial_sources: sources,
         };
         // The state when recording starts: time 0 for `aml run`, later for `:trace` at the REPL.
@@ -376,9 +376,12 @@ impl Recorder {
         self.dropped
     }
 
+    /// Queues a message, in its JSON shape: the writer encodes it for the trace (serialising
+    /// is all the run's thread does; encoding protobuf through a descriptor takes ten times
+    /// as long, and the writer thread has the time).
     fn write<T: Serialize>(&mut self, channel: Channel, message: &T) {
         if self.sender.is_some() {
-            let data = proto::encode(self.encoding, channel.schema(), message);
+            let data = serde_json::to_vec(message).map_err(|e| e.to_string());
             self.write_serialised(channel, data);
         }
     }
@@ -606,7 +609,7 @@ impl Recorder {
             monitors: Some(monitors),
             ..MotionJson::default()
         };
-        let data = proto::encode(self.encoding, Schema::MotionEvent, &message);
+        let data = serde_json::to_vec(&message).map_err(|e| e.to_string());
         self.write_serialised(Channel::Motion, data);
         self.current_move = Some((number, self.now_ns, request.joints.clone()));
     }
@@ -626,7 +629,7 @@ impl Recorder {
             end: Some(joints.iter().map(|&j| state.positions[j]).collect()),
             ..MotionJson::default()
         };
-        let data = proto::encode(self.encoding, Schema::MotionEvent, &json);
+        let data = serde_json::to_vec(&json).map_err(|e| e.to_string());
         self.write_serialised(Channel::Motion, data);
     }
 
@@ -643,7 +646,7 @@ impl Recorder {
             message: Some(message),
             ..MotionJson::default()
         };
-        let data = proto::encode(self.encoding, Schema::MotionEvent, &json);
+        let data = serde_json::to_vec(&json).map_err(|e| e.to_string());
         self.write_serialised(Channel::Motion, data);
     }
 

@@ -32,16 +32,61 @@ impl Names {
     }
 }
 
-/// Which frames `/tf` carries at a tick: those that moved since they were last written, and
-/// every one at the start and at least once a [`TF_KEYFRAME_NS`].
+/// When `/tf` is written and which frames it carries: at every `every`-th state since the
+/// last that started afresh (and at that one), the frames that moved since they were last
+/// written, and every one at least once a [`TF_KEYFRAME_NS`]; and when the writer settles
+/// (before an event's message and at the end), the last state's frames that moved since, so
+/// that every move's end, statement and trip finds the poses exact.
 pub(super) struct Keyframes {
     /// Each moving frame's pose as last written, and when.
     frames: Vec<(Vec<f64>, Option<u64>)>,
+    every: u32,
+    /// States since the last `/tf` on the schedule.
+    since: u32,
+    /// The time of the last state when `/tf` did not carry it, and its poses.
+    unsettled: Option<u64>,
+    latest: Vec<f64>,
 }
 
 impl Keyframes {
-    pub(super) fn new(frames: usize) -> Keyframes {
-        Keyframes { frames: vec![(Vec::new(), None); frames] }
+    pub(super) fn new(frames: usize, every: u32) -> Keyframes {
+        Keyframes {
+            frames: vec![(Vec::new(), None); frames],
+            every: every.max(1),
+            since: 0,
+            unsettled: None,
+            latest: Vec::new(),
+        }
+    }
+
+    /// Whether `/tf` is written at this state (at `ns`, `fresh` when it starts afresh, with
+    /// every frame's `poses`); if not, the poses are kept for [`Keyframes::settle`].
+    pub(super) fn scheduled(&mut self, ns: u64, fresh: bool, poses: &[f64]) -> bool {
+        self.since = if fresh { 0 } else { self.since + 1 };
+        if self.since >= self.every {
+            self.since = 0;
+        }
+        let now = self.since == 0;
+        if now {
+            self.unsettled = None;
+        } else {
+            self.unsettled = Some(ns);
+            self.latest.clear();
+            self.latest.extend_from_slice(poses);
+        }
+        now
+    }
+
+    /// The last state, if `/tf` has not carried it: its time and poses (to be given back with
+    /// [`Keyframes::settled`]).
+    pub(super) fn settle(&mut self) -> Option<(u64, Vec<f64>)> {
+        let ns = self.unsettled.take()?;
+        Some((ns, std::mem::take(&mut self.latest)))
+    }
+
+    /// The poses [`Keyframes::settle`] lent, back for the next state.
+    pub(super) fn settled(&mut self, poses: Vec<f64>) {
+        self.latest = poses;
     }
 
     /// Whether `frame`, at `pose` at `ns`, is written now; if so, it is remembered as written.
@@ -75,15 +120,18 @@ pub(super) enum StateFormat {
 }
 
 impl StateFormat {
-    pub(super) fn new(names: &Names, encoding: Encoding) -> StateFormat {
+    /// The formatter of `encoding`, with `/tf` on the schedule of every `tf_every` states.
+    pub(super) fn new(names: &Names, encoding: Encoding, tf_every: u32) -> StateFormat {
+        let keyframes = Keyframes::new(names.frames.len(), tf_every);
         match encoding {
-            Encoding::Json => StateFormat::Json(Box::new(StateJson::new(Layout::new(names)))),
-            Encoding::Protobuf => StateFormat::Protobuf(Box::new(StateProto::new(names))),
+            Encoding::Json => StateFormat::Json(Box::new(StateJson::new(Layout::new(names), keyframes))),
+            Encoding::Protobuf => StateFormat::Protobuf(Box::new(StateProto::new(names, keyframes))),
         }
     }
 
     /// Formats one state (a stride of values at `ns`; `fresh` when it has no state before it
-    /// to take velocities from) and hands `/joints`, `/sensors` and `/tf` to `put` in turn.
+    /// to take velocities from) and hands `/joints`, `/sensors` and, when it is due, `/tf` to
+    /// `put` in turn.
     pub(super) fn format<E>(
         &mut self,
         ns: u64,
@@ -95,6 +143,25 @@ impl StateFormat {
             StateFormat::Json(json) => json.format(ns, fresh, state, put),
             StateFormat::Protobuf(proto) => proto.format(ns, fresh, state, put),
         }
+    }
+
+    /// Hands `put` a `/tf` of the frames that moved since the last one, at the last state's
+    /// time (given with it), if `/tf` did not carry that state.
+    pub(super) fn settle<E>(&mut self, mut put: impl FnMut(Channel, u64, &[u8]) -> Result<(), E>) -> Result<(), E> {
+        let keyframes = match self {
+            StateFormat::Json(json) => &mut json.keyframes,
+            StateFormat::Protobuf(proto) => &mut proto.keyframes,
+        };
+        let Some((ns, poses)) = keyframes.settle() else { return Ok(()) };
+        let result = match self {
+            StateFormat::Json(json) => json.tf(ns, false, &poses, |channel, data| put(channel, ns, data)),
+            StateFormat::Protobuf(proto) => proto.tf(ns, false, &poses, |channel, data| put(channel, ns, data)),
+        };
+        match self {
+            StateFormat::Json(json) => json.keyframes.settled(poses),
+            StateFormat::Protobuf(proto) => proto.keyframes.settled(poses),
+        }
+        result
     }
 }
 
@@ -110,14 +177,14 @@ pub(super) struct StateProto {
     /// and the value's key (the 8 bytes of the double follow).
     sensor_entries: Vec<Vec<u8>>,
     transforms: Vec<FrameTransform>,
-    keyframes: Keyframes,
+    pub(super) keyframes: Keyframes,
     previous: Vec<f64>,
     velocity: Vec<f64>,
     buffer: Vec<u8>,
 }
 
 impl StateProto {
-    fn new(names: &Names) -> StateProto {
+    fn new(names: &Names, keyframes: Keyframes) -> StateProto {
         let mut joints_head = Vec::new();
         encoding::string::encode_repeated(1, &names.joint_names, &mut joints_head);
         encoding::string::encode_repeated(2, &names.units, &mut joints_head);
@@ -153,7 +220,7 @@ impl StateProto {
             joints_head,
             sensor_entries,
             transforms,
-            keyframes: Keyframes::new(names.frames.len()),
+            keyframes,
             previous: Vec::new(),
             velocity: Vec::new(),
             buffer: Vec::with_capacity(4096),
@@ -192,7 +259,18 @@ impl StateProto {
             buffer.extend_from_slice(&value.to_le_bytes());
         }
         put(Channel::Sensors, buffer)?;
+        if self.keyframes.scheduled(ns, fresh, poses) { self.tf(ns, fresh, poses, put) } else { Ok(()) }
+    }
 
+    /// `/tf` of the frames due at `ns`, if any is.
+    fn tf<E>(
+        &mut self,
+        ns: u64,
+        fresh: bool,
+        poses: &[f64],
+        mut put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let buffer = &mut self.buffer;
         buffer.clear();
         let timestamp = u32::try_from(ns / 1_000_000_000)
             .ok()
@@ -209,7 +287,8 @@ impl StateProto {
             transform.rotation = Some(Quaternion { x: q(qx), y: q(qy), z: q(qz), w: q(qw) });
             encoding::message::encode(1, transform, buffer);
         }
-        put(Channel::Tf, buffer)
+        // No frame moved: no message.
+        if buffer.is_empty() { Ok(()) } else { put(Channel::Tf, buffer) }
     }
 }
 
@@ -231,7 +310,7 @@ mod tests {
 
     /// Both encodings' messages of two ticks, each as a JSON value (protobuf's decoded).
     fn messages(encoding: Encoding) -> Vec<(Channel, serde_json::Value)> {
-        let mut format = StateFormat::new(&names(), encoding);
+        let mut format = StateFormat::new(&names(), encoding, 1);
         let mut out = Vec::new();
         let ticks = [
             (0, true, [1.0, -2.0, 0.5, 0.0, 3.25, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0]),
@@ -283,12 +362,43 @@ mod tests {
                 }
             }
         }
-        // The second tick moved no frame: an empty /tf.
-        assert_eq!(proto[5].1["transforms"], serde_json::json!([]));
+        // The second tick moved no frame: no /tf.
+        assert_eq!(proto.iter().filter(|(channel, _)| *channel == Channel::Tf).count(), 2);
         let sensors: BTreeMap<String, f64> =
             serde_json::from_value(proto[4].1["values"].clone()).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(sensors["LT"], 1e-300);
         assert_eq!(proto[3].1["velocity"], serde_json::json!([500.0, 0.0]));
         assert_eq!(Channel::Tf.schema(), Schema::FrameTransforms);
+    }
+
+    /// With `/tf` every second state: the states between have none, and settling writes the
+    /// last state's frames that moved since, at its time, once.
+    #[test]
+    fn tf_on_its_schedule_and_settled() {
+        for encoding in [Encoding::Protobuf, Encoding::Json] {
+            let mut format = StateFormat::new(&names(), encoding, 2);
+            let mut out = Vec::new();
+            let mut put = |channel: Channel, ns: u64, data: &[u8]| -> Result<(), String> {
+                let value = match encoding {
+                    Encoding::Json => serde_json::from_slice(data).map_err(|e| e.to_string())?,
+                    Encoding::Protobuf => proto::to_json(channel.schema(), data)?,
+                };
+                out.push((channel, ns, value["transforms"].as_array().map_or(0, Vec::len)));
+                Ok(())
+            };
+            let state = |z: f64| [1.0, -2.0, 0.5, 0.0, 3.25, 0.1, 0.2, z, 0.0, 0.0, 0.0, 1.0];
+            for (tick, z) in [0.3, 0.4, 0.5, 0.6].into_iter().enumerate() {
+                let ns = tick as u64 * 1_000_000;
+                format
+                    .format(ns, tick == 0, &state(z), |channel, data| put(channel, ns, data))
+                    .unwrap_or_else(|e| panic!("{e}"));
+            }
+            format.settle(&mut put).unwrap_or_else(|e| panic!("{e}"));
+            format.settle(&mut put).unwrap_or_else(|e| panic!("{e}"));
+            let tf: Vec<(u64, usize)> =
+                out.iter().filter(|(channel, ..)| *channel == Channel::Tf).map(|&(_, ns, n)| (ns, n)).collect();
+            assert_eq!(tf, [(0, 1), (2_000_000, 1), (3_000_000, 1)], "{encoding:?}");
+            assert_eq!(out.iter().filter(|(channel, ..)| *channel == Channel::Joints).count(), 4);
+        }
     }
 }

@@ -5,9 +5,9 @@
 //! flush it tells the recorder the simulated time the output now holds, which the recorder of
 //! a file does not let the run get more than [`MAX_LOSS_NS`](super::MAX_LOSS_NS) ahead of.
 
-use super::Channel;
 use super::mcap_file::{ChannelIds, McapFile};
 use super::state::StateFormat;
+use super::{Channel, Encoding, proto};
 use mcap::records::MessageHeader;
 
 /// Where the writer thread puts a trace's messages.
@@ -61,7 +61,7 @@ pub(super) type Batch = (Vec<(u64, bool)>, Vec<f64>);
 
 /// What the writer thread is given.
 pub(super) enum Event {
-    /// A message serialised already.
+    /// A message in its JSON shape, serialised: the writer encodes it for its channel.
     Message { channel: Channel, ns: u64, data: Vec<u8> },
     /// The states at the end of some ticks, each its time, whether it starts afresh (no
     /// velocity from the one before), and a stride of values: joint positions, sensor
@@ -77,9 +77,11 @@ pub(super) enum Event {
 
 /// Starts the writer thread. `sequence` is the next message's sequence number (the recorder
 /// wrote the first messages itself); the thread returns how many messages the file has.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn spawn<O: Output>(
     output: O,
     states: StateFormat,
+    encoding: Encoding,
     stride: usize,
     sequence: u32,
     events: Receiver<Event>,
@@ -88,7 +90,7 @@ pub(super) fn spawn<O: Output>(
 ) -> std::io::Result<JoinHandle<Result<u64, String>>> {
     std::thread::Builder::new()
         .name("aml-trace".to_string())
-        .spawn(move || write_loop(output, states, stride, sequence, &events, &give_back, &written))
+        .spawn(move || write_loop(output, states, encoding, stride, sequence, &events, &give_back, &written))
 }
 
 /// When the queue is empty the writer naps this long and looks again, up to [`NAPS`] times
@@ -99,6 +101,11 @@ pub(super) fn spawn<O: Output>(
 /// a nap's length is also how late the writer may start on what the run waits for: 100 µs
 /// naps made the traced palletizing task 2 % quicker than 500 µs ones.
 const NAP: std::time::Duration = std::time::Duration::from_micros(100);
+/// How long the writer spins (the CPU's pause instruction, no system call), looking again,
+/// before it naps: at its fastest the simulation runs 100 ms in under 200 µs, so a nap as
+/// soon as the queue was empty left the run waiting for the writer to wake (job A waited
+/// about 160 times a run, 19 ms in all).
+const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
 /// Naps before the writer blocks: an idle recorder (the REPL at its prompt) sleeps for good
 /// after 10 ms.
 const NAPS: u32 = 100;
@@ -106,6 +113,15 @@ const NAPS: u32 = 100;
 /// The next event, or `None` when the recorder has hung up.
 fn next_event(events: &Receiver<Event>) -> Option<Event> {
     use std::sync::mpsc::TryRecvError;
+    let idle = std::time::Instant::now();
+    loop {
+        match events.try_recv() {
+            Ok(event) => return Some(event),
+            Err(TryRecvError::Disconnected) => return None,
+            Err(TryRecvError::Empty) if idle.elapsed() < SPIN => (0..64).for_each(|_| std::hint::spin_loop()),
+            Err(TryRecvError::Empty) => break,
+        }
+    }
     for _ in 0..NAPS {
         match events.try_recv() {
             Ok(event) => return Some(event),
@@ -118,9 +134,11 @@ fn next_event(events: &Receiver<Event>) -> Option<Event> {
 
 /// The writer thread: formats the states, writes every message in the order given, flushes
 /// when told, and finishes the file when the recorder hangs up. Returns the message count.
+#[allow(clippy::too_many_arguments)]
 fn write_loop<O: Output>(
     mut output: O,
     mut states: StateFormat,
+    encoding: Encoding,
     stride: usize,
     mut sequence: u32,
     events: &Receiver<Event>,
@@ -136,7 +154,12 @@ fn write_loop<O: Output>(
     };
     while let Some(event) = next_event(events) {
         match event {
-            Event::Message { channel, ns, data } => put(&mut output, channel, ns, &data)?,
+            Event::Message { channel, ns, data } => {
+                // The poses as they are when it happened, before what happened.
+                states.settle(|channel, at, data| put(&mut output, channel, at, data))?;
+                let data = proto::from_json_text(encoding, channel, data)?;
+                put(&mut output, channel, ns, &data)?;
+            }
             Event::Flush { ns } => {
                 output.flush()?;
                 // The recorder may have finished: nobody to tell.
@@ -152,6 +175,8 @@ fn write_loop<O: Output>(
             }
         }
     }
+    // The poses at the end.
+    states.settle(|channel, at, data| put(&mut output, channel, at, data))?;
     output.finish()?;
     Ok(messages)
 }
