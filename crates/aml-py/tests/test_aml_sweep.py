@@ -187,6 +187,17 @@ def interrupt_both(program: Path, monkeypatch: pytest.MonkeyPatch) -> None:
         assert time.monotonic() - started < 60, backend
 
 
+def test_the_process_backend_works_from_a_script_on_standard_input() -> None:
+    import subprocess
+    import sys
+
+    script = f"import aml\nrows = aml.sweep({str(REACH)!r}, seeds=range(3), progress=False)\n" \
+             "print([r['outcome'] for r in rows])\n"
+    done = subprocess.run([sys.executable, "-"], input=script, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr[-2000:]
+    assert done.stdout.strip() == "['ok', 'ok', 'ok']", done.stdout
+
+
 def test_the_module_cli_writes_parquet_and_the_plot(tmp_path: Path, serial: aml.SweepResult) -> None:
     import subprocess
     import sys

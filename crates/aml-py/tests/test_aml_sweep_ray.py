@@ -48,9 +48,11 @@ def test_ray_gives_the_process_backend_s_rows(cluster: None) -> None:
 
 def test_a_killed_ray_worker_s_run_is_retried(cluster: None, tmp_path: Path) -> None:
     program = tmp_path / "slow.aml"
-    program.write_text("DELAY(40);\nRESULT('t', TIME());\n")
+    # Long enough (about a second a run) that a worker is found while it runs one; 16 runs on
+    # 2 CPUs go two to a task, so the task killed is retried with both its runs.
+    program.write_text("DELAY(600);\nRESULT('t', TIME());\n")
     result: list[aml.SweepResult] = []
-    thread = threading.Thread(target=lambda: result.append(aml.sweep(program, seeds=range(4), backend="ray")))
+    thread = threading.Thread(target=lambda: result.append(aml.sweep(program, seeds=range(16), backend="ray")))
     thread.start()
     deadline = time.monotonic() + 120
     victim = None
@@ -67,5 +69,35 @@ def test_a_killed_ray_worker_s_run_is_retried(cluster: None, tmp_path: Path) -> 
     os.kill(victim.pid, signal.SIGKILL)
     thread.join(timeout=600)
     rows = result[0]
-    assert [r["run"] for r in rows] == [0, 1, 2, 3] and not rows.interrupted
-    assert [r["outcome"] for r in rows] == ["ok"] * 4
+    assert [r["run"] for r in rows] == list(range(16)) and not rows.interrupted
+    assert [r["outcome"] for r in rows] == ["ok"] * 16
+
+
+def test_ctrl_c_stops_a_ray_sweep_with_the_rows_done(cluster: None, tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib
+
+    program = tmp_path / "slow.aml"
+    program.write_text("DELAY(100);\nRESULT('t', TIME());\n")
+    engine = importlib.import_module("aml.sweep")  # the module (aml.sweep is its function)
+    step = engine._Progress.step
+    first = threading.Event()
+
+    def stepped(self: Any, n: int = 1) -> None:
+        step(self, n)
+        if not first.is_set():
+            first.set()
+            threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+
+    monkeypatch.setattr(engine._Progress, "step", stepped)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        started = time.monotonic()
+        rows = aml.sweep(program, seeds=range(400), backend="ray")
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert first.is_set() and rows.interrupted
+    assert 0 < len(rows) < 400 and all(r["outcome"] == "ok" for r in rows)
+    assert time.monotonic() - started < 120
+    # The cluster goes on working for the next sweep.
+    assert [r["outcome"] for r in aml.sweep(program, seeds=range(2), backend="ray")] == ["ok", "ok"]

@@ -8,13 +8,14 @@ each run on a fresh cell, the outcomes and what the programs reported as a table
 Every run is independent and deterministic (its row depends only on its world, seed and
 offset, wall time aside), so the backends give the same rows: ``"serial"`` (in this
 process), ``"process"`` (a pool of worker processes on this machine, the default) and
-``"ray"`` (a task per run on a Ray cluster, each worker importing ``aml`` itself). A worker
+``"ray"`` (tasks of a few runs on a Ray cluster, each worker importing ``aml`` itself). A worker
 that dies has its run retried (at most 3 times); a run that fails or hangs is a row saying
 why, never the sweep's failure; Ctrl-C stops scheduling and returns the rows done.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import itertools
 import math
@@ -336,6 +337,24 @@ def _worker(connection: multiprocessing.connection.Connection) -> None:
         connection.send(_run_sweep_case(spec))
 
 
+@contextlib.contextmanager
+def _main_not_imported() -> Iterator[None]:
+    """While a worker starts: a spawned process imports its parent's main script again unless
+    the parent has none, and a main that is not a file (``python - < script.py``, whose
+    ``__file__`` is ``<stdin>``) cannot be, so every worker died at its start. The workers
+    need nothing of it (they run aml), so such a main is hidden from them."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if main is None or not isinstance(path, str) or os.path.isfile(path):
+        yield
+        return
+    del main.__file__
+    try:
+        yield
+    finally:
+        main.__file__ = path
+
+
 def _processes(runs: list[tuple[dict[str, Any], dict[str, Any]]], workers: int, timeout: float | None,
                progress: _Progress, rows: dict[int, dict[str, Any]]) -> None:
     """A pool of worker processes, each given one run at a time: a worker that dies (or, past
@@ -350,7 +369,8 @@ def _processes(runs: list[tuple[dict[str, Any], dict[str, Any]]], workers: int, 
     def spawn() -> tuple[Any, Any]:
         parent, child = context.Pipe()
         process = context.Process(target=_worker, args=(child,), daemon=True)
-        process.start()
+        with _main_not_imported():
+            process.start()
         child.close()
         return process, parent
 
@@ -404,31 +424,54 @@ def _lost(process: Any, spec: dict[str, Any], head: dict[str, Any], attempts: di
         progress.step()
 
 
-def _ray_task(spec: dict[str, Any]) -> dict[str, Any]:
+#: Ray tasks submitted at a time: enough to keep a large cluster busy, few enough that
+#: waiting on them is quick.
+RAY_IN_FLIGHT = 512
+#: Runs in one Ray task at most. A task costs about 16 ms besides its runs on a 2-core
+#: machine (scheduling, the worker's round trip), as much as a tenth of a run; a few runs a
+#: task make that a few ms a run, and a sweep still has four tasks for every CPU.
+RAY_BATCH = 8
+
+
+def _ray_task(specs: list[dict[str, Any]]) -> list[dict[str, Any]]:
     from aml._aml import _run_sweep_case as run
 
-    return run(spec)
+    return [run(spec) for spec in specs]
 
 
 def _ray(runs: list[tuple[dict[str, Any], dict[str, Any]]], address: str | None, progress: _Progress,
          rows: dict[int, dict[str, Any]]) -> None:
-    """A Ray task per run: Ray retries a task whose worker died (``max_retries``)."""
+    """Ray tasks of up to ``RAY_BATCH`` runs each: Ray retries a task whose worker died
+    (``max_retries``), and its rows come back together, so none is lost or twice. At most
+    ``RAY_IN_FLIGHT`` tasks are submitted at a time, topped up as they finish, and each
+    task's rows are taken as soon as it is done."""
     import ray  # type: ignore[import-not-found, import-untyped, unused-ignore]
 
     if not ray.is_initialized():
         ray.init(address=address, log_to_driver=False)
     task = ray.remote(max_retries=RETRIES, retry_exceptions=False)(_ray_task)
-    pending = {task.remote(spec): head for spec, head in runs}
+    cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    size = max(1, min(RAY_BATCH, len(runs) // (4 * cpus)))
+    todo = [runs[at:at + size] for at in range(0, len(runs), size)][::-1]
+    pending: dict[Any, list[tuple[dict[str, Any], dict[str, Any]]]] = {}
     try:
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=min(len(pending), 64), timeout=0.5)
+        while todo or pending:
+            while todo and len(pending) < RAY_IN_FLIGHT:
+                batch = todo.pop()
+                pending[task.remote([spec for spec, _ in batch])] = batch
+            done, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
+            if done:
+                done, _ = ray.wait(list(pending), num_returns=len(pending), timeout=0)
             for ref in done:
-                head = pending.pop(ref)
+                batch = pending.pop(ref)
                 try:
-                    rows[head["run"]] = _row(head, ray.get(ref))
+                    results = ray.get(ref)
+                    for (_, head), result in zip(batch, results):
+                        rows[head["run"]] = _row(head, result)
                 except Exception as error:  # a worker that died more than RETRIES times
-                    rows[head["run"]] = _failed_row(head, "WORKER", f"{type(error).__name__}: {error}")
-                progress.step()
+                    for _, head in batch:
+                        rows[head["run"]] = _failed_row(head, "WORKER", f"{type(error).__name__}: {error}")
+                progress.step(len(batch))
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)
