@@ -11,18 +11,27 @@
 //! mapping writes as RFC 3339 text; [`from_json`] converts them on the way.
 
 use super::{Channel, Encoding, Schema};
+use prost::Message as _;
+use prost_reflect::prost_types::FileDescriptorSet;
 use prost_reflect::{DescriptorPool, DeserializeOptions, DynamicMessage, Kind, MessageDescriptor, SerializeOptions};
 use serde_json::Value;
 use std::sync::OnceLock;
 
-/// The descriptor of each schema's message, made when first asked for (decoding a schema's
-/// descriptors takes a fraction of a millisecond, and a run without a trace needs none).
+/// The descriptor of each schema's message, made when first asked for (a run without a
+/// trace needs none). The files' own options (`java_package`, `go_package` and the like, in
+/// google/protobuf's timestamp.proto and duration.proto) are left out: they change nothing
+/// of the encoding, and reading them made prost-reflect build its pool of every well-known
+/// type first, 3 million instructions, more than the schemas themselves took.
 fn descriptor(schema: Schema) -> Result<&'static MessageDescriptor, String> {
     static DESCRIPTORS: [OnceLock<Result<MessageDescriptor, String>>; Schema::ALL.len()] =
         [const { OnceLock::new() }; Schema::ALL.len()];
     let made = DESCRIPTORS[schema.index()].get_or_init(|| {
-        let pool = DescriptorPool::decode(schema.data(Encoding::Protobuf).as_ref())
-            .map_err(|e| format!("the protobuf schema {} is broken: {e}", schema.name()))?;
+        let broken = |e: &dyn std::fmt::Display| format!("the protobuf schema {} is broken: {e}", schema.name());
+        let mut files = FileDescriptorSet::decode(schema.data(Encoding::Protobuf).as_ref()).map_err(|e| broken(&e))?;
+        for file in &mut files.file {
+            file.options = None;
+        }
+        let pool = DescriptorPool::from_file_descriptor_set(files).map_err(|e| broken(&e))?;
         pool.get_message_by_name(schema.name())
             .ok_or_else(|| format!("the protobuf schema {} does not define its message", schema.name()))
     });
@@ -61,14 +70,6 @@ pub(super) fn from_json_text(encoding: Encoding, channel: Channel, text: Vec<u8>
     }
     let value = serde_json::from_slice(&text).map_err(|e| format!("a {} message is not JSON: {e}", channel.topic()))?;
     from_json(channel.schema(), value)
-}
-
-/// Encodes a message for `encoding`: JSON as serde writes it, or protobuf through its schema.
-pub(super) fn encode<T: serde::Serialize>(encoding: Encoding, schema: Schema, message: &T) -> Result<Vec<u8>, String> {
-    match encoding {
-        Encoding::Json => serde_json::to_vec(message).map_err(|e| e.to_string()),
-        Encoding::Protobuf => from_json(schema, serde_json::to_value(message).map_err(|e| e.to_string())?),
-    }
 }
 
 /// Rewrites, in place, every `{sec, nsec}` in `value` where `descriptor` has a

@@ -7,10 +7,9 @@ use super::messages::{
     ErrorEventJson, LOG_ERROR, LOG_INFO, LOG_WARNING, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson,
     Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
 };
-use super::proto;
 use super::state::{Names, StateFormat};
 use super::writer::{self, Batch, Event, FileOutput, Output};
-use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS, Schema};
+use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS};
 use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use aml_core::eval::ProgramEvent;
@@ -134,7 +133,7 @@ pub struct Recorder {
 /// How many events may wait for the writer, and how many ticks' states go in one. What waits
 /// is bounded by simulated time rather than by this ([`MAX_LOSS_NS`]: the run waits for the
 /// writer when it is that far ahead of the file), so the queue only has to be longer than
-/// that: 100 ms is 10 batches at the 1 kHz tick, and the event messages between them. A full
+/// that: 200 ms is 20 batches at the 1 kHz tick, and the event messages between them. A full
 /// queue would be 256 batches of a stride of doubles a tick, 3.7 MB for the RS-1 workcell.
 const QUEUE: usize = 256;
 const BATCH: usize = 10;
@@ -199,7 +198,7 @@ impl Recorder {
     /// `lossy` one never holds the run back: what its writer cannot take is dropped and
     /// counted (the live view).
     pub(super) fn begin<O: Output>(
-        mut output: O,
+        output: O,
         sim: &Sim,
         sources: Vec<(String, String)>,
         path: PathBuf,
@@ -257,18 +256,14 @@ impl Recorder {
             statics.push(Transform { parent_frame_id: parent, ..transform(0, name, offset) });
         }
         let scene = scene_update(world, &frame_names[model.links.len()..]);
-        let mut sequence = 0;
-        let mut put = |output: &mut O, channel: Channel, data: Vec<u8>| {
-            sequence += 1;
-            output.put(channel, sequence - 1, 0, &data)
-        };
-        let statics = proto::encode(encoding, Schema::FrameTransforms, &Transforms { transforms: statics })?;
-        put(&mut output, Channel::TfStatic, statics)?;
-        // JSON in either encoding (`Channel::message_encoding`).
-        let urdf = serde_json::to_vec(&StringJson { data: &model.urdf_text }).map_err(|e| e.to_string())?;
-        put(&mut output, Channel::RobotDescription, urdf)?;
-        let scene = proto::encode(encoding, Schema::SceneUpdate, &scene)?;
-        put(&mut output, Channel::Scene, scene)?;
+        // In their JSON shape: the writer thread encodes them for the trace, as it does the
+        // events' messages (the first protobuf message builds the schemas' descriptors, 8
+        // million instructions, which the run's thread no longer waits for).
+        let first = [
+            (Channel::TfStatic, json_bytes(&Transforms { transforms: statics })?),
+            (Channel::RobotDescription, json_bytes(&StringJson { data: &model.urdf_text })?),
+            (Channel::Scene, json_bytes(&scene)?),
+        ];
 
         let info_joints = &sim.info().joints;
         let names = Names {
@@ -283,7 +278,7 @@ impl Recorder {
         let stride = names.stride();
         let (tell_written, written) = std::sync::mpsc::channel();
         let states = StateFormat::new(&names, encoding, format.tf_every(names.dt_s));
-        let thread = writer::spawn(output, states, encoding, stride, sequence, receiver, give_back, tell_written)
+        let thread = writer::spawn(output, states, encoding, stride, receiver, give_back, tell_written)
             .map_err(|e| format!("cannot start the trace writer: {e}"))?;
         let mut recorder = Recorder {
             path,
@@ -315,6 +310,9 @@ impl Recorder {
             failed: None,
             initial_sources: sources,
         };
+        for (channel, data) in first {
+            recorder.send_now(Event::Message { channel, ns: 0, data });
+        }
         // The state when recording starts: time 0 for `aml run`, later for `:trace` at the REPL.
         let state = sim.state();
         let start = recorder.time_of(&state);
@@ -746,6 +744,11 @@ pub fn start(sim: &mut Sim, path: &Path, info: &TraceInfo) -> Result<(), RecordE
 pub fn finish(sim: &mut Sim) -> Option<Result<TraceSummary, RecordError>> {
     let mut recorder = sim.remove_observer::<Recorder>()?;
     Some(recorder.finish())
+}
+
+/// A message in its JSON shape, serialised.
+fn json_bytes<T: Serialize>(message: &T) -> Result<Vec<u8>, String> {
+    serde_json::to_vec(message).map_err(|e| e.to_string())
 }
 
 /// A move's own profiles as the trace has them: none for the joints' defaults, one profile

@@ -75,22 +75,20 @@ pub(super) enum Event {
     Attach { name: String, text: String, ns: u64 },
 }
 
-/// Starts the writer thread. `sequence` is the next message's sequence number (the recorder
-/// wrote the first messages itself); the thread returns how many messages the file has.
+/// Starts the writer thread; it returns how many messages the file has.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn spawn<O: Output>(
     output: O,
     states: StateFormat,
     encoding: Encoding,
     stride: usize,
-    sequence: u32,
     events: Receiver<Event>,
     give_back: SyncSender<Batch>,
     written: Sender<u64>,
 ) -> std::io::Result<JoinHandle<Result<u64, String>>> {
     std::thread::Builder::new()
         .name("aml-trace".to_string())
-        .spawn(move || write_loop(output, states, encoding, stride, sequence, &events, &give_back, &written))
+        .spawn(move || write_loop(output, states, encoding, stride, &events, &give_back, &written))
 }
 
 /// When the queue is empty the writer naps this long and looks again, up to [`NAPS`] times
@@ -140,12 +138,12 @@ fn write_loop<O: Output>(
     mut states: StateFormat,
     encoding: Encoding,
     stride: usize,
-    mut sequence: u32,
     events: &Receiver<Event>,
     give_back: &SyncSender<Batch>,
     written: &Sender<u64>,
 ) -> Result<u64, String> {
-    let mut messages = u64::from(sequence);
+    let mut sequence = 0u32;
+    let mut messages = 0u64;
     let mut put = |output: &mut O, channel: Channel, ns: u64, data: &[u8]| {
         let number = sequence;
         sequence = sequence.wrapping_add(1);
