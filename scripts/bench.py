@@ -132,8 +132,15 @@ def main():
         m = re.match(r"(.{34}) +([\d.]+) +([\d.]+) +([\d.]+)x +(\S+)", line)
         if m:
             name, ours, peer, ratio, who = m.group(1).strip(), m.group(2), m.group(3), float(m.group(4)), m.group(5)
-            goal = "10x CPython" if who == "CPython" else "faster than numpy"
-            met = ratio >= 10 if who == "CPython" else ratio > 1
+            if who == "Lua":
+                goal, met = "", None
+            elif name.startswith("fib"):
+                # Calls: issue 24's goal (stretch 3x).
+                goal, met = "2x CPython", ratio >= 2
+            elif who == "CPython":
+                goal, met = "10x CPython", ratio >= 10
+            else:
+                goal, met = "faster than numpy", ratio > 1
             rows.append(("language", name, f"{ours} ms", f"{who} {peer} ms", f"{ratio:.2f}x", goal, met))
 
     section("classic tasks, traced, against real time")
