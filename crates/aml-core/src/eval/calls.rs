@@ -226,7 +226,18 @@ impl Interpreter {
     pub(super) fn run_body(&mut self, subr: &UserSubr, n_args: usize) -> R<Flow> {
         // Every slot exists before any default runs, so a default that names a parameter
         // without a value yet is a 'NAME' error, not a read past the frame.
-        self.stack.resize(self.base + subr.n_slots, None);
+        let register_code = self.register_code && self.observer.is_none() && self.error_hook.is_none();
+        let n_regs = if register_code { subr.code.n_regs as usize } else { subr.n_slots };
+        self.stack.resize(self.base + n_regs, None);
+        if n_args < subr.params.len() {
+            self.defaults(subr, n_args)?;
+        }
+        if register_code { self.run_code(&subr.code) } else { self.exec_block(&subr.body) }
+    }
+
+    /// The values of the parameters after the first `n_args`, from their defaults.
+    #[inline(never)]
+    fn defaults(&mut self, subr: &UserSubr, n_args: usize) -> R<()> {
         for (idx, default) in subr.defaults.iter().enumerate().skip(n_args) {
             let value = match default {
                 Some(expr) => self.eval(expr)?,
@@ -240,6 +251,6 @@ impl Interpreter {
             };
             self.stack[self.base + idx] = Some(value);
         }
-        self.exec_block(&subr.body)
+        Ok(())
     }
 }

@@ -285,6 +285,7 @@ impl Compiler<'_> {
         }
         static_names.sort_by_key(|(_, cell)| *cell);
         let def_id = self.interp.defs.len() as u32;
+        let body = Block { stmts, labels };
         let subr = Arc::new(UserSubr {
             def_id,
             name: name.name.clone(),
@@ -294,7 +295,8 @@ impl Compiler<'_> {
             n_slots,
             slot_names,
             static_names,
-            body: Block { stmts, labels },
+            code: super::lower::lower(&body, n_slots, &|id, n_args| self.calls_user_subr(id, n_args)),
+            body,
             file: self.file,
             span,
         });
@@ -707,6 +709,24 @@ impl Compiler<'_> {
         self.note_global_use(ident);
         let id: GlobalId = self.interp.intern(&ident.name);
         ExprKind::Global(id)
+    }
+
+    /// Whether a call of the global `id` with `n_args` arguments calls, as far as this
+    /// compilation knows, a user subroutine that takes them: one this unit defines, or one
+    /// bound already (and not a variable of this unit).
+    fn calls_user_subr(&self, id: GlobalId, n_args: usize) -> bool {
+        let Some(global) = self.interp.globals.get(id as usize) else { return false };
+        let name: &str = &global.name;
+        if self.unit_vars.contains(name) {
+            return false;
+        }
+        if let Some(&(required, total)) = self.unit_subrs.get(name) {
+            return (required..=total).contains(&n_args);
+        }
+        match (global.kind, &global.value) {
+            (GlobalKind::Subr, Some(Value::Subr(subr))) => (subr.n_required..=subr.params.len()).contains(&n_args),
+            _ => false,
+        }
     }
 
     fn check_arity(&mut self, ident: &Ident, n_args: usize, span: Span) {

@@ -150,7 +150,7 @@ impl Interpreter {
         self.truthy(&value, cond.span)
     }
 
-    fn truthy(&self, value: &Value, span: Span) -> R<bool> {
+    pub(super) fn truthy(&self, value: &Value, span: Span) -> R<bool> {
         match value {
             Value::Int(v) => Ok(*v != 0),
             Value::Real(v) => Ok(*v != 0.0),
@@ -268,7 +268,7 @@ impl Interpreter {
         self.observer = Some(observer);
     }
 
-    fn exec_stmt(&mut self, stmt: &Stmt) -> R<Flow> {
+    pub(super) fn exec_stmt(&mut self, stmt: &Stmt) -> R<Flow> {
         match &stmt.kind {
             StmtKind::Expr(expr) => {
                 self.eval_opt(expr)?;
@@ -465,7 +465,7 @@ impl Interpreter {
         &self.globals[id as usize].name
     }
 
-    fn store(&mut self, place: Place, value: Value, span: Span) -> R<()> {
+    pub(super) fn store(&mut self, place: Place, value: Value, span: Span) -> R<()> {
         match place {
             Place::Local(slot) => self.stack[self.base + slot as usize] = Some(value),
             Place::Static(id) => self.statics[id as usize] = Some(value),
@@ -557,7 +557,7 @@ impl Interpreter {
         self.fail(span, ErrorKind::Value, size_message(self.limits.max_agg_len as u64))
     }
 
-    fn slot_name(&self, slot: u32) -> String {
+    pub(super) fn slot_name(&self, slot: u32) -> String {
         // The frame whose slots are in use: the innermost, or the one a paused program's
         // prompt runs in.
         self.frames
@@ -716,7 +716,7 @@ impl Interpreter {
     }
 
     /// Evaluates an expression statement, where a call may return nothing.
-    fn eval_opt(&mut self, expr: &Expr) -> R<Option<Value>> {
+    pub(super) fn eval_opt(&mut self, expr: &Expr) -> R<Option<Value>> {
         match &expr.kind {
             ExprKind::Global(id) => {
                 let global = &self.globals[*id as usize];
@@ -758,7 +758,7 @@ impl Interpreter {
         self.fail(span, ErrorKind::Name, format!("unknown name {name}: it has not been assigned or defined"))
     }
 
-    fn no_value(&self, id: GlobalId, span: Span) -> Box<Exc> {
+    pub(super) fn no_value(&self, id: GlobalId, span: Span) -> Box<Exc> {
         let name = self.global_name(id);
         self.fail(span, ErrorKind::NoValue, format!("{name} returned no value, but a value is needed here"))
     }

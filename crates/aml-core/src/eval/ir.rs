@@ -12,13 +12,13 @@ use crate::value::Value;
 pub(crate) type GlobalId = u32;
 
 /// A compiled expression.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) struct Expr {
     pub kind: ExprKind,
     pub span: Span,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) enum ExprKind {
     Const(Value),
     /// A parameter or declared variable of the running subroutine.
@@ -45,7 +45,7 @@ pub(crate) enum ExprKind {
 }
 
 /// The parts of an `ASSERT` of a comparison.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) struct AssertCompare {
     pub op: BinOp,
     pub lhs: Expr,
@@ -69,13 +69,13 @@ pub(crate) enum Place {
 }
 
 /// A compiled statement.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) struct Stmt {
     pub kind: StmtKind,
     pub span: Span,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) enum StmtKind {
     /// An expression statement inside a subroutine: its value is dropped.
     Expr(Expr),
@@ -134,7 +134,7 @@ pub(crate) enum StmtKind {
 }
 
 /// A statement list and the labels that stand on its statements.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Block {
     pub stmts: Vec<Stmt>,
     /// (label id, index of the labelled statement).

@@ -14,6 +14,8 @@ mod calls;
 mod compile;
 pub(crate) mod exec;
 pub(crate) mod ir;
+mod lower;
+mod vm;
 pub(crate) mod watch;
 
 use crate::builtins::{self, BuiltinId};
@@ -143,6 +145,9 @@ pub struct UserSubr {
     /// Its `STATIC` names and their cells.
     pub(crate) static_names: Vec<(String, u32)>,
     pub(crate) body: ir::Block,
+    /// The body lowered to register code (`lower.rs`), which runs it unless an observer or
+    /// an error hook is installed (the tree-walker runs `body` then).
+    pub(crate) code: lower::Code,
     /// The source it was defined in.
     pub file: FileId,
     /// The span of its declaration.
@@ -255,6 +260,9 @@ pub struct Interpreter {
     /// Whether an interrupt (Ctrl-C) is offered to the error hook like a runtime error, so
     /// that the REPL can pause the program rather than end it.
     pub(crate) pause_on_interrupt: bool,
+    /// Whether subroutines run their register code (the default) or always the tree-walker
+    /// ([`Interpreter::set_register_code`]).
+    pub(crate) register_code: bool,
 }
 
 impl std::fmt::Debug for Interpreter {
@@ -306,6 +314,7 @@ impl Interpreter {
             observer: None,
             results: Vec::new(),
             pause_on_interrupt: false,
+            register_code: true,
         };
         for id in BuiltinId::all() {
             interp.bind(id.name(), GlobalKind::Builtin, Value::Builtin(id));
@@ -320,6 +329,14 @@ impl Interpreter {
     /// the order the names were first reported (a sweep's columns, `aml.sweep`).
     pub fn results(&self) -> &[(String, Value)] {
         &self.results
+    }
+
+    /// Whether user subroutines run as register code (the default: `lower.rs`, `vm.rs`) or
+    /// on the tree-walking evaluator, which runs them anyway while an observer or an error
+    /// hook is installed. The two give the same results and errors; this is for testing
+    /// that (the differential property test) and for measuring one against the other.
+    pub fn set_register_code(&mut self, on: bool) {
+        self.register_code = on;
     }
 
     /// Sets the run limits.

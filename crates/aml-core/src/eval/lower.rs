@@ -1,0 +1,402 @@
+//! A subroutine's body lowered to register code, which `vm.rs` runs.
+//!
+//! The frame's slots (parameters and declarations) are the first registers; temporaries
+//! follow them, one per intermediate value of a statement. Expressions become operations on
+//! registers and constants (`Binary`, calls of user subroutines with their arguments in
+//! registers, compare-and-branch for conditions), statements become jumps. What is not lowered
+//! (rarer forms: `FOR`, `TRY`, indexed assignment, aggregates built, `IF` expressions, bare
+//! global names, ...) stays a tree of the compiled form and is run by the tree-walking
+//! evaluator from within the code (`Eval`, `Exec`), so every program runs, and the two agree
+//! by construction on what is not lowered. Evaluation order is the tree-walker's: a variable
+//! read as an operand is copied to a temporary before a later operand that runs code.
+
+use super::ir::{Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
+use crate::source::Span;
+use crate::syntax::ast::BinOp;
+use crate::value::Value;
+
+/// Where an operation's input comes from.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Operand {
+    /// A parameter or declared variable, read where it stands; unset, an error at the span.
+    Local(u32, Span),
+    /// A temporary register, taken by its one reader.
+    Temp(u32),
+    /// `Code::consts[i]`.
+    Const(u32),
+}
+
+/// One operation. Registers are indices from the frame's base on the value stack.
+#[derive(Debug)]
+pub(crate) enum Op {
+    /// `dst = a op b`, the error at `span`.
+    Binary {
+        op: BinOp,
+        dst: u32,
+        a: Operand,
+        b: Operand,
+        span: Span,
+    },
+    /// `dst =` the operand's value.
+    Load {
+        dst: u32,
+        src: Operand,
+    },
+    /// `dst =` `Code::exprs[expr]`, evaluated by the tree-walker.
+    Eval {
+        dst: u32,
+        expr: u32,
+    },
+    /// The expression statement `Code::exprs[expr]`, by the tree-walker.
+    EvalStmt {
+        expr: u32,
+    },
+    /// The statement `Code::stmts[stmt]`, by the tree-walker; a `BRANCH` out of it goes to
+    /// the labels of the blocks in `Code::chains[chain]`, innermost first.
+    Exec {
+        stmt: u32,
+        chain: u32,
+    },
+    /// Stores a value: in a local's register, or as `Interpreter::store` does.
+    Store {
+        place: Place,
+        src: Operand,
+        span: Span,
+    },
+    /// Before a call's arguments run: the callee of `Code::exprs[call]` (`CallGlobal(id,
+    /// args)`) as a user subroutine with `n_args` in its arity goes on to the arguments and
+    /// `Call`; its arity wrong, the error; anything else (a system subroutine, a host
+    /// function, an index of a variable) runs the whole call by the tree-walker, its value to
+    /// `dst`, and goes on at `skip`.
+    CallCheck {
+        id: GlobalId,
+        n_args: u32,
+        call: u32,
+        dst: Option<u32>,
+        skip: u32,
+        span: Span,
+    },
+    /// Calls the user subroutine bound to `id` with the arguments `Code::args[args]`; its
+    /// value to `dst` (an error if it returns none), or dropped.
+    Call {
+        id: GlobalId,
+        args: u32,
+        dst: Option<u32>,
+        span: Span,
+    },
+    Jump(u32),
+    /// Jumps to `target` when the value of `a op b` (a condition, the error at `span`) is
+    /// `when`.
+    JumpIfCompare {
+        op: BinOp,
+        a: Operand,
+        b: Operand,
+        when: bool,
+        target: u32,
+        span: Span,
+    },
+    /// Jumps to `target` when the condition `cond` is `when`.
+    JumpIf {
+        cond: Operand,
+        when: bool,
+        target: u32,
+        span: Span,
+    },
+    /// A loop's pass or a `BRANCH`: polls the stop flag and the step budget.
+    Tick(Span),
+    /// A `BRANCH` to a label of no block of the body: the flow leaves the subroutine.
+    BranchOut {
+        label: u32,
+        span: Span,
+    },
+    Return(Option<Operand>),
+}
+
+/// A lowered body.
+#[derive(Debug, Default)]
+pub(crate) struct Code {
+    pub ops: Vec<Op>,
+    /// Registers of a frame: slots, then temporaries.
+    pub n_regs: u32,
+    pub consts: Vec<Value>,
+    pub exprs: Vec<Expr>,
+    pub stmts: Vec<Stmt>,
+    pub args: Vec<Vec<Operand>>,
+    /// Each `Exec`'s enclosing blocks, innermost first (indices into `labels`).
+    pub chains: Vec<Vec<u32>>,
+    /// Each block's labels and where their statements start.
+    pub labels: Vec<Vec<(u32, u32)>>,
+}
+
+/// Lowers a subroutine body whose frame has `n_slots` slots. `checked(id, n)` says whether a
+/// call of the global `id` with `n` arguments is known, when the body is compiled, to call a
+/// user subroutine that takes them (its arity checked already): such a call needs no
+/// `CallCheck` before its arguments.
+pub(crate) fn lower(body: &Block, n_slots: usize, checked: &dyn Fn(GlobalId, usize) -> bool) -> Code {
+    let mut lowering = Lowering {
+        code: Code::default(),
+        n_slots: n_slots as u32,
+        next_temp: 0,
+        max_temps: 0,
+        open: Vec::new(),
+        checked,
+    };
+    let mut unresolved = Vec::new();
+    lowering.block(body, &mut unresolved);
+    for (pc, label, span) in unresolved {
+        lowering.code.ops[pc] = Op::BranchOut { label, span };
+    }
+    lowering.code.n_regs = lowering.n_slots + lowering.max_temps;
+    lowering.code
+}
+
+struct Lowering<'c> {
+    code: Code,
+    checked: &'c dyn Fn(GlobalId, usize) -> bool,
+    n_slots: u32,
+    next_temp: u32,
+    max_temps: u32,
+    /// The blocks being lowered, innermost last (indices into `Code::labels`).
+    open: Vec<u32>,
+}
+
+/// A jump to a label not yet placed: the op's index, the label and the branch's span.
+type Fixup = (usize, u32, Span);
+
+impl Lowering<'_> {
+    fn pc(&self) -> u32 {
+        self.code.ops.len() as u32
+    }
+
+    fn emit(&mut self, op: Op) -> usize {
+        self.code.ops.push(op);
+        self.code.ops.len() - 1
+    }
+
+    fn temp(&mut self) -> u32 {
+        let register = self.n_slots + self.next_temp;
+        self.next_temp += 1;
+        self.max_temps = self.max_temps.max(self.next_temp);
+        register
+    }
+
+    /// Gives back the temporaries an operation has just read (the last ones taken, as
+    /// operands are evaluated in order), for its result or the next operation.
+    fn release(&mut self, operands: &[Operand]) {
+        for operand in operands.iter().rev() {
+            if let Operand::Temp(register) = operand
+                && *register + 1 == self.n_slots + self.next_temp
+            {
+                self.next_temp -= 1;
+            }
+        }
+    }
+
+    fn constant(&mut self, value: Value) -> Operand {
+        self.code.consts.push(value);
+        Operand::Const(self.code.consts.len() as u32 - 1)
+    }
+
+    fn fallback_expr(&mut self, expr: &Expr) -> u32 {
+        self.code.exprs.push(expr.clone());
+        self.code.exprs.len() as u32 - 1
+    }
+
+    fn patch(&mut self, at: usize, target: u32) {
+        match &mut self.code.ops[at] {
+            Op::Jump(t) | Op::JumpIf { target: t, .. } | Op::JumpIfCompare { target: t, .. } => *t = target,
+            Op::CallCheck { skip, .. } => *skip = target,
+            _ => {}
+        }
+    }
+
+    // ---- statements ----
+
+    fn block(&mut self, block: &Block, outer: &mut Vec<Fixup>) {
+        let id = self.code.labels.len() as u32;
+        self.code.labels.push(Vec::new());
+        self.open.push(id);
+        let mut starts = Vec::with_capacity(block.stmts.len());
+        let mut fixups = Vec::new();
+        for stmt in &block.stmts {
+            starts.push(self.pc());
+            self.next_temp = 0;
+            self.stmt(stmt, &mut fixups);
+        }
+        self.open.pop();
+        let labels: Vec<(u32, u32)> = block.labels.iter().map(|&(label, idx)| (label, starts[idx])).collect();
+        for (at, label, span) in fixups {
+            match labels.iter().find(|(l, _)| *l == label) {
+                Some(&(_, target)) => self.patch(at, target),
+                None => outer.push((at, label, span)),
+            }
+        }
+        self.code.labels[id as usize] = labels;
+    }
+
+    fn stmt(&mut self, stmt: &Stmt, fixups: &mut Vec<Fixup>) {
+        match &stmt.kind {
+            StmtKind::Expr(expr) => match &expr.kind {
+                ExprKind::CallGlobal(id, args) => {
+                    self.call(expr, *id, args, false);
+                }
+                _ => {
+                    let expr = self.fallback_expr(expr);
+                    self.emit(Op::EvalStmt { expr });
+                }
+            },
+            StmtKind::Assign(place, expr) | StmtKind::InitNew(place, expr) => {
+                let src = self.expr(expr);
+                self.emit(Op::Store { place: *place, src, span: stmt.span });
+            }
+            StmtKind::If { cond, then_branch, else_branch } => {
+                let to_else = self.condition(cond, false);
+                self.stmt(then_branch, fixups);
+                match else_branch {
+                    Some(else_branch) => {
+                        let to_end = self.emit(Op::Jump(0));
+                        let here = self.pc();
+                        self.patch(to_else, here);
+                        self.stmt(else_branch, fixups);
+                        let end = self.pc();
+                        self.patch(to_end, end);
+                    }
+                    None => {
+                        let end = self.pc();
+                        self.patch(to_else, end);
+                    }
+                }
+            }
+            StmtKind::While { cond, body } => {
+                let top = self.pc();
+                self.emit(Op::Tick(stmt.span));
+                self.next_temp = 0;
+                let to_end = self.condition(cond, false);
+                self.stmt(body, fixups);
+                self.emit(Op::Jump(top));
+                let end = self.pc();
+                self.patch(to_end, end);
+            }
+            StmtKind::Repeat { body, cond } => {
+                let top = self.pc();
+                self.emit(Op::Tick(stmt.span));
+                self.block(body, fixups);
+                self.next_temp = 0;
+                let back = self.condition(cond, false);
+                self.patch(back, top);
+            }
+            StmtKind::Block(block) => self.block(block, fixups),
+            StmtKind::Return(value) => {
+                let value = value.as_ref().map(|expr| self.expr(expr));
+                self.emit(Op::Return(value));
+            }
+            StmtKind::Branch(label) => {
+                self.emit(Op::Tick(stmt.span));
+                let at = self.emit(Op::Jump(0));
+                fixups.push((at, *label, stmt.span));
+            }
+            StmtKind::Nop => {}
+            StmtKind::TopExpr(_)
+            | StmtKind::Update { .. }
+            | StmtKind::AssignIndex { .. }
+            | StmtKind::InitStatic(..)
+            | StmtKind::For { .. }
+            | StmtKind::Try { .. } => {
+                self.code.stmts.push(stmt.clone());
+                self.code.chains.push(self.open.iter().rev().copied().collect());
+                let (stmt, chain) = (self.code.stmts.len() as u32 - 1, self.code.chains.len() as u32 - 1);
+                self.emit(Op::Exec { stmt, chain });
+            }
+        }
+    }
+
+    /// A jump taken when `cond` is `when`, to be patched with its target.
+    fn condition(&mut self, cond: &Expr, when: bool) -> usize {
+        match &cond.kind {
+            ExprKind::Binary(op, lhs, rhs) => {
+                let (a, b) = self.pair(lhs, rhs);
+                self.release(&[a, b]);
+                self.emit(Op::JumpIfCompare { op: *op, a, b, when, target: 0, span: cond.span })
+            }
+            _ => {
+                let value = self.expr(cond);
+                self.release(&[value]);
+                self.emit(Op::JumpIf { cond: value, when, target: 0, span: cond.span })
+            }
+        }
+    }
+
+    // ---- expressions ----
+
+    fn expr(&mut self, expr: &Expr) -> Operand {
+        match &expr.kind {
+            ExprKind::Const(value) => self.constant(value.clone()),
+            ExprKind::Local(slot) => Operand::Local(*slot, expr.span),
+            ExprKind::Binary(op, lhs, rhs) => {
+                let (a, b) = self.pair(lhs, rhs);
+                self.release(&[a, b]);
+                let dst = self.temp();
+                self.emit(Op::Binary { op: *op, dst, a, b, span: expr.span });
+                Operand::Temp(dst)
+            }
+            ExprKind::CallGlobal(id, args) => Operand::Temp(self.call(expr, *id, args, true).unwrap_or_default()),
+            _ => {
+                let dst = self.temp();
+                let expr = self.fallback_expr(expr);
+                self.emit(Op::Eval { dst, expr });
+                Operand::Temp(dst)
+            }
+        }
+    }
+
+    /// Evaluation order is the tree-walker's, left to right: a variable read as an operand
+    /// is copied to a temporary when an operand after it runs code (a call could otherwise
+    /// run before the variable's "has no value yet").
+    fn hold(&mut self, operand: Operand, later_runs_code: bool) -> Operand {
+        match operand {
+            Operand::Local(..) if later_runs_code => {
+                let dst = self.temp();
+                self.emit(Op::Load { dst, src: operand });
+                Operand::Temp(dst)
+            }
+            other => other,
+        }
+    }
+
+    fn pair(&mut self, lhs: &Expr, rhs: &Expr) -> (Operand, Operand) {
+        let a = self.expr(lhs);
+        let a = self.hold(a, !is_operand(rhs));
+        (a, self.expr(rhs))
+    }
+
+    /// A call of the global `id`: the register of its value when `want`.
+    fn call(&mut self, expr: &Expr, id: GlobalId, args: &[Expr], want: bool) -> Option<u32> {
+        let check = (!(self.checked)(id, args.len())).then(|| {
+            let call = self.fallback_expr(expr);
+            self.emit(Op::CallCheck { id, n_args: args.len() as u32, call, dst: None, skip: 0, span: expr.span })
+        });
+        let mut operands = Vec::with_capacity(args.len());
+        for (k, arg) in args.iter().enumerate() {
+            let operand = self.expr(arg);
+            operands.push(self.hold(operand, args[k + 1..].iter().any(|e| !is_operand(e))));
+        }
+        self.release(&operands);
+        let dst = want.then(|| self.temp());
+        self.code.args.push(operands);
+        let args = self.code.args.len() as u32 - 1;
+        self.emit(Op::Call { id, args, dst, span: expr.span });
+        if let Some(check) = check {
+            let end = self.pc();
+            if let Op::CallCheck { dst: check_dst, skip, .. } = &mut self.code.ops[check] {
+                *check_dst = dst;
+                *skip = end;
+            }
+        }
+        dst
+    }
+}
+
+/// Whether an expression is read without running anything (a constant or a local).
+fn is_operand(expr: &Expr) -> bool {
+    matches!(expr.kind, ExprKind::Const(_) | ExprKind::Local(_))
+}

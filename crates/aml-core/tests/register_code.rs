@@ -1,0 +1,151 @@
+//! Differential test of the two evaluators of subroutine bodies: generated programs (three
+//! subroutines that call each other and themselves, with parameters, locals, conditions,
+//! loops, `RETURN`, `BRANCH`, `TRY`, `FOR` and every kind of value, then a top level that
+//! calls them) run once as register code (`lower.rs`, `vm.rs`) and once on the tree-walker
+//! (`Interpreter::set_register_code(false)`). They must agree on the value, the output, and
+//! an error's kind, message, location and call stack; a step budget bounds runaway
+//! recursion and loops, so they must also agree on where it runs out.
+
+use aml_core::eval::{CaptureOutput, Interpreter, Limits};
+use proptest::prelude::*;
+
+fn outcome(program: &str, register_code: bool) -> String {
+    let mut interp = Interpreter::new();
+    interp.set_register_code(register_code);
+    interp.set_limits(Limits { max_steps: Some(3_000), max_call_depth: 200, ..Limits::default() });
+    let output = CaptureOutput::default();
+    interp.set_output(Box::new(output.clone()));
+    let unit = match interp.compile("<test>", program) {
+        Ok(unit) => unit,
+        Err(errors) => return format!("compile error {errors:?}"),
+    };
+    let result = match interp.run(&unit) {
+        Ok(value) => format!("{:?}", value.map(|v| v.repr())),
+        Err(error) => format!("{error:?}"),
+    };
+    format!("{result}\noutput: {}", output.take())
+}
+
+/// An expression over the names in scope (`P1`, `P2`, `L1`, `L2` inside subroutines; `G`
+/// everywhere), calls of `S1`..`S3` included.
+fn expr(depth: u32) -> BoxedStrategy<String> {
+    // Mostly small integers, so that comparisons are often equal and runs often get far;
+    // reals, strings and aggregates now and then, for the general paths and type errors.
+    let leaf = prop_oneof![
+        8 => (-1i64..3).prop_map(|n| n.to_string()),
+        1 => Just("0.5".to_string()),
+        1 => prop::sample::select(vec!["'A'", "<1, 2>"]).prop_map(str::to_string),
+        10 => prop::sample::select(vec!["P1", "P2", "L1", "L2", "G"]).prop_map(str::to_string),
+    ];
+    if depth == 0 {
+        return leaf.boxed();
+    }
+    let sub = expr(depth - 1);
+    prop_oneof![
+        3 => leaf,
+        6 => (sub.clone(), prop::sample::select(vec!["+", "-", "*", "/", "**", "|", "EQ", "NE", "LT", "LE", "GT", "GE", "+", "-", "LT", "EQ"]), sub.clone())
+            .prop_map(|(a, op, b)| format!("({a} {op} {b})")),
+        1 => call(sub.clone()),
+        1 => (sub.clone(), sub.clone(), sub.clone()).prop_map(|(c, a, b)| format!("(IF {c} THEN {a} ELSE {b})")),
+        1 => sub.clone().prop_map(|a| format!("SIZE(<{a}, 1>)")),
+        1 => (sub.clone(), sub).prop_map(|(a, b)| format!("<{a}, {b}>")),
+    ]
+    .boxed()
+}
+
+/// A call of `S1` (one parameter), `S2` (two) or `S3` (none), now and then with one
+/// argument too many.
+fn call(arg: BoxedStrategy<String>) -> impl Strategy<Value = String> {
+    (0usize..3, prop::collection::vec(arg, 3), prop::bool::weighted(0.05)).prop_map(|(k, args, extra)| {
+        let n = [1, 2, 0][k] + usize::from(extra);
+        format!("S{}({})", k + 1, args[..n].join(", "))
+    })
+}
+
+fn stmt(depth: u32) -> BoxedStrategy<String> {
+    let e = expr(2);
+    let simple = prop_oneof![
+        3 => (prop::sample::select(vec!["L1", "L2", "P1"]), e.clone()).prop_map(|(v, x)| format!("{v} = {x};")),
+        2 => e.clone().prop_map(|x| format!("RETURN({x});")),
+        1 => Just("RETURN;".to_string()),
+        1 => e.clone().prop_map(|x| format!("DISPLAY({x});")),
+        1 => Just("DISPLAY(L1, L2, P1);".to_string()),
+        1 => call(e.clone()).prop_map(|c| format!("{c};")),
+        1 => Just("L1 = L1 + 1;".to_string()),
+        1 => Just("G = G + 1;".to_string()),
+        1 => Just("BRANCH TOP;".to_string()),
+    ];
+    if depth == 0 {
+        return simple.boxed();
+    }
+    let sub = stmt(depth - 1);
+    prop_oneof![
+        4 => simple,
+        2 => (e.clone(), sub.clone(), sub.clone()).prop_map(|(c, a, b)| format!("IF {c} THEN {a} ELSE {b}")),
+        1 => (e.clone(), sub.clone()).prop_map(|(c, a)| format!("IF {c} THEN {a}")),
+        1 => (e.clone(), sub.clone()).prop_map(|(c, a)| format!("WHILE {c} DO {a}")),
+        1 => (sub.clone(), e.clone()).prop_map(|(a, c)| format!("REPEAT {a} UNTIL {c};")),
+        1 => prop::collection::vec(sub.clone(), 1..4).prop_map(|s| format!("BEGIN {} END;", s.join(" "))),
+        1 => (sub.clone(), sub.clone()).prop_map(|(a, b)| format!("TRY {a} CATCH(E) {b} END;")),
+        1 => (e, sub).prop_map(|(n, a)| format!("FOR L2 = 1 TO {n} DO {a}")),
+    ]
+    .boxed()
+}
+
+fn subr(k: usize) -> impl Strategy<Value = String> {
+    let n_params = [1, 2, 0][k - 1];
+    prop::collection::vec(stmt(2), 1..5).prop_map(move |body| {
+        let params = ["P1", "P2"][..n_params].join(", ");
+        // Every name the generator uses exists: missing parameters are locals.
+        let locals: String = ["P1", "P2"][n_params..].iter().map(|p| format!("{p}: NEW 0; ")).collect();
+        format!("S{k}: SUBR({params}); {locals}L1: NEW 1; L2: NEW 2; TOP: {} END;", body.join(" "))
+    })
+}
+
+fn program() -> impl Strategy<Value = String> {
+    (subr(1), subr(2), subr(3), prop::collection::vec(expr(2), 1..3)).prop_map(|(s1, s2, s3, calls)| {
+        let runs: String = calls
+            .iter()
+            .map(|c| {
+                format!(
+                    "TRY DISPLAY({}); CATCH(E) DISPLAY(E(1), E(2), E(3)); END;\n",
+                    c.replace("P1", "G").replace("P2", "G").replace("L1", "G").replace("L2", "G")
+                )
+            })
+            .collect();
+        format!("{s1}\n{s2}\n{s3}\nG = 1;\n{runs}S1(G);\n")
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(600))]
+
+    #[test]
+    fn register_code_agrees_with_the_tree_walker(program in program()) {
+        let compiled = outcome(&program, true);
+        let walked = outcome(&program, false);
+        prop_assert_eq!(compiled, walked, "program:\n{}", program);
+    }
+}
+
+/// The cases the generator found, and the ones it is unlikely to: kept as examples.
+#[test]
+fn register_code_agrees_on_known_cases() {
+    let cases = [
+        // A local read before a call that prints, in both operand positions.
+        "F: SUBR; X: NEW 0; Y: NEW 0; RETURN(Y + G(1)); END; G: SUBR(A); DISPLAY('g'); RETURN(A); END; \
+         TRY F; CATCH(E) DISPLAY(E(2)); END;",
+        // A branch out of a TRY to a label of the body, and labels after the branch.
+        "F: SUBR(N); K: NEW 0; TOP: K = K + 1; TRY IF K LT N THEN BRANCH TOP; CATCH(E) RETURN(-1); END; RETURN(K); END; F(5);",
+        // Recursion to the call depth limit, and arity errors of a redefined callee.
+        "F: SUBR(N); RETURN(F(N + 1)); END; TRY F(0); CATCH(E) DISPLAY(E(1)); END;",
+        "F: SUBR(A, B); RETURN(A + B); END; F(1, 'A');",
+        "FIB: SUBR(N); IF N LT 2 THEN RETURN(N); RETURN(FIB(N - 1) + FIB(N - 2)); END; FIB(15);",
+        // A system subroutine, a host-less index of a global, and a call that gives nothing.
+        "V = <1, <2, 3>>; F: SUBR; RETURN(V(2)(1) + SIZE(V)); END; F;",
+        "F: SUBR; RETURN; END; G: SUBR; RETURN(F + 1); END; G;",
+    ];
+    for case in cases {
+        assert_eq!(outcome(case, true), outcome(case, false), "{case}");
+    }
+}
