@@ -149,3 +149,28 @@ fn register_code_agrees_on_known_cases() {
         assert_eq!(outcome(case, true), outcome(case, false), "{case}");
     }
 }
+
+/// A callee redefined with another arity after its caller was compiled: the call checked
+/// when compiled is checked again when it runs (the arity error, not a missing argument).
+#[test]
+fn a_callee_redefined_with_another_arity_is_checked_again() {
+    let run = |register_code: bool| {
+        let mut interp = Interpreter::new();
+        interp.set_register_code(register_code);
+        let mut outcomes = Vec::new();
+        for source in [
+            "F: SUBR(A); RETURN(A); END; G: SUBR; RETURN(F(1) + 1); END; G;",
+            "F: SUBR(A, B); RETURN(A + B); END;",
+            "G;",
+            "F: SUBR; RETURN(5); END;",
+            "G;",
+        ] {
+            let unit = interp.compile("<test>", source).unwrap_or_else(|e| panic!("{e:?}"));
+            outcomes.push(format!("{:?}", interp.run(&unit).map(|v| v.map(|v| v.repr()))));
+        }
+        outcomes
+    };
+    let compiled = run(true);
+    assert_eq!(compiled, run(false));
+    assert!(compiled[2].contains("F takes 2 arguments, found 1"), "{compiled:?}");
+}

@@ -2,19 +2,19 @@
 //! their arguments evaluated left to right, a user subroutine's frame entered on the value
 //! stack and left again, and the call stack recorded on an error that unwinds through.
 
-use super::exec::{Flow, FrameInfo, R, arity_message};
+use super::exec::{Exc, Flow, FrameInfo, R, arity_message};
 use super::ir::{Expr, GlobalId};
 use super::{GlobalKind, Interpreter, ProgramEventKind, UserSubr};
 use crate::builtins::{self, BuiltinId};
 use crate::diagnostics::{ErrorKind, Location, StackEntry};
-use crate::source::Span;
+use crate::source::{FileId, Span};
 use crate::value::{HostFn, Value};
 use std::sync::Arc;
 
 /// Calls check the native stack every `STACK_CHECK_EVERY` levels of nesting; the red zone
 /// must hold that many levels (with their deepest expressions) in a debug build, and each
 /// extra segment is mapped lazily, so both are generous.
-const STACK_CHECK_EVERY: usize = 16;
+pub(super) const STACK_CHECK_EVERY: usize = 16;
 const STACK_RED_ZONE: usize = 4 * 1024 * 1024;
 const STACK_SEGMENT: usize = 32 * 1024 * 1024;
 
@@ -213,14 +213,20 @@ impl Interpreter {
         match result {
             Ok(Flow::Return) => Ok(self.returned.take()),
             Ok(_) => Ok(None),
-            Err(mut exc) => {
-                let location =
-                    exc.resume_loc.take().or(exc.err.location).unwrap_or(Location { file: subr.file, span: subr.span });
-                exc.err.stack.push(StackEntry { subr: subr.name.clone(), location });
-                exc.resume_loc = Some(Location { file: caller.1, span });
-                Err(exc)
-            }
+            Err(exc) => Err(self.unwound(exc, subr, caller.1, span)),
         }
+    }
+
+    /// An error leaving `subr`, called at `span` in `file`: the frame's entry on its call
+    /// stack, and the call's site for the caller's.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn unwound(&self, mut exc: Box<Exc>, subr: &UserSubr, file: FileId, span: Span) -> Box<Exc> {
+        let location =
+            exc.resume_loc.take().or(exc.err.location).unwrap_or(Location { file: subr.file, span: subr.span });
+        exc.err.stack.push(StackEntry { subr: subr.name.clone(), location });
+        exc.resume_loc = Some(Location { file, span });
+        exc
     }
 
     pub(super) fn run_body(&mut self, subr: &UserSubr, n_args: usize) -> R<Flow> {
@@ -237,7 +243,7 @@ impl Interpreter {
 
     /// The values of the parameters after the first `n_args`, from their defaults.
     #[inline(never)]
-    fn defaults(&mut self, subr: &UserSubr, n_args: usize) -> R<()> {
+    pub(super) fn defaults(&mut self, subr: &UserSubr, n_args: usize) -> R<()> {
         for (idx, default) in subr.defaults.iter().enumerate().skip(n_args) {
             let value = match default {
                 Some(expr) => self.eval(expr)?,

@@ -76,11 +76,20 @@ pub(crate) enum Op {
         skip: u32,
         span: Span,
     },
-    /// Calls the user subroutine bound to `id` with the arguments `Code::args[args]`; its
-    /// value to `dst` (an error if it returns none), or dropped.
+    /// Pushes an argument of the call being made onto the value stack, above the frame.
+    Push(Operand),
+    /// Pushes `a op b` as an argument.
+    PushBinary {
+        op: BinOp,
+        a: Operand,
+        b: Operand,
+        span: Span,
+    },
+    /// Calls the user subroutine bound to `id` with the `n_args` arguments on top of the
+    /// value stack; its value to `dst` (an error if it returns none), or dropped.
     Call {
         id: GlobalId,
-        args: u32,
+        n_args: u32,
         dst: Option<u32>,
         span: Span,
     },
@@ -110,6 +119,13 @@ pub(crate) enum Op {
         span: Span,
     },
     Return(Option<Operand>),
+    /// `RETURN(a op b)`.
+    ReturnBinary {
+        op: BinOp,
+        a: Operand,
+        b: Operand,
+        span: Span,
+    },
 }
 
 /// A lowered body.
@@ -121,7 +137,6 @@ pub(crate) struct Code {
     pub consts: Vec<Value>,
     pub exprs: Vec<Expr>,
     pub stmts: Vec<Stmt>,
-    pub args: Vec<Vec<Operand>>,
     /// Each `Exec`'s enclosing blocks, innermost first (indices into `labels`).
     pub chains: Vec<Vec<u32>>,
     /// Each block's labels and where their statements start.
@@ -286,10 +301,16 @@ impl Lowering<'_> {
                 self.patch(back, top);
             }
             StmtKind::Block(block) => self.block(block, fixups),
-            StmtKind::Return(value) => {
-                let value = value.as_ref().map(|expr| self.expr(expr));
-                self.emit(Op::Return(value));
-            }
+            StmtKind::Return(value) => match value.as_ref().map(|expr| (expr, &expr.kind)) {
+                Some((expr, ExprKind::Binary(op, lhs, rhs))) => {
+                    let (a, b) = self.pair(lhs, rhs);
+                    self.emit(Op::ReturnBinary { op: *op, a, b, span: expr.span });
+                }
+                _ => {
+                    let value = value.as_ref().map(|expr| self.expr(expr));
+                    self.emit(Op::Return(value));
+                }
+            },
             StmtKind::Branch(label) => {
                 self.emit(Op::Tick(stmt.span));
                 let at = self.emit(Op::Jump(0));
@@ -375,16 +396,24 @@ impl Lowering<'_> {
             let call = self.fallback_expr(expr);
             self.emit(Op::CallCheck { id, n_args: args.len() as u32, call, dst: None, skip: 0, span: expr.span })
         });
-        let mut operands = Vec::with_capacity(args.len());
-        for (k, arg) in args.iter().enumerate() {
-            let operand = self.expr(arg);
-            operands.push(self.hold(operand, args[k + 1..].iter().any(|e| !is_operand(e))));
+        // Each argument is pushed in its turn, so a variable is read where the tree-walker
+        // reads it.
+        for arg in args {
+            match &arg.kind {
+                ExprKind::Binary(op, lhs, rhs) => {
+                    let (a, b) = self.pair(lhs, rhs);
+                    self.release(&[a, b]);
+                    self.emit(Op::PushBinary { op: *op, a, b, span: arg.span });
+                }
+                _ => {
+                    let operand = self.expr(arg);
+                    self.release(&[operand]);
+                    self.emit(Op::Push(operand));
+                }
+            }
         }
-        self.release(&operands);
         let dst = want.then(|| self.temp());
-        self.code.args.push(operands);
-        let args = self.code.args.len() as u32 - 1;
-        self.emit(Op::Call { id, args, dst, span: expr.span });
+        self.emit(Op::Call { id, n_args: args.len() as u32, dst, span: expr.span });
         if let Some(check) = check {
             let end = self.pc();
             if let Op::CallCheck { dst: check_dst, skip, .. } = &mut self.code.ops[check] {

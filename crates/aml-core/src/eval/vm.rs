@@ -6,15 +6,17 @@
 //! the frame's record, the call stack of an error). Errors are the tree-walker's, raised with
 //! the same messages at the same spans.
 
-use super::exec::{Flow, R, arity_message};
+use super::calls::STACK_CHECK_EVERY;
+use super::exec::{Flow, FrameInfo, R, arity_message};
 use super::ir::ExprKind;
 use super::lower::{Code, Op, Operand};
-use super::{GlobalKind, Interpreter};
+use super::{GlobalKind, Interpreter, UserSubr};
 use crate::builtins;
-use crate::diagnostics::ErrorKind;
+use crate::diagnostics::{ErrorKind, Location};
 use crate::source::Span;
 use crate::syntax::ast::BinOp;
 use crate::value::Value;
+use std::sync::Arc;
 
 impl Interpreter {
     /// Runs `code` in the frame that starts at `self.base` (its slots set up).
@@ -77,23 +79,24 @@ impl Interpreter {
                     }
                     pc = *skip as usize;
                 }
-                Op::Call { id, args, dst, span } => {
-                    let base = self.stack.len();
-                    for arg in &code.args[*args as usize] {
-                        match self.operand(code, *arg) {
-                            Ok(value) => self.stack.push(Some(value)),
-                            Err(exc) => {
-                                self.stack.truncate(base);
-                                return Err(exc);
-                            }
-                        }
-                    }
-                    let n_args = self.stack.len() - base;
+                Op::Push(operand) => {
+                    let value = self.operand(code, *operand)?;
+                    self.stack.push(Some(value));
+                }
+                Op::PushBinary { op, a, b, span } => {
+                    let value = self.binary(code, *op, *a, *b, *span)?;
+                    self.stack.push(Some(value));
+                }
+                Op::Call { id, n_args, dst, span } => {
+                    // The arguments are pushed (an error before the call leaves them to the
+                    // frame's end, which truncates the stack to its base).
+                    let n_args = *n_args as usize;
+                    let base = self.stack.len() - n_args;
                     let global = &self.globals[*id as usize];
                     let result = match (global.kind, &global.value) {
                         (GlobalKind::Subr, Some(Value::Subr(subr))) => {
                             let subr = subr.clone();
-                            self.enter(&subr, base, n_args, *span)
+                            self.call_code(&subr, base, n_args, *span)
                         }
                         // Rebound while its arguments ran: called as a value.
                         (_, Some(callee)) => {
@@ -142,6 +145,10 @@ impl Interpreter {
                     self.tick(*span)?;
                     return Ok(Flow::Branch(*label));
                 }
+                Op::ReturnBinary { op, a, b, span } => {
+                    self.returned = Some(self.binary(code, *op, *a, *b, *span)?);
+                    return Ok(Flow::Return);
+                }
                 Op::Return(value) => {
                     self.returned = match value {
                         Some(value) => Some(self.operand(code, *value)?),
@@ -152,6 +159,47 @@ impl Interpreter {
             }
         }
         Ok(Flow::Next)
+    }
+
+    /// A call from register code of a user subroutine, whose first `n_args` arguments are on
+    /// the stack from `base`: what `Interpreter::enter` does, less what register code rules
+    /// out (no observer, no error hook), the callee's own register code run in the frame.
+    fn call_code(&mut self, subr: &Arc<UserSubr>, base: usize, n_args: usize, span: Span) -> R<Option<Value>> {
+        if n_args < subr.n_required || n_args > subr.params.len() {
+            self.stack.truncate(base);
+            let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), n_args);
+            return Err(self.fail(span, ErrorKind::Arity, message));
+        }
+        if self.depth >= self.limits.max_call_depth || (self.depth + 1).is_multiple_of(STACK_CHECK_EVERY) {
+            // The depth limit's error, and the native stack's growth (where `enter` checks
+            // it: at every `STACK_CHECK_EVERY`th depth, counting the call), as every call has
+            // them.
+            return self.enter(subr, base, n_args, span);
+        }
+        if let Err(exc) = self.tick(span) {
+            self.stack.truncate(base);
+            return Err(exc);
+        }
+        let caller = (self.base, self.file);
+        self.base = base;
+        self.file = subr.file;
+        self.depth += 1;
+        self.frames.push(FrameInfo { def: subr.def_id, base, call: Location { file: caller.1, span } });
+        self.stack.resize(base + subr.code.n_regs as usize, None);
+        let result = if n_args < subr.params.len() {
+            self.defaults(subr, n_args).and_then(|()| self.run_code(&subr.code))
+        } else {
+            self.run_code(&subr.code)
+        };
+        self.frames.pop();
+        self.depth -= 1;
+        self.stack.truncate(base);
+        (self.base, self.file) = caller;
+        match result {
+            Ok(Flow::Return) => Ok(self.returned.take()),
+            Ok(_) => Ok(None),
+            Err(exc) => Err(self.unwound(exc, subr, caller.1, span)),
+        }
     }
 
     #[inline(always)]
