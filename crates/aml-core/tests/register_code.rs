@@ -71,7 +71,8 @@ fn stmt(depth: u32) -> BoxedStrategy<String> {
         1 => e.clone().prop_map(|x| format!("DISPLAY({x});")),
         1 => Just("DISPLAY(L1, L2, P1);".to_string()),
         1 => call(e.clone()).prop_map(|c| format!("{c};")),
-        1 => Just("L1 = L1 + 1;".to_string()),
+        1 => prop::sample::select(vec!["L1 = L1 + 1;", "L1 = L1 * P1;", "L2 = L2 - 0.5;", "L1 = L1 / L2;"])
+            .prop_map(str::to_string),
         1 => Just("G = G + 1;".to_string()),
         1 => Just("BRANCH TOP;".to_string()),
     ];

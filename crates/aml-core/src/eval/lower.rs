@@ -76,6 +76,16 @@ pub(crate) enum Op {
         skip: u32,
         span: Span,
     },
+    /// `X = X op rhs` for a local `X` and a constant or local `rhs`: computed in `X`'s
+    /// storage when it has a value; otherwise the statement `Code::stmts[stmt]` as the
+    /// tree-walker runs it.
+    UpdateLocal {
+        slot: u32,
+        op: BinOp,
+        rhs: Operand,
+        span: Span,
+        stmt: u32,
+    },
     /// Pushes an argument of the call being made onto the value stack, above the frame.
     Push(Operand),
     /// Pushes `a op b` as an argument.
@@ -315,6 +325,12 @@ impl Lowering<'_> {
                 self.emit(Op::Tick(stmt.span));
                 let at = self.emit(Op::Jump(0));
                 fixups.push((at, *label, stmt.span));
+            }
+            StmtKind::Update { place: Place::Local(slot), op, rhs, span, .. } if is_operand(rhs) => {
+                let rhs = self.expr(rhs);
+                self.code.stmts.push(stmt.clone());
+                let stmt = self.code.stmts.len() as u32 - 1;
+                self.emit(Op::UpdateLocal { slot: *slot, op: *op, rhs, span: *span, stmt });
             }
             StmtKind::Nop => {}
             StmtKind::TopExpr(_)

@@ -79,6 +79,19 @@ impl Interpreter {
                     }
                     pc = *skip as usize;
                 }
+                Op::UpdateLocal { slot, op, rhs, span, stmt } => {
+                    if self.stack[self.base + *slot as usize].is_some() {
+                        let b = self.operand(code, *rhs)?;
+                        let file = self.file;
+                        if let Some(target) = self.stack[self.base + *slot as usize].as_mut() {
+                            builtins::arith::update(*op, target, &b)
+                                .map_err(|e| Box::<super::exec::Exc>::from(e.at(Location { file, span: *span })))?;
+                        }
+                    } else {
+                        // No value yet: the general path, and its error.
+                        self.exec_stmt(&code.stmts[*stmt as usize])?;
+                    }
+                }
                 Op::Push(operand) => {
                     let value = self.operand(code, *operand)?;
                     self.stack.push(Some(value));
