@@ -6,12 +6,46 @@
 //! an error's kind, message, location and call stack; a step budget bounds runaway
 //! recursion and loops, so they must also agree on where it runs out.
 
-use aml_core::eval::{CaptureOutput, Interpreter, Limits};
+use aml_core::diagnostics::RuntimeError;
+use aml_core::eval::{CaptureOutput, ErrorHook, Interpreter, Limits, Resume};
 use proptest::prelude::*;
+use std::sync::{Arc, Mutex};
+
+/// An error hook as a REPL user might drive it: retries, skips and aborts in turn (at most
+/// 40 decisions, then aborts), and logs each error it is offered and the frames it sees.
+struct Decider {
+    log: Arc<Mutex<Vec<String>>>,
+    turn: usize,
+}
+
+impl ErrorHook for Decider {
+    fn on_error(&mut self, interp: &mut Interpreter, error: &RuntimeError) -> Resume {
+        let frames: Vec<String> =
+            interp.paused_frames(error.location).iter().map(|f| format!("{} {:?}", f.subr, f.variables)).collect();
+        if let Ok(mut log) = self.log.lock() {
+            log.push(format!("{error:?} in {frames:?}"));
+        }
+        self.turn += 1;
+        match self.turn {
+            t if t > 40 => Resume::Abort,
+            t if t % 3 == 0 => Resume::Abort,
+            t if t % 3 == 1 => Resume::Skip,
+            _ => Resume::Retry,
+        }
+    }
+}
 
 fn outcome(program: &str, register_code: bool) -> String {
+    outcome_with(program, register_code, false)
+}
+
+fn outcome_with(program: &str, register_code: bool, hooked: bool) -> String {
     let mut interp = Interpreter::new();
     interp.set_register_code(register_code);
+    let log = Arc::new(Mutex::new(Vec::new()));
+    if hooked {
+        interp.set_error_hook(Some(Box::new(Decider { log: log.clone(), turn: 0 })));
+    }
     interp.set_limits(Limits { max_steps: Some(3_000), max_call_depth: 200, ..Limits::default() });
     let output = CaptureOutput::default();
     interp.set_output(Box::new(output.clone()));
@@ -23,7 +57,8 @@ fn outcome(program: &str, register_code: bool) -> String {
         Ok(value) => format!("{:?}", value.map(|v| v.repr())),
         Err(error) => format!("{error:?}"),
     };
-    format!("{result}\noutput: {}", output.take())
+    let log = log.lock().map(|log| log.join("\n")).unwrap_or_default();
+    format!("{result}\noutput: {}\nhook: {log}", output.take())
 }
 
 /// An expression over the names in scope (`P1`, `P2`, `L1`, `L2` inside subroutines; `G`
@@ -125,6 +160,15 @@ proptest! {
     fn register_code_agrees_with_the_tree_walker(program in program()) {
         let compiled = outcome(&program, true);
         let walked = outcome(&program, false);
+        prop_assert_eq!(compiled, walked, "program:\n{}", program);
+    }
+
+    /// The same with an error hook that retries, skips and aborts (the REPL's pause): both
+    /// offer it the same errors at the same statements with the same frames, and go on alike.
+    #[test]
+    fn register_code_agrees_with_the_tree_walker_under_an_error_hook(program in program()) {
+        let compiled = outcome_with(&program, true, true);
+        let walked = outcome_with(&program, false, true);
         prop_assert_eq!(compiled, walked, "program:\n{}", program);
     }
 }

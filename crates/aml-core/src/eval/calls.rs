@@ -232,7 +232,7 @@ impl Interpreter {
     pub(super) fn run_body(&mut self, subr: &UserSubr, n_args: usize) -> R<Flow> {
         // Every slot exists before any default runs, so a default that names a parameter
         // without a value yet is a 'NAME' error, not a read past the frame.
-        let register_code = self.register_code && self.observer.is_none() && self.error_hook.is_none();
+        let register_code = self.register_code && self.observer.is_none();
         let n_regs = if register_code { subr.code.n_regs as usize } else { subr.n_slots };
         self.stack.resize(self.base + n_regs, None);
         if n_args < subr.params.len() {

@@ -169,25 +169,10 @@ impl Interpreter {
         while let Some(stmt) = block.stmts.get(idx) {
             let flow = match self.exec(stmt) {
                 Ok(flow) => flow,
-                Err(exc) if exc.retry_in_caller => {
-                    if self.running_definition_is_current() {
-                        continue;
-                    }
-                    return Err(exc);
-                }
-                Err(exc) => {
-                    let err = exc.err.clone();
-                    match self.consult_hook(exc)? {
-                        Resume::Retry if !self.running_definition_is_current() => {
-                            let mut retry = Box::<Exc>::from(err);
-                            retry.hooked = true;
-                            retry.retry_in_caller = true;
-                            return Err(retry);
-                        }
-                        Resume::Retry => continue,
-                        _ => Flow::Next,
-                    }
-                }
+                Err(exc) => match self.statement_failed(exc)? {
+                    Resume::Retry => continue,
+                    _ => Flow::Next,
+                },
             };
             match flow {
                 Flow::Next => idx += 1,
@@ -199,6 +184,33 @@ impl Interpreter {
             }
         }
         Ok(Flow::Next)
+    }
+
+    /// What a block does when one of its statements fails with `exc`: runs it again
+    /// (`Retry`), goes on after it (`Skip`), or lets the error unwind (`Err`): as the error
+    /// hook decides, if one is installed and the error is its to see; a retry whose
+    /// subroutine has been redefined since unwinds to the first caller whose definition is
+    /// current, which runs its statement again.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn statement_failed(&mut self, exc: Box<Exc>) -> R<Resume> {
+        if exc.retry_in_caller {
+            if self.running_definition_is_current() {
+                return Ok(Resume::Retry);
+            }
+            return Err(exc);
+        }
+        let err = exc.err.clone();
+        match self.consult_hook(exc)? {
+            Resume::Retry if !self.running_definition_is_current() => {
+                let mut retry = Box::<Exc>::from(err);
+                retry.hooked = true;
+                retry.retry_in_caller = true;
+                Err(retry)
+            }
+            Resume::Retry => Ok(Resume::Retry),
+            _ => Ok(Resume::Skip),
+        }
     }
 
     /// Whether the subroutine running now is still what its name is bound to (always true

@@ -151,6 +151,9 @@ pub(crate) struct Code {
     pub chains: Vec<Vec<u32>>,
     /// Each block's labels and where their statements start.
     pub labels: Vec<Vec<(u32, u32)>>,
+    /// Where each statement of a block starts and ends: what an error hook's retry runs
+    /// again, or its skip passes.
+    pub statements: Vec<(u32, u32)>,
 }
 
 /// Lowers a subroutine body whose frame has `n_slots` slots. `checked(id, n)` says whether a
@@ -244,9 +247,14 @@ impl Lowering<'_> {
         let mut starts = Vec::with_capacity(block.stmts.len());
         let mut fixups = Vec::new();
         for stmt in &block.stmts {
-            starts.push(self.pc());
+            let start = self.pc();
+            starts.push(start);
             self.next_temp = 0;
             self.stmt(stmt, &mut fixups);
+            let end = self.pc();
+            if end > start {
+                self.code.statements.push((start, end));
+            }
         }
         self.open.pop();
         let labels: Vec<(u32, u32)> = block.labels.iter().map(|&(label, idx)| (label, starts[idx])).collect();
