@@ -145,8 +145,8 @@ pub struct UserSubr {
     /// Its `STATIC` names and their cells.
     pub(crate) static_names: Vec<(String, u32)>,
     pub(crate) body: ir::Block,
-    /// The body lowered to register code (`lower.rs`), which runs it unless an observer or
-    /// an error hook is installed (the tree-walker runs `body` then).
+    /// The body lowered to register code (`lower.rs`), which runs it unless an observer is
+    /// installed (the tree-walker runs `body` then).
     pub(crate) code: lower::Code,
     /// The source it was defined in.
     pub file: FileId,
@@ -332,8 +332,8 @@ impl Interpreter {
     }
 
     /// Whether user subroutines run as register code (the default: `lower.rs`, `vm.rs`) or
-    /// on the tree-walking evaluator, which runs them anyway while an observer or an error
-    /// hook is installed. The two give the same results and errors; this is for testing
+    /// on the tree-walking evaluator, which runs them anyway while an observer is
+    /// installed. The two give the same results and errors; this is for testing
     /// that (the differential property test) and for measuring one against the other.
     pub fn set_register_code(&mut self, on: bool) {
         self.register_code = on;
