@@ -211,7 +211,7 @@ impl Interpreter {
 
     /// A call from register code of a user subroutine, whose first `n_args` arguments are on
     /// the stack from `base`: what `Interpreter::enter` does, less what register code rules
-    /// out (no observer, no error hook), the callee's own register code run in the frame.
+    /// out (no observer), the callee's own register code run in the frame.
     fn call_code(&mut self, subr: &Arc<UserSubr>, base: usize, n_args: usize, span: Span) -> R<Option<Value>> {
         if n_args < subr.n_required || n_args > subr.params.len() {
             self.stack.truncate(base);
