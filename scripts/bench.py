@@ -132,7 +132,7 @@ def main():
         m = re.match(r"(.{34}) +([\d.]+) +([\d.]+) +([\d.]+)x +(\S+)", line)
         if m:
             name, ours, peer, ratio, who = m.group(1).strip(), m.group(2), m.group(3), float(m.group(4)), m.group(5)
-            if who == "Lua":
+            if who in ("Lua", "tree-walker"):
                 goal, met = "", None
             elif name.startswith("fib"):
                 # Calls: issue 24's goal (stretch 3x).

@@ -60,8 +60,10 @@ fn median(mut samples: Vec<f64>) -> f64 {
     samples[samples.len() / 2]
 }
 
-fn time_aml(source: &str) -> f64 {
+/// One run of `source`; `register_code` false runs subroutines on the tree-walker.
+fn time_aml(source: &str, register_code: bool) -> f64 {
     let mut interp = Interpreter::new();
+    interp.set_register_code(register_code);
     let unit = match interp.compile("<bench>", source) {
         Ok(unit) => unit,
         Err(errors) => panic!("benchmark program does not compile: {errors:?}"),
@@ -110,7 +112,13 @@ fn main() {
     println!("{:<34} {:>12} {:>12} {:>10}  peer", "workload", "aml (ms)", "peer (ms)", "speed-up");
     let only = std::env::var("AML_BENCH_ONLY").unwrap_or_default();
     for workload in WORKLOADS.iter().filter(|w| w.name.contains(only.as_str())) {
-        let aml = median((0..runs).map(|_| time_aml(workload.aml)).collect());
+        let aml = median((0..runs).map(|_| time_aml(workload.aml, true)).collect());
+        if workload.aml.contains("SUBR") {
+            // The same on the tree-walker, as a peer: what the register code gains.
+            let walked = median((0..runs).map(|_| time_aml(workload.aml, false)).collect());
+            let (name, ms, ratio) = (workload.name, aml * 1e3, walked / aml);
+            println!("{name:<34} {ms:>12.1} {:>12.1} {:>10}  tree-walker", walked * 1e3, format!("{ratio:.2}x"));
+        }
         for &(peer, script) in workload.peers {
             let (interpreter, dir) = match peer {
                 Peer::CPython | Peer::Numpy => (&python, "python"),
