@@ -39,21 +39,7 @@ pub fn binary(op: BinOp, a: Value, b: Value, limits: &Limits) -> Result<Value, R
 pub(crate) fn fast_scalar(op: BinOp, a: &Value, b: &Value) -> Option<Value> {
     match (a, b) {
         (Value::Real(x), Value::Real(y)) if op.is_arithmetic() => fast_real(op, *x, *y).map(Value::Real),
-        (Value::Int(x), Value::Int(y)) => {
-            let (x, y) = (*x, *y);
-            match op {
-                BinOp::Add => x.checked_add(y).map(Value::Int),
-                BinOp::Sub => x.checked_sub(y).map(Value::Int),
-                BinOp::Mul => x.checked_mul(y).map(Value::Int),
-                BinOp::Lt => Some(Value::bool(x < y)),
-                BinOp::Le => Some(Value::bool(x <= y)),
-                BinOp::Gt => Some(Value::bool(x > y)),
-                BinOp::Ge => Some(Value::bool(x >= y)),
-                BinOp::Eq => Some(Value::bool(x == y)),
-                BinOp::Ne => Some(Value::bool(x != y)),
-                _ => None,
-            }
-        }
+        (Value::Int(x), Value::Int(y)) => fast_int(op, *x, *y),
         (Value::Real(_) | Value::Int(_), Value::Real(_) | Value::Int(_)) => {
             let (x, y) = (a.as_f64()?, b.as_f64()?);
             let real = |r: f64| r.is_finite().then_some(Value::Real(r));
@@ -75,6 +61,24 @@ pub(crate) fn fast_scalar(op: BinOp, a: &Value, b: &Value) -> Option<Value> {
                 _ => None,
             }
         }
+        _ => None,
+    }
+}
+
+/// An operator on two integers, when the result is an integer: arithmetic that does not
+/// overflow, comparisons.
+#[inline(always)]
+pub(crate) fn fast_int(op: BinOp, x: i64, y: i64) -> Option<Value> {
+    match op {
+        BinOp::Add => x.checked_add(y).map(Value::Int),
+        BinOp::Sub => x.checked_sub(y).map(Value::Int),
+        BinOp::Mul => x.checked_mul(y).map(Value::Int),
+        BinOp::Lt => Some(Value::bool(x < y)),
+        BinOp::Le => Some(Value::bool(x <= y)),
+        BinOp::Gt => Some(Value::bool(x > y)),
+        BinOp::Ge => Some(Value::bool(x >= y)),
+        BinOp::Eq => Some(Value::bool(x == y)),
+        BinOp::Ne => Some(Value::bool(x != y)),
         _ => None,
     }
 }

@@ -285,23 +285,10 @@ impl Interpreter {
     fn binary(&mut self, code: &Code, op: BinOp, a: Operand, b: Operand, span: Span) -> R<Value> {
         // Integers first (a loop's counter, a recursion's argument); their temporaries need
         // no clearing.
-        if let (Some(Value::Int(x)), Some(Value::Int(y))) = (self.peek_operand(code, a), self.peek_operand(code, b)) {
-            let (x, y) = (*x, *y);
-            let value = match op {
-                BinOp::Add => x.checked_add(y).map(Value::Int),
-                BinOp::Sub => x.checked_sub(y).map(Value::Int),
-                BinOp::Mul => x.checked_mul(y).map(Value::Int),
-                BinOp::Lt => Some(Value::bool(x < y)),
-                BinOp::Le => Some(Value::bool(x <= y)),
-                BinOp::Gt => Some(Value::bool(x > y)),
-                BinOp::Ge => Some(Value::bool(x >= y)),
-                BinOp::Eq => Some(Value::bool(x == y)),
-                BinOp::Ne => Some(Value::bool(x != y)),
-                _ => None,
-            };
-            if let Some(value) = value {
-                return Ok(value);
-            }
+        if let (Some(Value::Int(x)), Some(Value::Int(y))) = (self.peek_operand(code, a), self.peek_operand(code, b))
+            && let Some(value) = builtins::arith::fast_int(op, *x, *y)
+        {
+            return Ok(value);
         }
         if let (Some(x), Some(y)) = (self.peek_operand(code, a), self.peek_operand(code, b))
             && let Some(value) = builtins::arith::fast_scalar(op, x, y)
