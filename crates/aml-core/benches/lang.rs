@@ -5,7 +5,8 @@
 //! Debian's `lua5.4` if it is missing), or `AML_BENCH_PYTHON=python3 AML_BENCH_LUA=lua5.4
 //! cargo bench -p aml-core --bench lang`; a peer that cannot run is reported as n/a.
 //! Each figure is the median of `AML_BENCH_RUNS` runs (default 5); `AML_BENCH_ONLY=TEXT` runs
-//! only the workloads whose name contains TEXT (for profiling one).
+//! only the workloads whose name contains TEXT (for profiling one), and `AML_BENCH_NO_TREE=1`
+//! leaves out the tree-walker's rows (so a profile holds the register code alone).
 
 use aml_core::eval::Interpreter;
 use std::path::Path;
@@ -113,7 +114,7 @@ fn main() {
     let only = std::env::var("AML_BENCH_ONLY").unwrap_or_default();
     for workload in WORKLOADS.iter().filter(|w| w.name.contains(only.as_str())) {
         let aml = median((0..runs).map(|_| time_aml(workload.aml, true)).collect());
-        if workload.aml.contains("SUBR") {
+        if workload.aml.contains("SUBR") && std::env::var_os("AML_BENCH_NO_TREE").is_none() {
             // The same on the tree-walker, as a peer: what the register code gains.
             let walked = median((0..runs).map(|_| time_aml(workload.aml, false)).collect());
             let (name, ms, ratio) = (workload.name, aml * 1e3, walked / aml);

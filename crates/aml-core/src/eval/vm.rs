@@ -166,6 +166,10 @@ impl Interpreter {
             Op::Jump(target) => *pc = *target as usize,
             Op::JumpIfCompare { op, a, b, when, target, span } => {
                 let truth = match (self.peek_operand(code, *a), self.peek_operand(code, *b)) {
+                    (Some(Value::Int(x)), Some(Value::Int(y))) => match builtins::arith::fast_int(*op, *x, *y) {
+                        Some(Value::Int(truth)) => Some(truth != 0),
+                        _ => None,
+                    },
                     (Some(x), Some(y)) => match builtins::arith::fast_scalar(*op, x, y) {
                         Some(Value::Int(truth)) => Some(truth != 0),
                         _ => None,
@@ -233,7 +237,8 @@ impl Interpreter {
         self.file = subr.file;
         self.depth += 1;
         self.frames.push(FrameInfo { def: subr.def_id, base, call: Location { file: caller.1, span } });
-        self.stack.resize(base + subr.code.n_regs as usize, None);
+        let n_regs = subr.code.n_regs as usize;
+        self.stack.extend((self.stack.len()..base + n_regs).map(|_| None));
         let result = if n_args < subr.params.len() {
             self.defaults(subr, n_args).and_then(|()| self.run_code(&subr.code))
         } else {
