@@ -14,7 +14,7 @@ use std::sync::Arc;
 /// Calls check the native stack every `STACK_CHECK_EVERY` levels of nesting; the red zone
 /// must hold that many levels (with their deepest expressions) in a debug build, and each
 /// extra segment is mapped lazily, so both are generous.
-pub(super) const STACK_CHECK_EVERY: usize = 16;
+const STACK_CHECK_EVERY: usize = 16;
 const STACK_RED_ZONE: usize = 4 * 1024 * 1024;
 const STACK_SEGMENT: usize = 32 * 1024 * 1024;
 
@@ -138,10 +138,7 @@ impl Interpreter {
     }
 
     pub(super) fn call_user_exprs(&mut self, subr: &Arc<UserSubr>, args: &[Expr], span: Span) -> R<Option<Value>> {
-        if args.len() < subr.n_required || args.len() > subr.params.len() {
-            let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), args.len());
-            return Err(self.fail(span, ErrorKind::Arity, message));
-        }
+        self.check_arity(subr, args.len(), span)?;
         let base = self.stack.len();
         for arg in args {
             match self.eval(arg) {
@@ -159,10 +156,7 @@ impl Interpreter {
     pub(crate) fn call_value(&mut self, callee: &Value, args: Vec<Value>, span: Span) -> R<Option<Value>> {
         match callee {
             Value::Subr(subr) => {
-                if args.len() < subr.n_required || args.len() > subr.params.len() {
-                    let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), args.len());
-                    return Err(self.fail(span, ErrorKind::Arity, message));
-                }
+                self.check_arity(subr, args.len(), span)?;
                 let base = self.stack.len();
                 let n_args = args.len();
                 self.stack.extend(args.into_iter().map(Some));
@@ -177,6 +171,16 @@ impl Interpreter {
                 Err(self.fail(span, ErrorKind::Type, format!("expected a subroutine, found {}", other.describe())))
             }
         }
+    }
+
+    /// A user subroutine's arity against `n_args` arguments: the `'ARITY'` error at `span`.
+    #[inline]
+    pub(super) fn check_arity(&self, subr: &UserSubr, n_args: usize, span: Span) -> R<()> {
+        if n_args < subr.n_required || n_args > subr.params.len() {
+            let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), n_args);
+            return Err(self.fail(span, ErrorKind::Arity, message));
+        }
+        Ok(())
     }
 
     /// Runs a subroutine whose first `n_args` arguments are on the stack from `base`.
@@ -221,7 +225,7 @@ impl Interpreter {
     /// stack, and the call's site for the caller's.
     #[cold]
     #[inline(never)]
-    pub(super) fn unwound(&self, mut exc: Box<Exc>, subr: &UserSubr, file: FileId, span: Span) -> Box<Exc> {
+    fn unwound(&self, mut exc: Box<Exc>, subr: &UserSubr, file: FileId, span: Span) -> Box<Exc> {
         let location =
             exc.resume_loc.take().or(exc.err.location).unwrap_or(Location { file: subr.file, span: subr.span });
         exc.err.stack.push(StackEntry { subr: subr.name.clone(), location });
@@ -234,7 +238,10 @@ impl Interpreter {
         // without a value yet is a 'NAME' error, not a read past the frame.
         let register_code = self.register_code && self.observer.is_none();
         let n_regs = if register_code { subr.code.n_regs as usize } else { subr.n_slots };
-        self.stack.resize(self.base + n_regs, None);
+        // Pushed rather than `resize`d: this is on every call, and `resize` cost a call of
+        // `fib` 36 instructions.
+        let end = self.base + n_regs;
+        self.stack.extend((self.stack.len()..end).map(|_| None));
         if n_args < subr.params.len() {
             self.defaults(subr, n_args)?;
         }
@@ -243,7 +250,7 @@ impl Interpreter {
 
     /// The values of the parameters after the first `n_args`, from their defaults.
     #[inline(never)]
-    pub(super) fn defaults(&mut self, subr: &UserSubr, n_args: usize) -> R<()> {
+    fn defaults(&mut self, subr: &UserSubr, n_args: usize) -> R<()> {
         for (idx, default) in subr.defaults.iter().enumerate().skip(n_args) {
             let value = match default {
                 Some(expr) => self.eval(expr)?,

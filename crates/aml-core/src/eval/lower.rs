@@ -2,8 +2,9 @@
 //!
 //! The frame's slots (parameters and declarations) are the first registers; temporaries
 //! follow them, one per intermediate value of a statement. Expressions become operations on
-//! registers and constants (`Binary`, calls of user subroutines with their arguments in
-//! registers, compare-and-branch for conditions), statements become jumps. What is not lowered
+//! registers and constants (`Binary`, calls of user subroutines with their arguments pushed
+//! where the callee's frame begins, compare-and-branch for conditions), statements become
+//! jumps. What is not lowered
 //! (rarer forms: `FOR`, `TRY`, indexed assignment, aggregates built, `IF` expressions, bare
 //! global names, ...) stays a tree of the compiled form and is run by the tree-walking
 //! evaluator from within the code (`Eval`, `Exec`), so every program runs, and the two agree
@@ -233,7 +234,6 @@ impl Lowering<'_> {
     fn patch(&mut self, at: usize, target: u32) {
         match &mut self.code.ops[at] {
             Op::Jump(t) | Op::JumpIf { target: t, .. } | Op::JumpIfCompare { target: t, .. } => *t = target,
-            Op::CallCheck { skip, .. } => *skip = target,
             _ => {}
         }
     }
@@ -271,7 +271,8 @@ impl Lowering<'_> {
         match &stmt.kind {
             StmtKind::Expr(expr) => match &expr.kind {
                 ExprKind::CallGlobal(id, args) => {
-                    self.call(expr, *id, args, false);
+                    let check = self.call_arguments(expr, *id, args);
+                    self.finish_call(expr, *id, args.len(), None, check);
                 }
                 _ => {
                     let expr = self.fallback_expr(expr);
@@ -384,7 +385,12 @@ impl Lowering<'_> {
                 self.emit(Op::Binary { op: *op, dst, a, b, span: expr.span });
                 Operand::Temp(dst)
             }
-            ExprKind::CallGlobal(id, args) => Operand::Temp(self.call(expr, *id, args, true).unwrap_or_default()),
+            ExprKind::CallGlobal(id, args) => {
+                let check = self.call_arguments(expr, *id, args);
+                let dst = self.temp();
+                self.finish_call(expr, *id, args.len(), Some(dst), check);
+                Operand::Temp(dst)
+            }
             _ => {
                 let dst = self.temp();
                 let expr = self.fallback_expr(expr);
@@ -414,14 +420,14 @@ impl Lowering<'_> {
         (a, self.expr(rhs))
     }
 
-    /// A call of the global `id`: the register of its value when `want`.
-    fn call(&mut self, expr: &Expr, id: GlobalId, args: &[Expr], want: bool) -> Option<u32> {
+    /// A call of the global `id`, up to its arguments: its `CallCheck`, when it needs one
+    /// (returned, to be finished), and each argument pushed in its turn, so that a variable
+    /// is read where the tree-walker reads it.
+    fn call_arguments(&mut self, expr: &Expr, id: GlobalId, args: &[Expr]) -> Option<usize> {
         let check = (!(self.checked)(id, args.len())).then(|| {
             let call = self.fallback_expr(expr);
             self.emit(Op::CallCheck { id, n_args: args.len() as u32, call, dst: None, skip: 0, span: expr.span })
         });
-        // Each argument is pushed in its turn, so a variable is read where the tree-walker
-        // reads it.
         for arg in args {
             match &arg.kind {
                 ExprKind::Binary(op, lhs, rhs) => {
@@ -436,8 +442,12 @@ impl Lowering<'_> {
                 }
             }
         }
-        let dst = want.then(|| self.temp());
-        self.emit(Op::Call { id, n_args: args.len() as u32, dst, span: expr.span });
+        check
+    }
+
+    /// The `Call` itself, its value to `dst` (or dropped); the `CallCheck` told where it is.
+    fn finish_call(&mut self, expr: &Expr, id: GlobalId, n_args: usize, dst: Option<u32>, check: Option<usize>) {
+        self.emit(Op::Call { id, n_args: n_args as u32, dst, span: expr.span });
         if let Some(check) = check {
             let end = self.pc();
             if let Op::CallCheck { dst: check_dst, skip, .. } = &mut self.code.ops[check] {
@@ -445,7 +455,6 @@ impl Lowering<'_> {
                 *skip = end;
             }
         }
-        dst
     }
 }
 

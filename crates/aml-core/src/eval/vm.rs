@@ -1,22 +1,20 @@
 //! Running a subroutine's register code (`lower.rs`) in its frame on the value stack.
 //!
 //! The frame's registers are `stack[base..base + n_regs]`: the slots the tree-walker uses,
-//! then the temporaries. A call of a user subroutine pushes its arguments above them and
-//! enters it as every call does (`Interpreter::enter`: depth, stop flag and step budget,
+//! then the temporaries. A call of a user subroutine pushes its arguments above them, one
+//! by one as they are computed, and enters it as every call does (`Interpreter::enter`: depth, stop flag and step budget,
 //! the frame's record, the call stack of an error). Errors are the tree-walker's, raised with
 //! the same messages at the same spans.
 
-use super::calls::STACK_CHECK_EVERY;
-use super::exec::{Flow, FrameInfo, R, arity_message};
+use super::exec::{Exc, Flow, R};
 use super::ir::ExprKind;
 use super::lower::{Code, Op, Operand};
-use super::{GlobalKind, Interpreter, UserSubr};
+use super::{GlobalKind, Interpreter};
 use crate::builtins;
 use crate::diagnostics::{ErrorKind, Location};
 use crate::source::Span;
 use crate::syntax::ast::BinOp;
 use crate::value::Value;
-use std::sync::Arc;
 
 impl Interpreter {
     /// Runs `code` in the frame that starts at `self.base` (its slots set up).
@@ -39,7 +37,7 @@ impl Interpreter {
     /// one after it, or the error unwinds. The arguments a failed call had pushed go.
     #[cold]
     #[inline(never)]
-    fn recover(&mut self, code: &Code, at: usize, exc: Box<super::exec::Exc>) -> R<usize> {
+    fn recover(&mut self, code: &Code, at: usize, exc: Box<Exc>) -> R<usize> {
         // The innermost statement of a block around the operation.
         let Some(&(start, end)) = code
             .statements
@@ -99,11 +97,7 @@ impl Interpreter {
             Op::CallCheck { id, n_args, call, dst, skip, span } => {
                 let global = &self.globals[*id as usize];
                 if let (GlobalKind::Subr, Some(Value::Subr(subr))) = (global.kind, &global.value) {
-                    let n_args = *n_args as usize;
-                    if n_args < subr.n_required || n_args > subr.params.len() {
-                        let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), n_args);
-                        return Err(self.fail(*span, ErrorKind::Arity, message));
-                    }
+                    self.check_arity(subr, *n_args as usize, *span)?;
                     return Ok(None);
                 }
                 // Anything but a user subroutine: the call as the tree-walker makes it.
@@ -121,7 +115,7 @@ impl Interpreter {
                     let file = self.file;
                     if let Some(target) = self.stack[self.base + *slot as usize].as_mut() {
                         builtins::arith::update(*op, target, &b)
-                            .map_err(|e| Box::<super::exec::Exc>::from(e.at(Location { file, span: *span })))?;
+                            .map_err(|e| Box::<Exc>::from(e.at(Location { file, span: *span })))?;
                     }
                 } else {
                     // No value yet: the general path, and its error.
@@ -145,7 +139,15 @@ impl Interpreter {
                 let result = match (global.kind, &global.value) {
                     (GlobalKind::Subr, Some(Value::Subr(subr))) => {
                         let subr = subr.clone();
-                        self.call_code(&subr, base, n_args, *span)
+                        // Checked again: the callee may have been redefined with another
+                        // arity since the call was compiled without a `CallCheck`.
+                        match self.check_arity(&subr, n_args, *span) {
+                            Ok(()) => self.enter(&subr, base, n_args, *span),
+                            Err(exc) => {
+                                self.stack.truncate(base);
+                                Err(exc)
+                            }
+                        }
                     }
                     // Rebound while its arguments ran: called as a value.
                     (_, Some(callee)) => {
@@ -213,48 +215,6 @@ impl Interpreter {
         Ok(None)
     }
 
-    /// A call from register code of a user subroutine, whose first `n_args` arguments are on
-    /// the stack from `base`: what `Interpreter::enter` does, less what register code rules
-    /// out (no observer), the callee's own register code run in the frame.
-    fn call_code(&mut self, subr: &Arc<UserSubr>, base: usize, n_args: usize, span: Span) -> R<Option<Value>> {
-        if n_args < subr.n_required || n_args > subr.params.len() {
-            self.stack.truncate(base);
-            let message = arity_message(&subr.name, subr.n_required, Some(subr.params.len()), n_args);
-            return Err(self.fail(span, ErrorKind::Arity, message));
-        }
-        if self.depth >= self.limits.max_call_depth || (self.depth + 1).is_multiple_of(STACK_CHECK_EVERY) {
-            // The depth limit's error, and the native stack's growth (where `enter` checks
-            // it: at every `STACK_CHECK_EVERY`th depth, counting the call), as every call has
-            // them.
-            return self.enter(subr, base, n_args, span);
-        }
-        if let Err(exc) = self.tick(span) {
-            self.stack.truncate(base);
-            return Err(exc);
-        }
-        let caller = (self.base, self.file);
-        self.base = base;
-        self.file = subr.file;
-        self.depth += 1;
-        self.frames.push(FrameInfo { def: subr.def_id, base, call: Location { file: caller.1, span } });
-        let n_regs = subr.code.n_regs as usize;
-        self.stack.extend((self.stack.len()..base + n_regs).map(|_| None));
-        let result = if n_args < subr.params.len() {
-            self.defaults(subr, n_args).and_then(|()| self.run_code(&subr.code))
-        } else {
-            self.run_code(&subr.code)
-        };
-        self.frames.pop();
-        self.depth -= 1;
-        self.stack.truncate(base);
-        (self.base, self.file) = caller;
-        match result {
-            Ok(Flow::Return) => Ok(self.returned.take()),
-            Ok(_) => Ok(None),
-            Err(exc) => Err(self.unwound(exc, subr, caller.1, span)),
-        }
-    }
-
     #[inline(always)]
     fn set(&mut self, register: u32, value: Value) {
         self.stack[self.base + register as usize] = Some(value);
@@ -313,7 +273,7 @@ impl Interpreter {
 
     #[cold]
     #[inline(never)]
-    fn unset(&self, slot: u32, span: Span) -> Box<super::exec::Exc> {
+    fn unset(&self, slot: u32, span: Span) -> Box<Exc> {
         self.fail(span, ErrorKind::Name, format!("{} has no value yet", self.slot_name(slot)))
     }
 }

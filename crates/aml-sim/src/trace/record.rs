@@ -133,7 +133,7 @@ pub struct Recorder {
 /// How many events may wait for the writer, and how many ticks' states go in one. What waits
 /// is bounded by simulated time rather than by this ([`MAX_LOSS_NS`]: the run waits for the
 /// writer when it is that far ahead of the file), so the queue only has to be longer than
-/// that: 200 ms is 20 batches at the 1 kHz tick, and the event messages between them. A full
+/// that: 100 ms is 10 batches at the 1 kHz tick, and the event messages between them. A full
 /// queue would be 256 batches of a stride of doubles a tick, 3.7 MB for the RS-1 workcell.
 const QUEUE: usize = 256;
 const BATCH: usize = 10;
