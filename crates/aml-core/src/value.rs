@@ -22,6 +22,7 @@ pub const MAX_AGG_DEPTH: u16 = 200;
 
 /// An AML value.
 #[derive(Clone, Debug)]
+#[repr(u64)]
 pub enum Value {
     /// A 64-bit integer.
     Int(i64),
@@ -455,6 +456,7 @@ pub fn format_real(value: f64) -> String {
 // A value is two words (every variant holds at most one), which keeps the evaluator's
 // results and frame slots small.
 const _: () = assert!(std::mem::size_of::<Value>() == 16);
+const _: () = assert!(std::mem::size_of::<Option<Value>>() == 16);
 
 #[cfg(test)]
 mod tests {

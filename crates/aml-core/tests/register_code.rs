@@ -189,9 +189,21 @@ fn register_code_agrees_on_known_cases() {
         // A system subroutine, a host-less index of a global, and a call that gives nothing.
         "V = <1, <2, 3>>; F: SUBR; RETURN(V(2)(1) + SIZE(V)); END; F;",
         "F: SUBR; RETURN; END; G: SUBR; RETURN(F + 1); END; G;",
+        // Calls register code makes in its own loop: defaults, a default that fails (a
+        // parameter with no value yet), a callee that gives no value or ends without
+        // RETURN, an error three frames down, the last argument computed by the call.
+        "F: SUBR(A, B OPT A + 1); RETURN(A * B); END; G: SUBR(N); RETURN(F(N) + F(N, 2)); END; G(3);",
+        "F: SUBR(A OPT B, B OPT 1); RETURN(A); END; G: SUBR; RETURN(F() + 1); END; \
+         TRY G; CATCH(E) DISPLAY(E(1), E(2), E(3)); END; G;",
+        "F: SUBR(A); IF A GT 0 THEN RETURN(A); END; G: SUBR(N); RETURN(F(N) + F(N - 1)); END; G(1);",
+        "F: SUBR(A); IF A GT 0 THEN RETURN(A); END; G: SUBR; X: NEW F(0); RETURN(X); END; G;",
+        "H: SUBR(A); RETURN(A + 'X'); END; F: SUBR(A); RETURN(H(A - 1) * 2); END; \
+         G: SUBR; RETURN(F(2) + 1); END; G;",
+        "F: SUBR(A, B); RETURN(A - B); END; G: SUBR(N); RETURN(F(N, N * 2) + F(1, <1, 2> + N)); END; G(4);",
     ];
     for case in cases {
         assert_eq!(outcome(case, true), outcome(case, false), "{case}");
+        assert_eq!(outcome_with(case, true, true), outcome_with(case, false, true), "{case} (hooked)");
     }
 }
 

@@ -69,16 +69,22 @@ pub(crate) fn fast_scalar(op: BinOp, a: &Value, b: &Value) -> Option<Value> {
 /// overflow, comparisons.
 #[inline(always)]
 pub(crate) fn fast_int(op: BinOp, x: i64, y: i64) -> Option<Value> {
+    int_op(op, x, y).map(Value::Int)
+}
+
+/// `x op y` for integers as `fast_int` computes it, as the integer (a comparison's 1 or 0).
+#[inline(always)]
+pub(crate) fn int_op(op: BinOp, x: i64, y: i64) -> Option<i64> {
     match op {
-        BinOp::Add => x.checked_add(y).map(Value::Int),
-        BinOp::Sub => x.checked_sub(y).map(Value::Int),
-        BinOp::Mul => x.checked_mul(y).map(Value::Int),
-        BinOp::Lt => Some(Value::bool(x < y)),
-        BinOp::Le => Some(Value::bool(x <= y)),
-        BinOp::Gt => Some(Value::bool(x > y)),
-        BinOp::Ge => Some(Value::bool(x >= y)),
-        BinOp::Eq => Some(Value::bool(x == y)),
-        BinOp::Ne => Some(Value::bool(x != y)),
+        BinOp::Add => x.checked_add(y),
+        BinOp::Sub => x.checked_sub(y),
+        BinOp::Mul => x.checked_mul(y),
+        BinOp::Lt => Some((x < y) as i64),
+        BinOp::Le => Some((x <= y) as i64),
+        BinOp::Gt => Some((x > y) as i64),
+        BinOp::Ge => Some((x >= y) as i64),
+        BinOp::Eq => Some((x == y) as i64),
+        BinOp::Ne => Some((x != y) as i64),
         _ => None,
     }
 }

@@ -201,7 +201,17 @@ impl Interpreter {
         self.base = base;
         self.file = subr.file;
         self.depth += 1;
-        self.frames.push(FrameInfo { def: subr.def_id, base, call: Location { file: caller.1, span } });
+        let call = Location { file: caller.1, span };
+        self.frames.push(FrameInfo {
+            def: subr.def_id,
+            base,
+            call,
+            caller: 0,
+            caller_base: 0,
+            pc: 0,
+            dst: None,
+            id: 0,
+        });
         let result = if self.depth.is_multiple_of(STACK_CHECK_EVERY) {
             stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || self.run_body(subr, n_args))
         } else {
@@ -225,7 +235,7 @@ impl Interpreter {
     /// stack, and the call's site for the caller's.
     #[cold]
     #[inline(never)]
-    fn unwound(&self, mut exc: Box<Exc>, subr: &UserSubr, file: FileId, span: Span) -> Box<Exc> {
+    pub(super) fn unwound(&self, mut exc: Box<Exc>, subr: &UserSubr, file: FileId, span: Span) -> Box<Exc> {
         let location =
             exc.resume_loc.take().or(exc.err.location).unwrap_or(Location { file: subr.file, span: subr.span });
         exc.err.stack.push(StackEntry { subr: subr.name.clone(), location });
@@ -245,12 +255,12 @@ impl Interpreter {
         if n_args < subr.params.len() {
             self.defaults(subr, n_args)?;
         }
-        if register_code { self.run_code(&subr.code) } else { self.exec_block(&subr.body) }
+        if register_code { self.run_code(subr) } else { self.exec_block(&subr.body) }
     }
 
     /// The values of the parameters after the first `n_args`, from their defaults.
     #[inline(never)]
-    fn defaults(&mut self, subr: &UserSubr, n_args: usize) -> R<()> {
+    pub(super) fn defaults(&mut self, subr: &UserSubr, n_args: usize) -> R<()> {
         for (idx, default) in subr.defaults.iter().enumerate().skip(n_args) {
             let value = match default {
                 Some(expr) => self.eval(expr)?,

@@ -300,7 +300,7 @@ impl Compiler<'_> {
             file: self.file,
             span,
         });
-        self.interp.defs.push(subr.clone());
+        Arc::make_mut(&mut self.interp.defs).push(subr.clone());
         Some(subr)
     }
 

@@ -71,12 +71,20 @@ pub(crate) enum Flow {
 
 /// An active call, for messages and the debugger: the index of the running definition in
 /// `Interpreter::defs` (a plain index, so a call costs no reference counting for it), where
-/// its slots start on the value stack, and where it was called from.
+/// its slots start on the value stack, and where it was called from. A call register code
+/// runs in its own loop (`vm.rs`) also keeps there where its caller goes on.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct FrameInfo {
     pub def: u32,
     pub base: usize,
     pub call: Location,
+    /// The caller's definition, frame base and next operation (register code's calls).
+    pub caller: u32,
+    pub caller_base: usize,
+    pub pc: u32,
+    /// The caller's register for the value, if it needs one, and the callee's global.
+    pub dst: Option<u32>,
+    pub id: u32,
 }
 
 impl Interpreter {

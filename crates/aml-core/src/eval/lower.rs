@@ -23,12 +23,16 @@ pub(crate) enum Operand {
     Local(u32, Span),
     /// A temporary register, taken by its one reader.
     Temp(u32),
-    /// `Code::consts[i]`.
+    /// `Code::consts[i]` (anything but an integer).
     Const(u32),
+    /// An integer constant.
+    Int(i64),
 }
 
-/// One operation. Registers are indices from the frame's base on the value stack.
+/// One operation. Registers are indices from the frame's base on the value stack. (`u8`:
+/// a tag of its own at the start, which the loop dispatches on in one jump.)
 #[derive(Debug)]
+#[repr(u8)]
 pub(crate) enum Op {
     /// `dst = a op b`, the error at `span`.
     Binary {
@@ -103,6 +107,18 @@ pub(crate) enum Op {
         n_args: u32,
         dst: Option<u32>,
         span: Span,
+    },
+    /// `Push(a op b)` (the error at `arg_span`) and `Call` in one: a call whose last argument
+    /// is a binary operation, such as a recursion's `N - 1`.
+    CallBinary {
+        id: GlobalId,
+        n_args: u32,
+        dst: Option<u32>,
+        span: Span,
+        op: BinOp,
+        a: Operand,
+        b: Operand,
+        arg_span: Span,
     },
     Jump(u32),
     /// Jumps to `target` when the value of `a op b` (a condition, the error at `span`) is
@@ -222,6 +238,9 @@ impl Lowering<'_> {
     }
 
     fn constant(&mut self, value: Value) -> Operand {
+        if let Value::Int(x) = value {
+            return Operand::Int(x);
+        }
         self.code.consts.push(value);
         Operand::Const(self.code.consts.len() as u32 - 1)
     }
@@ -423,16 +442,20 @@ impl Lowering<'_> {
     /// A call of the global `id`, up to its arguments: its `CallCheck`, when it needs one
     /// (returned, to be finished), and each argument pushed in its turn, so that a variable
     /// is read where the tree-walker reads it.
-    fn call_arguments(&mut self, expr: &Expr, id: GlobalId, args: &[Expr]) -> Option<usize> {
+    fn call_arguments(&mut self, expr: &Expr, id: GlobalId, args: &[Expr]) -> Call {
         let check = (!(self.checked)(id, args.len())).then(|| {
             let call = self.fallback_expr(expr);
             self.emit(Op::CallCheck { id, n_args: args.len() as u32, call, dst: None, skip: 0, span: expr.span })
         });
-        for arg in args {
+        for (idx, arg) in args.iter().enumerate() {
             match &arg.kind {
                 ExprKind::Binary(op, lhs, rhs) => {
                     let (a, b) = self.pair(lhs, rhs);
                     self.release(&[a, b]);
+                    if idx + 1 == args.len() {
+                        // Pushed by the call.
+                        return Call { check, last: Some((*op, a, b, arg.span)) };
+                    }
                     self.emit(Op::PushBinary { op: *op, a, b, span: arg.span });
                 }
                 _ => {
@@ -442,13 +465,17 @@ impl Lowering<'_> {
                 }
             }
         }
-        check
+        Call { check, last: None }
     }
 
     /// The `Call` itself, its value to `dst` (or dropped); the `CallCheck` told where it is.
-    fn finish_call(&mut self, expr: &Expr, id: GlobalId, n_args: usize, dst: Option<u32>, check: Option<usize>) {
-        self.emit(Op::Call { id, n_args: n_args as u32, dst, span: expr.span });
-        if let Some(check) = check {
+    fn finish_call(&mut self, expr: &Expr, id: GlobalId, n_args: usize, dst: Option<u32>, call: Call) {
+        let (n_args, span) = (n_args as u32, expr.span);
+        match call.last {
+            Some((op, a, b, arg_span)) => self.emit(Op::CallBinary { id, n_args, dst, span, op, a, b, arg_span }),
+            None => self.emit(Op::Call { id, n_args, dst, span }),
+        };
+        if let Some(check) = call.check {
             let end = self.pc();
             if let Op::CallCheck { dst: check_dst, skip, .. } = &mut self.code.ops[check] {
                 *check_dst = dst;
@@ -456,6 +483,13 @@ impl Lowering<'_> {
             }
         }
     }
+}
+
+/// A call lowered up to its `Call`: its `CallCheck`, if it has one, and its last argument,
+/// when that is a binary operation the call computes and pushes itself.
+struct Call {
+    check: Option<usize>,
+    last: Option<(BinOp, Operand, Operand, Span)>,
 }
 
 /// Whether an expression is read without running anything (a constant or a local).

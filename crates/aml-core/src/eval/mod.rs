@@ -246,8 +246,9 @@ pub struct Interpreter {
     /// The frame (an index into `frames`) whose names source compiled now sees, at a paused
     /// program's prompt (see [`Interpreter::inspect_frame`]).
     pub(crate) inspected: Option<usize>,
-    /// Every subroutine definition compiled so far, by `UserSubr::def_id`.
-    pub(crate) defs: Vec<Arc<UserSubr>>,
+    /// Every subroutine definition compiled so far, by `UserSubr::def_id`; only ever added
+    /// to, and shared with the register code's loops running (`vm.rs`).
+    pub(crate) defs: Arc<Vec<Arc<UserSubr>>>,
     /// The span of the system subroutine call running now (for calls it makes back).
     pub(crate) call_span: Span,
     /// What the top levels of the sources compiled so far define, so that a later source
@@ -307,7 +308,7 @@ impl Interpreter {
             try_depth: 0,
             frames: Vec::new(),
             inspected: None,
-            defs: Vec::new(),
+            defs: Arc::default(),
             returned: None,
             call_span: Span::default(),
             surveyed: compile::Surveyed::default(),

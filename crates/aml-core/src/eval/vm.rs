@@ -6,30 +6,317 @@
 //! the frame's record, the call stack of an error). Errors are the tree-walker's, raised with
 //! the same messages at the same spans.
 
-use super::exec::{Exc, Flow, R};
-use super::ir::ExprKind;
+use super::exec::{Exc, Flow, FrameInfo, R};
+use super::ir::{ExprKind, GlobalId};
 use super::lower::{Code, Op, Operand};
-use super::{GlobalKind, Interpreter};
+use super::{GlobalKind, Interpreter, UserSubr};
 use crate::builtins;
+use crate::builtins::arith::int_op;
 use crate::diagnostics::{ErrorKind, Location};
 use crate::source::Span;
 use crate::syntax::ast::BinOp;
 use crate::value::Value;
+use std::sync::Arc;
+
+/// What an operation run by `step` tells the loop.
+pub(super) enum Control {
+    Next,
+    /// The frame's code is over: a `RETURN` (its value in `Interpreter::returned`), or a
+    /// `BRANCH` out of it.
+    Leave(Flow),
+}
 
 impl Interpreter {
-    /// Runs `code` in the frame that starts at `self.base` (its slots set up).
-    pub(super) fn run_code(&mut self, code: &Code) -> R<Flow> {
+    /// Runs `subr`'s register code in the frame that starts at `self.base` (its slots set
+    /// up). A call of a user subroutine from it runs in the same loop: its frame's record
+    /// (`FrameInfo`, above the length `frames` had when the loop began) keeps where the
+    /// caller goes on, and the code is borrowed from a snapshot of the definitions (they
+    /// are only ever added to), so register code calling register code grows no native
+    /// stack and counts no references.
+    pub(super) fn run_code(&mut self, subr: &UserSubr) -> R<Flow> {
+        let floor = self.frames.len();
+        let mut defs = self.defs.clone();
+        let mut cur = subr.def_id;
+        let mut code: &Code = &subr.code;
         let mut pc = 0;
-        while let Some(op) = code.ops.get(pc) {
-            let at = pc;
-            pc += 1;
-            match self.step(code, op, &mut pc) {
-                Ok(None) => {}
-                Ok(Some(flow)) => return Ok(flow),
-                Err(exc) => pc = self.recover(code, at, exc)?,
+        'run: loop {
+            let exc: Box<Exc> = 'fail: {
+                let Some(op) = code.ops.get(pc) else {
+                    // The end of the code.
+                    if self.frames.len() == floor {
+                        return Ok(Flow::Next);
+                    }
+                    let delivered = self.deliver(None);
+                    (cur, pc) = self.leave_code();
+                    code = &defs[cur as usize].code;
+                    match delivered {
+                        Ok(()) => continue 'run,
+                        Err(exc) => break 'fail exc,
+                    }
+                };
+                pc += 1;
+                let value = match op {
+                    &(Op::Call { id, n_args, dst, span } | Op::CallBinary { id, n_args, dst, span, .. }) => {
+                        if let &Op::CallBinary { op, a, b, arg_span, .. } = op {
+                            if let Some((x, y)) = self.int_pair(a, b)
+                                && let Some(z) = int_op(op, x, y)
+                            {
+                                self.stack.push(Some(Value::Int(z)));
+                            } else {
+                                match self.binary(code, op, a, b, arg_span) {
+                                    Ok(value) => self.stack.push(Some(value)),
+                                    Err(exc) => break 'fail exc,
+                                }
+                            }
+                        }
+                        let n_args = n_args as usize;
+                        let base = self.stack.len() - n_args;
+                        let global = &self.globals[id as usize];
+                        let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
+                            (global.kind, &global.value, self.register_code && self.observer.is_none())
+                        else {
+                            match self.call_other(id, base, n_args, dst, span) {
+                                Ok(()) => continue 'run,
+                                Err(exc) => break 'fail exc,
+                            }
+                        };
+                        // Checked again: the callee may have been redefined with another
+                        // arity since the call was compiled without a `CallCheck`.
+                        if let Err(exc) = self.check_arity(subr, n_args, span) {
+                            self.stack.truncate(base);
+                            break 'fail exc;
+                        }
+                        let def = subr.def_id;
+                        if def as usize >= defs.len() {
+                            // Defined since the loop began.
+                            defs = self.defs.clone();
+                        }
+                        let callee = &defs[def as usize];
+                        if let Err(exc) = self.may_enter(callee, span) {
+                            self.stack.truncate(base);
+                            break 'fail exc;
+                        }
+                        let call = Location { file: self.file, span };
+                        let (caller, caller_base) = (cur, self.base);
+                        self.frames.push(FrameInfo { def, base, call, caller, caller_base, pc: pc as u32, dst, id });
+                        self.base = base;
+                        self.file = callee.file;
+                        self.depth += 1;
+                        let end = base + callee.code.n_regs as usize;
+                        while self.stack.len() < end {
+                            self.stack.push(None);
+                        }
+                        cur = def;
+                        pc = 0;
+                        code = &callee.code;
+                        if n_args < callee.params.len()
+                            && let Err(exc) = self.defaults(callee, n_args)
+                        {
+                            // In no statement of the callee.
+                            (cur, pc) = self.unwind(&defs, cur, None, exc, floor)?;
+                            code = &defs[cur as usize].code;
+                        }
+                        continue 'run;
+                    }
+                    // An integer returned to a caller in this loop: straight to its
+                    // register, no value moved on the way.
+                    Op::ReturnBinary { op, a, b, .. }
+                        if self.frames.len() > floor
+                            && let Some((x, y)) = self.int_pair(*a, *b)
+                            && let Some(z) = int_op(*op, x, y) =>
+                    {
+                        self.deliver_int(z);
+                        (cur, pc) = self.leave_code();
+                        code = &defs[cur as usize].code;
+                        continue 'run;
+                    }
+                    Op::Return(Some(value))
+                        if self.frames.len() > floor
+                            && let Some(z) = self.int_of(*value) =>
+                    {
+                        self.deliver_int(z);
+                        (cur, pc) = self.leave_code();
+                        code = &defs[cur as usize].code;
+                        continue 'run;
+                    }
+                    Op::Return(value) => match value {
+                        Some(value) => match self.operand(code, *value) {
+                            Ok(value) => Some(value),
+                            Err(exc) => break 'fail exc,
+                        },
+                        None => None,
+                    },
+                    Op::ReturnBinary { op, a, b, span } => match self.int_pair(*a, *b) {
+                        Some((x, y)) if let Some(z) = int_op(*op, x, y) => Some(Value::Int(z)),
+                        _ => match self.binary(code, *op, *a, *b, *span) {
+                            Ok(value) => Some(value),
+                            Err(exc) => break 'fail exc,
+                        },
+                    },
+                    // Integers where they stand: no value made and moved to compare them,
+                    // or to push their sum.
+                    Op::JumpIfCompare { op, a, b, when, target, .. }
+                        if let Some((x, y)) = self.int_pair(*a, *b)
+                            && let Some(truth) = int_op(*op, x, y) =>
+                    {
+                        if (truth != 0) == *when {
+                            pc = *target as usize;
+                        }
+                        continue 'run;
+                    }
+                    Op::PushBinary { op, a, b, .. }
+                        if let Some((x, y)) = self.int_pair(*a, *b)
+                            && let Some(z) = int_op(*op, x, y) =>
+                    {
+                        self.stack.push(Some(Value::Int(z)));
+                        continue 'run;
+                    }
+                    _ => match self.step(code, op, &mut pc) {
+                        Ok(Control::Next) => continue 'run,
+                        Ok(Control::Leave(flow)) => {
+                            if self.frames.len() == floor {
+                                return Ok(flow);
+                            }
+                            match flow {
+                                Flow::Return => self.returned.take(),
+                                _ => None,
+                            }
+                        }
+                        Err(exc) => break 'fail exc,
+                    },
+                };
+                // The frame returns `value`.
+                if self.frames.len() == floor {
+                    self.returned = value;
+                    return Ok(Flow::Return);
+                }
+                let delivered = self.deliver(value);
+                (cur, pc) = self.leave_code();
+                code = &defs[cur as usize].code;
+                match delivered {
+                    Ok(()) => continue 'run,
+                    Err(exc) => exc,
+                }
+            };
+            // `exc` happened at the operation before `pc` in `cur`'s code.
+            (cur, pc) = self.unwind(&defs, cur, Some(pc - 1), exc, floor)?;
+            code = &defs[cur as usize].code;
+        }
+    }
+
+    /// Whether a call may enter a subroutine, as `Interpreter::enter` checks: the depth,
+    /// the stop flag and the step budget.
+    #[inline(always)]
+    fn may_enter(&mut self, subr: &UserSubr, span: Span) -> R<()> {
+        if self.depth >= self.limits.max_call_depth {
+            let message = format!("more than {} nested calls (in {})", self.limits.max_call_depth, subr.name);
+            return Err(self.fail(span, ErrorKind::Recursion, message));
+        }
+        self.tick(span)
+    }
+
+    /// Gives the value the callee this loop entered returns to its caller's register, if
+    /// the caller needs one: a missing value is the caller's error, after the frame is left.
+    #[inline(always)]
+    fn deliver(&mut self, value: Option<Value>) -> R<()> {
+        let frame = self.frames.last().expect("a frame entered by register code");
+        if let Some(dst) = frame.dst {
+            let register = frame.caller_base + dst as usize;
+            match value {
+                Some(value) => self.stack[register] = Some(value),
+                None => return Err(self.no_value(frame.id, frame.call.span)),
             }
         }
-        Ok(Flow::Next)
+        Ok(())
+    }
+
+    /// `deliver(Some(Value::Int(z)))`.
+    #[inline(always)]
+    fn deliver_int(&mut self, z: i64) {
+        let frame = self.frames.last().expect("a frame entered by register code");
+        if let Some(dst) = frame.dst {
+            let register = frame.caller_base + dst as usize;
+            self.stack[register] = Some(Value::Int(z));
+        }
+    }
+
+    /// Leaves the frame of a callee this loop entered: the caller's definition and where it
+    /// goes on.
+    #[inline(always)]
+    fn leave_code(&mut self) -> (u32, usize) {
+        let frame = self.frames.pop().expect("a frame entered by register code");
+        self.depth -= 1;
+        self.drop_registers(self.base);
+        (self.base, self.file) = (frame.caller_base, frame.call.file);
+        (frame.caller, frame.pc as usize)
+    }
+
+    /// A call from register code of anything but a user subroutine it can run in its own
+    /// loop (a redefinition's value, a subroutine while an observer watches), its arguments
+    /// on the stack from `base`.
+    #[inline(never)]
+    fn call_other(&mut self, id: GlobalId, base: usize, n_args: usize, dst: Option<u32>, span: Span) -> R<()> {
+        let global = &self.globals[id as usize];
+        let result = match (global.kind, &global.value) {
+            (GlobalKind::Subr, Some(Value::Subr(subr))) => {
+                let subr = subr.clone();
+                match self.check_arity(&subr, n_args, span) {
+                    Ok(()) => self.enter(&subr, base, n_args, span),
+                    Err(exc) => {
+                        self.stack.truncate(base);
+                        Err(exc)
+                    }
+                }
+            }
+            // Rebound while its arguments ran: called as a value.
+            (_, Some(callee)) => {
+                let callee = callee.clone();
+                let args = self.stack.drain(base..).flatten().collect();
+                self.call_value(&callee, args, span)
+            }
+            (_, None) => {
+                self.stack.truncate(base);
+                Err(self.unknown(id, span))
+            }
+        }?;
+        if let Some(dst) = dst {
+            let value = result.ok_or_else(|| self.no_value(id, span))?;
+            self.set(dst, value);
+        }
+        Ok(())
+    }
+
+    /// After an error in `cur`'s code (at operation `at`, or in no statement of it): where
+    /// the code goes on, as the tree-walker's blocks and calls would decide: at a statement
+    /// of this frame or of a caller in this loop (each frame it leaves on the error's call
+    /// stack), or nowhere, the error leaving the loop.
+    #[cold]
+    #[inline(never)]
+    fn unwind(
+        &mut self,
+        defs: &[Arc<UserSubr>],
+        mut cur: u32,
+        mut at: Option<usize>,
+        mut exc: Box<Exc>,
+        floor: usize,
+    ) -> R<(u32, usize)> {
+        loop {
+            let subr = &defs[cur as usize];
+            if let Some(at) = at {
+                match self.recover(&subr.code, at, exc) {
+                    Ok(pc) => return Ok((cur, pc)),
+                    Err(e) => exc = e,
+                }
+            }
+            if self.frames.len() == floor {
+                return Err(exc);
+            }
+            let call = self.frames.last().expect("a frame entered by register code").call;
+            let (caller, pc) = self.leave_code();
+            exc = self.unwound(exc, subr, call.file, call.span);
+            cur = caller;
+            at = Some(pc - 1);
+        }
     }
 
     /// After the operation at `at` failed with `exc`: where the code goes on, as a block of
@@ -55,9 +342,10 @@ impl Interpreter {
         })
     }
 
-    /// Runs one operation; `Some(flow)` when the code is over.
-    #[inline(always)]
-    fn step(&mut self, code: &Code, op: &Op, pc: &mut usize) -> R<Option<Flow>> {
+    /// Runs one operation the loop does not run itself (out of line, so the loop's own
+    /// operations keep their values in registers).
+    #[inline(never)]
+    fn step(&mut self, code: &Code, op: &Op, pc: &mut usize) -> R<Control> {
         match op {
             Op::Binary { op, dst, a, b, span } => {
                 let value = self.binary(code, *op, *a, *b, *span)?;
@@ -76,14 +364,14 @@ impl Interpreter {
             }
             Op::Exec { stmt, chain } => match self.exec_stmt(&code.stmts[*stmt as usize])? {
                 Flow::Next => {}
-                Flow::Return => return Ok(Some(Flow::Return)),
+                Flow::Return => return Ok(Control::Leave(Flow::Return)),
                 Flow::Branch(label) => {
                     let target = code.chains[*chain as usize]
                         .iter()
                         .find_map(|&block| code.labels[block as usize].iter().find(|(l, _)| *l == label));
                     match target {
                         Some(&(_, target)) => *pc = target as usize,
-                        None => return Ok(Some(Flow::Branch(label))),
+                        None => return Ok(Control::Leave(Flow::Branch(label))),
                     }
                 }
             },
@@ -98,10 +386,10 @@ impl Interpreter {
                 let global = &self.globals[*id as usize];
                 if let (GlobalKind::Subr, Some(Value::Subr(subr))) = (global.kind, &global.value) {
                     self.check_arity(subr, *n_args as usize, *span)?;
-                    return Ok(None);
+                    return Ok(Control::Next);
                 }
                 // Anything but a user subroutine: the call as the tree-walker makes it.
-                let ExprKind::CallGlobal(_, args) = &code.exprs[*call as usize].kind else { return Ok(None) };
+                let ExprKind::CallGlobal(_, args) = &code.exprs[*call as usize].kind else { return Ok(Control::Next) };
                 let result = self.call_global(*id, args, *span)?;
                 if let Some(dst) = dst {
                     let value = result.ok_or_else(|| self.no_value(*id, *span))?;
@@ -130,54 +418,13 @@ impl Interpreter {
                 let value = self.binary(code, *op, *a, *b, *span)?;
                 self.stack.push(Some(value));
             }
-            Op::Call { id, n_args, dst, span } => {
-                // The arguments are pushed (an error before the call leaves them to the
-                // frame's end, which truncates the stack to its base).
-                let n_args = *n_args as usize;
-                let base = self.stack.len() - n_args;
-                let global = &self.globals[*id as usize];
-                let result = match (global.kind, &global.value) {
-                    (GlobalKind::Subr, Some(Value::Subr(subr))) => {
-                        let subr = subr.clone();
-                        // Checked again: the callee may have been redefined with another
-                        // arity since the call was compiled without a `CallCheck`.
-                        match self.check_arity(&subr, n_args, *span) {
-                            Ok(()) => self.enter(&subr, base, n_args, *span),
-                            Err(exc) => {
-                                self.stack.truncate(base);
-                                Err(exc)
-                            }
-                        }
-                    }
-                    // Rebound while its arguments ran: called as a value.
-                    (_, Some(callee)) => {
-                        let callee = callee.clone();
-                        let args = self.stack.drain(base..).flatten().collect();
-                        self.call_value(&callee, args, *span)
-                    }
-                    (_, None) => {
-                        self.stack.truncate(base);
-                        Err(self.unknown(*id, *span))
-                    }
-                }?;
-                if let Some(dst) = dst {
-                    let value = result.ok_or_else(|| self.no_value(*id, *span))?;
-                    self.set(*dst, value);
-                }
-            }
             Op::Jump(target) => *pc = *target as usize,
             Op::JumpIfCompare { op, a, b, when, target, span } => {
-                let truth = match (self.peek_operand(code, *a), self.peek_operand(code, *b)) {
-                    (Some(Value::Int(x)), Some(Value::Int(y))) => match builtins::arith::fast_int(*op, *x, *y) {
-                        Some(Value::Int(truth)) => Some(truth != 0),
-                        _ => None,
-                    },
-                    (Some(x), Some(y)) => match builtins::arith::fast_scalar(*op, x, y) {
-                        Some(Value::Int(truth)) => Some(truth != 0),
-                        _ => None,
-                    },
+                // (Integers were tried by the loop.) Other numbers where they stand.
+                let truth = self.with_pair(code, *a, *b, |x, y| match builtins::arith::fast_scalar(*op, x, y) {
+                    Some(Value::Int(truth)) => Some(truth != 0),
                     _ => None,
-                };
+                });
                 let truth = match truth {
                     Some(truth) => truth,
                     None => {
@@ -198,21 +445,26 @@ impl Interpreter {
             Op::Tick(span) => self.tick(*span)?,
             Op::BranchOut { label, span } => {
                 self.tick(*span)?;
-                return Ok(Some(Flow::Branch(*label)));
+                return Ok(Control::Leave(Flow::Branch(*label)));
             }
-            Op::ReturnBinary { op, a, b, span } => {
-                self.returned = Some(self.binary(code, *op, *a, *b, *span)?);
-                return Ok(Some(Flow::Return));
-            }
-            Op::Return(value) => {
-                self.returned = match value {
-                    Some(value) => Some(self.operand(code, *value)?),
-                    None => None,
-                };
-                return Ok(Some(Flow::Return));
+            Op::Call { .. } | Op::CallBinary { .. } | Op::Return(_) | Op::ReturnBinary { .. } => {
+                unreachable!("run by the loop")
             }
         }
-        Ok(None)
+        Ok(Control::Next)
+    }
+
+    /// Truncates the stack to `from`: numbers go without a call to drop them.
+    #[inline(always)]
+    fn drop_registers(&mut self, from: usize) {
+        while self.stack.len() > from {
+            if let Some(Some(value)) = self.stack.pop() {
+                match value {
+                    Value::Int(_) | Value::Real(_) => std::mem::forget(value),
+                    value => drop(value),
+                }
+            }
+        }
     }
 
     #[inline(always)]
@@ -233,15 +485,64 @@ impl Interpreter {
                 None => Err(self.fail(Span::default(), ErrorKind::Value, "internal error: a temporary read twice")),
             },
             Operand::Const(index) => Ok(code.consts[index as usize].clone()),
+            Operand::Int(x) => Ok(Value::Int(x)),
         }
     }
 
-    /// An operand's value where it stands, if it has one.
+    /// An operand's value if it is an integer.
+    #[inline(always)]
+    fn int_of(&self, operand: Operand) -> Option<i64> {
+        match operand {
+            Operand::Local(slot, _) | Operand::Temp(slot) => match self.stack.get(self.base + slot as usize) {
+                Some(Some(Value::Int(x))) => Some(*x),
+                _ => None,
+            },
+            Operand::Int(x) => Some(x),
+            Operand::Const(_) => None,
+        }
+    }
+
+    /// Both operands' values, when they are integers.
+    #[inline(always)]
+    fn int_pair(&self, a: Operand, b: Operand) -> Option<(i64, i64)> {
+        Some((self.int_of(a)?, self.int_of(b)?))
+    }
+
+    /// `f` of both operands' values where they stand (an integer constant made on the
+    /// spot), if they have values.
+    #[inline(always)]
+    fn with_pair<T>(
+        &self,
+        code: &Code,
+        a: Operand,
+        b: Operand,
+        f: impl FnOnce(&Value, &Value) -> Option<T>,
+    ) -> Option<T> {
+        let (int_a, int_b);
+        let x = match a {
+            Operand::Int(x) => {
+                int_a = Value::Int(x);
+                &int_a
+            }
+            _ => self.peek_operand(code, a)?,
+        };
+        let y = match b {
+            Operand::Int(y) => {
+                int_b = Value::Int(y);
+                &int_b
+            }
+            _ => self.peek_operand(code, b)?,
+        };
+        f(x, y)
+    }
+
+    /// A register's or a non-integer constant's value where it stands, if it has one.
     #[inline(always)]
     fn peek_operand<'a>(&'a self, code: &'a Code, operand: Operand) -> Option<&'a Value> {
         match operand {
             Operand::Local(slot, _) | Operand::Temp(slot) => self.stack[self.base + slot as usize].as_ref(),
             Operand::Const(index) => Some(&code.consts[index as usize]),
+            Operand::Int(_) => None,
         }
     }
 
@@ -250,14 +551,12 @@ impl Interpreter {
     fn binary(&mut self, code: &Code, op: BinOp, a: Operand, b: Operand, span: Span) -> R<Value> {
         // Integers first (a loop's counter, a recursion's argument); their temporaries need
         // no clearing.
-        if let (Some(Value::Int(x)), Some(Value::Int(y))) = (self.peek_operand(code, a), self.peek_operand(code, b))
-            && let Some(value) = builtins::arith::fast_int(op, *x, *y)
+        if let Some((x, y)) = self.int_pair(a, b)
+            && let Some(z) = int_op(op, x, y)
         {
-            return Ok(value);
+            return Ok(Value::Int(z));
         }
-        if let (Some(x), Some(y)) = (self.peek_operand(code, a), self.peek_operand(code, b))
-            && let Some(value) = builtins::arith::fast_scalar(op, x, y)
-        {
+        if let Some(value) = self.with_pair(code, a, b, |x, y| builtins::arith::fast_scalar(op, x, y)) {
             if let Operand::Temp(register) = a {
                 self.stack[self.base + register as usize] = None;
             }
