@@ -1,10 +1,11 @@
-//! The language benchmark: three workloads in AML and the same algorithms in CPython (numpy
+//! The language benchmark: four workloads in AML and the same algorithms in CPython (numpy
 //! for frames) and in Lua 5.4, run side by side in one process run, reported as ratios.
 //!
 //! Run with `scripts/bench-lang` (which makes a virtual environment with numpy and installs
 //! Debian's `lua5.4` if it is missing), or `AML_BENCH_PYTHON=python3 AML_BENCH_LUA=lua5.4
 //! cargo bench -p aml-core --bench lang`; a peer that cannot run is reported as n/a.
-//! Each figure is the median of `AML_BENCH_RUNS` runs (default 5); `AML_BENCH_ONLY=TEXT` runs
+//! Each figure is the median of `AML_BENCH_RUNS` runs (default 5), AML and its peers taking
+//! turns run by run; `AML_BENCH_ONLY=TEXT` runs
 //! only the workloads whose name contains TEXT (for profiling one), and `AML_BENCH_NO_TREE=1`
 //! leaves out the tree-walker's rows (so a profile holds the register code alone).
 
@@ -42,6 +43,11 @@ const WORKLOADS: &[Workload] = &[
         name: "fib(25), recursive",
         aml: "FIB: SUBR(N); IF N LT 2 THEN RETURN(N); RETURN(FIB(N - 1) + FIB(N - 2)); END;\nX = FIB(25);",
         peers: &[(Peer::CPython, "fib.py"), (Peer::Lua, "fib.lua")],
+    },
+    Workload {
+        name: "1e6 x FOR in a subroutine",
+        aml: "TOTAL: SUBR(N); S: NEW 0; FOR I = 1 TO N DO S = S + I * 2; RETURN(S); END;\nX = TOTAL(1000000);",
+        peers: &[(Peer::CPython, "for.py"), (Peer::Lua, "for.lua")],
     },
     Workload {
         name: "1e6 x aggregate arithmetic",
@@ -113,20 +119,32 @@ fn main() {
     println!("{:<34} {:>12} {:>12} {:>10}  peer", "workload", "aml (ms)", "peer (ms)", "speed-up");
     let only = std::env::var("AML_BENCH_ONLY").unwrap_or_default();
     for workload in WORKLOADS.iter().filter(|w| w.name.contains(only.as_str())) {
-        let aml = median((0..runs).map(|_| time_aml(workload.aml, true)).collect());
-        if workload.aml.contains("SUBR") && std::env::var_os("AML_BENCH_NO_TREE").is_none() {
-            // The same on the tree-walker, as a peer: what the register code gains.
-            let walked = median((0..runs).map(|_| time_aml(workload.aml, false)).collect());
+        // The tree-walker (a peer: what the register code gains) and the peers run in turn
+        // with AML, run by run, so a change of the machine's speed meets them all alike.
+        let walk = workload.aml.contains("SUBR") && std::env::var_os("AML_BENCH_NO_TREE").is_none();
+        let mut aml = Vec::with_capacity(runs);
+        let mut walked = Vec::with_capacity(runs);
+        let mut peers: Vec<Vec<f64>> = vec![Vec::with_capacity(runs); workload.peers.len()];
+        for _ in 0..runs {
+            aml.push(time_aml(workload.aml, true));
+            if walk {
+                walked.push(time_aml(workload.aml, false));
+            }
+            for (times, &(peer, script)) in peers.iter_mut().zip(workload.peers) {
+                let (interpreter, dir) = match peer {
+                    Peer::CPython | Peer::Numpy => (&python, "python"),
+                    Peer::Lua => (&lua, "lua"),
+                };
+                times.extend(time_peer(interpreter, &benches.join(dir).join(script)));
+            }
+        }
+        let aml = median(aml);
+        if walk {
+            let walked = median(walked);
             let (name, ms, ratio) = (workload.name, aml * 1e3, walked / aml);
             println!("{name:<34} {ms:>12.1} {:>12.1} {:>10}  tree-walker", walked * 1e3, format!("{ratio:.2}x"));
         }
-        for &(peer, script) in workload.peers {
-            let (interpreter, dir) = match peer {
-                Peer::CPython | Peer::Numpy => (&python, "python"),
-                Peer::Lua => (&lua, "lua"),
-            };
-            let script = benches.join(dir).join(script);
-            let times: Vec<f64> = (0..runs).filter_map(|_| time_peer(interpreter, &script)).collect();
+        for (times, &(peer, _)) in peers.into_iter().zip(workload.peers) {
             let (peer_ms, ratio) = if times.is_empty() {
                 ("n/a".to_string(), "n/a".to_string())
             } else {

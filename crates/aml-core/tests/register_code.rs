@@ -46,7 +46,8 @@ fn outcome_with(program: &str, register_code: bool, hooked: bool) -> String {
     if hooked {
         interp.set_error_hook(Some(Box::new(Decider { log: log.clone(), turn: 0 })));
     }
-    interp.set_limits(Limits { max_steps: Some(3_000), max_call_depth: 200, ..Limits::default() });
+    // Small limits: a generated program that doubles an aggregate in a loop stays quick.
+    interp.set_limits(Limits { max_steps: Some(3_000), max_call_depth: 200, max_agg_len: 1 << 12 });
     let output = CaptureOutput::default();
     interp.set_output(Box::new(output.clone()));
     let unit = match interp.compile("<test>", program) {
@@ -123,7 +124,8 @@ fn stmt(depth: u32) -> BoxedStrategy<String> {
         1 => (sub.clone(), e.clone()).prop_map(|(a, c)| format!("REPEAT {a} UNTIL {c};")),
         1 => prop::collection::vec(sub.clone(), 1..4).prop_map(|s| format!("BEGIN {} END;", s.join(" "))),
         1 => (sub.clone(), sub.clone()).prop_map(|(a, b)| format!("TRY {a} CATCH(E) {b} END;")),
-        1 => (e, sub).prop_map(|(n, a)| format!("FOR L2 = 1 TO {n} DO {a}")),
+        1 => (e.clone(), sub.clone()).prop_map(|(n, a)| format!("FOR L2 = 1 TO {n} DO {a}")),
+        1 => (e.clone(), e.clone(), e, sub).prop_map(|(f, l, b, a)| format!("FOR L1 = {f} TO {l} BY {b} DO {a}")),
     ]
     .boxed()
 }
@@ -200,6 +202,16 @@ fn register_code_agrees_on_known_cases() {
         "H: SUBR(A); RETURN(A + 'X'); END; F: SUBR(A); RETURN(H(A - 1) * 2); END; \
          G: SUBR; RETURN(F(2) + 1); END; G;",
         "F: SUBR(A, B); RETURN(A - B); END; G: SUBR(N); RETURN(F(N, N * 2) + F(1, <1, 2> + N)); END; G(4);",
+        // FOR loops as register code: integers, reals (computed from the start), a step
+        // down, no pass, the largest integer, a BRANCH out, a RETURN, nesting, bad bounds.
+        "F: SUBR(N); S: NEW 0; FOR I = 1 TO N DO S = S + I; FOR X = 0 TO 1 BY 0.1 DO S = S + X; RETURN(S); END; F(10);",
+        "F: SUBR; S: NEW <>; FOR I = 5 TO 1 BY -2 DO S = S | <I>; FOR I = 1 TO 0 DO S = S | <0>; RETURN(S); END; F;",
+        "F: SUBR; S: NEW 0; FOR I = 9223372036854775806 TO 9223372036854775807 DO S = S + 1; RETURN(S); END; F;",
+        "F: SUBR(N); FOR I = 1 TO N DO BEGIN IF I EQ 3 THEN BRANCH OUT; END; RETURN(0); OUT: RETURN(I); END; F(5);",
+        "F: SUBR(N); FOR I = 1 TO N DO FOR J = 1 TO N DO IF I * J EQ 6 THEN RETURN(<I, J>); END; F(4);",
+        "F: SUBR(N); I: NEW 0; FOR I = 1 TO N BY 0 DO DISPLAY(I); END; TRY F(2); CATCH(E) DISPLAY(E(1)); END; \
+         G: SUBR(N); FOR I = 'A' TO N DO DISPLAY(I); END; G(2);",
+        "G = 0; F: SUBR(N); FOR G = 1 TO N DO DISPLAY(G); RETURN(G); END; F(3); DISPLAY(G);",
     ];
     for case in cases {
         assert_eq!(outcome(case, true), outcome(case, false), "{case}");

@@ -91,6 +91,14 @@ pub(crate) enum Op {
         span: Span,
         stmt: u32,
     },
+    /// Before the right side of an `UpdateLocal` that is computed: a variable `slot` with no
+    /// value runs the statement `Code::stmts[stmt]` as the tree-walker does (and its error),
+    /// and goes on at `skip`.
+    UpdateCheck {
+        slot: u32,
+        stmt: u32,
+        skip: u32,
+    },
     /// Pushes an argument of the call being made onto the value stack, above the frame.
     Push(Operand),
     /// Pushes `a op b` as an argument.
@@ -129,6 +137,28 @@ pub(crate) enum Op {
         b: Operand,
         when: bool,
         target: u32,
+        span: Span,
+    },
+    /// A `FOR` loop begins: `first`, `last` and `step` (1 without one) checked to be
+    /// numbers (the errors at their spans) and the step not 0 (at `span`), the loop's state
+    /// in the four registers from `state`; no pass to make, on to `exit`; else the pass's
+    /// tick and the variable stored (at `span`), on to the body.
+    ForPrep {
+        first: Operand,
+        last: Operand,
+        step: Option<Operand>,
+        spans: [Span; 3],
+        var: Place,
+        state: u32,
+        exit: u32,
+        span: Span,
+    },
+    /// A `FOR` loop's pass is over: the variable's next value, and if there is a pass to
+    /// make, its tick, the variable stored and back to `body`; else on.
+    ForNext {
+        var: Place,
+        state: u32,
+        body: u32,
         span: Span,
     },
     /// Jumps to `target` when the condition `cond` is `when`.
@@ -178,9 +208,13 @@ pub(crate) struct Code {
 /// user subroutine that takes them (its arity checked already): such a call needs no
 /// `CallCheck` before its arguments.
 pub(crate) fn lower(body: &Block, n_slots: usize, checked: &dyn Fn(GlobalId, usize) -> bool) -> Code {
+    // Each `FOR` keeps its state in registers of its own, after the slots and before the
+    // temporaries (which every statement reuses).
+    let n_loops = body.stmts.iter().map(count_loops).sum::<u32>();
     let mut lowering = Lowering {
         code: Code::default(),
-        n_slots: n_slots as u32,
+        n_slots: n_slots as u32 + LOOP_REGISTERS * n_loops,
+        next_loop: n_slots as u32,
         next_temp: 0,
         max_temps: 0,
         open: Vec::new(),
@@ -195,10 +229,30 @@ pub(crate) fn lower(body: &Block, n_slots: usize, checked: &dyn Fn(GlobalId, usi
     lowering.code
 }
 
+/// Registers a `FOR` loop's state takes: the current value, the last, the step, and the
+/// count of passes (for a loop over reals).
+pub(crate) const LOOP_REGISTERS: u32 = 4;
+
+/// How many `FOR` loops a statement has, its own and those in it.
+fn count_loops(stmt: &Stmt) -> u32 {
+    match &stmt.kind {
+        StmtKind::For { body, .. } => 1 + count_loops(body),
+        StmtKind::If { then_branch, else_branch, .. } => {
+            count_loops(then_branch) + else_branch.as_deref().map_or(0, count_loops)
+        }
+        StmtKind::While { body, .. } => count_loops(body),
+        StmtKind::Repeat { body, .. } | StmtKind::Block(body) => body.stmts.iter().map(count_loops).sum(),
+        _ => 0,
+    }
+}
+
 struct Lowering<'c> {
     code: Code,
     checked: &'c dyn Fn(GlobalId, usize) -> bool,
+    /// The registers before the temporaries: the frame's slots and the loops' state.
     n_slots: u32,
+    /// The next loop's state registers.
+    next_loop: u32,
     next_temp: u32,
     max_temps: u32,
     /// The blocks being lowered, innermost last (indices into `Code::labels`).
@@ -354,18 +408,56 @@ impl Lowering<'_> {
                 let at = self.emit(Op::Jump(0));
                 fixups.push((at, *label, stmt.span));
             }
-            StmtKind::Update { place: Place::Local(slot), op, rhs, span, .. } if is_operand(rhs) => {
-                let rhs = self.expr(rhs);
+            StmtKind::Update { place: Place::Local(slot), op, rhs, span, .. } => {
                 self.code.stmts.push(stmt.clone());
                 let stmt = self.code.stmts.len() as u32 - 1;
+                // The variable is looked at before a computed right side, as the
+                // tree-walker does.
+                let check = (!is_operand(rhs)).then(|| self.emit(Op::UpdateCheck { slot: *slot, stmt, skip: 0 }));
+                let rhs = self.expr(rhs);
                 self.emit(Op::UpdateLocal { slot: *slot, op: *op, rhs, span: *span, stmt });
+                if let Some(check) = check {
+                    let end = self.pc();
+                    if let Op::UpdateCheck { skip, .. } = &mut self.code.ops[check] {
+                        *skip = end;
+                    }
+                }
+            }
+            StmtKind::For { var, first, last, step, body } => {
+                // Operands in order, each variable read copied when a later one runs code.
+                let later_runs_code = |rest: &[Option<&Expr>]| rest.iter().flatten().any(|e| !is_operand(e));
+                let a = self.expr(first);
+                let a = self.hold(a, later_runs_code(&[Some(last), step.as_ref()]));
+                let b = self.expr(last);
+                let b = self.hold(b, later_runs_code(&[step.as_ref()]));
+                let c = step.as_ref().map(|step| self.expr(step));
+                let spans = [first.span, last.span, step.as_ref().map_or(first.span, |step| step.span)];
+                let state = self.next_loop;
+                self.next_loop += LOOP_REGISTERS;
+                let prep = self.emit(Op::ForPrep {
+                    first: a,
+                    last: b,
+                    step: c,
+                    spans,
+                    var: *var,
+                    state,
+                    exit: 0,
+                    span: stmt.span,
+                });
+                let top = self.pc();
+                self.next_temp = 0;
+                self.stmt(body, fixups);
+                self.emit(Op::ForNext { var: *var, state, body: top, span: stmt.span });
+                let exit = self.pc();
+                if let Op::ForPrep { exit: at, .. } = &mut self.code.ops[prep] {
+                    *at = exit;
+                }
             }
             StmtKind::Nop => {}
             StmtKind::TopExpr(_)
             | StmtKind::Update { .. }
             | StmtKind::AssignIndex { .. }
             | StmtKind::InitStatic(..)
-            | StmtKind::For { .. }
             | StmtKind::Try { .. } => {
                 self.code.stmts.push(stmt.clone());
                 self.code.chains.push(self.open.iter().rev().copied().collect());

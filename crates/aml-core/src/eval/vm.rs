@@ -7,8 +7,9 @@
 //! the same messages at the same spans.
 
 use super::exec::{Exc, Flow, FrameInfo, R};
+use super::ir::Place;
 use super::ir::{ExprKind, GlobalId};
-use super::lower::{Code, Op, Operand};
+use super::lower::{Code, LOOP_REGISTERS, Op, Operand};
 use super::{GlobalKind, Interpreter, UserSubr};
 use crate::builtins;
 use crate::builtins::arith::int_op;
@@ -55,148 +56,198 @@ impl Interpreter {
                     }
                 };
                 pc += 1;
-                let value = match op {
-                    &(Op::Call { id, n_args, dst, span } | Op::CallBinary { id, n_args, dst, span, .. }) => {
-                        if let &Op::CallBinary { op, a, b, arg_span, .. } = op {
-                            if let Some((x, y)) = self.int_pair(a, b)
-                                && let Some(z) = int_op(op, x, y)
-                            {
-                                self.stack.push(Some(Value::Int(z)));
-                            } else {
-                                match self.binary(code, op, a, b, arg_span) {
-                                    Ok(value) => self.stack.push(Some(value)),
-                                    Err(exc) => break 'fail exc,
-                                }
-                            }
-                        }
-                        let n_args = n_args as usize;
-                        let base = self.stack.len() - n_args;
-                        let global = &self.globals[id as usize];
-                        let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
-                            (global.kind, &global.value, self.register_code && self.observer.is_none())
-                        else {
-                            match self.call_other(id, base, n_args, dst, span) {
-                                Ok(()) => continue 'run,
+                let (id, n_args, dst, span) = match op {
+                    &Op::Call { id, n_args, dst, span } => (id, n_args, dst, span),
+                    Op::CallBinary { id, n_args, dst, span, op, a, b, arg_span } => {
+                        if let Some((x, y)) = self.int_pair(*a, *b)
+                            && let Some(z) = int_op(*op, x, y)
+                        {
+                            self.stack.push(Some(Value::Int(z)));
+                        } else {
+                            match self.binary(code, *op, *a, *b, *arg_span) {
+                                Ok(value) => self.stack.push(Some(value)),
                                 Err(exc) => break 'fail exc,
                             }
+                        }
+                        (*id, *n_args, *dst, *span)
+                    }
+                    _ => {
+                        let value = match op {
+                            // An integer returned to a caller in this loop: straight to its
+                            // register, no value moved on the way.
+                            Op::ReturnBinary { op, a, b, .. }
+                                if self.frames.len() > floor
+                                    && let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(z) = int_op(*op, x, y) =>
+                            {
+                                self.deliver_int(z);
+                                (cur, pc) = self.leave_code();
+                                code = &defs[cur as usize].code;
+                                continue 'run;
+                            }
+                            Op::Return(Some(value))
+                                if self.frames.len() > floor
+                                    && let Some(z) = self.int_of(*value) =>
+                            {
+                                self.deliver_int(z);
+                                (cur, pc) = self.leave_code();
+                                code = &defs[cur as usize].code;
+                                continue 'run;
+                            }
+                            Op::Return(value) => match value {
+                                Some(value) => match self.operand(code, *value) {
+                                    Ok(value) => Some(value),
+                                    Err(exc) => break 'fail exc,
+                                },
+                                None => None,
+                            },
+                            Op::ReturnBinary { op, a, b, span } => match self.int_pair(*a, *b) {
+                                Some((x, y)) if let Some(z) = int_op(*op, x, y) => Some(Value::Int(z)),
+                                _ => match self.binary(code, *op, *a, *b, *span) {
+                                    Ok(value) => Some(value),
+                                    Err(exc) => break 'fail exc,
+                                },
+                            },
+                            // Integers where they stand: no value made and moved to compare them,
+                            // or to push their sum.
+                            Op::JumpIfCompare { op, a, b, when, target, .. }
+                                if let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(truth) = int_op(*op, x, y) =>
+                            {
+                                if (truth != 0) == *when {
+                                    pc = *target as usize;
+                                }
+                                continue 'run;
+                            }
+                            Op::PushBinary { op, a, b, .. }
+                                if let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(z) = int_op(*op, x, y) =>
+                            {
+                                self.stack.push(Some(Value::Int(z)));
+                                continue 'run;
+                            }
+                            Op::Binary { op, dst, a, b, .. }
+                                if let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(z) = int_op(*op, x, y) =>
+                            {
+                                self.set_int(*dst, z);
+                                continue 'run;
+                            }
+                            // A loop's `I = I + 1`, `S = S + X` on integers, in place.
+                            Op::UpdateLocal { slot, op, rhs, .. }
+                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *slot as usize)
+                                    && let Some(y) = self.int_of(*rhs)
+                                    && let Some(z) = int_op(*op, *x, y) =>
+                            {
+                                self.set_int(*slot, z);
+                                continue 'run;
+                            }
+                            Op::UpdateCheck { slot, .. }
+                                if matches!(self.stack.get(self.base + *slot as usize), Some(Some(_))) =>
+                            {
+                                continue 'run;
+                            }
+                            // The next pass of a `FOR` over integers into a local.
+                            Op::ForNext { var: Place::Local(slot), state, body, span }
+                                if let Some((current, last, step)) = self.int_loop(*state) =>
+                            {
+                                match current.checked_add(step) {
+                                    Some(next) if (step > 0 && next <= last) || (step < 0 && next >= last) => {
+                                        if let Err(exc) = self.tick(*span) {
+                                            break 'fail exc;
+                                        }
+                                        self.set_int(*state, next);
+                                        self.set_int(*slot, next);
+                                        pc = *body as usize;
+                                    }
+                                    _ => {}
+                                }
+                                continue 'run;
+                            }
+                            Op::Tick(span) => match self.tick(*span) {
+                                Ok(()) => continue 'run,
+                                Err(exc) => break 'fail exc,
+                            },
+                            Op::Jump(target) => {
+                                pc = *target as usize;
+                                continue 'run;
+                            }
+                            _ => match self.step(code, op, &mut pc) {
+                                Ok(Control::Next) => continue 'run,
+                                Ok(Control::Leave(flow)) => {
+                                    if self.frames.len() == floor {
+                                        return Ok(flow);
+                                    }
+                                    match flow {
+                                        Flow::Return => self.returned.take(),
+                                        _ => None,
+                                    }
+                                }
+                                Err(exc) => break 'fail exc,
+                            },
                         };
-                        // Checked again: the callee may have been redefined with another
-                        // arity since the call was compiled without a `CallCheck`.
-                        if let Err(exc) = self.check_arity(subr, n_args, span) {
-                            self.stack.truncate(base);
-                            break 'fail exc;
+                        // The frame returns `value`.
+                        if self.frames.len() == floor {
+                            self.returned = value;
+                            return Ok(Flow::Return);
                         }
-                        let def = subr.def_id;
-                        if def as usize >= defs.len() {
-                            // Defined since the loop began.
-                            defs = self.defs.clone();
-                        }
-                        let callee = &defs[def as usize];
-                        if let Err(exc) = self.may_enter(callee, span) {
-                            self.stack.truncate(base);
-                            break 'fail exc;
-                        }
-                        let call = Location { file: self.file, span };
-                        let (caller, caller_base) = (cur, self.base);
-                        self.frames.push(FrameInfo { def, base, call, caller, caller_base, pc: pc as u32, dst, id });
-                        self.base = base;
-                        self.file = callee.file;
-                        self.depth += 1;
-                        let end = base + callee.code.n_regs as usize;
-                        while self.stack.len() < end {
-                            self.stack.push(None);
-                        }
-                        cur = def;
-                        pc = 0;
-                        code = &callee.code;
-                        if n_args < callee.params.len()
-                            && let Err(exc) = self.defaults(callee, n_args)
-                        {
-                            // In no statement of the callee.
-                            (cur, pc) = self.unwind(&defs, cur, None, exc, floor)?;
-                            code = &defs[cur as usize].code;
-                        }
-                        continue 'run;
-                    }
-                    // An integer returned to a caller in this loop: straight to its
-                    // register, no value moved on the way.
-                    Op::ReturnBinary { op, a, b, .. }
-                        if self.frames.len() > floor
-                            && let Some((x, y)) = self.int_pair(*a, *b)
-                            && let Some(z) = int_op(*op, x, y) =>
-                    {
-                        self.deliver_int(z);
+                        let delivered = self.deliver(value);
                         (cur, pc) = self.leave_code();
                         code = &defs[cur as usize].code;
-                        continue 'run;
-                    }
-                    Op::Return(Some(value))
-                        if self.frames.len() > floor
-                            && let Some(z) = self.int_of(*value) =>
-                    {
-                        self.deliver_int(z);
-                        (cur, pc) = self.leave_code();
-                        code = &defs[cur as usize].code;
-                        continue 'run;
-                    }
-                    Op::Return(value) => match value {
-                        Some(value) => match self.operand(code, *value) {
-                            Ok(value) => Some(value),
+                        match delivered {
+                            Ok(()) => continue 'run,
                             Err(exc) => break 'fail exc,
-                        },
-                        None => None,
-                    },
-                    Op::ReturnBinary { op, a, b, span } => match self.int_pair(*a, *b) {
-                        Some((x, y)) if let Some(z) = int_op(*op, x, y) => Some(Value::Int(z)),
-                        _ => match self.binary(code, *op, *a, *b, *span) {
-                            Ok(value) => Some(value),
-                            Err(exc) => break 'fail exc,
-                        },
-                    },
-                    // Integers where they stand: no value made and moved to compare them,
-                    // or to push their sum.
-                    Op::JumpIfCompare { op, a, b, when, target, .. }
-                        if let Some((x, y)) = self.int_pair(*a, *b)
-                            && let Some(truth) = int_op(*op, x, y) =>
-                    {
-                        if (truth != 0) == *when {
-                            pc = *target as usize;
                         }
-                        continue 'run;
                     }
-                    Op::PushBinary { op, a, b, .. }
-                        if let Some((x, y)) = self.int_pair(*a, *b)
-                            && let Some(z) = int_op(*op, x, y) =>
-                    {
-                        self.stack.push(Some(Value::Int(z)));
-                        continue 'run;
-                    }
-                    _ => match self.step(code, op, &mut pc) {
-                        Ok(Control::Next) => continue 'run,
-                        Ok(Control::Leave(flow)) => {
-                            if self.frames.len() == floor {
-                                return Ok(flow);
-                            }
-                            match flow {
-                                Flow::Return => self.returned.take(),
-                                _ => None,
-                            }
-                        }
-                        Err(exc) => break 'fail exc,
-                    },
                 };
-                // The frame returns `value`.
-                if self.frames.len() == floor {
-                    self.returned = value;
-                    return Ok(Flow::Return);
+                let n_args = n_args as usize;
+                let base = self.stack.len() - n_args;
+                let global = &self.globals[id as usize];
+                let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
+                    (global.kind, &global.value, self.register_code && self.observer.is_none())
+                else {
+                    match self.call_other(id, base, n_args, dst, span) {
+                        Ok(()) => continue 'run,
+                        Err(exc) => break 'fail exc,
+                    }
+                };
+                // Checked again: the callee may have been redefined with another
+                // arity since the call was compiled without a `CallCheck`.
+                if let Err(exc) = self.check_arity(subr, n_args, span) {
+                    self.stack.truncate(base);
+                    break 'fail exc;
                 }
-                let delivered = self.deliver(value);
-                (cur, pc) = self.leave_code();
-                code = &defs[cur as usize].code;
-                match delivered {
-                    Ok(()) => continue 'run,
-                    Err(exc) => exc,
+                let def = subr.def_id;
+                if def as usize >= defs.len() {
+                    // Defined since the loop began.
+                    defs = self.defs.clone();
                 }
+                let callee = &defs[def as usize];
+                if let Err(exc) = self.may_enter(callee, span) {
+                    self.stack.truncate(base);
+                    break 'fail exc;
+                }
+                let call = Location { file: self.file, span };
+                let (caller, caller_base) = (cur, self.base);
+                self.frames.push(FrameInfo { def, base, call, caller, caller_base, pc: pc as u32, dst, id });
+                self.base = base;
+                self.file = callee.file;
+                self.depth += 1;
+                let end = base + callee.code.n_regs as usize;
+                while self.stack.len() < end {
+                    self.stack.push(None);
+                }
+                cur = def;
+                pc = 0;
+                code = &callee.code;
+                if n_args < callee.params.len()
+                    && let Err(exc) = self.defaults(callee, n_args)
+                {
+                    // In no statement of the callee.
+                    (cur, pc) = self.unwind(&defs, cur, None, exc, floor)?;
+                    code = &defs[cur as usize].code;
+                }
+                continue 'run;
             };
             // `exc` happened at the operation before `pc` in `cur`'s code.
             (cur, pc) = self.unwind(&defs, cur, Some(pc - 1), exc, floor)?;
@@ -235,8 +286,10 @@ impl Interpreter {
     fn deliver_int(&mut self, z: i64) {
         let frame = self.frames.last().expect("a frame entered by register code");
         if let Some(dst) = frame.dst {
-            let register = frame.caller_base + dst as usize;
-            self.stack[register] = Some(Value::Int(z));
+            match &mut self.stack[frame.caller_base + dst as usize] {
+                Some(Value::Int(x)) => *x = z,
+                register => *register = Some(Value::Int(z)),
+            }
         }
     }
 
@@ -410,6 +463,12 @@ impl Interpreter {
                     self.exec_stmt(&code.stmts[*stmt as usize])?;
                 }
             }
+            Op::UpdateCheck { slot, stmt, skip } => {
+                if self.stack[self.base + *slot as usize].is_none() {
+                    self.exec_stmt(&code.stmts[*stmt as usize])?;
+                    *pc = *skip as usize;
+                }
+            }
             Op::Push(operand) => {
                 let value = self.operand(code, *operand)?;
                 self.stack.push(Some(value));
@@ -436,6 +495,43 @@ impl Interpreter {
                     *pc = *target as usize;
                 }
             }
+            Op::ForPrep { first, last, step, spans, var, state, exit, span } => {
+                let values = [
+                    self.operand(code, *first)?,
+                    self.operand(code, *last)?,
+                    match step {
+                        Some(step) => self.operand(code, *step)?,
+                        None => Value::Int(1),
+                    },
+                ];
+                for (value, at) in values.iter().zip(spans) {
+                    if !value.is_number() {
+                        let message = format!("FOR needs numbers, found {}", value.describe());
+                        return Err(self.fail(*at, ErrorKind::Type, message));
+                    }
+                }
+                if values[2].as_f64() == Some(0.0) {
+                    return Err(self.fail(*span, ErrorKind::Value, "the step of a FOR loop cannot be 0"));
+                }
+                let [first, last, step] = match values {
+                    ints @ [Value::Int(_), Value::Int(_), Value::Int(_)] => ints,
+                    reals => reals.map(|value| Value::Real(value.as_f64().unwrap_or(0.0))),
+                };
+                let current = first.clone();
+                for (at, value) in [first, last, step, Value::Int(0)].into_iter().enumerate() {
+                    self.set(*state + at as u32, value);
+                }
+                if !self.pass(*state, current, *var, *span)? {
+                    *pc = *exit as usize;
+                }
+            }
+            Op::ForNext { var, state, body, span } => {
+                if let Some(current) = self.next_pass(*state)
+                    && self.pass(*state, current, *var, *span)?
+                {
+                    *pc = *body as usize;
+                }
+            }
             Op::JumpIf { cond, when, target, span } => {
                 let value = self.operand(code, *cond)?;
                 if self.truthy(&value, *span)? == *when {
@@ -454,6 +550,63 @@ impl Interpreter {
         Ok(Control::Next)
     }
 
+    /// A `FOR` loop's pass with the variable at `current`, if it has one to make (as
+    /// `Interpreter::exec_for` decides): its tick, the variable stored, its value kept in
+    /// the loop's state (registers from `state`: current or first, last, step, count).
+    fn pass(&mut self, state: u32, current: Value, var: Place, span: Span) -> R<bool> {
+        let register = |at: u32| self.stack.get(self.base + (state + at) as usize).and_then(Option::as_ref);
+        let more = match (&current, register(1), register(2)) {
+            (Value::Int(current), Some(Value::Int(last)), Some(Value::Int(step))) => {
+                (*step > 0 && current <= last) || (*step < 0 && current >= last)
+            }
+            (Value::Real(current), Some(Value::Real(last)), Some(Value::Real(step))) => {
+                (*step > 0.0 && current <= last) || (*step < 0.0 && current >= last)
+            }
+            _ => false,
+        };
+        if !more {
+            return Ok(false);
+        }
+        self.tick(span)?;
+        if let Value::Int(_) = current {
+            self.set(state, current.clone());
+        }
+        match var {
+            Place::Local(slot) => self.set(slot, current),
+            place => self.store(place, current, span)?,
+        }
+        Ok(true)
+    }
+
+    /// A `FOR` loop's state when it goes over integers: the current value, the last, the
+    /// step.
+    #[inline(always)]
+    fn int_loop(&self, state: u32) -> Option<(i64, i64, i64)> {
+        let at = self.base + state as usize;
+        match self.stack.get(at..at + 3)? {
+            [Some(Value::Int(current)), Some(Value::Int(last)), Some(Value::Int(step))] => {
+                Some((*current, *last, *step))
+            }
+            _ => None,
+        }
+    }
+
+    /// The next value of a `FOR` loop's variable: an integer stepped (none past the
+    /// largest), or a real computed from the start for the next count, so that rounding does
+    /// not accumulate.
+    fn next_pass(&mut self, state: u32) -> Option<Value> {
+        let at = self.base + state as usize;
+        match self.stack.get(at..at + LOOP_REGISTERS as usize)? {
+            [Some(Value::Int(current)), _, Some(Value::Int(step)), _] => current.checked_add(*step).map(Value::Int),
+            [Some(Value::Real(first)), _, Some(Value::Real(step)), Some(Value::Int(count))] => {
+                let (first, step, count) = (*first, *step, *count + 1);
+                self.set(state + 3, Value::Int(count));
+                Some(Value::Real(first + count as f64 * step))
+            }
+            _ => None,
+        }
+    }
+
     /// Truncates the stack to `from`: numbers go without a call to drop them.
     #[inline(always)]
     fn drop_registers(&mut self, from: usize) {
@@ -464,6 +617,15 @@ impl Interpreter {
                     value => drop(value),
                 }
             }
+        }
+    }
+
+    /// `set(register, Value::Int(z))`, in place over an integer (no call to drop it).
+    #[inline(always)]
+    fn set_int(&mut self, register: u32, z: i64) {
+        match &mut self.stack[self.base + register as usize] {
+            Some(Value::Int(x)) => *x = z,
+            register => *register = Some(Value::Int(z)),
         }
     }
 
