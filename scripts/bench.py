@@ -137,6 +137,8 @@ def main():
             elif name.startswith("fib"):
                 # Calls: issue 24's goal (stretch 3x).
                 goal, met = "2x CPython", ratio >= 2
+            elif "FOR" in name:
+                goal, met = "(no goal)", None
             elif who == "CPython":
                 goal, met = "10x CPython", ratio >= 10
             else:

@@ -1,10 +1,12 @@
 //! Running a subroutine's register code (`lower.rs`) in its frame on the value stack.
 //!
 //! The frame's registers are `stack[base..base + n_regs]`: the slots the tree-walker uses,
-//! then the temporaries. A call of a user subroutine pushes its arguments above them, one
-//! by one as they are computed, and enters it as every call does (`Interpreter::enter`: depth, stop flag and step budget,
-//! the frame's record, the call stack of an error). Errors are the tree-walker's, raised with
-//! the same messages at the same spans.
+//! each `FOR` loop's state, then the temporaries. A call of a user subroutine pushes its
+//! arguments above them, one by one as they are computed, and enters it with the checks
+//! every call makes (`Interpreter::enter`: arity, depth, stop flag and step budget, the
+//! frame's record); a callee with register code runs in the same loop, anything else
+//! through `enter` or as a value. Errors are the tree-walker's, raised with the same
+//! messages at the same spans, with the same call stacks.
 
 use super::exec::{Exc, Flow, FrameInfo, R};
 use super::ir::Place;
@@ -19,6 +21,19 @@ use crate::syntax::ast::BinOp;
 use crate::value::Value;
 use std::sync::Arc;
 
+/// A snapshot of `Interpreter::defs`, which the loop borrows code from.
+type Defs = Arc<Vec<Arc<UserSubr>>>;
+
+/// The code of definition `def`: from the snapshot, or the loop's first subroutine's before
+/// there is one (it is the only one running then).
+#[inline(always)]
+fn code_of<'a>(defs: &'a Option<Defs>, entry: &'a UserSubr, def: u32) -> &'a Code {
+    match defs {
+        Some(defs) => &defs[def as usize].code,
+        None => &entry.code,
+    }
+}
+
 /// What an operation run by `step` tells the loop.
 pub(super) enum Control {
     Next,
@@ -28,17 +43,18 @@ pub(super) enum Control {
 }
 
 impl Interpreter {
-    /// Runs `subr`'s register code in the frame that starts at `self.base` (its slots set
+    /// Runs `entry`'s register code in the frame that starts at `self.base` (its slots set
     /// up). A call of a user subroutine from it runs in the same loop: its frame's record
     /// (`FrameInfo`, above the length `frames` had when the loop began) keeps where the
     /// caller goes on, and the code is borrowed from a snapshot of the definitions (they
     /// are only ever added to), so register code calling register code grows no native
     /// stack and counts no references.
-    pub(super) fn run_code(&mut self, subr: &UserSubr) -> R<Flow> {
+    pub(super) fn run_code(&mut self, entry: &UserSubr) -> R<Flow> {
         let floor = self.frames.len();
-        let mut defs = self.defs.clone();
-        let mut cur = subr.def_id;
-        let mut code: &Code = &subr.code;
+        // Taken at the first call (a body that calls nothing counts no reference).
+        let mut defs: Option<Defs> = None;
+        let mut cur = entry.def_id;
+        let mut code: &Code = &entry.code;
         let mut pc = 0;
         'run: loop {
             let exc: Box<Exc> = 'fail: {
@@ -49,7 +65,7 @@ impl Interpreter {
                     }
                     let delivered = self.deliver(None);
                     (cur, pc) = self.leave_code();
-                    code = &defs[cur as usize].code;
+                    code = code_of(&defs, entry, cur);
                     match delivered {
                         Ok(()) => continue 'run,
                         Err(exc) => break 'fail exc,
@@ -82,7 +98,7 @@ impl Interpreter {
                             {
                                 self.deliver_int(z);
                                 (cur, pc) = self.leave_code();
-                                code = &defs[cur as usize].code;
+                                code = code_of(&defs, entry, cur);
                                 continue 'run;
                             }
                             Op::Return(Some(value))
@@ -91,7 +107,7 @@ impl Interpreter {
                             {
                                 self.deliver_int(z);
                                 (cur, pc) = self.leave_code();
-                                code = &defs[cur as usize].code;
+                                code = code_of(&defs, entry, cur);
                                 continue 'run;
                             }
                             Op::Return(value) => match value {
@@ -193,7 +209,7 @@ impl Interpreter {
                         }
                         let delivered = self.deliver(value);
                         (cur, pc) = self.leave_code();
-                        code = &defs[cur as usize].code;
+                        code = code_of(&defs, entry, cur);
                         match delivered {
                             Ok(()) => continue 'run,
                             Err(exc) => break 'fail exc,
@@ -218,11 +234,12 @@ impl Interpreter {
                     break 'fail exc;
                 }
                 let def = subr.def_id;
-                if def as usize >= defs.len() {
-                    // Defined since the loop began.
-                    defs = self.defs.clone();
-                }
-                let callee = &defs[def as usize];
+                let snapshot = match &mut defs {
+                    Some(snapshot) if (def as usize) < snapshot.len() => snapshot,
+                    // The first call, or a callee defined since the snapshot was taken.
+                    defs => defs.insert(self.defs.clone()),
+                };
+                let callee = &snapshot[def as usize];
                 if let Err(exc) = self.may_enter(callee, span) {
                     self.stack.truncate(base);
                     break 'fail exc;
@@ -244,14 +261,14 @@ impl Interpreter {
                     && let Err(exc) = self.defaults(callee, n_args)
                 {
                     // In no statement of the callee.
-                    (cur, pc) = self.unwind(&defs, cur, None, exc, floor)?;
-                    code = &defs[cur as usize].code;
+                    (cur, pc) = self.unwind(defs.as_deref(), entry, cur, None, exc, floor)?;
+                    code = code_of(&defs, entry, cur);
                 }
                 continue 'run;
             };
             // `exc` happened at the operation before `pc` in `cur`'s code.
-            (cur, pc) = self.unwind(&defs, cur, Some(pc - 1), exc, floor)?;
-            code = &defs[cur as usize].code;
+            (cur, pc) = self.unwind(defs.as_deref(), entry, cur, Some(pc - 1), exc, floor)?;
+            code = code_of(&defs, entry, cur);
         }
     }
 
@@ -347,14 +364,18 @@ impl Interpreter {
     #[inline(never)]
     fn unwind(
         &mut self,
-        defs: &[Arc<UserSubr>],
+        defs: Option<&Vec<Arc<UserSubr>>>,
+        entry: &UserSubr,
         mut cur: u32,
         mut at: Option<usize>,
         mut exc: Box<Exc>,
         floor: usize,
     ) -> R<(u32, usize)> {
         loop {
-            let subr = &defs[cur as usize];
+            let subr = match defs {
+                Some(defs) => &defs[cur as usize],
+                None => entry,
+            };
             if let Some(at) = at {
                 match self.recover(&subr.code, at, exc) {
                     Ok(pc) => return Ok((cur, pc)),
