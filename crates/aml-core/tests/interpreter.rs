@@ -247,6 +247,16 @@ fn deep_recursion_is_an_error_not_a_stack_overflow() {
     assert_eq!(value.ok().flatten().map(|v| v.repr()), Some("9000".into()));
     let error = run(&mut interp, "D(20000);").err();
     assert_eq!(error.map(|e| e.kind), Some(ErrorKind::Recursion));
+    // Recursion that alternates calls register code makes in its own loop (A's of B) with
+    // calls that nest on the native stack (B's of A, from a TRY, which the tree-walker
+    // runs): every other level, the odd ones, takes native stack, and it still grows on
+    // demand (it once checked at every 16th level, which none of these calls is).
+    let value = run(
+        &mut interp,
+        "B: SUBR(N); IF N LE 0 THEN RETURN(0); TRY RETURN(A(N - 1) + 1); CATCH(E) RETURN(-1); END; END; \
+         A: SUBR(N); RETURN(B(N - 1) + 1); END; A(9000);",
+    );
+    assert_eq!(value.ok().flatten().map(|v| v.repr()), Some("9001".into()));
 }
 
 #[test]

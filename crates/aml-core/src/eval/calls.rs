@@ -212,11 +212,15 @@ impl Interpreter {
             dst: None,
             id: 0,
         });
-        let result = if self.depth.is_multiple_of(STACK_CHECK_EVERY) {
+        // Counted apart from `depth`: the calls register code makes in its own loop take no
+        // native stack, so every so many of these nested calls is not every so many levels.
+        self.nested_enters += 1;
+        let result = if self.nested_enters.is_multiple_of(STACK_CHECK_EVERY) {
             stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || self.run_body(subr, n_args))
         } else {
             self.run_body(subr, n_args)
         };
+        self.nested_enters -= 1;
         self.frames.pop();
         self.depth -= 1;
         self.stack.truncate(base);

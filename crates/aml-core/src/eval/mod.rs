@@ -227,6 +227,8 @@ pub struct Interpreter {
     /// The source of the running code, for error locations.
     pub(crate) file: FileId,
     pub(crate) depth: usize,
+    /// Calls nested on the native stack (`Interpreter::enter`), for its checks of it.
+    pub(crate) nested_enters: usize,
     pub(crate) sources: SourceMap,
     pub(crate) robot: Option<Box<dyn Robot>>,
     pub(crate) output: Box<dyn Output>,
@@ -296,6 +298,7 @@ impl Interpreter {
             base: 0,
             file: FileId(0),
             depth: 0,
+            nested_enters: 0,
             sources: SourceMap::default(),
             robot: None,
             output: Box::new(DiscardOutput),
