@@ -109,6 +109,9 @@ fn stmt(depth: u32) -> BoxedStrategy<String> {
         1 => call(e.clone()).prop_map(|c| format!("{c};")),
         1 => prop::sample::select(vec!["L1 = L1 + 1;", "L1 = L1 * P1;", "L2 = L2 - 0.5;", "L1 = L1 / L2;"])
             .prop_map(str::to_string),
+        // `X = X op Y` with a computed right side (lowered with its check of X first).
+        1 => (prop::sample::select(vec!["L1", "L2", "P1"]), prop::sample::select(vec!["+", "-", "*"]), e.clone())
+            .prop_map(|(v, op, x)| format!("{v} = {v} {op} ({x} * 2);")),
         1 => Just("G = G + 1;".to_string()),
         1 => Just("BRANCH TOP;".to_string()),
     ];
