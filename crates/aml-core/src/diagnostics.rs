@@ -45,6 +45,9 @@ pub enum ErrorKind {
     Robot,
     /// No plan: the task is unsolvable, or the search gave up (`PLAN`, `PLANEX`).
     Plan,
+    /// Every branch of a `COBEGIN` left waits on an event no branch can signal (or a
+    /// `WAIT` outside `COBEGIN` on an event with no signal, which nothing could give).
+    Deadlock,
     /// `ABORT`: ends the program; not catchable.
     Abort,
     /// Stopped by the user (Ctrl-C); not catchable.
@@ -76,6 +79,7 @@ impl ErrorKind {
             ErrorKind::Reach => "REACH",
             ErrorKind::Robot => "ROBOT",
             ErrorKind::Plan => "PLAN",
+            ErrorKind::Deadlock => "DEADLOCK",
             ErrorKind::Abort => "ABORT",
             ErrorKind::Interrupt => "INTERRUPT",
             ErrorKind::Timeout => "TIMEOUT",
@@ -89,7 +93,7 @@ impl ErrorKind {
     }
 
     /// Every kind, in declaration order.
-    pub const ALL: [ErrorKind; 21] = [
+    pub const ALL: [ErrorKind; 22] = [
         ErrorKind::Name,
         ErrorKind::Type,
         ErrorKind::Shape,
@@ -107,6 +111,7 @@ impl ErrorKind {
         ErrorKind::Reach,
         ErrorKind::Robot,
         ErrorKind::Plan,
+        ErrorKind::Deadlock,
         ErrorKind::Abort,
         ErrorKind::Interrupt,
         ErrorKind::Timeout,
@@ -139,6 +144,7 @@ impl ErrorKind {
             ErrorKind::Reach => "out of reach",
             ErrorKind::Robot => "robot fault",
             ErrorKind::Plan => "no plan",
+            ErrorKind::Deadlock => "deadlock",
             ErrorKind::Abort => "aborted",
             ErrorKind::Interrupt => "interrupted",
             ErrorKind::Timeout => "time limit",

@@ -108,6 +108,8 @@ keywords! {
     Branch => "BRANCH",
     Try => "TRY",
     Catch => "CATCH",
+    Cobegin => "COBEGIN",
+    Coend => "COEND",
     Subr => "SUBR",
     New => "NEW",
     Static => "STATIC",
@@ -144,6 +146,9 @@ impl Keyword {
             Keyword::Branch => "LABEL: stmt; ... BRANCH(LABEL);: jumps to a labelled statement of the same body",
             Keyword::Try | Keyword::Catch => {
                 "TRY stmts CATCH(ERR) stmts END;: runs the second statements if the first raise an error; ERR is <'KIND', 'message', line>"
+            }
+            Keyword::Cobegin | Keyword::Coend => {
+                "COBEGIN stmt; ... COEND;: runs each statement (or BEGIN ... END block) as a branch, all at once in simulated time; ends when all have"
             }
             Keyword::Subr => {
                 "NAME: SUBR(A, B OPT 5); stmts END;: defines a subroutine; parameters are values, OPT gives a default"

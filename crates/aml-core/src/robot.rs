@@ -383,6 +383,39 @@ pub trait Robot: Send {
     fn move_refused(&mut self, joints: &[usize], goals: &[f64], message: &str) {
         let _ = (joints, goals, message);
     }
+    /// Starts a validated move that runs beside others (a `COBEGIN` branch's): it is
+    /// checked and started now, and runs a tick at each [`Robot::advance`]. Its joints are
+    /// none another running move commands (the interpreter sees to that).
+    fn start_move(&mut self, request: &MoveRequest) -> Result<Started, RobotFault> {
+        let _ = request;
+        Err(RobotFault::Other(format!("{} runs one move at a time: it cannot move in COBEGIN", self.info().name)))
+    }
+    /// One control tick ([`Robot::tick_seconds`]) of every move started with
+    /// [`Robot::start_move`] and not yet ended, or of the arm holding still when there are
+    /// none: the moves that ended in it, in the order they started, with their outcomes.
+    /// It polls `stop` as a move does (every running move then stops).
+    fn advance(&mut self, stop: &StopFlag) -> Vec<(usize, Result<MoveOutcome, RobotFault>)> {
+        let _ = self.delay(self.tick_seconds(), stop);
+        Vec::new()
+    }
+    /// Brings the running move `id` to a stop at its deceleration limit: it ends with
+    /// [`RobotFault::Stopped`] at a later [`Robot::advance`].
+    fn halt_move(&mut self, id: usize) {
+        let _ = id;
+    }
+    /// The simulated seconds one [`Robot::advance`] lets pass.
+    fn tick_seconds(&self) -> f64 {
+        0.001
+    }
+}
+
+/// What [`Robot::start_move`] did with a move.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Started {
+    /// It runs, with this number, at each [`Robot::advance`] until it ends.
+    Running(usize),
+    /// It needed no tick (it was there already) and is over.
+    Ended(MoveOutcome),
 }
 
 /// An affixed frame as it is now.

@@ -237,6 +237,15 @@ impl Generator<'_> {
                 self.args(3);
                 self.push(");");
             }
+            19 if self.below(2) == 0 => {
+                // Branches at once, synchronised on events now and then.
+                self.push("COBEGIN ");
+                for _ in 0..=self.below(3) {
+                    self.block_statement(depth + 1, in_subr);
+                    self.push(" ");
+                }
+                self.push("COEND;");
+            }
             _ => {
                 if let Some((name, params)) = self.subr() {
                     self.push(&name);
@@ -291,7 +300,23 @@ impl Generator<'_> {
     /// really moves, and sometimes not.
     fn robot_statement(&mut self) {
         let joint = self.pick(&JOINTS);
-        match self.below(8) {
+        match self.below(10) {
+            8 => {
+                let call = self.pick(&["EVENT", "SIGNAL", "SIGNAL", "WAIT"]);
+                let event = self.pick(&["'A'", "'B'", "'A'", "3"]);
+                self.push(call);
+                self.push("(");
+                self.push(event);
+                if call == "WAIT" && self.below(2) == 0 {
+                    let timeout = self.pick(&["0", "0.003", "-1"]);
+                    self.push(", ");
+                    self.push(timeout);
+                }
+                self.push(");");
+            }
+            9 => {
+                self.push("EVENT('A'); EVENT('B');");
+            }
             0 => {
                 self.push("MOVE(");
                 self.push(joint);

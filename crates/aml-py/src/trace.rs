@@ -67,6 +67,7 @@ pub fn read_trace_data(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDi
         r.set_item("column", step.column)?;
         r.set_item("text", &step.text)?;
         r.set_item("depth", step.depth)?;
+        r.set_item("branch", step.branch)?;
         r.set_item("subr", &step.subr)?;
         if step.event == "error" {
             r.set_item("kind", &step.kind)?;

@@ -274,7 +274,7 @@ impl Replay {
         if self.json {
             let statement = point.step.map(|s| {
                 json!({ "file": s.file, "line": s.line, "column": s.column, "text": s.text,
-                        "depth": s.depth, "subr": s.subr, "time_s": s.t_ns as f64 * 1e-9 })
+                        "depth": s.depth, "subr": s.subr, "branch": s.branch, "time_s": s.t_ns as f64 * 1e-9 })
             });
             let mut value = json!({
                 "time_s": point.t_ns as f64 * 1e-9,
@@ -322,7 +322,7 @@ impl Replay {
         }
         match point.step {
             Some(step) => out.push_str(&format!(
-                "t = {:.3} s  statement {} of {}  {}:{}:{}  depth {} in {}\n  {}\n",
+                "t = {:.3} s  statement {} of {}  {}:{}:{}  depth {} in {}{}\n  {}\n",
                 point.t_ns as f64 * 1e-9,
                 self.at + 1,
                 self.starts.len(),
@@ -331,6 +331,7 @@ impl Replay {
                 step.column,
                 step.depth,
                 step.subr,
+                if step.branch > 0 { format!(", branch {}", step.branch) } else { String::new() },
                 first_line(&step.text)
             )),
             None => out.push_str(&format!("t = {:.3} s  (no statement)\n", point.t_ns as f64 * 1e-9)),

@@ -191,6 +191,29 @@ fn ctrl_c_stops_a_long_move_and_pauses() {
     }
 }
 
+/// Ctrl-C during COBEGIN stops every branch (each move part way, a waiting branch too) and
+/// pauses at the COBEGIN; after `:abort` the session goes on with its variables.
+#[test]
+fn ctrl_c_stops_every_branch_of_cobegin() {
+    let mut s = start(&history_file("ctrlc-cobegin"));
+    enter(&mut s, "KEPT = 41; EVENT('NEVER');", READY);
+    // 40 s and 5 s of simulated time: a few seconds of wall time at most.
+    s.send_line("COBEGIN MOVE(JX, 0, <0.5, 10, 10>); MOVE(GRIPPER, 0.5, <0.5, 10, 10>); WAIT('NEVER', 1000); COEND;")
+        .unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(150));
+    s.send(ControlCode::EndOfText).unwrap_or_else(|e| panic!("{e}"));
+    let out = expect(&mut s, PAUSED);
+    assert!(out.contains("interrupted"), "{out}");
+    let out = enter(&mut s, ":where", PAUSED);
+    let jx = jx_of(&out);
+    assert!(jx > 0.0 && jx < 20.0, "the arm stopped part way: JX {jx}\n{out}");
+    enter(&mut s, ":abort", READY);
+    let out = enter(&mut s, "DISPLAY(KEPT + 1, QPOSITION(GRIPPER) GT 0.5);", READY);
+    assert!(out.contains("42 1"), "the variables are back and the gripper stopped short: {out}");
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
 #[test]
 fn history_is_kept_between_sessions() {
     let history = history_file("history");

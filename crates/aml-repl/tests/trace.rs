@@ -386,6 +386,41 @@ fn two_runs_give_identical_messages() {
     assert!(a == b, "the two traces' messages differ");
 }
 
+/// A concurrent program is as deterministic as a sequential one: two traced runs of a
+/// COBEGIN give the same messages, and `/program` says which branch ran each statement.
+#[test]
+fn cobegin_runs_are_identical_and_record_their_branches() {
+    let program = scratch("cobegin.aml");
+    let source = "EVENT('OPEN');\nCOBEGIN\n  BEGIN MOVE(GRIPPER, 2.5); SIGNAL('OPEN'); END;\n  BEGIN MOVE(<JX, JY>, <25, 20>); WAIT('OPEN'); MOVE(JZ, 9); END;\nCOEND;\nMOVE(JX, 20);\n";
+    std::fs::write(&program, source).unwrap_or_else(|e| panic!("{e}"));
+    let file = program.to_string_lossy().into_owned();
+    let (code, trace, first) = traced("cobegin1.mcap", &[&file]);
+    assert_eq!(code, Some(0));
+    let (_, _, second) = traced("cobegin2.mcap", &[&file]);
+    assert!(messages(&first) == messages(&second), "the two traces' messages differ");
+    let starts: Vec<(u32, &str)> =
+        trace.program.iter().filter(|s| s.event == "statement_start").map(|s| (s.branch, s.text.as_str())).collect();
+    assert_eq!(
+        starts,
+        [
+            (0, "EVENT('OPEN');"),
+            (0, starts[1].1),
+            (1, "BEGIN MOVE(GRIPPER, 2.5); SIGNAL('OPEN'); END;"),
+            (1, "MOVE(GRIPPER, 2.5);"),
+            (2, "BEGIN MOVE(<JX, JY>, <25, 20>); WAIT('OPEN'); MOVE(JZ, 9); END;"),
+            (2, "MOVE(<JX, JY>, <25, 20>);"),
+            (1, "SIGNAL('OPEN');"),
+            (2, "WAIT('OPEN');"),
+            (2, "MOVE(JZ, 9);"),
+            (0, "MOVE(JX, 20);"),
+        ]
+    );
+    // Both moves of the branches ran at once: the second started before the first ended.
+    let motion: Vec<(&str, u64)> = trace.motions.iter().map(|m| (m.event.as_str(), m.t_ns)).collect();
+    assert_eq!(motion.iter().filter(|(e, _)| *e == "start").count(), 4, "{motion:?}");
+    assert!(motion[1].0 == "start" && motion[1].1 == motion[0].1, "{motion:?}");
+}
+
 /// Runs `aml replay args...` with `input` on standard input.
 fn replay(args: &[&str], input: &str) -> (Option<i32>, String, String) {
     aml_with_input(&[&["replay"], args].concat(), input)

@@ -116,12 +116,15 @@ pub enum HostEvent<'a> {
 pub enum SimEvent<'a> {
     /// A validated move is about to run its first tick.
     MoveStarted(&'a MoveRequest),
-    /// The move started last has ended (after its last tick).
+    /// A move has ended (after its last tick): the one started last, or among moves
+    /// running beside each other the one of these joints.
     MoveEnded {
         /// How.
         end: MoveEnd,
         /// The fault's message, for a move that ended with a fault.
         message: Option<&'a str>,
+        /// The joints it moved (AML indices, as its request named them).
+        joints: &'a [usize],
     },
     /// A move was refused before it started (`'LIMIT'`).
     MoveRefused {

@@ -38,16 +38,16 @@
 
 use crate::description::{Axis, Finger, M_PER_IN, RobotModel, SensorKind};
 use crate::kinematics;
-use crate::observe::{HostEvent, MoveEnd, Observers, SimEvent, SimObserver, SimState};
+use crate::observe::{HostEvent, Observers, SimEvent, SimObserver, SimState};
 use crate::physics::{Body, Physics, PhysicsError, PhysicsParams, RobotContact};
-use crate::trajectory::{JointMove, Profile};
 use crate::world::World;
-use aml_core::robot::{Frame, MoveOutcome, MoveRequest, RobotFault, RobotInfo, StopFlag, Trip};
+use aml_core::robot::{Frame, RobotFault, RobotInfo, StopFlag};
 use nalgebra::{Isometry3, Vector3};
 
 mod compliance;
 mod faults;
 mod frames;
+mod motion;
 mod robot;
 use compliance::ForceLoop;
 pub use robot::{SimRobot, panic_message};
@@ -179,6 +179,11 @@ pub struct Sim {
     grasps: u32,
     /// Where each of the world's faults stands.
     fault_states: Vec<faults::FaultState>,
+    /// The moves started to run beside each other (`Robot::start_move`), in the order they
+    /// were started.
+    running: Vec<motion::Running>,
+    /// The number the next move started that way takes.
+    next_move: usize,
 }
 
 impl Sim {
@@ -233,6 +238,8 @@ impl Sim {
             frames: frames::world_frames(world),
             grasps: 0,
             fault_states: vec![faults::FaultState::default(); world.faults.len()],
+            running: Vec::new(),
+            next_move: 0,
         };
         sim.sense();
         Ok(sim)
@@ -563,149 +570,6 @@ impl Sim {
             }
         }
         pairs.into_iter().map(|(r, o, f)| (r, o, f.norm() / N_PER_OZF)).collect()
-    }
-
-    /// Carries out a validated move, tick by tick.
-    pub fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
-        let moves: Vec<JointMove> = request
-            .joints
-            .iter()
-            .zip(&request.targets)
-            .enumerate()
-            .map(|(i, (&joint, &target))| {
-                let limits = &self.info.joints[joint];
-                let (speed, accel, decel) = match request.profile_of(i) {
-                    Some(p) => {
-                        (p.speed.min(limits.max_speed), p.accel.min(limits.max_accel), p.decel.min(limits.max_accel))
-                    }
-                    None => (limits.max_speed * request.speed, limits.max_accel, limits.max_accel),
-                };
-                JointMove {
-                    start: self.positions[joint],
-                    target,
-                    max_speed: speed,
-                    max_accel: accel,
-                    max_decel: decel,
-                    stop_decel: limits.max_accel,
-                }
-            })
-            .collect();
-        let mut profile = Profile::new(&moves);
-        if let Some(seconds) = request.duration
-            && let Err(least) = profile.stretch_to(seconds)
-        {
-            // The joint that alone takes longest at its limits.
-            let alone = |m: &JointMove| Profile::new(std::slice::from_ref(m)).duration();
-            let slowest = moves.iter().zip(&request.joints).max_by(|a, b| alone(a.0).total_cmp(&alone(b.0)));
-            let slowest = slowest.map_or(String::new(), |(_, &j)| self.info.joints[j].name.clone());
-            let fault =
-                RobotFault::Duration { asked: seconds, least_ms: (least * 1000.0 - 1e-6).ceil() as u64, slowest };
-            self.notify(&SimEvent::MoveRefused {
-                joints: &request.joints,
-                goals: &request.targets,
-                message: &fault.to_string(),
-            });
-            return Err(fault);
-        }
-        self.notify(&SimEvent::MoveStarted(request));
-        let result = self.run_move(request, &mut profile, stop);
-        if !self.observers.is_empty() {
-            let (end, message) = match &result {
-                Ok(MoveOutcome::Done) => (MoveEnd::Done, None),
-                Ok(MoveOutcome::Tripped(_)) => (MoveEnd::Monitor, None),
-                Err(RobotFault::Stopped) => (MoveEnd::Interrupt, None),
-                Err(fault @ RobotFault::Collision { .. }) => (MoveEnd::Collision, Some(fault.to_string())),
-                Err(fault) => (MoveEnd::Error, Some(fault.to_string())),
-            };
-            self.notify(&SimEvent::MoveEnded { end, message: message.as_deref() });
-        }
-        result
-    }
-
-    /// The ticks of a planned move, with its monitors, its force control and the
-    /// protective stop.
-    fn run_move(
-        &mut self,
-        request: &MoveRequest,
-        profile: &mut Profile,
-        stop: &StopFlag,
-    ) -> Result<MoveOutcome, RobotFault> {
-        let dt = self.options.physics.dt_s;
-        let mut force = match &request.force {
-            Some(control) => Some(ForceLoop::new(self, control, request.duration)?),
-            None => None,
-        };
-        let mut trip: Option<Trip> = None;
-        let mut interrupted = false;
-        // Forces already there when the move starts (a grip, a contact left pressed by a
-        // guarded move) are not a collision; a pair pressing harder than that is.
-        let baseline = self.pair_forces();
-        let mut k: u64 = 0;
-        // Where the path puts every joint.
-        let mut nominal = self.positions.clone();
-        loop {
-            let path_done = (k as f64) * dt >= profile.duration() - 1e-9;
-            if path_done && force.as_ref().is_none_or(|f| f.finished(k as f64 * dt)) {
-                break;
-            }
-            k += 1;
-            let t = k as f64 * dt;
-            let finishing = t >= profile.duration() - 1e-9;
-            let sample = profile.positions(t);
-            for (i, &joint) in request.joints.iter().enumerate() {
-                nominal[joint] = if finishing && !profile.was_stopped() { request.targets[i] } else { sample[i] };
-            }
-            let targets = match &mut force {
-                Some(force) => force.command(self, &nominal, t, dt)?,
-                None => nominal.clone(),
-            };
-            self.tick(&targets);
-            if trip.is_none() {
-                'monitors: for (m, monitor) in request.monitors.iter().enumerate() {
-                    for &sensor in &monitor.sensors {
-                        let value = self.readings.get(sensor).copied().unwrap_or(0.0);
-                        if monitor.trips(value) {
-                            let tripped = Trip {
-                                monitor: m,
-                                sensor,
-                                value,
-                                time: self.time(),
-                                positions: self.positions.clone(),
-                            };
-                            self.notify(&SimEvent::MonitorTripped { request, trip: &tripped });
-                            trip = Some(tripped);
-                            profile.stop_from(t);
-                            if let Some(force) = &mut force {
-                                force.stop();
-                            }
-                            break 'monitors;
-                        }
-                    }
-                }
-            }
-            // The cell's safety function watches while the arm stops after a trip too: a stop
-            // from speed into fixed geometry presses as hard as any collision.
-            for (robot, other, force) in self.pair_forces() {
-                let before = baseline.iter().find(|(r, o, _)| *r == robot && *o == other).map_or(0.0, |(_, _, f)| *f);
-                if force > self.safety_force_ozf && force > before + self.options.safety.pressing_harder_ozf {
-                    let bodies = [self.body_name(robot).to_string(), self.body_name(other).to_string()];
-                    self.notify(&SimEvent::ProtectiveStop { bodies: [&bodies[0], &bodies[1]], force_ozf: force });
-                    return Err(RobotFault::Collision { bodies: bodies.to_vec(), force });
-                }
-            }
-            let out_of_time = force.as_ref().is_some_and(|f| f.out_of_time(t));
-            if (!interrupted && stop.is_set()) || out_of_time {
-                interrupted |= stop.is_set();
-                profile.stop_from(t);
-                if let Some(force) = &mut force {
-                    force.stop();
-                }
-            }
-        }
-        if interrupted {
-            return Err(RobotFault::Stopped);
-        }
-        Ok(trip.map_or(MoveOutcome::Done, MoveOutcome::Tripped))
     }
 
     /// Lets `seconds` pass with the arm still.

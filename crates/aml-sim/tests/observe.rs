@@ -25,7 +25,7 @@ impl SimObserver for Recording {
     fn event(&mut self, state: &SimState<'_>, event: &SimEvent<'_>) {
         let line = match event {
             SimEvent::MoveStarted(request) => format!("move started {:?} at tick {}", request.joints, state.ticks),
-            SimEvent::MoveEnded { end, message } => format!("move ended {} {}", end.name(), message.is_some()),
+            SimEvent::MoveEnded { end, message, .. } => format!("move ended {} {}", end.name(), message.is_some()),
             SimEvent::MoveRefused { joints, .. } => format!("move refused {joints:?}"),
             SimEvent::MonitorTripped { trip, .. } => format!("monitor {} tripped", trip.monitor),
             SimEvent::ProtectiveStop { bodies, .. } => format!("protective stop {} {}", bodies[0], bodies[1]),

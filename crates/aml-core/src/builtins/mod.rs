@@ -6,6 +6,7 @@
 
 pub(crate) mod aggregates;
 pub(crate) mod arith;
+pub(crate) mod events;
 pub mod frames;
 pub mod math;
 pub(crate) mod output;
@@ -433,6 +434,33 @@ static TABLE: &[Def] = &[
         robot::delay,
         "DELAY(seconds)",
         "lets simulated time pass with the arm still",
+    ),
+    def(
+        Family::Robot,
+        "EVENT",
+        1,
+        Some(1),
+        events::event,
+        "EVENT('name')",
+        "makes an event (or makes it again) with no signal, for SIGNAL and WAIT between COBEGIN's branches",
+    ),
+    def(
+        Family::Robot,
+        "SIGNAL",
+        1,
+        Some(1),
+        events::signal,
+        "SIGNAL('name')",
+        "signals an event: one WAIT on it goes on (AL's semaphores: signals not yet waited for are kept)",
+    ),
+    def(
+        Family::Robot,
+        "WAIT",
+        1,
+        Some(2),
+        events::wait,
+        "WAIT('name' [, timeout_s])",
+        "waits for a signal of an event and takes it: 1, or 0 when timeout_s of simulated time passed first",
     ),
     robot_def(
         Family::Robot,

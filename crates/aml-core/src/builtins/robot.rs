@@ -5,6 +5,7 @@
 use super::frames::{frame_of, frame_value};
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
+use crate::eval::cobegin::{Reply, Wait};
 use crate::eval::exec::R;
 use crate::robot::{
     Affixed, Compliance, ForceControl, ForceValue, MonitorHandle, MonitorSpec, MonitorTest, MoveOutcome, MoveRequest,
@@ -250,10 +251,21 @@ fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Opti
         monitor.arm();
     }
     let stop = interp.stop.clone();
-    let Some(robot) = interp.robot.as_deref_mut() else {
-        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    let outcome = if interp.link.is_some() {
+        // A COBEGIN branch's move runs beside the other branches'.
+        match interp.wait_in_branch(Wait::Move(Box::new(request))) {
+            Some(Reply::Moved(outcome)) => outcome,
+            Some(Reply::Refused(error)) => return Err(error.into()),
+            Some(other) => return Err(interp.branch_stopped(&other).into()),
+            None => return Err(RuntimeError::new(ErrorKind::Robot, "the move lost its COBEGIN").into()),
+        }
+    } else {
+        let Some(robot) = interp.robot.as_deref_mut() else {
+            return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+        };
+        robot.execute_move(&request, &stop)
     };
-    match robot.execute_move(&request, &stop) {
+    match outcome {
         Ok(MoveOutcome::Done) => Ok(None),
         Ok(MoveOutcome::Tripped(trip)) => {
             if let Some(monitor) = monitors.get(trip.monitor) {
@@ -343,10 +355,20 @@ pub(crate) fn delay(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Valu
         }
     };
     let stop = interp.stop.clone();
-    let Some(robot) = interp.robot.as_deref_mut() else {
+    if interp.robot.is_none() {
         return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
-    };
-    robot.delay(seconds, &stop).map_err(|fault| fault.into_runtime_error(&stop))?;
+    }
+    if interp.link.is_some() {
+        return match interp.wait_in_branch(Wait::Delay(seconds)) {
+            Some(Reply::Delayed) => Ok(None),
+            Some(Reply::Refused(error)) => Err(error.into()),
+            Some(other) => Err(interp.branch_stopped(&other).into()),
+            None => Err(RuntimeError::new(ErrorKind::Robot, "DELAY lost its COBEGIN").into()),
+        };
+    }
+    if let Some(robot) = interp.robot.as_deref_mut() {
+        robot.delay(seconds, &stop).map_err(|fault| fault.into_runtime_error(&stop))?;
+    }
     Ok(None)
 }
 

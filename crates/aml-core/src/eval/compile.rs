@@ -108,6 +108,9 @@ struct Body {
     /// Top-level statements compiled in a paused frame: its names are `scope`, and
     /// otherwise they are the top level's (no slots of their own; every other name global).
     in_frame: bool,
+    /// Inside a `COBEGIN` branch: how many of `open_blocks` enclose the branch's
+    /// `COBEGIN` (their labels cannot be reached from it).
+    branch_floor: Option<usize>,
 }
 
 impl Body {
@@ -186,7 +189,7 @@ impl Compiler<'_> {
                 self.unit_vars.insert(var.name.clone());
                 self.survey_vars(body);
             }
-            AstStmt::Repeat { body, .. } | AstStmt::Block(body) => {
+            AstStmt::Repeat { body, .. } | AstStmt::Block(body) | AstStmt::Cobegin(body) => {
                 for stmt in body {
                     self.survey_vars(stmt);
                 }
@@ -345,7 +348,7 @@ impl Compiler<'_> {
                 }
             }
             AstStmt::While { body, .. } => self.declare_locals(body),
-            AstStmt::Repeat { body, .. } | AstStmt::Block(body) => {
+            AstStmt::Repeat { body, .. } | AstStmt::Block(body) | AstStmt::Cobegin(body) => {
                 for stmt in body {
                     self.declare_locals(stmt);
                 }
@@ -396,7 +399,7 @@ impl Compiler<'_> {
                 }
             }
             AstStmt::While { body, .. } | AstStmt::For { body, .. } => self.collect_labels_in(body),
-            AstStmt::Repeat { body, .. } | AstStmt::Block(body) => self.collect_labels(body),
+            AstStmt::Repeat { body, .. } | AstStmt::Block(body) | AstStmt::Cobegin(body) => self.collect_labels(body),
             AstStmt::Try { body, handler, .. } => {
                 self.collect_labels(body);
                 self.collect_labels(handler);
@@ -498,34 +501,72 @@ impl Compiler<'_> {
                     body: self.boxed(body),
                 }
             }
-            AstStmt::Return(value) => StmtKind::Return(value.as_ref().map(|v| self.expr(v))),
-            AstStmt::Branch(label) => match self.body.labels.get(&label.name).copied() {
-                Some(id) if self.body.open_blocks.iter().any(|ids| ids.contains(&id)) => StmtKind::Branch(id),
-                Some(_) => {
-                    let message = format!(
-                        "BRANCH({}) jumps into a block; a label can only be reached from its own block or one inside it",
-                        label.name
-                    );
-                    self.error(label.span, message);
-                    StmtKind::Nop
+            AstStmt::Return(value) => {
+                if self.body.branch_floor.is_some() {
+                    self.return_in_branch(stmt.span);
                 }
-                None => {
-                    let place = match &self.body.subr_name {
-                        Some(name) => format!("SUBR {name}"),
-                        None => "this file's top level".to_string(),
-                    };
-                    self.error(label.span, format!("BRANCH to {}, which is not a label of {place}", label.name));
-                    StmtKind::Nop
-                }
-            },
+                StmtKind::Return(value.as_ref().map(|v| self.expr(v)))
+            }
+            AstStmt::Branch(label) => self.branch(label),
             AstStmt::Try { body, var, handler } => {
                 let body = self.block(body);
                 let var = var.as_ref().map(|v| self.place(v));
                 StmtKind::Try { body, var, handler: self.block(handler) }
             }
+            AstStmt::Cobegin(branches) => self.cobegin(branches),
             AstStmt::Error => StmtKind::Nop,
         };
         Stmt { kind, span: stmt.span }
+    }
+
+    /// `BRANCH(label)`: to a label of a block around it (not out of a `COBEGIN` branch).
+    #[inline(never)]
+    fn branch(&mut self, label: &Ident) -> StmtKind {
+        match self.body.labels.get(&label.name).copied() {
+            Some(id)
+                if self.body.open_blocks[..self.body.branch_floor.unwrap_or(0)].iter().any(|ids| ids.contains(&id)) =>
+            {
+                let message = format!("BRANCH({}) leaves a COBEGIN branch: a branch ends only at its end", label.name);
+                self.error(label.span, message);
+                StmtKind::Nop
+            }
+            Some(id) if self.body.open_blocks.iter().any(|ids| ids.contains(&id)) => StmtKind::Branch(id),
+            Some(_) => {
+                let message = format!(
+                    "BRANCH({}) jumps into a block; a label can only be reached from its own block or one inside it",
+                    label.name
+                );
+                self.error(label.span, message);
+                StmtKind::Nop
+            }
+            None => {
+                let place = match &self.body.subr_name {
+                    Some(name) => format!("SUBR {name}"),
+                    None => "this file's top level".to_string(),
+                };
+                self.error(label.span, format!("BRANCH to {}, which is not a label of {place}", label.name));
+                StmtKind::Nop
+            }
+        }
+    }
+
+    /// `COBEGIN ... COEND`: each branch a block of its own, whose `BRANCH`es stay in it.
+    #[inline(never)]
+    fn cobegin(&mut self, branches: &[ast::Stmt]) -> StmtKind {
+        let floor = self.body.branch_floor.replace(self.body.open_blocks.len());
+        let branches = branches.iter().map(|b| (self.block(std::slice::from_ref(b)), b.span)).collect();
+        self.body.branch_floor = floor;
+        let slots = match &self.body.scope {
+            Some(scope) => scope.n_slots,
+            None => 0,
+        };
+        StmtKind::Cobegin { branches, slots }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn return_in_branch(&mut self, span: Span) {
+        self.error(span, "RETURN cannot leave a COBEGIN branch: a branch ends at its end".to_string());
     }
 
     fn assign(&mut self, target: &ast::Expr, value: &ast::Expr) -> StmtKind {

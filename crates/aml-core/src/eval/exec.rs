@@ -282,6 +282,7 @@ impl Interpreter {
             at: self.sources.line_col(self.file, span.start),
             text: self.sources.snippet(self.file, span),
             depth: self.depth,
+            branch: self.branch,
             subr: subr.or(running).unwrap_or("<top level>"),
         };
         observer.program_event(&event);
@@ -403,6 +404,7 @@ impl Interpreter {
                     other => other,
                 };
             }
+            StmtKind::Cobegin { branches, slots } => return self.exec_cobegin(branches, *slots, stmt.span),
             StmtKind::Nop => {}
         }
         Ok(Flow::Next)

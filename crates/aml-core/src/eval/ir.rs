@@ -129,6 +129,13 @@ pub(crate) enum StmtKind {
         var: Option<Place>,
         handler: Block,
     },
+    /// `COBEGIN ... COEND`: each branch (a block of one statement, with its span) runs on
+    /// its own, all at once in simulated time (`cobegin.rs`); the running frame's first
+    /// `slots` slots are theirs to share.
+    Cobegin {
+        branches: Vec<(Block, Span)>,
+        slots: u32,
+    },
     /// A `SUBR` declaration (bound before the file runs) or nothing at all.
     Nop,
 }

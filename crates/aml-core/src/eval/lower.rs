@@ -458,7 +458,8 @@ impl Lowering<'_> {
             | StmtKind::Update { .. }
             | StmtKind::AssignIndex { .. }
             | StmtKind::InitStatic(..)
-            | StmtKind::Try { .. } => {
+            | StmtKind::Try { .. }
+            | StmtKind::Cobegin { .. } => {
                 self.code.stmts.push(stmt.clone());
                 self.code.chains.push(self.open.iter().rev().copied().collect());
                 let (stmt, chain) = (self.code.stmts.len() as u32 - 1, self.code.chains.len() as u32 - 1);

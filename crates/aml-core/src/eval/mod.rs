@@ -11,6 +11,7 @@
 //! that is running.
 
 mod calls;
+pub(crate) mod cobegin;
 mod compile;
 pub(crate) mod exec;
 pub(crate) mod ir;
@@ -73,6 +74,8 @@ pub struct ProgramEvent<'a> {
     pub text: &'a str,
     /// Call depth: 0 at top level, 1 inside a subroutine called from it, ...
     pub depth: usize,
+    /// The `COBEGIN` branch that ran it (1, 2, ... in program order), or 0 outside one.
+    pub branch: u32,
     /// For a statement, the subroutine it is in (`<top level>` outside any); for a call
     /// and its return, the subroutine called.
     pub subr: &'a str,
@@ -266,6 +269,12 @@ pub struct Interpreter {
     /// Whether subroutines run their register code (the default) or always the tree-walker
     /// ([`Interpreter::set_register_code`]).
     pub(crate) register_code: bool,
+    /// The events of `EVENT`, `SIGNAL` and `WAIT`: name and signals not yet taken.
+    pub(crate) events: Vec<(Arc<str>, u64)>,
+    /// Which branch of a `COBEGIN` this interpreter runs (1, 2, ...), or 0 outside one.
+    pub(crate) branch: u32,
+    /// In a branch: its end of the baton (`cobegin.rs`).
+    pub(crate) link: Option<cobegin::BranchLink>,
 }
 
 impl std::fmt::Debug for Interpreter {
@@ -290,7 +299,19 @@ const BASE_CONSTANTS: &[(&str, i64)] = &[("TRUE", 1), ("FALSE", 0), ("OUTSIDE", 
 impl Interpreter {
     /// An interpreter with the system subroutines and constants, and no robot.
     pub fn new() -> Interpreter {
-        let mut interp = Interpreter {
+        let mut interp = Interpreter::blank();
+        for id in BuiltinId::all() {
+            interp.bind(id.name(), GlobalKind::Builtin, Value::Builtin(id));
+        }
+        for &(name, value) in BASE_CONSTANTS {
+            interp.bind(name, GlobalKind::Constant, Value::Int(value));
+        }
+        interp
+    }
+
+    /// An interpreter with nothing bound.
+    pub(crate) fn blank() -> Interpreter {
+        Interpreter {
             globals: Vec::new(),
             global_index: HashMap::new(),
             statics: Vec::new(),
@@ -319,14 +340,10 @@ impl Interpreter {
             results: Vec::new(),
             pause_on_interrupt: false,
             register_code: true,
-        };
-        for id in BuiltinId::all() {
-            interp.bind(id.name(), GlobalKind::Builtin, Value::Builtin(id));
+            events: Vec::new(),
+            branch: 0,
+            link: None,
         }
-        for &(name, value) in BASE_CONSTANTS {
-            interp.bind(name, GlobalKind::Constant, Value::Int(value));
-        }
-        interp
     }
 
     /// What the program reported with `RESULT(name, value)`: each name's latest value, in

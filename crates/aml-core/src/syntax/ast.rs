@@ -136,6 +136,8 @@ pub enum StmtKind {
         /// Run when the body raises a catchable error.
         handler: Vec<Stmt>,
     },
+    /// `COBEGIN stmt; ... COEND;`: each statement a branch, run concurrently.
+    Cobegin(Vec<Stmt>),
     /// A statement that did not parse; its error is in the parse result.
     Error,
 }

@@ -213,8 +213,10 @@ impl Parser {
                     self.bump();
                     return;
                 }
-                TokenKind::Keyword(Keyword::Begin | Keyword::Repeat | Keyword::Try | Keyword::Subr) => nesting += 1,
-                TokenKind::Keyword(Keyword::End | Keyword::Until) => {
+                TokenKind::Keyword(
+                    Keyword::Begin | Keyword::Repeat | Keyword::Try | Keyword::Subr | Keyword::Cobegin,
+                ) => nesting += 1,
+                TokenKind::Keyword(Keyword::End | Keyword::Until | Keyword::Coend) => {
                     if nesting == 0 {
                         return;
                     }
@@ -269,8 +271,14 @@ impl Parser {
                 }
                 // Inside a block, a closing keyword that is not its own ends it; the block
                 // then reports what it expected.
-                TokenKind::Keyword(Keyword::End | Keyword::Until | Keyword::Catch) if !terminators.is_empty() => break,
-                TokenKind::Keyword(k @ (Keyword::End | Keyword::Until | Keyword::Catch | Keyword::Else)) => {
+                TokenKind::Keyword(Keyword::End | Keyword::Until | Keyword::Catch | Keyword::Coend)
+                    if !terminators.is_empty() =>
+                {
+                    break;
+                }
+                TokenKind::Keyword(
+                    k @ (Keyword::End | Keyword::Until | Keyword::Catch | Keyword::Coend | Keyword::Else),
+                ) => {
                     let k = *k;
                     let span = self.span();
                     let message = match k {
@@ -353,6 +361,12 @@ impl Parser {
                 let body = self.stmt_list(&[Keyword::End]);
                 self.expect_keyword(Keyword::End, "'END' to close BEGIN")?;
                 StmtKind::Block(body)
+            }
+            TokenKind::Keyword(Keyword::Cobegin) => {
+                self.bump();
+                let branches = self.stmt_list(&[Keyword::Coend]);
+                self.expect_keyword(Keyword::Coend, "'COEND' to close COBEGIN")?;
+                StmtKind::Cobegin(branches)
             }
             TokenKind::Keyword(Keyword::For) => self.for_stmt()?,
             TokenKind::Keyword(Keyword::Return) => {

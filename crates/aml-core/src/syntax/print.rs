@@ -126,6 +126,11 @@ fn stmt_sexpr(stmt: &Stmt, out: &mut String) {
             stmts(handler, out);
             out.push_str("))");
         }
+        StmtKind::Cobegin(branches) => {
+            out.push_str("(cobegin");
+            stmts(branches, out);
+            out.push(')');
+        }
         StmtKind::Error => out.push_str("(error)"),
     }
 }

@@ -9,8 +9,8 @@
 #![allow(dead_code)]
 
 use aml_core::robot::{
-    Frame, JointInfo, JointKind, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, SensorInfo, StopFlag, Trip,
-    WristAxis,
+    Frame, JointInfo, JointKind, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, SensorInfo, Started, StopFlag,
+    Trip, WristAxis,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -24,6 +24,19 @@ pub struct TestRobot {
     time_s: f64,
     /// The width of the part between the fingers, if there is one.
     part_width_in: Option<f64>,
+    /// Moves running beside each other (a COBEGIN's), and the number of the last started.
+    running: Vec<TestMove>,
+    started: usize,
+}
+
+/// A move of the test robot's that runs a tick at each `advance`.
+struct TestMove {
+    id: usize,
+    request: MoveRequest,
+    start: Vec<f64>,
+    n_ticks: u64,
+    ticks: u64,
+    halted: bool,
 }
 
 const SENSORS: [&str; 20] = [
@@ -78,6 +91,8 @@ impl TestRobot {
             info,
             positions: vec![10.0, 10.0, 10.0, 0.0, 0.0, 0.0, 2.0],
             time_s: 0.0,
+            running: Vec::new(),
+            started: 0,
             part_width_in: Some(PART_WIDTH_IN),
         }
     }
@@ -95,6 +110,30 @@ impl TestRobot {
             name if name.starts_with('J') => positions[name[1..].parse::<usize>().unwrap_or(1) - 1],
             _ => 0.0,
         }
+    }
+
+    /// How many ticks a move takes (its slowest joint's travel, or the duration asked).
+    fn ticks_of(&self, request: &MoveRequest) -> Result<u64, RobotFault> {
+        if request.force.is_some() {
+            return Err(RobotFault::Other("the test robot has no force control".to_string()));
+        }
+        let mut duration: f64 = 0.0;
+        for (i, (&joint, &target)) in request.joints.iter().zip(&request.targets).enumerate() {
+            let spec = &self.info.joints[joint];
+            let (speed, accel) = match request.profile_of(i) {
+                Some(profile) => (profile.speed, profile.accel),
+                None => (spec.max_speed * request.speed, spec.max_accel * request.speed),
+            };
+            duration = duration.max(Self::travel_time(target - self.positions[joint], speed, accel));
+        }
+        if let Some(asked) = request.duration {
+            if asked < duration {
+                let least_ms = (duration * 1000.0).ceil() as u64;
+                return Err(RobotFault::Duration { asked, least_ms, slowest: "some joint".to_string() });
+            }
+            duration = asked;
+        }
+        Ok((duration / TICK_S).ceil().max(1.0) as u64)
     }
 
     /// Time for one joint to travel `distance` with a trapezoidal profile.
@@ -142,28 +181,62 @@ impl Robot for TestRobot {
         Ok(solution)
     }
 
-    fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
-        if request.force.is_some() {
-            return Err(RobotFault::Other("the test robot has no force control".to_string()));
-        }
+    fn start_move(&mut self, request: &MoveRequest) -> Result<Started, RobotFault> {
+        let n_ticks = self.ticks_of(request)?;
+        self.started += 1;
         let start = self.positions.clone();
-        let mut duration: f64 = 0.0;
-        for (i, (&joint, &target)) in request.joints.iter().zip(&request.targets).enumerate() {
-            let spec = &self.info.joints[joint];
-            let (speed, accel) = match request.profile_of(i) {
-                Some(profile) => (profile.speed, profile.accel),
-                None => (spec.max_speed * request.speed, spec.max_accel * request.speed),
-            };
-            duration = duration.max(Self::travel_time(target - start[joint], speed, accel));
-        }
-        if let Some(asked) = request.duration {
-            if asked < duration {
-                let least_ms = (duration * 1000.0).ceil() as u64;
-                return Err(RobotFault::Duration { asked, least_ms, slowest: "some joint".to_string() });
+        self.running.push(TestMove {
+            id: self.started,
+            request: request.clone(),
+            start,
+            n_ticks,
+            ticks: 0,
+            halted: false,
+        });
+        Ok(Started::Running(self.started))
+    }
+
+    fn advance(&mut self, stop: &StopFlag) -> Vec<(usize, Result<MoveOutcome, RobotFault>)> {
+        self.time_s += TICK_S;
+        let mut ended = Vec::new();
+        let mut kept = Vec::new();
+        for mut m in std::mem::take(&mut self.running) {
+            if stop.is_set() || m.halted {
+                ended.push((m.id, Err(RobotFault::Stopped)));
+                continue;
             }
-            duration = asked;
+            m.ticks += 1;
+            let fraction = m.ticks as f64 / m.n_ticks as f64;
+            for (&joint, &target) in m.request.joints.iter().zip(&m.request.targets) {
+                self.positions[joint] = m.start[joint] + (target - m.start[joint]) * fraction;
+            }
+            let positions = self.positions.clone();
+            let time = self.time_s;
+            let trip = m.request.monitors.iter().enumerate().find_map(|(monitor, spec)| {
+                spec.sensors.iter().find_map(|&sensor| {
+                    let value = self.sensor_at(&positions, sensor);
+                    spec.trips(value).then(|| Trip { monitor, sensor, value, time, positions: positions.clone() })
+                })
+            });
+            match trip {
+                Some(trip) => ended.push((m.id, Ok(MoveOutcome::Tripped(trip)))),
+                None if m.ticks >= m.n_ticks => ended.push((m.id, Ok(MoveOutcome::Done))),
+                None => kept.push(m),
+            }
         }
-        let n_ticks = (duration / TICK_S).ceil().max(1.0) as u64;
+        self.running = kept;
+        ended
+    }
+
+    fn halt_move(&mut self, id: usize) {
+        if let Some(m) = self.running.iter_mut().find(|m| m.id == id) {
+            m.halted = true;
+        }
+    }
+
+    fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
+        let start = self.positions.clone();
+        let n_ticks = self.ticks_of(request)?;
         for tick in 1..=n_ticks {
             if stop.is_set() {
                 return Err(RobotFault::Stopped);

@@ -7,7 +7,7 @@ use crate::kinematics;
 use crate::observe::SimEvent;
 use crate::physics::PhysicsError;
 use crate::world::World;
-use aml_core::robot::{Affixed, Frame, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, StopFlag};
+use aml_core::robot::{Affixed, Frame, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, Started, StopFlag};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The simulated robot as the language drives it: a shared handle on a [`Sim`], so the
@@ -89,6 +89,32 @@ impl Robot for SimRobot {
 
     fn time(&self) -> f64 {
         self.lock().time()
+    }
+
+    fn start_move(&mut self, request: &MoveRequest) -> Result<Started, RobotFault> {
+        self.physics_job(|sim| sim.start_move(request))
+    }
+
+    fn advance(&mut self, stop: &StopFlag) -> Vec<(usize, Result<MoveOutcome, RobotFault>)> {
+        // A panic in the physics ends every running move with it.
+        let mut ended = Vec::new();
+        let result = self.physics_job(|sim| {
+            ended = sim.advance(stop);
+            Ok(())
+        });
+        if let Err(fault) = result {
+            let mut sim = self.lock();
+            ended = sim.abandon_moves().into_iter().map(|id| (id, Err(fault.clone()))).collect();
+        }
+        ended
+    }
+
+    fn halt_move(&mut self, id: usize) {
+        self.lock().halt_move(id);
+    }
+
+    fn tick_seconds(&self) -> f64 {
+        self.lock().options().physics.dt_s
     }
 
     fn affix(&mut self, name: &str, to: &str, offset: &Frame) -> Result<(), RobotFault> {

@@ -67,6 +67,13 @@ pub(super) struct Program<'a> {
     pub(super) text: &'a str,
     pub(super) depth: usize,
     pub(super) subr: &'a str,
+    /// The `COBEGIN` branch that ran it (1, 2, ...); absent outside one.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub(super) branch: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 /// A `/program` event of kind `error`: an uncaught runtime error, where it happened and the

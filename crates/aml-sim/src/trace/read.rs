@@ -91,6 +91,9 @@ pub struct ProgramStep {
     pub depth: usize,
     /// The subroutine (see `aml.ProgramEvent`).
     pub subr: String,
+    /// The `COBEGIN` branch that ran it (1, 2, ...), or 0 outside one.
+    #[serde(default)]
+    pub branch: u32,
     /// For an `error` event: its kind.
     #[serde(default)]
     pub kind: Option<String>,

@@ -103,7 +103,8 @@ pub struct Recorder {
     links: usize,
     moving: Vec<Moving>,
     moves: u32,
-    current_move: Option<(u32, u64, Vec<usize>)>,
+    /// The moves running (one, or several beside each other): number, start, joints.
+    current_moves: Vec<(u32, u64, Vec<usize>)>,
     /// Where the statement running now is, for log lines.
     statement: (String, u32),
     partial_line: String,
@@ -298,7 +299,7 @@ impl Recorder {
             frame_names: frame_names.clone(),
             moving,
             moves: 0,
-            current_move: None,
+            current_moves: Vec::new(),
             statement: (String::new(), 0),
             partial_line: String::new(),
             fresh: true,
@@ -504,6 +505,7 @@ impl Recorder {
             text,
             depth: event.depth,
             subr: event.subr,
+            branch: event.branch,
         };
         self.write(Channel::Program, &message);
     }
@@ -564,6 +566,7 @@ impl Recorder {
                 text,
                 depth: stack.len().saturating_sub(1),
                 subr: error.stack.first().map_or("<top level>", |e| e.subr.as_str()),
+                branch: 0,
             },
             kind: error.kind.code(),
             message: &error.message,
@@ -609,11 +612,12 @@ impl Recorder {
         };
         let data = serde_json::to_vec(&message).map_err(|e| e.to_string());
         self.write_serialised(Channel::Motion, data);
-        self.current_move = Some((number, self.now_ns, request.joints.clone()));
+        self.current_moves.push((number, self.now_ns, request.joints.clone()));
     }
 
-    fn move_ended(&mut self, state: &SimState<'_>, end: MoveEnd, message: Option<&str>) {
-        let Some((number, started, joints)) = self.current_move.take() else { return };
+    fn move_ended(&mut self, state: &SimState<'_>, end: MoveEnd, message: Option<&str>, ended: &[usize]) {
+        let Some(at) = self.current_moves.iter().rposition(|(_, _, joints)| joints == ended) else { return };
+        let (number, started, joints) = self.current_moves.remove(at);
         self.now_ns = self.time_of(state);
         let reason = end.name();
         let names: Vec<&str> = joints.iter().map(|&j| self.joint_names[j].as_str()).collect();
@@ -650,7 +654,7 @@ impl Recorder {
 
     fn monitor_tripped(&mut self, request: &MoveRequest, trip: &Trip) {
         let Some(spec) = request.monitors.get(trip.monitor) else { return };
-        let number = self.current_move.as_ref().map_or(0, |(n, _, _)| *n);
+        let number = self.current_moves.iter().rev().find(|(_, _, j)| *j == request.joints).map_or(0, |(n, _, _)| *n);
         let sensor = self.sensor_names.get(trip.sensor).cloned().unwrap_or_default();
         let json = MonitorTripJson {
             number,
@@ -708,7 +712,7 @@ impl SimObserver for Recorder {
     fn event(&mut self, state: &SimState<'_>, event: &SimEvent<'_>) {
         match *event {
             SimEvent::MoveStarted(request) => self.move_started(state, request),
-            SimEvent::MoveEnded { end, message } => self.move_ended(state, end, message),
+            SimEvent::MoveEnded { end, message, joints } => self.move_ended(state, end, message, joints),
             SimEvent::MoveRefused { joints, goals, message } => self.move_refused(state, joints, goals, message),
             SimEvent::MonitorTripped { request, trip } => self.monitor_tripped(request, trip),
             // The move's end says so, with the fault's message.
