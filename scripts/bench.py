@@ -145,6 +145,21 @@ def main():
                 goal, met = "faster than numpy", ratio > 1
             rows.append(("language", name, f"{ours} ms", f"{who} {peer} ms", f"{ratio:.2f}x", goal, met))
 
+    section("concurrency (scripts/sim-jobs/cobegin.aml): COBEGIN's step rate")
+    rates = {1: [], 2: []}
+    for _ in range(RUNS):
+        for branches in (1, 2):
+            setting = os.path.join(tmp, f"branches{branches}.aml")
+            with open(setting, "w") as f:
+                f.write(f"BRANCHES = {branches};\n")
+            wall, out = run_measured([AML, "run", setting, "scripts/sim-jobs/cobegin.aml"])
+            ticks = int(re.findall(r"ticks (\d+)", out)[-1])
+            rates[branches].append(ticks / wall)
+    one, two = statistics.median(rates[1]), statistics.median(rates[2])
+    print(f"one branch (the arm): {one:,.0f} ticks/s; two branches (the arm, the gripper beside it): {two:,.0f} ticks/s")
+    rows.append(("concurrency", "COBEGIN, two branches vs one (one arm)", f"{two:,.0f} ticks/s", f"one branch {one:,.0f}",
+                 f"{two / one:.2f}x", ">= 0.9x", two / one >= 0.9))
+
     section("classic tasks, traced, against real time")
     tasks = [("insertion", "scripts/insert.aml", r"done at ([\d.]+) s"),
              ("palletizing", "scripts/palletize.aml", r"in ([\d.]+) s"),

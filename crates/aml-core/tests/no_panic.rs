@@ -93,6 +93,14 @@ const VOCABULARY: &[&str] = &[
     "WHILE 1 DO",
     "<1, 2, 3>",
     "<<1, 0, 0>, EULERROT(<0, 0, 90>)>",
+    "COBEGIN",
+    "COEND",
+    "COBEGIN MOVE(JX, 5); WAIT('E', 0.01); COEND;",
+    "EVENT('E');",
+    "SIGNAL('E');",
+    "WAIT('E')",
+    "WAIT('E', 0.01)",
+    "DELAY(0.01)",
 ];
 
 fn program() -> impl Strategy<Value = String> {

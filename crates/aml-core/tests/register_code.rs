@@ -215,6 +215,8 @@ fn register_code_agrees_on_known_cases() {
         "F: SUBR(N); I: NEW 0; FOR I = 1 TO N BY 0 DO DISPLAY(I); END; TRY F(2); CATCH(E) DISPLAY(E(1)); END; \
          G: SUBR(N); FOR I = 'A' TO N DO DISPLAY(I); END; G(2);",
         "G = 0; F: SUBR(N); FOR G = 1 TO N DO DISPLAY(G); RETURN(G); END; F(3); DISPLAY(G);",
+        // A real loop's first value is computed as every other (a first of -0.0 is 0.0).
+        "F: SUBR; FOR X = 0 * (-1 / 1) TO 1 DO RETURN(X + 'A'); END; F;",
     ];
     for case in cases {
         assert_eq!(outcome(case, true), outcome(case, false), "{case}");

@@ -519,6 +519,9 @@ impl Interpreter {
 
 /// A branch's thread: waits for its first turn, runs its block, hands back how it ended.
 fn run_branch(mut interp: Interpreter, block: &Block, link: BranchLink) {
+    // Walks over aggregates in the branch watch the stop flag and a work budget as the
+    // program's own thread does (the budget counts on each branch's thread apart).
+    let _watch = super::watch::Watch::new(&interp.stop, interp.limits.max_steps);
     let (shared, reply) = link.wait_turn();
     interp.put_shared(shared, 0);
     let result = match reply {

@@ -538,7 +538,12 @@ impl Interpreter {
                     ints @ [Value::Int(_), Value::Int(_), Value::Int(_)] => ints,
                     reals => reals.map(|value| Value::Real(value.as_f64().unwrap_or(0.0))),
                 };
-                let current = first.clone();
+                // A real loop's first value as every later one, computed from the count (so
+                // a first of -0.0 is 0.0 there too, as the tree-walker has it).
+                let current = match (&first, &step) {
+                    (Value::Real(first), Value::Real(step)) => Value::Real(first + 0.0 * step),
+                    _ => first.clone(),
+                };
                 for (at, value) in [first, last, step, Value::Int(0)].into_iter().enumerate() {
                     self.set(*state + at as u32, value);
                 }
