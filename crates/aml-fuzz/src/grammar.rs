@@ -239,9 +239,16 @@ impl Generator<'_> {
             }
             19 if self.below(2) == 0 => {
                 // Branches at once, synchronised on events now and then.
+                // (No RETURN out of a branch, and its labels in a block of its own.)
                 self.push("COBEGIN ");
                 for _ in 0..=self.below(3) {
-                    self.block_statement(depth + 1, in_subr);
+                    if self.below(2) == 0 {
+                        self.statement(depth + 1, false);
+                    } else {
+                        self.push("BEGIN ");
+                        self.body(depth + 1, false);
+                        self.push("END;");
+                    }
                     self.push(" ");
                 }
                 self.push("COEND;");

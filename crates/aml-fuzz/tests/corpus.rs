@@ -78,7 +78,9 @@ fn generated_programs_mostly_compile() {
             })
             .collect();
         let text = aml_fuzz::grammar::program(&bytes);
-        for word in ["IF", "WHILE", "REPEAT", "FOR", "BEGIN", "TRY", "SUBR", "MOVE(", "MONITOR(", "BRANCH("] {
+        for word in
+            ["IF", "WHILE", "REPEAT", "FOR", "BEGIN", "TRY", "SUBR", "MOVE(", "MONITOR(", "BRANCH(", "COBEGIN", "WAIT("]
+        {
             if text.contains(word) {
                 seen.insert(word);
             }
@@ -95,5 +97,5 @@ fn generated_programs_mostly_compile() {
         }
     }
     assert!(compiled * 10 >= total * 9, "only {compiled} of {total} generated programs compile");
-    assert_eq!(seen.len(), 10, "the generator never wrote some statement forms: {seen:?}");
+    assert_eq!(seen.len(), 12, "the generator never wrote some statement forms: {seen:?}");
 }

@@ -344,8 +344,35 @@ impl Interpreter {
                 self.abandon(states);
                 continue;
             }
-            // One tick.
             let stop = self.stop.clone();
+            if !states.iter().any(|s| matches!(s, State::Moving(..))) {
+                // Nothing moves: time passes at once up to the first branch's deadline, as
+                // the robot lets it (ticks of the arm holding still, like `DELAY`'s).
+                let next = states
+                    .iter()
+                    .filter_map(|s| match s {
+                        State::Sleeping(until) | State::Waiting(_, Some(until)) => Some(*until),
+                        _ => None,
+                    })
+                    .min()
+                    .unwrap_or(tick + 1)
+                    .max(tick + 1);
+                let passed = match self.robot.as_deref_mut() {
+                    Some(robot) => robot.delay((next - tick) as f64 * dt, &stop),
+                    None => Ok(()),
+                };
+                tick = next;
+                if let Err(fault) = passed
+                    && fault != RobotFault::Stopped
+                    && failed.is_none()
+                {
+                    failed = Some(fault.into_runtime_error(&stop).at(self.location(span)).into());
+                    self.abandon(states);
+                }
+                self.wake_expired(states, tick, &stop);
+                continue;
+            }
+            // One tick of every branch's move.
             let ended = match self.robot.as_deref_mut() {
                 Some(robot) => robot.advance(&stop),
                 None => Vec::new(),
@@ -356,14 +383,7 @@ impl Interpreter {
                     *state = State::Ready(if failed.is_some() { Reply::Abandon } else { Reply::Moved(outcome) });
                 }
             }
-            for state in states.iter_mut() {
-                match state {
-                    State::Sleeping(until) if *until <= tick => *state = State::Ready(Reply::Delayed),
-                    State::Waiting(_, Some(until)) if *until <= tick => *state = State::Ready(Reply::Waited(false)),
-                    State::Sleeping(_) | State::Waiting(..) if stop.is_set() => *state = State::Ready(Reply::Stopped),
-                    _ => {}
-                }
-            }
+            self.wake_expired(states, tick, &stop);
         }
         match failed {
             Some(exc) => Err(exc),
@@ -421,6 +441,19 @@ impl Interpreter {
                     Some(seconds) => State::Waiting(name, Some(tick + ticks(seconds))),
                     None => State::Waiting(name, None),
                 }
+            }
+        }
+    }
+
+    /// At `tick`: branches whose delay or wait is over go on, and with the stop flag set
+    /// every sleeping or waiting branch.
+    fn wake_expired(&self, states: &mut [State], tick: u64, stop: &crate::robot::StopFlag) {
+        for state in states.iter_mut() {
+            match state {
+                State::Sleeping(until) if *until <= tick => *state = State::Ready(Reply::Delayed),
+                State::Waiting(_, Some(until)) if *until <= tick => *state = State::Ready(Reply::Waited(false)),
+                State::Sleeping(_) | State::Waiting(..) if stop.is_set() => *state = State::Ready(Reply::Stopped),
+                _ => {}
             }
         }
     }

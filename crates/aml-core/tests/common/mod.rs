@@ -133,6 +133,10 @@ impl TestRobot {
             }
             duration = asked;
         }
+        // As with its delays, so that a fuzzed program's move ends in reasonable time.
+        if duration > 3600.0 {
+            return Err(RobotFault::Other("the test robot will not move for more than an hour".to_string()));
+        }
         Ok((duration / TICK_S).ceil().max(1.0) as u64)
     }
 
