@@ -361,6 +361,8 @@ def main():
         ("insert", ["scripts/insert.aml"], 0, list(CHANNELS), ["protobuf", "json"]),
         ("palletize", ["scripts/palletize.aml"], 0, list(CHANNELS), ["protobuf"]),
         ("hanoi", ["scripts/hanoi.aml"], 0, list(CHANNELS), ["protobuf"]),
+        # COBEGIN's branches: /program's branch field, and moves that overlap on /motion.
+        ("cobegin", ["scripts/cobegin.aml"], 0, ["/program", "/motion", "/log"], ["protobuf", "json"]),
         ("no-bolt", ["--world", "tests/worlds/no_bolt.toml", "scripts/insert.aml"], 1, ["/program", "/motion", "/log"],
          ["protobuf"]),
         ("blocked-bore", ["--world", "tests/worlds/blocked_bore.toml", "scripts/insert.aml"], 1, ["/monitor", "/log"],
