@@ -92,43 +92,60 @@ impl Sim {
             self.hold_still();
             return Vec::new();
         }
+        // The moves stay where they are in their list (a move is big: moving it costs more
+        // than the tick's bookkeeping); only those that end leave it.
         let mut moves = std::mem::take(&mut self.running);
-        let mut ended: Vec<(Running, Result<(), RobotFault>)> = Vec::new();
+        let mut results: Vec<Option<Result<(), RobotFault>>> = vec![None; moves.len()];
         // Each move sets the joints it claims; the others stay where they are (a joint a
         // move ended on keeps its end, whatever the moves still running started from).
         let mut targets = self.positions.clone();
-        let mut kept = Vec::with_capacity(moves.len());
-        for mut running in moves.drain(..) {
-            match self.plan_tick(&mut running) {
+        for (running, result) in moves.iter_mut().zip(&mut results) {
+            match self.plan_tick(running) {
                 Ok(full) => {
                     for &joint in &running.claimed {
                         targets[joint] = full[joint];
                     }
-                    kept.push(running);
                 }
-                Err(fault) => ended.push((running, Err(fault))),
+                Err(fault) => *result = Some(Err(fault)),
             }
         }
         self.tick(&targets);
-        for running in &mut kept {
+        let dt = self.options.physics.dt_s;
+        for (running, _) in moves.iter_mut().zip(&results).filter(|(_, r)| r.is_none()) {
             self.check_monitors(running);
         }
-        let collision = kept.iter().find_map(|running| self.protective_stop(&running.baseline));
-        for mut running in kept {
+        let collision = moves
+            .iter()
+            .zip(&results)
+            .filter(|(_, r)| r.is_none())
+            .find_map(|(m, _)| self.protective_stop(&m.baseline));
+        for (running, result) in moves.iter_mut().zip(&mut results).filter(|(_, r)| r.is_none()) {
             match &collision {
-                Some(fault) => ended.push((running, Err(fault.clone()))),
+                Some(fault) => *result = Some(Err(fault.clone())),
                 None => {
-                    check_stop(&mut running, stop, self.options.physics.dt_s);
-                    if self.move_finished(&running) {
-                        ended.push((running, Ok(())));
-                    } else {
-                        self.running.push(running);
+                    check_stop(running, stop, dt);
+                    if self.move_finished(running) {
+                        *result = Some(Ok(()));
                     }
                 }
             }
         }
-        ended.sort_by_key(|(running, _)| running.id);
-        ended.into_iter().map(|(running, result)| (running.id, self.end_move(running, result))).collect()
+        if results.iter().all(Option::is_none) {
+            self.running = moves;
+            return Vec::new();
+        }
+        // In the order they started (the list's order).
+        let mut ended = Vec::new();
+        for (running, result) in moves.into_iter().zip(results) {
+            match result {
+                Some(result) => {
+                    let id = running.id;
+                    ended.push((id, self.end_move(running, result)));
+                }
+                None => self.running.push(running),
+            }
+        }
+        ended
     }
 
     /// Brings the running move `id` to a stop at its joints' deceleration limit; it ends
