@@ -166,19 +166,25 @@ fn a_paused_program_shows_its_stack_and_frames() {
     let _ = s.expect(expectrl::Eof);
 }
 
+/// Enters `line` (a slow move of JX from 20 to 0), presses Ctrl-C, and checks that the
+/// program paused interrupted with JX part way; then aborts it.
+fn interrupt_part_way(s: &mut Pty, line: &str) {
+    s.send_line(line).unwrap_or_else(|e| panic!("{e}"));
+    std::thread::sleep(Duration::from_millis(150));
+    s.send(ControlCode::EndOfText).unwrap_or_else(|e| panic!("{e}"));
+    let out = expect(s, PAUSED);
+    assert!(out.contains("interrupted"), "{out}");
+    let out = enter(s, ":where", PAUSED);
+    let jx = jx_of(&out);
+    assert!(jx > 0.0 && jx < 20.0, "the arm stopped part way: JX {jx}\n{out}");
+    enter(s, ":abort", READY);
+}
+
 #[test]
 fn ctrl_c_stops_a_long_move_and_pauses() {
     let mut s = start(&history_file("ctrlc"));
     // 20 in at 0.5 in/s: 40 s of simulated time, a few seconds of wall time at most.
-    s.send_line("MOVE(JX, 0, <0.5, 10, 10>);").unwrap_or_else(|e| panic!("{e}"));
-    std::thread::sleep(Duration::from_millis(150));
-    s.send(ControlCode::EndOfText).unwrap_or_else(|e| panic!("{e}"));
-    let out = expect(&mut s, PAUSED);
-    assert!(out.contains("interrupted"), "{out}");
-    let out = enter(&mut s, ":where", PAUSED);
-    let jx = jx_of(&out);
-    assert!(jx > 0.0 && jx < 20.0, "the arm stopped part way: JX {jx}");
-    enter(&mut s, ":abort", READY);
+    interrupt_part_way(&mut s, "MOVE(JX, 0, <0.5, 10, 10>);");
     // Ctrl-C at the prompt clears the line; Ctrl-D leaves.
     s.send("DISPLAY(99").unwrap_or_else(|e| panic!("{e}"));
     std::thread::sleep(Duration::from_millis(100));
@@ -198,16 +204,10 @@ fn ctrl_c_stops_every_branch_of_cobegin() {
     let mut s = start(&history_file("ctrlc-cobegin"));
     enter(&mut s, "KEPT = 41; EVENT('NEVER');", READY);
     // 40 s and 5 s of simulated time: a few seconds of wall time at most.
-    s.send_line("COBEGIN MOVE(JX, 0, <0.5, 10, 10>); MOVE(GRIPPER, 0.5, <0.5, 10, 10>); WAIT('NEVER', 1000); COEND;")
-        .unwrap_or_else(|e| panic!("{e}"));
-    std::thread::sleep(Duration::from_millis(150));
-    s.send(ControlCode::EndOfText).unwrap_or_else(|e| panic!("{e}"));
-    let out = expect(&mut s, PAUSED);
-    assert!(out.contains("interrupted"), "{out}");
-    let out = enter(&mut s, ":where", PAUSED);
-    let jx = jx_of(&out);
-    assert!(jx > 0.0 && jx < 20.0, "the arm stopped part way: JX {jx}\n{out}");
-    enter(&mut s, ":abort", READY);
+    interrupt_part_way(
+        &mut s,
+        "COBEGIN MOVE(JX, 0, <0.5, 10, 10>); MOVE(GRIPPER, 0.5, <0.5, 10, 10>); WAIT('NEVER', 1000); COEND;",
+    );
     let out = enter(&mut s, "DISPLAY(KEPT + 1, QPOSITION(GRIPPER) GT 0.5);", READY);
     assert!(out.contains("42 1"), "the variables are back and the gripper stopped short: {out}");
     s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
