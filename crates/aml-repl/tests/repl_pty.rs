@@ -122,6 +122,23 @@ fn an_error_fixed_by_redefinition_then_retry() {
     let _ = s.expect(expectrl::Eof);
 }
 
+/// An error in a COBEGIN branch pauses at the COBEGIN; after the fix, `:retry` runs the whole
+/// COBEGIN again, both branches.
+#[test]
+fn a_failed_branch_fixed_then_the_cobegin_retried() {
+    let mut s = start(&history_file("retry-cobegin"));
+    enter(&mut s, "STEP: SUBR; RETURN(1 / 0); END; RUNS = 0;", READY);
+    let out = enter(&mut s, "COBEGIN BEGIN MOVE(GRIPPER, 2); RUNS = RUNS + 1; END; Y = STEP(); COEND;", PAUSED);
+    assert!(out.contains("division by zero") && out.contains("paused"), "{out}");
+    enter(&mut s, "STEP: SUBR; RETURN(37); END;", PAUSED);
+    let out = enter(&mut s, ":retry", READY);
+    assert!(!out.contains("Error"), "{out}");
+    // The first run's gripper branch was stopped by the error before it counted.
+    assert!(enter(&mut s, "DISPLAY(Y + 1000, RUNS);", READY).contains("1037 1"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
 /// At the paused prompt, expressions see the paused frame's names; `:stack` lists the calls
 /// with their lines; `:up`, `:down` and `:frame N` choose the frame expressions and `:vars`
 /// see; a local changed there is what the program carries on with.
