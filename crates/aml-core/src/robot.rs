@@ -26,6 +26,16 @@ pub struct RobotInfo {
     pub groups: Vec<(String, Vec<usize>)>,
     /// Sensors in the order [`Robot::read_sensor`] indexes them.
     pub sensors: Vec<SensorInfo>,
+    /// The arms, in order (arm 1 first); a robot with one arm has one.
+    pub arms: Vec<ArmInfo>,
+}
+
+/// One arm, as the language needs to know it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ArmInfo {
+    /// The joints (0-based) that place the arm's tool frame, in joint order: what
+    /// `JOINTS(frame, arm)` gives values for and `ARMJOINTS(arm)` numbers.
+    pub tool_joints: Vec<usize>,
 }
 
 /// Whether a joint moves along a line (inches) or turns (degrees).
@@ -74,6 +84,8 @@ pub struct SensorInfo {
     /// The wrist's axis it reads, when it is one of the wrist's force or torque channels:
     /// what `FORCE` may control.
     pub wrist: Option<WristAxis>,
+    /// The arm (0-based) whose hand the sensor is on (0 for a joint's position sensor).
+    pub arm: usize,
 }
 
 /// An axis of the wrist's force/torque sensor, in the tool frame: 0, 1, 2 for X, Y, Z.
@@ -350,10 +362,11 @@ pub trait Robot: Send {
     fn positions(&self) -> Vec<f64>;
     /// The current reading of sensor `index`.
     fn read_sensor(&self, index: usize) -> f64;
-    /// The tool frame in world coordinates.
-    fn tool_frame(&self) -> Frame;
-    /// Joint values for joints 1..=n that put the tool at `frame`, or a `Reach` fault.
-    fn solve(&self, frame: &Frame) -> Result<Vec<f64>, RobotFault>;
+    /// The tool frame of arm `arm` (0-based, one of [`RobotInfo::arms`]) in world coordinates.
+    fn tool_frame(&self, arm: usize) -> Frame;
+    /// Values for arm `arm`'s tool joints ([`ArmInfo::tool_joints`]) that put its tool at
+    /// `frame`, or a `Reach` fault.
+    fn solve(&self, arm: usize, frame: &Frame) -> Result<Vec<f64>, RobotFault>;
     /// Carries out a validated move.
     fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault>;
     /// Lets `seconds` of simulated time pass with the arm holding still.
@@ -425,8 +438,10 @@ pub struct Affixed {
     pub frame: Frame,
     /// What it is attached to: an object's name, `HAND` or `TOOL`.
     pub to: String,
-    /// Whether it moves with the hand: attached to the hand, the tool or the part held.
+    /// Whether it moves with a hand: attached to a hand, a tool or a part held.
     pub with_hand: bool,
+    /// The arm (0-based) whose hand it moves with, when it does.
+    pub arm: usize,
 }
 
 /// Why a run is being stopped from outside.

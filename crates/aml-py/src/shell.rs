@@ -554,7 +554,7 @@ impl Shell {
     /// The tool frame (``QFRAME()``) as an ``aml.Frame``.
     fn frame(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         self.check_open(py)?;
-        let frame = py.detach(|| self.robot.tool_frame());
+        let frame = py.detach(|| self.robot.tool_frame(0));
         frame_to_py(py, &frame)
     }
 

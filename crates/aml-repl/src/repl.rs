@@ -504,8 +504,9 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                     if fixed { " (fixed)" } else { "" }
                 );
             }
-            if let Some(held) = sim.held_object() {
-                println!("  the hand holds {held}");
+            if let (Some(held), Some(arm)) = (sim.held_object(), sim.holding_arm()) {
+                let hand = if sim.model().arms.len() == 1 { String::new() } else { format!(" of arm {}", arm + 1) };
+                println!("  the hand{hand} holds {held}");
             }
         }
         "stack" | "up" | "down" | "frame" if !paused => eprintln!("error: no program is paused"),
@@ -708,16 +709,15 @@ fn where_text(robot: &SimRobot) -> String {
         .zip(sim.positions())
         .map(|(j, v)| format!("{} {} {}", j.name, short(*v), j.kind.unit()))
         .collect();
-    let frame = sim.tool_frame();
-    let p = frame.position;
-    format!(
-        "  joints  {}\n  tool at <{}, {}, {}> in, time {} s",
-        joints.join(", "),
-        short(p.x),
-        short(p.y),
-        short(p.z),
-        short(sim.time())
-    )
+    let arms = sim.model().arms.len();
+    let tools: Vec<String> = (0..arms)
+        .map(|arm| {
+            let p = sim.tool_frame(arm).position;
+            let which = if arms == 1 { String::new() } else { format!(" {}", arm + 1) };
+            format!("tool{which} at <{}, {}, {}> in", short(p.x), short(p.y), short(p.z))
+        })
+        .collect();
+    format!("  joints  {}\n  {}, time {} s", joints.join(", "), tools.join(", "), short(sim.time()))
 }
 
 /// A number as the REPL's commands show it: at most 6 decimals, no trailing zeros.

@@ -35,9 +35,9 @@ pub fn link_poses(model: &RobotModel, urdf_positions: &[f64]) -> Vec<Isometry3<f
     poses
 }
 
-/// The tool link's world pose for AML joint positions (in, deg).
-pub fn tool_pose(model: &RobotModel, aml_positions: &[f64]) -> Isometry3<f64> {
-    link_poses(model, &model.urdf_positions(aml_positions))[model.tool_link]
+/// Arm `arm`'s tool link's world pose for AML joint positions (in, deg).
+pub fn tool_pose(model: &RobotModel, arm: usize, aml_positions: &[f64]) -> Isometry3<f64> {
+    link_poses(model, &model.urdf_positions(aml_positions))[model.arms[arm].tool_link]
 }
 
 /// A world pose (m) as an AML frame (in).
@@ -56,9 +56,9 @@ fn exact_where_right_angled(entry: f64) -> f64 {
     [0.0, 1.0, -1.0].into_iter().find(|exact| (entry - exact).abs() < RIGHT_ANGLE_EPS).unwrap_or(entry)
 }
 
-/// The tool frame in AML units for AML joint positions.
-pub fn tool_frame(model: &RobotModel, aml_positions: &[f64]) -> Frame {
-    frame_of_pose(&tool_pose(model, aml_positions))
+/// Arm `arm`'s tool frame in AML units for AML joint positions.
+pub fn tool_frame(model: &RobotModel, arm: usize, aml_positions: &[f64]) -> Frame {
+    frame_of_pose(&tool_pose(model, arm, aml_positions))
 }
 
 /// The pose (m) an AML frame asks for, or a `Reach` fault if its matrix is not a rotation.
@@ -86,19 +86,25 @@ fn wrap_deg(angle: f64) -> f64 {
     if wrapped == -180.0 && angle > 0.0 { 180.0 } else { wrapped }
 }
 
-/// Whether AML joints 1..6 look like the RS-1: X, Y, Z prismatic, then three revolute joints.
-fn is_cartesian_wrist(model: &RobotModel) -> bool {
-    let info = model.info();
-    info.joints.len() >= 6
-        && info.joints[..3].iter().all(|j| j.kind == JointKind::Linear)
-        && info.joints[3..6].iter().all(|j| j.kind == JointKind::Angular)
+/// Whether an arm's tool joints look like the RS-1's: X, Y, Z prismatic, then three revolute
+/// joints.
+fn is_cartesian_wrist(model: &RobotModel, joints: &[usize]) -> bool {
+    let kind = |j: usize| model.joint_info(j).kind;
+    joints.len() == 6
+        && joints[..3].iter().all(|&j| kind(j) == JointKind::Linear)
+        && joints[3..].iter().all(|&j| kind(j) == JointKind::Angular)
 }
 
-/// The closed-form guess for a cartesian arm with a Z-Y-Z (yaw, pitch, roll) wrist.
-fn cartesian_guess(model: &RobotModel, target: &Isometry3<f64>, current: &[f64]) -> Vec<f64> {
+/// The closed-form guess for a cartesian arm with a Z-Y-Z (yaw, pitch, roll) wrist, whose
+/// tool joints (six) are `j`.
+fn cartesian_guess(model: &RobotModel, arm: usize, target: &Isometry3<f64>, current: &[f64]) -> Vec<f64> {
+    let j = &model.arms[arm].tool_joints;
     let mut guess = current.to_vec();
-    let zero = vec![0.0; current.len()];
-    let home = tool_pose(model, &zero);
+    let mut zero = current.to_vec();
+    for &joint in j {
+        zero[joint] = 0.0;
+    }
+    let home = tool_pose(model, arm, &zero);
     // The wrist's own rotation, without the tool's fixed rotation at home.
     let wrist = (target.rotation * home.rotation.inverse()).to_rotation_matrix();
     let m = wrist.matrix();
@@ -107,7 +113,7 @@ fn cartesian_guess(model: &RobotModel, target: &Isometry3<f64>, current: &[f64])
         (m[(1, 2)].atan2(m[(0, 2)]), -(m[(2, 1)].atan2(-m[(2, 0)])))
     } else {
         // Yaw and roll turn about the same axis: keep the current yaw.
-        let yaw = current.get(3).copied().unwrap_or(0.0).to_radians();
+        let yaw = current.get(j[3]).copied().unwrap_or(0.0).to_radians();
         let sum = m[(1, 0)].atan2(m[(0, 0)]);
         (yaw, -(sum - yaw))
     };
@@ -117,47 +123,41 @@ fn cartesian_guess(model: &RobotModel, target: &Isometry3<f64>, current: &[f64])
     } else {
         (yaw, pitch, roll)
     };
-    guess[3] = wrap_deg(yaw.to_degrees());
-    guess[4] = pitch.to_degrees();
-    guess[5] = wrap_deg(roll.to_degrees());
+    guess[j[3]] = wrap_deg(yaw.to_degrees());
+    guess[j[4]] = pitch.to_degrees();
+    guess[j[5]] = wrap_deg(roll.to_degrees());
     // With the wrist set, the wrist centre follows from where the tool must be.
     let mut wrist_only = guess.clone();
-    for value in wrist_only.iter_mut().take(3) {
-        *value = 0.0;
+    for &joint in &j[..3] {
+        wrist_only[joint] = 0.0;
     }
-    let offset = tool_pose(model, &wrist_only).translation.vector;
+    let offset = tool_pose(model, arm, &wrist_only).translation.vector;
     let centre = (target.translation.vector - offset) / M_PER_IN;
-    guess[0] = centre.x;
-    guess[1] = centre.y;
-    guess[2] = centre.z;
+    guess[j[0]] = centre.x;
+    guess[j[1]] = centre.y;
+    guess[j[2]] = centre.z;
     guess
 }
 
-/// How many leading AML joints the tool pose depends on (6 on the RS-1, whose 7th joint is
-/// the gripper): the AML joints up to the last one on the chain from the root to the tool.
-pub fn tool_joint_count(model: &RobotModel) -> usize {
-    let mut on_path = vec![false; model.joints.len()];
-    let mut link = model.tool_link;
-    while let Some(idx) = model.joints.iter().position(|j| j.child == link) {
-        on_path[idx] = true;
-        link = model.joints[idx].parent;
-    }
-    model.aml_joints.iter().rposition(|aml| on_path[aml.urdf_joint]).map_or(0, |last| last + 1)
-}
-
-/// Joint values (AML units) for the joints the tool pose depends on (see
-/// [`tool_joint_count`]) that put the tool at `frame`, starting from the `current` positions.
-pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f64>, RobotFault> {
+/// Values (AML units) for arm `arm`'s tool joints ([`crate::description::ArmModel::tool_joints`],
+/// in their order) that put its tool at `frame`, starting from the `current` positions of
+/// every joint.
+pub fn solve(model: &RobotModel, arm: usize, frame: &Frame, current: &[f64]) -> Result<Vec<f64>, RobotFault> {
     let target = pose_of_frame(frame)?;
     let info = model.info();
-    let n = tool_joint_count(model).min(current.len());
-    let mut q = if is_cartesian_wrist(model) { cartesian_guess(model, &target, current) } else { current.to_vec() };
+    let joints: Vec<usize> = model.arms[arm].tool_joints.iter().copied().filter(|&j| j < current.len()).collect();
+    let n = joints.len();
+    let mut q = if is_cartesian_wrist(model, &joints) {
+        cartesian_guess(model, arm, &target, current)
+    } else {
+        current.to_vec()
+    };
     // Damped least squares on a numerical Jacobian, in SI-like units (m and rad per joint
     // unit) so the joints are weighted evenly.
     let unit = |j: usize| if info.joints[j].kind == JointKind::Linear { M_PER_IN } else { 1f64.to_radians() };
     let lambda = 1e-6;
     for _ in 0..100 {
-        let pose = tool_pose(model, &q);
+        let pose = tool_pose(model, arm, &q);
         let error = pose_error(&pose, &target);
         let position_error = error.fixed_rows::<3>(0).norm();
         let rotation_error = error.fixed_rows::<3>(3).norm();
@@ -165,21 +165,21 @@ pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f
             break;
         }
         let mut jacobian = DMatrix::zeros(6, n);
-        for j in 0..n {
+        for (column, &j) in joints.iter().enumerate() {
             let step = 1e-6;
             let mut moved = q.clone();
             moved[j] += step / unit(j);
-            let column = pose_error(&pose, &tool_pose(model, &moved)) / step;
-            jacobian.set_column(j, &column);
+            let derivative = pose_error(&pose, &tool_pose(model, arm, &moved)) / step;
+            jacobian.set_column(column, &derivative);
         }
         let jt = jacobian.transpose();
         let Some(inverse) = (&jacobian * &jt + DMatrix::identity(6, 6) * lambda).try_inverse() else { break };
         let dq: DVector<f64> = &jt * inverse * DVector::from_column_slice(error.as_slice());
-        for j in 0..n {
-            q[j] += dq[j] / unit(j);
+        for (column, &j) in joints.iter().enumerate() {
+            q[j] += dq[column] / unit(j);
         }
     }
-    let pose = tool_pose(model, &q);
+    let pose = tool_pose(model, arm, &q);
     let error = pose_error(&pose, &target);
     let position_error_in = error.fixed_rows::<3>(0).norm() / M_PER_IN;
     if error.fixed_rows::<3>(0).norm() > 1e-6 || error.fixed_rows::<3>(3).norm() > 1e-6 {
@@ -187,7 +187,8 @@ pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f
             reason: format!("the closest the tool gets is {position_error_in:.4} in away"),
         });
     }
-    for (j, joint) in info.joints.iter().enumerate().take(n) {
+    for &j in &joints {
+        let joint = &info.joints[j];
         if joint.kind == JointKind::Angular && joint.max - joint.min >= 360.0 {
             q[j] = wrap_deg(q[j]);
         }
@@ -212,8 +213,7 @@ pub fn solve(model: &RobotModel, frame: &Frame, current: &[f64]) -> Result<Vec<f
             });
         }
     }
-    q.truncate(n);
-    Ok(q)
+    Ok(joints.iter().map(|&j| q[j]).collect())
 }
 
 /// A rotation as an AML-style matrix (for tests and callers building frames).
@@ -243,7 +243,7 @@ mod tests {
             Frame { position: Vector3::new(f64::INFINITY, 15.0, 10.0), rotation: Matrix3::identity() },
         ];
         for frame in bad {
-            match solve(&model, &frame, &home) {
+            match solve(&model, 0, &frame, &home) {
                 Err(RobotFault::Reach { reason }) => assert!(reason.contains("not finite"), "{reason}"),
                 other => panic!("{other:?}"),
             }
@@ -257,7 +257,7 @@ mod tests {
     #[test]
     fn the_tool_is_five_inches_below_the_wrist_centre_pointing_down() {
         let model = rs1();
-        let frame = tool_frame(&model, &[10.0, 20.0, 12.0, 0.0, 0.0, 0.0, 2.0]);
+        let frame = tool_frame(&model, 0, &[10.0, 20.0, 12.0, 0.0, 0.0, 0.0, 2.0]);
         assert!(close(&frame.position, &Vector3::new(10.0, 20.0, 7.0), 1e-9), "{:?}", frame.position);
         assert!(close(&(frame.rotation * Vector3::z()), &Vector3::new(0.0, 0.0, -1.0), 1e-9));
     }
@@ -265,7 +265,7 @@ mod tests {
     #[test]
     fn yaw_turns_the_tool_about_the_vertical() {
         let model = rs1();
-        let frame = tool_frame(&model, &[10.0, 20.0, 12.0, 90.0, 0.0, 0.0, 2.0]);
+        let frame = tool_frame(&model, 0, &[10.0, 20.0, 12.0, 90.0, 0.0, 0.0, 2.0]);
         assert!(close(&frame.position, &Vector3::new(10.0, 20.0, 7.0), 1e-9));
         // The tool's X axis turns from world X to world Y.
         assert!(close(&(frame.rotation * Vector3::x()), &Vector3::new(0.0, 1.0, 0.0), 1e-9));
@@ -283,13 +283,13 @@ mod tests {
         ] {
             let mut q = joints.to_vec();
             q.push(gripper);
-            let frame = tool_frame(&model, &q);
-            let solution = solve(&model, &frame, &[20.0, 15.0, 12.0, 0.0, 0.0, 0.0, gripper])
+            let frame = tool_frame(&model, 0, &q);
+            let solution = solve(&model, 0, &frame, &[20.0, 15.0, 12.0, 0.0, 0.0, 0.0, gripper])
                 .unwrap_or_else(|e| panic!("no solution for {joints:?}: {e}"));
             assert_eq!(solution.len(), 6);
             let mut solution = solution;
             solution.push(gripper);
-            let reached = tool_frame(&model, &solution);
+            let reached = tool_frame(&model, 0, &solution);
             assert!(close(&reached.position, &frame.position, 1e-5), "{joints:?} -> {solution:?}");
             assert!((reached.rotation - frame.rotation).abs().max() < 1e-6, "{joints:?} -> {solution:?}");
         }
@@ -300,8 +300,8 @@ mod tests {
         let model = rs1();
         let current = [20.0, 15.0, 12.0, 0.0, 0.0, 0.0, 1.0];
         let far = Frame { position: Vector3::new(100.0, 0.0, 0.0), rotation: rotation_deg(180.0, 0.0, 0.0) };
-        assert!(matches!(solve(&model, &far, &current), Err(RobotFault::Reach { .. })));
+        assert!(matches!(solve(&model, 0, &far, &current), Err(RobotFault::Reach { .. })));
         let skewed = Frame { position: Vector3::new(10.0, 10.0, 5.0), rotation: Matrix3::identity() * 2.0 };
-        assert!(matches!(solve(&model, &skewed, &current), Err(RobotFault::Reach { .. })));
+        assert!(matches!(solve(&model, 0, &skewed, &current), Err(RobotFault::Reach { .. })));
     }
 }

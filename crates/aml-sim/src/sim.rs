@@ -85,12 +85,16 @@ impl Default for SafetyParams {
 /// What a sensor channel is computed from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Source {
+    /// A finger link's.
     Pinch(usize),
-    Tip(usize),
-    Side(usize),
-    Beam,
-    Force(usize),
-    Torque(usize),
+    /// A finger link's, on an arm.
+    Tip(usize, usize),
+    Side(usize, usize),
+    /// An arm's.
+    Beam(usize),
+    /// An axis of an arm's wrist.
+    Force(usize, usize),
+    Torque(usize, usize),
     Joint(usize),
 }
 
@@ -138,11 +142,13 @@ macro_rules! observed_state {
     };
 }
 
-/// The part the hand holds: which object, and its pose in the tool frame.
+/// The part a hand holds: which object, its pose in the tool frame, and whose hand (the cell
+/// holds one part at a time: see `update_grasp`).
 #[derive(Clone, Debug)]
 struct Held {
     object: usize,
     in_tool: Isometry3<f64>,
+    arm: usize,
 }
 
 /// The whole simulated cell. Use it through [`SimRobot`].
@@ -154,17 +160,15 @@ pub struct Sim {
     info: RobotInfo,
     physics: Physics,
     sources: Vec<Source>,
-    /// Links whose contacts the wrist sensor feels: the hand and everything below it.
-    hand_links: Vec<bool>,
     stiffness_n_per_m: f64,
     safety_force_ozf: f64,
     positions: Vec<f64>,
     readings: Vec<f64>,
     contacts: Vec<RobotContact>,
     held: Option<Held>,
-    /// The tool's position at the last three ticks (m), oldest first, for its velocity and
-    /// acceleration.
-    tool_history: [Vector3<f64>; 3],
+    /// Each arm's tool position at the last three ticks (m), oldest first, for its velocity
+    /// and acceleration.
+    tool_history: Vec<[Vector3<f64>; 3]>,
     noise: Noise,
     /// The camera's noise, a stream of its own.
     vision_noise: Noise,
@@ -196,25 +200,33 @@ impl Sim {
             .map(|spec| {
                 // The description checked that finger sensors have a finger and a gripper, and
                 // wrist sensors an axis.
-                let finger = || match (spec.finger, &model.gripper) {
+                let arm = spec.arm;
+                let finger = || match (spec.finger, &model.arms[arm].gripper) {
                     (Some(Finger::Right), Some(g)) => g.right_finger,
                     (_, Some(g)) => g.left_finger,
-                    (_, None) => model.tool_link,
+                    (_, None) => model.arms[arm].tool_link,
                 };
                 let axis = spec.axis.map_or(0, Axis::index);
                 match spec.kind {
                     SensorKind::Pinch => Source::Pinch(finger()),
-                    SensorKind::Tip => Source::Tip(finger()),
-                    SensorKind::Side => Source::Side(finger()),
-                    SensorKind::Beam => Source::Beam,
-                    SensorKind::WristForce => Source::Force(axis),
-                    SensorKind::WristTorque => Source::Torque(axis),
+                    SensorKind::Tip => Source::Tip(finger(), arm),
+                    SensorKind::Side => Source::Side(finger(), arm),
+                    SensorKind::Beam => Source::Beam(arm),
+                    SensorKind::WristForce => Source::Force(axis, arm),
+                    SensorKind::WristTorque => Source::Torque(axis, arm),
                     SensorKind::Joint => Source::Joint(spec.joint.unwrap_or(0)),
                 }
             })
             .collect();
-        let hand_links = hand_links(model);
-        let tool = kinematics::tool_pose(model, &model.home).translation.vector;
+        let link_poses = kinematics::link_poses(model, &model.urdf_positions(&model.home));
+        let tool_history = model
+            .arms
+            .iter()
+            .map(|arm| {
+                let tool = link_poses[arm.tool_link].translation.vector;
+                [tool, tool, tool]
+            })
+            .collect();
         let mut sim = Sim {
             model: model.clone(),
             world: world.clone(),
@@ -222,18 +234,17 @@ impl Sim {
             info: model.info(),
             physics,
             sources,
-            hand_links,
             stiffness_n_per_m: model.contact_stiffness_ozf_per_in * N_PER_OZF / M_PER_IN,
             safety_force_ozf: model.safety_force_ozf,
             positions: model.home.clone(),
             readings: vec![0.0; model.sensors.len()],
             contacts: Vec::new(),
             held: None,
-            tool_history: [tool, tool, tool],
+            tool_history,
             noise: Noise(options.seed),
             vision_noise: Noise(options.seed ^ VISION_STREAM),
             ticks: 0,
-            link_poses: kinematics::link_poses(model, &model.urdf_positions(&model.home)),
+            link_poses,
             observers: Observers::default(),
             frames: frames::world_frames(world),
             grasps: 0,
@@ -349,9 +360,14 @@ impl Sim {
         self.physics.body_name(body)
     }
 
-    /// The object the hand holds, by name.
+    /// The object a hand holds, by name.
     pub fn held_object(&self) -> Option<&str> {
         self.held.as_ref().map(|h| self.physics.body_name(Body::Object(h.object)))
+    }
+
+    /// The arm (0-based) whose hand holds a part, if one does.
+    pub fn holding_arm(&self) -> Option<usize> {
+        self.held.as_ref().map(|h| h.arm)
     }
 
     /// Every object's name and current pose (m).
@@ -386,25 +402,26 @@ impl Sim {
         Some(Isometry3::from_parts((pose.translation.vector + shift).into(), rotation))
     }
 
-    /// The tool frame (in).
-    pub fn tool_frame(&self) -> Frame {
-        kinematics::tool_frame(&self.model, &self.positions)
+    /// Arm `arm`'s tool frame (in).
+    pub fn tool_frame(&self, arm: usize) -> Frame {
+        kinematics::tool_frame(&self.model, arm, &self.positions)
     }
 
     /// Advances one control tick with the joints commanded to `targets`.
     pub fn tick(&mut self, targets: &[f64]) {
         self.positions.copy_from_slice(targets);
         let poses = self.physics.command(&self.positions);
-        let tool = poses[self.model.tool_link];
         if let Some(held) = &self.held {
-            self.physics.move_held(&(tool * held.in_tool));
+            self.physics.move_held(&(poses[self.model.arms[held.arm].tool_link] * held.in_tool));
         }
         self.physics.step();
         self.ticks += 1;
-        self.tool_history = [self.tool_history[1], self.tool_history[2], tool.translation.vector];
+        for (arm, history) in self.model.arms.iter().zip(&mut self.tool_history) {
+            *history = [history[1], history[2], poses[arm.tool_link].translation.vector];
+        }
         self.link_poses = poses;
         self.sense();
-        self.update_grasp(&tool);
+        self.update_grasp();
         self.inject_faults();
         if !self.observers.is_empty() {
             let state = observed_state!(self);
@@ -421,50 +438,17 @@ impl Sim {
     fn sense(&mut self) {
         self.contacts = self.physics.robot_contacts(self.stiffness_n_per_m);
         let poses = std::mem::take(&mut self.link_poses);
-        let tool = poses[self.model.tool_link];
-        let tool_z = tool.rotation * Vector3::z();
-        let held = self.held.as_ref().map(|h| h.object);
-
-        // The wrist: what the hand and its part feel from outside, as the hand applies it.
-        let mut force = Vector3::zeros();
-        let mut torque = Vector3::zeros();
-        let origin = tool.translation.vector;
-        for contact in &self.contacts {
-            let on_hand = match contact.robot {
-                Body::Link(i) => self.hand_links.get(i).copied().unwrap_or(false),
-                Body::Object(_) => true,
-            };
-            let internal = matches!(contact.other, Body::Object(i) if Some(i) == held);
-            if on_hand && !internal {
-                force -= contact.force_n;
-                torque -= (contact.point_m - origin).cross(&contact.force_n);
-            }
-        }
-        if let Some(idx) = held {
-            let weight = Vector3::new(0.0, 0.0, -self.options.physics.gravity_m_s2 * self.physics.object_mass(idx));
-            let at = self.physics.object_pose(idx).map_or(origin, |p| p.translation.vector);
-            force -= weight;
-            torque -= (at - origin).cross(&weight);
-        }
-        let force_tool = tool.rotation.inverse() * force / N_PER_OZF;
-        let torque_tool = tool.rotation.inverse() * torque / N_PER_OZF / M_PER_IN;
-
+        let wrists: Vec<(Vector3<f64>, Vector3<f64>)> =
+            (0..self.model.arms.len()).map(|arm| self.wrist(arm, &poses)).collect();
         for (idx, source) in self.sources.iter().enumerate() {
             let value = match *source {
-                Source::Pinch(link) | Source::Tip(link) | Source::Side(link) => {
-                    let outward = self.finger_outward(link, &poses);
-                    let direction = match *source {
-                        Source::Pinch(_) => outward,
-                        Source::Tip(_) => -tool_z,
-                        _ => tool_z.cross(&outward),
-                    };
-                    let total: Vector3<f64> =
-                        self.contacts.iter().filter(|c| c.robot == Body::Link(link)).map(|c| c.force_n).sum();
-                    total.dot(&direction) / N_PER_OZF
+                Source::Pinch(link) => self.finger_force(link, &poses, None),
+                Source::Tip(link, arm) | Source::Side(link, arm) => {
+                    self.finger_force(link, &poses, Some((arm, matches!(source, Source::Tip(..)))))
                 }
-                Source::Beam => f64::from(self.beam_broken(&poses)),
-                Source::Force(axis) => force_tool[axis],
-                Source::Torque(axis) => torque_tool[axis],
+                Source::Beam(arm) => f64::from(self.beam_broken(arm, &poses)),
+                Source::Force(axis, arm) => wrists[arm].0[axis],
+                Source::Torque(axis, arm) => wrists[arm].1[axis],
                 Source::Joint(joint) => self.positions.get(joint).copied().unwrap_or(0.0),
             };
             let spec = &self.model.sensors[idx];
@@ -473,6 +457,56 @@ impl Sim {
             self.readings[idx] = noisy + spec.bias_in_reading_unit;
         }
         self.link_poses = poses;
+    }
+
+    /// What arm `arm`'s hand and the part it holds feel from outside, as the hand applies it:
+    /// the force (ozf) and the torque about the tool point (ozf*in), in its tool frame.
+    fn wrist(&self, arm: usize, poses: &[Isometry3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
+        let tool = poses[self.model.arms[arm].tool_link];
+        let hand = &self.model.arms[arm].hand;
+        let held = self.held.as_ref().filter(|h| h.arm == arm).map(|h| h.object);
+        let mut force = Vector3::zeros();
+        let mut torque = Vector3::zeros();
+        let origin = tool.translation.vector;
+        for contact in &self.contacts {
+            let on_hand = match contact.robot {
+                Body::Link(i) => hand.get(i).copied().unwrap_or(false),
+                Body::Object(i) => Some(i) == held,
+            };
+            let on_held = matches!(contact.other, Body::Object(i) if Some(i) == held);
+            let other_arm = matches!(contact.robot, Body::Link(i) if !self.model.arms[arm].links[i]);
+            if on_hand && !on_held {
+                force -= contact.force_n;
+                torque -= (contact.point_m - origin).cross(&contact.force_n);
+            } else if on_held && other_arm {
+                // Another arm's fingers on the part this hand holds: what they feel, the part
+                // (and so this hand) feels the other way.
+                force += contact.force_n;
+                torque += (contact.point_m - origin).cross(&contact.force_n);
+            }
+        }
+        if let Some(idx) = held {
+            let weight = Vector3::new(0.0, 0.0, -self.options.physics.gravity_m_s2 * self.physics.object_mass(idx));
+            let at = self.physics.object_pose(idx).map_or(origin, |p| p.translation.vector);
+            force -= weight;
+            torque -= (at - origin).cross(&weight);
+        }
+        (tool.rotation.inverse() * force / N_PER_OZF, tool.rotation.inverse() * torque / N_PER_OZF / M_PER_IN)
+    }
+
+    /// What a finger feels (ozf): its pinch, or with `Some((arm, tip))` its tip or side force
+    /// in the arm's tool frame.
+    fn finger_force(&self, link: usize, poses: &[Isometry3<f64>], along: Option<(usize, bool)>) -> f64 {
+        let outward = self.finger_outward(link, poses);
+        let direction = match along {
+            None => outward,
+            Some((arm, tip)) => {
+                let tool_z = poses[self.model.arms[arm].tool_link].rotation * Vector3::z();
+                if tip { -tool_z } else { tool_z.cross(&outward) }
+            }
+        };
+        let total: Vector3<f64> = self.contacts.iter().filter(|c| c.robot == Body::Link(link)).map(|c| c.force_n).sum();
+        total.dot(&direction) / N_PER_OZF
     }
 
     /// The direction a finger moves as the gripper opens (world).
@@ -486,9 +520,9 @@ impl Sim {
         }
     }
 
-    fn beam_broken(&self, poses: &[Isometry3<f64>]) -> bool {
-        let Some(gripper) = &self.model.gripper else { return false };
-        let tool = poses[self.model.tool_link];
+    fn beam_broken(&self, arm: usize, poses: &[Isometry3<f64>]) -> bool {
+        let Some(gripper) = &self.model.arms[arm].gripper else { return false };
+        let tool = poses[self.model.arms[arm].tool_link];
         let tool_z = tool.rotation * Vector3::z();
         let origin = tool.translation.vector;
         let tip = |link: usize| {
@@ -499,9 +533,9 @@ impl Sim {
         self.physics.segment_hits(&left, &right).is_some()
     }
 
-    /// The pinch each finger feels from an object (N, positive when squeezing).
-    fn pinch_on(&self, object: usize) -> (f64, f64) {
-        let Some(gripper) = &self.model.gripper else { return (0.0, 0.0) };
+    /// The pinch each finger of arm `arm` feels from an object (N, positive when squeezing).
+    fn pinch_on(&self, arm: usize, object: usize) -> (f64, f64) {
+        let Some(gripper) = &self.model.arms[arm].gripper else { return (0.0, 0.0) };
         let squeeze = |link: usize| {
             let outward = self.finger_outward(link, &self.link_poses);
             self.contacts
@@ -513,14 +547,18 @@ impl Sim {
         (squeeze(gripper.left_finger), squeeze(gripper.right_finger))
     }
 
-    fn update_grasp(&mut self, tool: &Isometry3<f64>) {
-        let Some(grasp_pinch_ozf) = self.model.gripper.as_ref().map(|g| g.grasp_pinch_ozf) else { return };
+    /// Takes hold of a part a hand squeezes, lets go of one it no longer holds, and hands a
+    /// part over: when the arm holding a part lets go while another arm's fingers squeeze it
+    /// as a grasp does, the other arm holds it from then on. The cell holds one part at a
+    /// time (a hand squeezing a second part while another holds one pushes it as a free body).
+    fn update_grasp(&mut self) {
         let dt = self.options.physics.dt_s;
+        let tool = |sim: &Sim, arm: usize| sim.link_poses[sim.model.arms[arm].tool_link];
         match &self.held {
             Some(held) => {
-                let object = held.object;
-                let (left, right) = self.pinch_on(object);
-                let [a, b, c] = self.tool_history;
+                let (object, arm) = (held.object, held.arm);
+                let (left, right) = self.pinch_on(arm, object);
+                let [a, b, c] = self.tool_history[arm];
                 let velocity = (c - b) / dt;
                 let accel = (c - 2.0 * b + a) / (dt * dt);
                 let friction = self.physics.object_friction(object);
@@ -530,9 +568,18 @@ impl Sim {
                 let needed = self.physics.object_mass(object) * (accel - gravity).norm();
                 let holds = left > 0.0 && right > 0.0 && friction * (left + right) >= needed;
                 if !holds {
-                    self.physics.release(&velocity);
-                    self.held = None;
-                    self.fault_grasp_ended();
+                    let taker = (0..self.model.arms.len()).find(|&other| other != arm && self.grasps_it(other, object));
+                    match (taker, self.physics.object_pose(object)) {
+                        (Some(taker), Some(pose)) => {
+                            let in_tool = tool(self, taker).inverse() * pose;
+                            self.held = Some(Held { object, in_tool, arm: taker });
+                        }
+                        _ => {
+                            self.physics.release(&velocity);
+                            self.held = None;
+                            self.fault_grasp_ended();
+                        }
+                    }
                 }
             }
             None => {
@@ -544,20 +591,30 @@ impl Sim {
                         _ => None,
                     })
                     .collect();
-                for object in candidates {
-                    let (left, right) = self.pinch_on(object);
-                    if left / N_PER_OZF >= grasp_pinch_ozf && right / N_PER_OZF >= grasp_pinch_ozf {
-                        if let Some(pose) = self.physics.object_pose(object) {
-                            self.physics.hold(object);
-                            self.held = Some(Held { object, in_tool: tool.inverse() * pose });
-                            self.grasps += 1;
-                            self.fault_grasp_made(self.grasps);
+                'arms: for arm in 0..self.model.arms.len() {
+                    for &object in &candidates {
+                        if self.grasps_it(arm, object) {
+                            if let Some(pose) = self.physics.object_pose(object) {
+                                self.physics.hold(object);
+                                self.held = Some(Held { object, in_tool: tool(self, arm).inverse() * pose, arm });
+                                self.grasps += 1;
+                                self.fault_grasp_made(self.grasps);
+                            }
+                            break 'arms;
                         }
-                        break;
                     }
                 }
             }
         }
+    }
+
+    /// Whether both fingers of arm `arm` squeeze `object` as hard as taking hold needs.
+    fn grasps_it(&self, arm: usize, object: usize) -> bool {
+        let Some(grasp_pinch_ozf) = self.model.arms[arm].gripper.as_ref().map(|g| g.grasp_pinch_ozf) else {
+            return false;
+        };
+        let (left, right) = self.pinch_on(arm, object);
+        left / N_PER_OZF >= grasp_pinch_ozf && right / N_PER_OZF >= grasp_pinch_ozf
     }
 
     /// The contact force between each touching pair of bodies on the robot side (ozf).
@@ -583,19 +640,4 @@ impl Sim {
         }
         Ok(())
     }
-}
-
-/// The links below the last joint the tool pose depends on: the hand and its fingers.
-fn hand_links(model: &RobotModel) -> Vec<bool> {
-    let mut hand = vec![false; model.links.len()];
-    let count = kinematics::tool_joint_count(model);
-    let Some(last) = count.checked_sub(1).and_then(|i| model.aml_joints.get(i)) else { return hand };
-    hand[model.joints[last.urdf_joint].child] = true;
-    // Joints are in tree order (parents before children).
-    for joint in &model.joints {
-        if hand[joint.parent] {
-            hand[joint.child] = true;
-        }
-    }
-    hand
 }

@@ -32,30 +32,43 @@ fn describe(model: &RobotModel) -> String {
     }
     let sensors: Vec<&str> = info.sensors.iter().map(|s| s.name.as_str()).collect();
     let _ = writeln!(out, "sensors {}", sensors.join(" "));
+    let several = model.arms.len() > 1;
     for sensor in model.sensors.iter().filter(|s| s.joint.is_none()) {
         let _ = writeln!(
             out,
-            "sensor {} {} finger {:?} axis {:?} noise {} bias {}",
+            "sensor {} {} finger {:?} axis {:?} noise {} bias {}{}",
             sensor.name,
             sensor.kind.word(),
             sensor.finger,
             sensor.axis,
             sensor.noise_in_reading_unit,
-            sensor.bias_in_reading_unit
+            sensor.bias_in_reading_unit,
+            if several { format!(" arm {}", sensor.arm + 1) } else { String::new() }
         );
     }
-    if let Some(gripper) = &model.gripper {
-        let _ = writeln!(
-            out,
-            "gripper {} {} grasp pinch {} ozf beam {} in",
-            model.links[gripper.left_finger].name,
-            model.links[gripper.right_finger].name,
-            gripper.grasp_pinch_ozf,
-            gripper.beam_height_in
-        );
+    for (index, arm) in model.arms.iter().enumerate() {
+        let which = if several { format!("arm {} ", index + 1) } else { String::new() };
+        if let Some(gripper) = &arm.gripper {
+            let _ = writeln!(
+                out,
+                "{which}gripper {} {} grasp pinch {} ozf beam {} in",
+                model.links[gripper.left_finger].name,
+                model.links[gripper.right_finger].name,
+                gripper.grasp_pinch_ozf,
+                gripper.beam_height_in
+            );
+        }
+        if several {
+            let links: Vec<&str> =
+                (0..model.links.len()).filter(|&l| arm.links[l]).map(|l| model.links[l].name.as_str()).collect();
+            let _ = writeln!(out, "{which}tool joints {:?} links {}", arm.tool_joints, links.join(" "));
+        }
     }
     let _ = writeln!(out, "safety force {} ozf", model.safety_force_ozf);
-    let _ = writeln!(out, "tool link {}", model.links[model.tool_link].name);
+    for (index, arm) in model.arms.iter().enumerate() {
+        let which = if several { format!("arm {} ", index + 1) } else { String::new() };
+        let _ = writeln!(out, "{which}tool link {}", model.links[arm.tool_link].name);
+    }
     out
 }
 
@@ -100,7 +113,7 @@ fn the_default_rs1_matches_robot_md() {
             "J4", "J5", "J6", "J7"
         ]
     );
-    assert!(model.gripper.is_some());
+    assert!(model.arms.len() == 1 && model.arms[0].gripper.is_some());
     // The fingers open symmetrically: half the opening each.
     let positions = model.urdf_positions(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0]);
     let finger = |name: &str| model.joints.iter().position(|j| j.name == name).map(|i| positions[i]);
@@ -117,8 +130,56 @@ fn the_section1_feature_frame_e_is_reachable() {
         rotation: kinematics::rotation_deg(180.0, 0.0, 0.0),
     };
     let joints =
-        kinematics::solve(&model, &frame, &[20.0, 15.0, 12.0, 0.0, 0.0, 0.0, 1.0]).unwrap_or_else(|e| panic!("{e}"));
+        kinematics::solve(&model, 0, &frame, &[20.0, 15.0, 12.0, 0.0, 0.0, 0.0, 1.0]).unwrap_or_else(|e| panic!("{e}"));
     let rounded: Vec<f64> = joints.iter().map(|q| (q * 1e6).round() / 1e6 + 0.0).collect();
     assert_eq!(rounded, [35.0, 0.0, 15.0, 0.0, 0.0, 0.0]);
-    assert_eq!(kinematics::tool_joint_count(&model), 6);
+    assert_eq!(model.arms[0].tool_joints, [0, 1, 2, 3, 4, 5]);
+}
+
+#[test]
+fn the_dual_robot_is_two_rs1_arms_on_one_gantry() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/dual/dual.toml");
+    let model = RobotModel::load_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let info = model.info();
+    let names: Vec<&str> = info.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "JX", "JY", "JZ", "JYAW", "JPITCH", "JROLL", "GRIPPER", "JX2", "JY2", "JZ2", "JYAW2", "JPITCH2", "JROLL2",
+            "GRIPPER2"
+        ]
+    );
+    let rs1 = RobotModel::rs1().unwrap_or_else(|e| panic!("{e}")).info();
+    for (i, joint) in rs1.joints.iter().enumerate() {
+        // Each arm's joints travel, run and accelerate as the RS-1's.
+        for dual in [&info.joints[i], &info.joints[i + 7]] {
+            assert_eq!(
+                (dual.kind, dual.min, dual.max, dual.max_speed, dual.max_accel),
+                (joint.kind, joint.min, joint.max, joint.max_speed, joint.max_accel)
+            );
+        }
+    }
+    let arm_sensors: Vec<(&str, usize)> =
+        info.sensors.iter().filter(|s| !s.name.starts_with('J')).map(|s| (s.name.as_str(), s.arm)).collect();
+    for (name, arm) in &arm_sensors {
+        assert_eq!(*arm, usize::from(name.ends_with('2')), "{name}");
+    }
+    assert_eq!(arm_sensors.len(), 26);
+    assert_eq!(info.sensors.iter().filter(|s| s.name.starts_with('J')).count(), 14);
+    assert_eq!(model.arms.len(), 2);
+    assert_eq!(info.arms[0].tool_joints, [0, 1, 2, 3, 4, 5]);
+    assert_eq!(info.arms[1].tool_joints, [7, 8, 9, 10, 11, 12]);
+    // The rails are neither arm's; every other link is one arm's.
+    let rails = model.links.iter().position(|l| l.name == "base_link").unwrap_or(usize::MAX);
+    for (link, model_link) in model.links.iter().enumerate() {
+        let arms: Vec<usize> = (0..2).filter(|&a| model.arms[a].links[link]).collect();
+        let expected: Vec<usize> =
+            if link == rails { vec![] } else { vec![usize::from(model_link.name.ends_with('2'))] };
+        assert_eq!(arms, expected, "{}", model_link.name);
+    }
+    // Arm 2's tool frame at home is arm 1's, 28 in along X.
+    let one = kinematics::tool_frame(&model, 0, &model.home);
+    let two = kinematics::tool_frame(&model, 1, &model.home);
+    assert!((two.position - one.position - nalgebra::Vector3::new(28.0, 0.0, 0.0)).norm() < 1e-9);
+    assert_eq!(one.rotation, two.rotation);
 }

@@ -253,7 +253,7 @@ fn carry_a_part_into_the_table(free_ticks: bool) -> Vec<TickRecord> {
         physics.step();
         record(&mut physics);
     }
-    let tool = |poses: &[nalgebra::Isometry3<f64>]| poses[model.tool_link];
+    let tool = |poses: &[nalgebra::Isometry3<f64>]| poses[model.arms[0].tool_link];
     let start_tool = tool(&physics.command(&at));
     let part_pose = physics.object_pose(part).unwrap_or_else(|| panic!("no part pose"));
     let in_tool = start_tool.inverse() * part_pose;

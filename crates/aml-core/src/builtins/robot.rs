@@ -314,8 +314,35 @@ pub(crate) fn qposition(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<
     Ok(Some(if single { Value::Real(values[0]) } else { Value::reals(values) }))
 }
 
-pub(crate) fn qframe(interp: &mut Interpreter, _: Vec<Value>) -> R<Option<Value>> {
-    Ok(Some(frame_value(&robot_of(interp)?.tool_frame())))
+pub(crate) fn qframe(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let robot = robot_of(interp)?;
+    let arm = arm_argument(robot.info(), "QFRAME", 1, args.first())?;
+    Ok(Some(frame_value(&robot.tool_frame(arm))))
+}
+
+/// `ARMJOINTS([arm])`: the joint numbers that place an arm's tool.
+pub(crate) fn arm_joints(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let info = robot_of(interp)?.info();
+    let arm = arm_argument(info, "ARMJOINTS", 1, args.first())?;
+    let joints = info.arms.get(arm).map_or(&[][..], |a| &a.tool_joints[..]);
+    Ok(Some(Value::agg(joints.iter().map(|&j| Value::Int(j as i64 + 1)).collect())?))
+}
+
+/// The arm (0-based) an optional argument numbers: 1 by default, else 1 to the robot's arms.
+fn arm_argument(info: &RobotInfo, function: &str, position: usize, arg: Option<&Value>) -> Result<usize, RuntimeError> {
+    let Some(value) = arg else { return Ok(0) };
+    let arms = info.arms.len().max(1);
+    match value.as_f64() {
+        Some(n) if n.fract() == 0.0 && n >= 1.0 && n <= arms as f64 => Ok(n as usize - 1),
+        Some(_) => {
+            let has = if arms == 1 { "one arm, arm 1".to_string() } else { format!("arms 1 to {arms}") };
+            Err(RuntimeError::new(
+                ErrorKind::Value,
+                format!("{function} argument {position}: the robot has {has}, found {}", value.repr()),
+            ))
+        }
+        None => Err(super::arg_type_error(function, position, "an arm number", value)),
+    }
 }
 
 pub(crate) fn locate(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
@@ -334,7 +361,8 @@ pub(crate) fn joints(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Val
         return Err(super::arg_type_error("JOINTS", 1, "a frame <<x, y, z>, rotation matrix>", frame_arg).into());
     };
     let robot = robot_of(interp)?;
-    match robot.solve(&frame) {
+    let arm = arm_argument(robot.info(), "JOINTS", 2, args.get(1))?;
+    match robot.solve(arm, &frame) {
         Ok(values) => Ok(Some(Value::reals(values))),
         Err(fault) => Err(fault.into_runtime_error(&interp.stop).into()),
     }
@@ -637,16 +665,17 @@ pub(crate) fn move_to(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Va
         })?,
     };
     let robot = robot_of(interp)?;
-    let tool = robot.tool_frame();
+    let tool = robot.tool_frame(what.arm);
     // The frame in the tool's: it stays so as the arm moves; the tool goes where that puts it.
     let held_rotation = tool.rotation.transpose() * what.frame.rotation;
     let held_position = tool.rotation.transpose() * (what.frame.position - tool.position);
     let rotation = goal.rotation * held_rotation.transpose();
     let position = goal.position - rotation * held_position;
     let target = crate::robot::Frame { position, rotation };
-    let joints = robot.solve(&target).map_err(|fault| fault.into_runtime_error(&interp.stop))?;
+    let joints = robot.solve(what.arm, &target).map_err(|fault| fault.into_runtime_error(&interp.stop))?;
+    let numbers = robot.info().arms.get(what.arm).map_or(&[][..], |a| &a.tool_joints[..]);
     let mut move_args =
-        vec![Value::agg((1..=joints.len()).map(|j| Value::Int(j as i64)).collect())?, Value::reals(joints)];
+        vec![Value::agg(numbers.iter().map(|&j| Value::Int(j as i64 + 1)).collect())?, Value::reals(joints)];
     move_args.extend(args.into_iter().skip(2));
     execute(interp, move_args, false)
 }

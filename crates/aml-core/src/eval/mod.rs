@@ -271,6 +271,9 @@ pub struct Interpreter {
     pub(crate) register_code: bool,
     /// The events of `EVENT`, `SIGNAL` and `WAIT`: name and signals not yet taken.
     pub(crate) events: Vec<(Arc<str>, u64)>,
+    /// How many arms the robot whose names are bound has (0 without one): the prelude for
+    /// arm 2 ([`PRELUDE_ARM2`]) is loaded with two or more.
+    arms: usize,
     /// Which branch of a `COBEGIN` this interpreter runs (1, 2, ...), or 0 outside one.
     pub(crate) branch: u32,
     /// In a branch: its end of the baton (`cobegin.rs`).
@@ -292,6 +295,10 @@ impl Default for Interpreter {
 /// The AML prelude (`GRASP`, `RELEASE`, `MOVEF`, `APPROACH`, `DEPART`), AML source that hosts
 /// load with [`Interpreter::load_prelude`].
 pub const PRELUDE: &str = include_str!("../prelude.aml");
+
+/// The prelude's commands for a second arm (`GRASP2`, `RELEASE2`, `MOVEF2`, `APPROACH2`,
+/// `DEPART2`), loaded beside [`PRELUDE`] when the robot has two arms or more.
+pub const PRELUDE_ARM2: &str = include_str!("../prelude_arm2.aml");
 
 /// The predefined constants every interpreter has.
 const BASE_CONSTANTS: &[(&str, i64)] = &[("TRUE", 1), ("FALSE", 0), ("OUTSIDE", 1), ("INSIDE", 2)];
@@ -341,6 +348,7 @@ impl Interpreter {
             pause_on_interrupt: false,
             register_code: true,
             events: Vec::new(),
+            arms: 0,
             branch: 0,
             link: None,
         }
@@ -457,12 +465,17 @@ impl Interpreter {
         for sensor in &info.sensors {
             self.bind(&sensor.name, GlobalKind::Constant, Value::str(&sensor.name));
         }
+        self.arms = info.arms.len();
     }
 
     /// Defines the prelude's subroutines (see [`PRELUDE`]). It only defines subroutines, so
     /// it can be loaded with or without a robot.
     pub fn load_prelude(&mut self) -> Result<(), EvalError> {
-        self.eval_source("<prelude>", PRELUDE).map(|_| ())
+        self.eval_source("<prelude>", PRELUDE)?;
+        if self.arms >= 2 {
+            self.eval_source("<prelude>", PRELUDE_ARM2)?;
+        }
+        Ok(())
     }
 
     /// The attached robot, if any.

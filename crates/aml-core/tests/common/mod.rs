@@ -9,8 +9,8 @@
 #![allow(dead_code)]
 
 use aml_core::robot::{
-    Frame, JointInfo, JointKind, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, SensorInfo, Started, StopFlag,
-    Trip, WristAxis,
+    ArmInfo, Frame, JointInfo, JointKind, MoveOutcome, MoveRequest, Robot, RobotFault, RobotInfo, SensorInfo, Started,
+    StopFlag, Trip, WristAxis,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -84,8 +84,10 @@ impl TestRobot {
                         "TZ" => Some(WristAxis::Torque(2)),
                         _ => None,
                     },
+                    arm: 0,
                 })
                 .collect(),
+            arms: vec![ArmInfo { tool_joints: (0..6).collect() }],
         };
         TestRobot {
             info,
@@ -164,7 +166,7 @@ impl Robot for TestRobot {
         self.sensor_at(&self.positions, index)
     }
 
-    fn tool_frame(&self) -> Frame {
+    fn tool_frame(&self, _arm: usize) -> Frame {
         let p = &self.positions;
         let yaw = p[3].to_radians();
         let rotation = Matrix3::new(yaw.cos(), -yaw.sin(), 0.0, yaw.sin(), yaw.cos(), 0.0, 0.0, 0.0, 1.0)
@@ -172,7 +174,7 @@ impl Robot for TestRobot {
         Frame { position: Vector3::new(p[0], p[1], p[2] - 5.0), rotation }
     }
 
-    fn solve(&self, frame: &Frame) -> Result<Vec<f64>, RobotFault> {
+    fn solve(&self, _arm: usize, frame: &Frame) -> Result<Vec<f64>, RobotFault> {
         let z = frame.position.z + 5.0;
         let yaw = frame.rotation[(1, 0)].atan2(frame.rotation[(0, 0)]).to_degrees();
         let solution = vec![frame.position.x, frame.position.y, z, yaw, 0.0, 0.0];

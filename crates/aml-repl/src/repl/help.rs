@@ -89,7 +89,7 @@ pub(super) fn sensors_help(robot: &SimRobot) -> String {
     use aml_sim::description::{Finger, SensorKind};
     let sim = robot.lock();
     let model = sim.model();
-    let beam_in = model.gripper.as_ref().map_or(0.0, |g| g.beam_height_in);
+    let beam_in = model.arms[0].gripper.as_ref().map_or(0.0, |g| g.beam_height_in);
     let lines: Vec<String> = model
         .sensors
         .iter()

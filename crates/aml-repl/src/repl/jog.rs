@@ -110,7 +110,7 @@ fn status(shell: &SharedShell, target: &JogTarget, step: f64, speed: f64) -> Str
     let what = target.describe();
     let joints: Vec<String> =
         info.joints.iter().zip(sim.positions()).map(|(j, v)| format!("{} {}", j.name, host::rounded(*v, 3))).collect();
-    let p = sim.tool_frame().position;
+    let p = sim.tool_frame(0).position;
     format!(
         "{what}, step {} {unit}, speed {:.0} % | {} | tool <{}, {}, {}>",
         short(step),

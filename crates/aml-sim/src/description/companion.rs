@@ -3,7 +3,7 @@
 //! the URDF, every problem a [`DescriptionError`] naming the element.
 
 use super::{
-    AmlJoint, Axis, ComplianceParams, DEFAULT_BEAM_HEIGHT_IN, DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
+    AmlJoint, ArmModel, Axis, ComplianceParams, DEFAULT_BEAM_HEIGHT_IN, DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
     DEFAULT_GRASP_PINCH_OZF, DEFAULT_SAFETY_FORCE_OZF, DescriptionError, Finger, GripperSpec, RobotModel, SensorKind,
     SensorSpec, UrdfJointKind, aml_name_from, finite, is_aml_name,
 };
@@ -20,6 +20,9 @@ pub(super) fn parse(text: &str) -> Result<Companion, DescriptionError> {
 pub(super) struct Companion {
     pub(super) urdf: Option<String>,
     tool_link: Option<String>,
+    #[serde(default)]
+    arms: Vec<CompanionArm>,
+    safety_force_ozf: Option<f64>,
     #[serde(default)]
     groups: BTreeMap<String, Vec<usize>>,
     #[serde(default)]
@@ -106,11 +109,21 @@ pub(super) struct CompanionGripper {
     beam_height_in: Option<f64>,
 }
 
+/// `[[arms]]`: one arm of a robot with several (instead of the top-level `tool_link` and
+/// `[gripper]`, which describe the one arm of a robot that has one).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CompanionArm {
+    tool_link: Option<String>,
+    gripper: Option<CompanionGripper>,
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct CompanionSensor {
     name: String,
     kind: SensorKind,
+    arm: Option<usize>,
     finger: Option<String>,
     axis: Option<String>,
     noise_ozf: Option<f64>,
@@ -189,6 +202,8 @@ impl RobotModel {
         let companion = companion.unwrap_or(Companion {
             urdf: None,
             tool_link: None,
+            arms: Vec::new(),
+            safety_force_ozf: None,
             groups: BTreeMap::new(),
             joints: Vec::new(),
             gripper: None,
@@ -272,45 +287,65 @@ impl RobotModel {
                 )));
             }
         }
-        self.tool_link = match &companion.tool_link {
-            Some(name) => find_link(name)?,
-            None => self.last_link(),
+        if !companion.arms.is_empty() && (companion.tool_link.is_some() || companion.gripper.is_some()) {
+            return Err(DescriptionError::BadValue {
+                element: "arms".to_string(),
+                problem: "a robot with [[arms]] gives each arm's tool_link and gripper there, not at the top"
+                    .to_string(),
+            });
+        }
+        let arms: Vec<(Option<&String>, Option<&CompanionGripper>)> = if companion.arms.is_empty() {
+            vec![(companion.tool_link.as_ref(), companion.gripper.as_ref())]
+        } else {
+            companion.arms.iter().map(|a| (a.tool_link.as_ref(), a.gripper.as_ref())).collect()
         };
-        self.gripper = match &companion.gripper {
-            Some(gripper) => {
-                let (left_finger, right_finger) = (find_link(&gripper.left_finger)?, find_link(&gripper.right_finger)?);
-                if left_finger == right_finger {
+        let mut safety_force = companion.safety_force_ozf.map(|f| ("safety_force_ozf", f));
+        self.arms = Vec::with_capacity(arms.len());
+        for (index, (tool_link, gripper)) in arms.into_iter().enumerate() {
+            let tool_link = match tool_link {
+                Some(name) => find_link(name)?,
+                None if index == 0 => self.last_link(),
+                None => {
                     return Err(DescriptionError::BadValue {
-                        element: "gripper".to_string(),
-                        problem: format!("both fingers are the link '{}'; they must be two links", gripper.left_finger),
+                        element: format!("arm {}", index + 1),
+                        problem: "it needs its tool_link".to_string(),
                     });
                 }
-                Some(GripperSpec {
-                    left_finger,
-                    right_finger,
-                    grasp_pinch_ozf: positive(
-                        "gripper grasp_pinch_ozf",
-                        gripper.grasp_pinch_ozf.unwrap_or(DEFAULT_GRASP_PINCH_OZF),
-                    )?,
-                    beam_height_in: at_least_zero(
-                        "gripper beam_height_in",
-                        gripper.beam_height_in.unwrap_or(DEFAULT_BEAM_HEIGHT_IN),
-                    )?,
-                })
+            };
+            if let Some(force) = gripper.and_then(|g| g.safety_force_ozf) {
+                if safety_force.is_some() {
+                    return Err(DescriptionError::BadValue {
+                        element: "safety_force_ozf".to_string(),
+                        problem: "it is given twice; the robot has one safety force".to_string(),
+                    });
+                }
+                safety_force = Some(("gripper safety_force_ozf", force));
             }
-            None => None,
-        };
-        self.safety_force_ozf = positive(
-            "gripper safety_force_ozf",
-            companion.gripper.as_ref().and_then(|g| g.safety_force_ozf).unwrap_or(DEFAULT_SAFETY_FORCE_OZF),
-        )?;
-        if let Some(sensor) = companion.sensors.iter().find(|s| s.kind.on_a_finger())
-            && self.gripper.is_none()
-        {
-            return Err(DescriptionError::BadValue {
-                element: format!("sensor {}", sensor.name),
-                problem: format!("a {} sensor needs a [gripper] with its fingers", sensor.kind.word()),
-            });
+            let gripper = gripper.map(|g| self.gripper_spec(g, &find_link)).transpose()?;
+            self.arms.push(self.arm_model(tool_link, gripper));
+        }
+        self.check_arms()?;
+        let (key, force) = safety_force.unwrap_or(("safety_force_ozf", DEFAULT_SAFETY_FORCE_OZF));
+        self.safety_force_ozf = positive(key, force)?;
+        for sensor in &companion.sensors {
+            let arm = sensor.arm.unwrap_or(1);
+            let element = format!("sensor {}", sensor.name);
+            if arm == 0 || arm > self.arms.len() {
+                let has =
+                    if self.arms.len() == 1 { "one arm".to_string() } else { format!("arms 1 to {}", self.arms.len()) };
+                return Err(DescriptionError::BadValue {
+                    element,
+                    problem: format!("arm {arm}, but the robot has {has}"),
+                });
+            }
+            if sensor.kind.on_a_finger() && self.arms[arm - 1].gripper.is_none() {
+                let whose =
+                    if self.arms.len() == 1 { "[gripper]".to_string() } else { format!("gripper on arm {arm}") };
+                return Err(DescriptionError::BadValue {
+                    element,
+                    problem: format!("a {} sensor needs a {whose} with its fingers", sensor.kind.word()),
+                });
+            }
         }
         let mut sensors = Vec::new();
         for sensor in &companion.sensors {
@@ -321,6 +356,7 @@ impl RobotModel {
                 finger,
                 axis,
                 joint: None,
+                arm: sensor.arm.unwrap_or(1) - 1,
                 noise_in_reading_unit: noise,
                 bias_in_reading_unit: bias,
             });
@@ -332,6 +368,11 @@ impl RobotModel {
                 finger: None,
                 axis: None,
                 joint: Some(idx),
+                arm: self
+                    .arms
+                    .iter()
+                    .position(|a| a.links[self.joints[self.aml_joints[idx].urdf_joint].child])
+                    .unwrap_or(0),
                 noise_in_reading_unit: 0.0,
                 bias_in_reading_unit: 0.0,
             });
@@ -409,6 +450,87 @@ impl RobotModel {
         Ok(())
     }
 
+    /// A gripper's links and settings, checked.
+    fn gripper_spec(
+        &self,
+        gripper: &CompanionGripper,
+        find_link: &impl Fn(&str) -> Result<usize, DescriptionError>,
+    ) -> Result<GripperSpec, DescriptionError> {
+        let (left_finger, right_finger) = (find_link(&gripper.left_finger)?, find_link(&gripper.right_finger)?);
+        if left_finger == right_finger {
+            return Err(DescriptionError::BadValue {
+                element: "gripper".to_string(),
+                problem: format!("both fingers are the link '{}'; they must be two links", gripper.left_finger),
+            });
+        }
+        Ok(GripperSpec {
+            left_finger,
+            right_finger,
+            grasp_pinch_ozf: positive(
+                "gripper grasp_pinch_ozf",
+                gripper.grasp_pinch_ozf.unwrap_or(DEFAULT_GRASP_PINCH_OZF),
+            )?,
+            beam_height_in: at_least_zero(
+                "gripper beam_height_in",
+                gripper.beam_height_in.unwrap_or(DEFAULT_BEAM_HEIGHT_IN),
+            )?,
+        })
+    }
+
+    /// An arm whose tool is `tool_link`: the AML joints on the chain from the root to it, the
+    /// links below its first such joint (the arm's) and below its last (the hand).
+    fn arm_model(&self, tool_link: usize, gripper: Option<GripperSpec>) -> ArmModel {
+        let mut on_path = vec![false; self.joints.len()];
+        let mut link = tool_link;
+        while let Some(idx) = self.joints.iter().position(|j| j.child == link) {
+            on_path[idx] = true;
+            link = self.joints[idx].parent;
+        }
+        let tool_joints: Vec<usize> =
+            (0..self.aml_joints.len()).filter(|&i| on_path[self.aml_joints[i].urdf_joint]).collect();
+        let below = |aml: Option<&usize>| {
+            let mut below = vec![false; self.links.len()];
+            if let Some(&aml) = aml {
+                below[self.joints[self.aml_joints[aml].urdf_joint].child] = true;
+            }
+            // Joints are in tree order (parents before children).
+            for joint in &self.joints {
+                if below[joint.parent] {
+                    below[joint.child] = true;
+                }
+            }
+            below
+        };
+        let links = below(tool_joints.first());
+        let hand = below(tool_joints.last());
+        ArmModel { tool_link, tool_joints, gripper, links, hand }
+    }
+
+    /// Arms must not share links or joints, and each gripper's fingers are on its own arm.
+    fn check_arms(&self) -> Result<(), DescriptionError> {
+        for (a, arm) in self.arms.iter().enumerate() {
+            let fingers = arm.gripper.as_ref().map(|g| [g.left_finger, g.right_finger]);
+            if let Some(finger) = fingers.into_iter().flatten().find(|&f| !arm.links[f] && self.arms.len() > 1) {
+                return Err(DescriptionError::BadValue {
+                    element: format!("arm {} gripper", a + 1),
+                    problem: format!("the finger '{}' does not move with the arm", self.links[finger].name),
+                });
+            }
+            for (b, other) in self.arms.iter().enumerate().skip(a + 1) {
+                if let Some(shared) = (0..self.links.len()).find(|&l| arm.links[l] && other.links[l]) {
+                    return Err(DescriptionError::BadValue {
+                        element: format!("arms {} and {}", a + 1, b + 1),
+                        problem: format!(
+                            "both move the link '{}'; each arm hangs from joints of its own",
+                            self.links[shared].name
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The default tool link: the end of the longest chain from the root, not counting links
     /// hung on mimic joints (a second finger); ties go to the first in the URDF.
     fn last_link(&self) -> usize {
@@ -431,11 +553,9 @@ impl RobotModel {
 /// The subroutines the prelude defines (the robot's names may not take them).
 fn prelude_names() -> Vec<String> {
     use aml_core::syntax::ast::StmtKind;
-    let parsed = aml_core::syntax::parse(aml_core::eval::PRELUDE);
-    parsed
-        .program
-        .stmts
+    [aml_core::eval::PRELUDE, aml_core::eval::PRELUDE_ARM2]
         .into_iter()
+        .flat_map(|text| aml_core::syntax::parse(text).program.stmts)
         .filter_map(|stmt| match stmt.kind {
             StmtKind::Subr { name, .. } => Some(name.name),
             _ => None,

@@ -11,7 +11,7 @@
 //! Inside the model everything is SI (m, rad, s) as in the URDF; [`RobotModel::info`] gives
 //! the language its view in AML units.
 
-use aml_core::robot::{JointInfo, JointKind, RobotInfo, SensorInfo, WristAxis};
+use aml_core::robot::{ArmInfo, JointInfo, JointKind, RobotInfo, SensorInfo, WristAxis};
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -284,6 +284,8 @@ pub struct SensorSpec {
     pub axis: Option<Axis>,
     /// For joint sensors, the AML joint index (0-based).
     pub joint: Option<usize>,
+    /// The arm (0-based) whose fingers, beam or wrist it reads (0 for joint sensors).
+    pub arm: usize,
     /// Standard deviation of Gaussian noise, in the reading's unit: ozf for a force
     /// (`noise_ozf` in the companion file), ozf·in for a torque (`noise_ozf_in`).
     pub noise_in_reading_unit: f64,
@@ -304,6 +306,24 @@ pub struct GripperSpec {
     /// How far up from the fingertips the LED beam runs (in; `beam_height_in`,
     /// [`DEFAULT_BEAM_HEIGHT_IN`] by default).
     pub beam_height_in: f64,
+}
+
+/// One arm of a robot: its tool, the AML joints that place the tool, its gripper, and which
+/// links move with it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmModel {
+    /// The link whose frame is the arm's tool frame.
+    pub tool_link: usize,
+    /// The AML joints (0-based, in AML order) on the chain from the root to the tool link:
+    /// the joints the tool frame depends on, which `JOINTS` solves for.
+    pub tool_joints: Vec<usize>,
+    /// The gripper, if the arm has one.
+    pub gripper: Option<GripperSpec>,
+    /// By link: whether it moves with this arm (it hangs below the arm's first tool joint).
+    pub links: Vec<bool>,
+    /// By link: whether the arm's wrist sensor feels its contacts (the links below the last
+    /// tool joint: the hand and its fingers).
+    pub hand: Vec<bool>,
 }
 
 /// The grasp threshold when the companion file gives none (ozf): well above the contact
@@ -338,10 +358,9 @@ pub struct RobotModel {
     pub groups: Vec<(String, Vec<usize>)>,
     /// Sensor channels in order, joint sensors last.
     pub sensors: Vec<SensorSpec>,
-    /// The link whose frame is the tool frame.
-    pub tool_link: usize,
-    /// The gripper, if the robot has one.
-    pub gripper: Option<GripperSpec>,
+    /// The arms, at least one: each a tool frame, the joints that place it, and a gripper
+    /// (a second arm on the same rails is `arms[1]`).
+    pub arms: Vec<ArmModel>,
     /// Contact force above which a move not yet stopped by a monitor is a protective stop
     /// (ozf; the companion's `[gripper] safety_force_ozf`, [`DEFAULT_SAFETY_FORCE_OZF`] by
     /// default).
@@ -603,8 +622,7 @@ impl RobotModel {
             aml_joints: Vec::new(),
             groups: Vec::new(),
             sensors: Vec::new(),
-            tool_link: 0,
-            gripper: None,
+            arms: Vec::new(),
             safety_force_ozf: DEFAULT_SAFETY_FORCE_OZF,
             compliance: ComplianceParams::default(),
             home: Vec::new(),
@@ -656,8 +674,10 @@ impl RobotModel {
                         (SensorKind::WristTorque, Some(axis)) => Some(WristAxis::Torque(axis.index())),
                         _ => None,
                     },
+                    arm: s.arm,
                 })
                 .collect(),
+            arms: self.arms.iter().map(|a| ArmInfo { tool_joints: a.tool_joints.clone() }).collect(),
         }
     }
 

@@ -332,6 +332,7 @@ impl Physics {
                 }
             }
         }
+        found.extend(self.arm_on_arm_contacts(stiffness_n_per_m, &mut seen));
         self.last_depths = seen;
         self.resting_depths = resting;
         self.last_positions.record(&self.world.colliders);
@@ -343,6 +344,44 @@ impl Physics {
         found.sort_by(|x, y| {
             (key(&x.robot), key(&x.other)).cmp(&(key(&y.robot), key(&y.other))).then(x.depth_m.total_cmp(&y.depth_m))
         });
+        found
+    }
+
+    /// Where two arms touch, each side's contact (stiff: both are servoed): the links of a
+    /// robot never meet in the physics' collision groups, so the arms' colliders are tested
+    /// against each other here, every tick, pairs whose bounding spheres meet. Nothing to do on
+    /// a robot with one arm.
+    fn arm_on_arm_contacts(&self, stiffness_n_per_m: f64, seen: &mut PairMap<f64>) -> Vec<(RobotContact, bool)> {
+        let mut found = Vec::new();
+        if self.model.arms.len() < 2 {
+            return found;
+        }
+        let arm_of = |link: usize| self.model.arms.iter().position(|arm| arm.links[link]);
+        let sphere = |handle: ColliderHandle| {
+            self.world
+                .colliders
+                .get(handle)
+                .map(|c| c.shape().compute_bounding_sphere(c.position()).loosened(BOUND_SLACK_M))
+        };
+        for (i, &(first, first_link)) in self.link_colliders.iter().enumerate() {
+            let Some(first_arm) = arm_of(first_link) else { continue };
+            for &(second, second_link) in &self.link_colliders[i + 1..] {
+                if arm_of(second_link).is_none_or(|arm| arm == first_arm) {
+                    continue;
+                }
+                if let (Some(a), Some(b)) = (sphere(first), sphere(second))
+                    && !a.intersects(&b)
+                {
+                    continue;
+                }
+                let Some((depth, normal, point)) = self.checked_overlap(first, second, seen) else { continue };
+                let force = -normal * stiffness_n_per_m * depth;
+                let (a, b) = (Body::Link(first_link), Body::Link(second_link));
+                found.push((RobotContact { robot: a, other: b, point_m: point, force_n: force, depth_m: depth }, true));
+                found
+                    .push((RobotContact { robot: b, other: a, point_m: point, force_n: -force, depth_m: depth }, true));
+            }
+        }
         found
     }
 
@@ -450,7 +489,7 @@ mod tests {
     fn hand_on_part(physics: &mut Physics, x_in: f64, yaw_deg: f64, gripper_in: f64) -> Vec<[Option<Overlap>; 2]> {
         let joints = [x_in, 15.0, 10.0, yaw_deg, 0.0, 0.0, gripper_in];
         let poses = physics.command(&joints);
-        let tool = poses[physics.model.tool_link].translation.vector;
+        let tool = poses[physics.model.arms[0].tool_link].translation.vector;
         // part1's origin is its bottom face; its middle 0.3 in above the fingertips.
         let turn = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_deg.to_radians());
         let part = Isometry3::from_parts(Translation3::new(tool.x, tool.y, tool.z - 0.2 * IN), turn);

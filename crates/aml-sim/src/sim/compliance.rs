@@ -66,8 +66,10 @@ pub(super) struct ForceLoop {
     time_limit_s: f64,
     /// Whether the axes are coming to rest (a monitor tripped, a stop, the time limit).
     stopping: bool,
-    /// How many of the tool's joints the commanded pose is solved for.
-    tool_joints: usize,
+    /// The arm whose wrist the move controls (its sensors').
+    arm: usize,
+    /// The arm's tool joints, which the commanded pose is solved for.
+    tool_joints: Vec<usize>,
     /// The path's tool frame at the last tick: the force axes do not follow it.
     last_path: Option<Frame>,
 }
@@ -81,11 +83,27 @@ impl ForceLoop {
     /// Checks a move's force control against the robot and sets it up.
     pub(super) fn new(sim: &Sim, control: &ForceControl, duration: Option<f64>) -> Result<ForceLoop, RobotFault> {
         let params: &ComplianceParams = &sim.model.compliance;
+        // The arm: the first axis' (the language checked there is one); every axis on it.
+        let arm_of = |sensor: usize| match sim.sources.get(sensor) {
+            Some(&Source::Force(_, arm) | &Source::Torque(_, arm)) => Some(arm),
+            _ => None,
+        };
+        let arm = control.sensors.first().and_then(|&s| arm_of(s)).unwrap_or(0);
+        if let Some(&other) = control.sensors.iter().find(|&&s| arm_of(s).is_some_and(|a| a != arm)) {
+            let name = |s: usize| sim.info.sensors.get(s).map_or("?", |s| s.name.as_str());
+            return Err(RobotFault::Other(format!(
+                "FORCE controls one arm's wrist: {} is on arm {}, {} on arm {}",
+                name(control.sensors[0]),
+                arm + 1,
+                name(other),
+                arm_of(other).map_or(0, |a| a + 1)
+            )));
+        }
         let mut sensors = [None; 6];
         for (idx, source) in sim.sources.iter().enumerate() {
             match *source {
-                Source::Force(axis) => sensors[axis] = Some(idx),
-                Source::Torque(axis) => sensors[3 + axis] = Some(idx),
+                Source::Force(axis, a) if a == arm => sensors[axis] = Some(idx),
+                Source::Torque(axis, a) if a == arm => sensors[3 + axis] = Some(idx),
                 _ => {}
             }
         }
@@ -93,8 +111,8 @@ impl ForceLoop {
         for (i, (&sensor, &setpoint)) in control.sensors.iter().zip(&control.setpoints).enumerate() {
             let name = sim.info.sensors.get(sensor).map_or("?", |s| s.name.as_str());
             let index = match sim.sources.get(sensor) {
-                Some(&Source::Force(axis)) => axis,
-                Some(&Source::Torque(axis)) => 3 + axis,
+                Some(&Source::Force(axis, _)) => axis,
+                Some(&Source::Torque(axis, _)) => 3 + axis,
                 _ => return Err(RobotFault::Other(format!("{name} is not an axis of the wrist's force sensor"))),
             };
             if index < 3 && setpoint.abs() > sim.safety_force_ozf {
@@ -141,10 +159,11 @@ impl ForceLoop {
                 ["X", "Y", "Z"][axis % 3]
             )));
         }
-        let tool_joints = kinematics::tool_joint_count(&sim.model);
+        let tool_joints = sim.model.arms[arm].tool_joints.clone();
         let slowest = |kind: JointKind, fallback: f64| {
-            let least = sim.info.joints[..tool_joints.min(sim.info.joints.len())]
+            let least = tool_joints
                 .iter()
+                .map(|&j| &sim.info.joints[j])
                 .filter(|j| j.kind == kind)
                 .map(|j| j.max_accel)
                 .fold(f64::INFINITY, f64::min);
@@ -159,6 +178,7 @@ impl ForceLoop {
             settle_s: params.settle_s,
             time_limit_s: duration.unwrap_or(params.time_limit_s),
             stopping: false,
+            arm,
             tool_joints,
             last_path: None,
         })
@@ -188,7 +208,7 @@ impl ForceLoop {
         match self.frame {
             Some(frame) => (frame.rotation, frame.position),
             None => {
-                let tool = kinematics::frame_of_pose(&sim.link_poses[sim.model.tool_link]);
+                let tool = kinematics::frame_of_pose(&sim.link_poses[sim.model.arms[self.arm].tool_link]);
                 (tool.rotation, tool.position)
             }
         }
@@ -203,7 +223,7 @@ impl ForceLoop {
         let (force, torque) = match self.frame {
             None => (force, torque),
             Some(_) => {
-                let tool = kinematics::frame_of_pose(&sim.link_poses[sim.model.tool_link]);
+                let tool = kinematics::frame_of_pose(&sim.link_poses[sim.model.arms[self.arm].tool_link]);
                 let (force, torque) = (tool.rotation * force, tool.rotation * torque);
                 let about_centre = torque + (tool.position - centre).cross(&force);
                 (axes.transpose() * force, axes.transpose() * about_centre)
@@ -217,7 +237,7 @@ impl ForceLoop {
     pub(super) fn command(&mut self, sim: &Sim, nominal: &[f64], t: f64, dt: f64) -> Result<Vec<f64>, RobotFault> {
         let (axes, centre) = self.frame_now(sim);
         let wrench = self.wrench(sim, &axes, &centre);
-        let path = kinematics::tool_frame(&sim.model, nominal);
+        let path = kinematics::tool_frame(&sim.model, self.arm, nominal);
         // The path's own motion along (and about) a force axis is not followed: the axis'
         // distance from the path changes by it.
         let last = self.last_path.unwrap_or(path);
@@ -284,8 +304,10 @@ impl ForceLoop {
         let rotation = Rotation3::from_scaled_axis(turn);
         let frame =
             Frame { position: centre + rotation * (position - centre), rotation: rotation.matrix() * path.rotation };
-        let solved = kinematics::solve(&sim.model, &frame, &sim.positions)?;
-        q[..self.tool_joints].copy_from_slice(&solved[..self.tool_joints]);
+        let solved = kinematics::solve(&sim.model, self.arm, &frame, &sim.positions)?;
+        for (&joint, value) in self.tool_joints.iter().zip(solved) {
+            q[joint] = value;
+        }
         Ok(q)
     }
 }

@@ -94,7 +94,7 @@ impl Sim {
     /// The held part slips out of the gripper; what happened, in words.
     fn drop_held(&mut self) -> String {
         let Some(held) = self.held.take() else { return "fault: a drop was due, but the hand held nothing".into() };
-        let [_, b, c] = self.tool_history;
+        let [_, b, c] = self.tool_history[held.arm];
         let velocity = (c - b) / self.options.physics.dt_s;
         self.physics.slip(&velocity);
         let name = self.world.objects.get(held.object).map_or("?", |o| o.name.as_str());

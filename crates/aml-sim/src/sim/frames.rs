@@ -14,8 +14,10 @@ use nalgebra::Isometry3;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Attach {
     Object(usize),
-    Hand,
-    Tool,
+    /// An arm's hand (0-based).
+    Hand(usize),
+    /// An arm's tool.
+    Tool(usize),
 }
 
 /// One affixed frame: its name, what it is on, and its pose there (m).
@@ -47,42 +49,53 @@ impl Sim {
         self.frames.iter().position(|f| f.name.eq_ignore_ascii_case(name))
     }
 
-    /// The link the hand is: the one the last of the tool's joints moves.
-    fn hand_link(&self) -> usize {
-        let count = kinematics::tool_joint_count(&self.model);
-        count
-            .checked_sub(1)
-            .and_then(|i| self.model.aml_joints.get(i))
-            .map_or(self.model.tool_link, |aml| self.model.joints[aml.urdf_joint].child)
+    /// The link an arm's hand is: the one the last of its tool's joints moves.
+    fn hand_link(&self, arm: usize) -> usize {
+        let arm = &self.model.arms[arm];
+        arm.tool_joints
+            .last()
+            .map_or(arm.tool_link, |&aml| self.model.joints[self.model.aml_joints[aml].urdf_joint].child)
+    }
+
+    /// The name AFFIX knows an arm's hand or tool by: `HAND`, `TOOL` for arm 1, `HAND2`,
+    /// `TOOL2` for arm 2, and so on.
+    fn arm_word(word: &str, arm: usize) -> String {
+        if arm == 0 { word.to_string() } else { format!("{word}{}", arm + 1) }
     }
 
     /// What a frame hangs from in the traces' `/tf`.
     fn parent_of(&self, to: Attach) -> FrameParent {
         match to {
             Attach::Object(i) => FrameParent::Object(i),
-            Attach::Hand => FrameParent::Link(self.hand_link()),
-            Attach::Tool => FrameParent::Link(self.model.tool_link),
+            Attach::Hand(arm) => FrameParent::Link(self.hand_link(arm)),
+            Attach::Tool(arm) => FrameParent::Link(self.model.arms[arm].tool_link),
         }
     }
 
     /// Attaches `name` to an object (by name), `HAND` or `TOOL` at `offset` (in, in its frame).
     pub fn affix(&mut self, name: &str, to: &str, offset: &Frame) -> Result<(), RobotFault> {
         let name = name.trim();
-        let attach = if to.eq_ignore_ascii_case("HAND") {
-            Attach::Hand
-        } else if to.eq_ignore_ascii_case("TOOL") {
-            Attach::Tool
-        } else {
-            match self.world.objects.iter().position(|o| o.name.eq_ignore_ascii_case(to)) {
+        let arms = self.model.arms.len();
+        let hand = (0..arms).find(|&arm| to.eq_ignore_ascii_case(&Sim::arm_word("HAND", arm)));
+        let tool = (0..arms).find(|&arm| to.eq_ignore_ascii_case(&Sim::arm_word("TOOL", arm)));
+        let attach = match (hand, tool) {
+            (Some(arm), _) => Attach::Hand(arm),
+            (_, Some(arm)) => Attach::Tool(arm),
+            _ => match self.world.objects.iter().position(|o| o.name.eq_ignore_ascii_case(to)) {
                 Some(i) => Attach::Object(i),
                 None => {
                     let names: Vec<&str> = self.world.objects.iter().map(|o| o.name.as_str()).collect();
+                    let hands = if arms == 1 {
+                        "'HAND', 'TOOL'".to_string()
+                    } else {
+                        format!("'HAND', 'TOOL', 'HAND2' ... 'TOOL{arms}'")
+                    };
                     return Err(RobotFault::Other(format!(
-                        "AFFIX attaches to 'HAND', 'TOOL' or an object of the world ({}); there is no '{to}'",
+                        "AFFIX attaches to {hands} or an object of the world ({}); there is no '{to}'",
                         names.join(", ")
                     )));
                 }
-            }
+            },
         };
         let taken =
             self.world.objects.iter().map(|o| o.name.as_str()).chain(self.model.links.iter().map(|l| l.name.as_str()));
@@ -120,15 +133,19 @@ impl Sim {
     /// Where the frame `name` is now (world, m), and what it is on.
     pub fn where_frame(&self, name: &str) -> Result<Affixed, RobotFault> {
         let frame = &self.frames[self.find_frame(name).ok_or_else(|| self.no_frame(name))?];
-        let (base, to, with_hand) = match frame.to {
+        let (base, to, with) = match frame.to {
             Attach::Object(i) => {
                 let pose = self.physics.object_pose(i).unwrap_or(self.world.objects[i].world_pose);
-                (pose, self.world.objects[i].name.clone(), self.held.as_ref().is_some_and(|h| h.object == i))
+                let holder = self.held.as_ref().filter(|h| h.object == i).map(|h| h.arm);
+                (pose, self.world.objects[i].name.clone(), holder)
             }
-            Attach::Hand => (self.link_poses[self.hand_link()], "HAND".to_string(), true),
-            Attach::Tool => (self.link_poses[self.model.tool_link], "TOOL".to_string(), true),
+            Attach::Hand(arm) => (self.link_poses[self.hand_link(arm)], Sim::arm_word("HAND", arm), Some(arm)),
+            Attach::Tool(arm) => {
+                (self.link_poses[self.model.arms[arm].tool_link], Sim::arm_word("TOOL", arm), Some(arm))
+            }
         };
-        Ok(Affixed { frame: kinematics::frame_of_pose(&(base * frame.offset)), to, with_hand })
+        let frame = kinematics::frame_of_pose(&(base * frame.offset));
+        Ok(Affixed { frame, to, with_hand: with.is_some(), arm: with.unwrap_or(0) })
     }
 
     /// Every affixed frame: its name, what it hangs from in `/tf`, and its pose there (m).

@@ -10,7 +10,6 @@
 //! A protective stop halts the arm, so it ends every move running with the same fault.
 
 use super::{ForceLoop, Sim};
-use crate::kinematics;
 use crate::observe::{MoveEnd, SimEvent};
 use crate::physics::Body;
 use crate::trajectory::{JointMove, Profile};
@@ -179,8 +178,9 @@ impl Sim {
     /// pose depends on (its force loop solves them).
     fn claimed_joints(&self, request: &MoveRequest) -> Vec<usize> {
         let mut claimed = request.joints.clone();
-        if request.force.is_some() {
-            for joint in 0..kinematics::tool_joint_count(&self.model) {
+        if let Some(force) = &request.force {
+            let arm = force.sensors.first().and_then(|&s| self.info.sensors.get(s)).map_or(0, |s| s.arm);
+            for &joint in &self.model.arms[arm].tool_joints {
                 if !claimed.contains(&joint) {
                     claimed.push(joint);
                 }
@@ -313,8 +313,18 @@ impl Sim {
     fn protective_stop(&mut self, baseline: &[(Body, Body, f64)]) -> Option<RobotFault> {
         for (robot, other, force) in self.pair_forces() {
             let before = baseline.iter().find(|(r, o, _)| *r == robot && *o == other).map_or(0.0, |(_, _, f)| *f);
-            if force > self.safety_force_ozf && force > before + self.options.safety.pressing_harder_ozf {
-                let bodies = [self.body_name(robot).to_string(), self.body_name(other).to_string()];
+            // Arms never mean to touch each other: any press between two of them is a collision.
+            let arm_on_arm = matches!((robot, other), (Body::Link(_), Body::Link(_)));
+            let limit = if arm_on_arm { 0.0 } else { self.safety_force_ozf };
+            if force > limit && force > before + self.options.safety.pressing_harder_ozf {
+                let name = |body: Body| match body {
+                    Body::Link(link) if arm_on_arm => {
+                        let arm = self.model.arms.iter().position(|a| a.links[link]).map_or(0, |a| a + 1);
+                        format!("{} (arm {arm})", self.body_name(body))
+                    }
+                    _ => self.body_name(body).to_string(),
+                };
+                let bodies = [name(robot), name(other)];
                 self.notify(&SimEvent::ProtectiveStop { bodies: [&bodies[0], &bodies[1]], force_ozf: force });
                 return Some(RobotFault::Collision { bodies: bodies.to_vec(), force });
             }

@@ -70,13 +70,13 @@ impl Robot for SimRobot {
         self.lock().readings.get(index).copied().unwrap_or(0.0)
     }
 
-    fn tool_frame(&self) -> Frame {
-        self.lock().tool_frame()
+    fn tool_frame(&self, arm: usize) -> Frame {
+        self.lock().tool_frame(arm)
     }
 
-    fn solve(&self, frame: &Frame) -> Result<Vec<f64>, RobotFault> {
+    fn solve(&self, arm: usize, frame: &Frame) -> Result<Vec<f64>, RobotFault> {
         let sim = self.lock();
-        kinematics::solve(&sim.model, frame, &sim.positions)
+        kinematics::solve(&sim.model, arm, frame, &sim.positions)
     }
 
     fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault> {
