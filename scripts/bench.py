@@ -160,6 +160,22 @@ def main():
     rows.append(("concurrency", "COBEGIN, two branches vs one (one arm)", f"{two:,.0f} ticks/s", f"one branch {one:,.0f}",
                  f"{two / one:.2f}x", ">= 0.9x", two / one >= 0.9))
 
+    section("two arms (scripts/sim-jobs/dual.aml on robots/dual): the step rate with both arms moving")
+    dual = ["--robot", "robots/dual/dual.toml", "--world", "robots/dual/workcell.toml"]
+    rates = {1: [], 2: []}
+    for _ in range(RUNS):
+        for arms in (1, 2):
+            setting = os.path.join(tmp, f"arms{arms}.aml")
+            with open(setting, "w") as f:
+                f.write(f"ARMS = {arms};\n")
+            wall, out = run_measured([AML, "run", *dual, setting, "scripts/sim-jobs/dual.aml"])
+            ticks = int(re.findall(r"ticks (\d+)", out)[-1])
+            rates[arms].append(ticks / wall)
+    one, two = statistics.median(rates[1]), statistics.median(rates[2])
+    print(f"one arm moving (one branch): {one:,.0f} ticks/s; both arms (two branches): {two:,.0f} ticks/s")
+    rows.append(("concurrency", "two arms moving in two branches vs one arm in one (robots/dual)", f"{two:,.0f} ticks/s",
+                 f"one arm {one:,.0f}", f"{two / one:.2f}x", ">= 0.9x", two / one >= 0.9))
+
     section("classic tasks, traced, against real time")
     tasks = [("insertion", "scripts/insert.aml", r"done at ([\d.]+) s"),
              ("palletizing", "scripts/palletize.aml", r"in ([\d.]+) s"),

@@ -101,6 +101,11 @@ const VOCABULARY: &[&str] = &[
     "WAIT('E')",
     "WAIT('E', 0.01)",
     "DELAY(0.01)",
+    "QFRAME(2)",
+    "QFRAME",
+    "JOINTS(QFRAME(), 1)",
+    "ARMJOINTS",
+    "ARMJOINTS(0)",
 ];
 
 fn program() -> impl Strategy<Value = String> {

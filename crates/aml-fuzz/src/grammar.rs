@@ -360,6 +360,17 @@ impl Generator<'_> {
                 self.args(2);
                 self.push(");");
             }
+            4 if self.below(3) == 0 => {
+                // An arm's frame and joints: the robot has one arm, so arm 2 is an error.
+                let arm = self.pick(&["", "1", "2", "0"]);
+                self.push("X = JOINTS(QFRAME(");
+                self.push(arm);
+                self.push("), ");
+                self.push(if arm.is_empty() { "1" } else { arm });
+                self.push("); X = ARMJOINTS(");
+                self.push(arm);
+                self.push(");");
+            }
             4 => {
                 self.push("X = QPOSITION(");
                 self.push(joint);

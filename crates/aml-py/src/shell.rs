@@ -144,6 +144,18 @@ fn load<T>(
 }
 
 impl Shell {
+    /// An arm's number (1, 2, ...) as its index, or a ``ValueError``.
+    fn arm_index(&self, arm: i64) -> PyResult<usize> {
+        let arms = self.info.arms.len();
+        match usize::try_from(arm) {
+            Ok(n) if (1..=arms).contains(&n) => Ok(n - 1),
+            _ => Err(PyValueError::new_err(format!(
+                "arm {arm}: the robot has {}",
+                if arms == 1 { "one arm, arm 1".to_string() } else { format!("arms 1 to {arms}") }
+            ))),
+        }
+    }
+
     fn check_open(&self, py: Python<'_>) -> PyResult<()> {
         if self.closed.load(Ordering::SeqCst) {
             return Err(aml_error(py, "ShellClosedError", "the shell is closed"));
@@ -551,22 +563,49 @@ impl Shell {
         Ok(dict)
     }
 
-    /// The tool frame (``QFRAME()``) as an ``aml.Frame``.
-    fn frame(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+    /// The tool frame of arm ``arm`` (``QFRAME(arm)``; arm 1 by default) as an ``aml.Frame``.
+    #[pyo3(signature = (arm = 1))]
+    fn frame(&self, py: Python<'_>, arm: i64) -> PyResult<Py<PyAny>> {
         self.check_open(py)?;
-        let frame = py.detach(|| self.robot.tool_frame(0));
+        let arm = self.arm_index(arm)?;
+        let frame = py.detach(|| self.robot.tool_frame(arm));
         frame_to_py(py, &frame)
+    }
+
+    /// How many arms the robot has (2 for ``robots/dual``).
+    #[getter]
+    fn arms(&self) -> usize {
+        self.info.arms.len()
+    }
+
+    /// The arm (1, 2, ...) whose hand holds ``held``, or ``None``.
+    #[getter]
+    fn held_by(&self, py: Python<'_>) -> PyResult<Option<usize>> {
+        self.check_open(py)?;
+        Ok(py.detach(|| self.robot.lock().holding_arm().map(|arm| arm + 1)))
+    }
+
+    /// What each hand holds, arm 1's first: an object's name or ``None`` for each arm.
+    #[getter]
+    fn hands(&self, py: Python<'_>) -> PyResult<Vec<Option<String>>> {
+        self.check_open(py)?;
+        let arms = self.info.arms.len();
+        Ok(py.detach(|| {
+            let sim = self.robot.lock();
+            (0..arms).map(|arm| sim.held_by(arm).map(str::to_string)).collect()
+        }))
     }
 
     /// Stores where the robot is now as the AML variable ``name`` (upper-cased) and returns
     /// it, as ``:teach`` does at the REPL: the tool frame as an ``aml.Frame``, or with
     /// ``joints=True`` the joint positions. ``ValueError`` for a name that cannot be a
     /// variable (not a name, a word of the language, a system subroutine, a robot's name).
-    #[pyo3(signature = (name, *, joints = false))]
-    fn teach(&self, py: Python<'_>, name: String, joints: bool) -> PyResult<Py<PyAny>> {
+    #[pyo3(signature = (name, *, joints = false, arm = 1))]
+    fn teach(&self, py: Python<'_>, name: String, joints: bool, arm: i64) -> PyResult<Py<PyAny>> {
         self.check_open(py)?;
         let name = aml_sim::teach::point_name(&name).map_err(PyValueError::new_err)?;
-        let pose = py.detach(|| aml_sim::teach::Pose::of(&self.robot.lock(), joints));
+        let arm = self.arm_index(arm)?;
+        let pose = py.detach(|| aml_sim::teach::Pose::of(&self.robot.lock(), joints, arm));
         let value = pose.value();
         let set = self.with_session(py, |state, _| state.session.interp_mut().set_global(&name, value))?;
         set.map_err(|e| PyValueError::new_err(format!("cannot teach {name}: {}", e.message)))?;
@@ -616,7 +655,8 @@ impl Shell {
         Ok(dict)
     }
 
-    /// The object the hand holds, or ``None``.
+    /// The object a hand holds (of two, arm 1's), or ``None``; ``held_by`` says whose, ``hands``
+    /// what each holds.
     #[getter]
     fn held(&self, py: Python<'_>) -> PyResult<Option<String>> {
         self.check_open(py)?;

@@ -54,7 +54,10 @@ const COMMANDS: [(&str, &str); 25] = [
     ),
     (":pace", ":pace R | :pace max  run simulated time at R times real time (1: real time), or as fast as it goes"),
     (":jog", ":jog  move a joint or the tool with keys, a step at a time (a teach pendant; Esc leaves)"),
-    (":teach", ":teach NAME [joints]  store the tool frame (or the joint positions) as the variable NAME"),
+    (
+        ":teach",
+        ":teach NAME [joints | arm2]  store the tool frame (or the joint positions, or arm 2's tool frame) as the variable NAME",
+    ),
     (":points", ":points  the points taught"),
     (":save", ":save FILE  write the points taught as AML, for aml run FILE PROGRAM (--force: over another file)"),
     (":retry", ":retry  (paused) run the statement that failed again, with any new definitions"),
@@ -504,9 +507,12 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                     if fixed { " (fixed)" } else { "" }
                 );
             }
-            if let (Some(held), Some(arm)) = (sim.held_object(), sim.holding_arm()) {
-                let hand = if sim.model().arms.len() == 1 { String::new() } else { format!(" of arm {}", arm + 1) };
-                println!("  the hand{hand} holds {held}");
+            let arms = sim.model().arms.len();
+            for arm in 0..arms {
+                if let Some(held) = sim.held_by(arm) {
+                    let hand = if arms == 1 { String::new() } else { format!(" of arm {}", arm + 1) };
+                    println!("  the hand{hand} holds {held}");
+                }
             }
         }
         "stack" | "up" | "down" | "frame" if !paused => eprintln!("error: no program is paused"),

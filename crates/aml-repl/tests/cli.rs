@@ -1,5 +1,5 @@
 //! The real `aml` binary against golden files: each `cli/NAME.aml` is run as its first line
-//! says (`-- aml run`, `-- aml check`, or `-- aml < stdin` to pipe it into the REPL) and its
+//! says (`-- aml run`, `-- aml check`, or `-- aml [OPTIONS] < stdin` to pipe it into the REPL) and its
 //! exit status, standard output and standard error are compared with `cli/NAME.golden`.
 //! Regenerate with `UPDATE_GOLDEN=1`. Stopping a runaway program (time limit, Ctrl-C) is
 //! tested by the functions below.
@@ -20,8 +20,9 @@ fn cli_dir() -> PathBuf {
 }
 
 /// Runs aml with `text` piped into its standard input (the REPL, reading it as a stream).
-fn piped(text: &str) -> std::process::Output {
+fn piped(args: &[String], text: &str) -> std::process::Output {
     let mut child = aml()
+        .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -37,8 +38,9 @@ fn run_case(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let first = text.lines().next().unwrap_or("");
-    let (shown, output) = if first.starts_with("-- aml < stdin") {
-        ("aml < stdin".to_string(), piped(&text))
+    let (shown, output) = if let Some(options) = first.strip_prefix("-- aml").and_then(|f| f.strip_suffix("< stdin")) {
+        let args: Vec<String> = options.split_whitespace().map(String::from).collect();
+        (format!("aml {}< stdin", args.iter().map(|a| format!("{a} ")).collect::<String>()), piped(&args, &text))
     } else {
         let args: Vec<String> = first.trim_start_matches("-- aml").split_whitespace().map(String::from).collect();
         let args: Vec<String> = args.into_iter().map(|a| if a == "FILE" { name.clone() } else { a }).collect();
@@ -123,7 +125,7 @@ fn a_very_long_chain_is_a_syntax_error_not_a_stack_overflow() {
             assert_eq!(output.status.code(), Some(2), "aml {args:?} of program {n}: {stderr}");
             assert!(stderr.contains("expression too deep (more than 400 levels"), "{stderr}");
         }
-        let output = piped(program);
+        let output = piped(&[], program);
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(2), "piped program {n}: {stderr}");
         assert!(stderr.contains("expression too deep"), "{stderr}");
@@ -193,7 +195,7 @@ fn dev_zero_is_refused_wherever_a_file_is_read() {
 
 /// Pipes `entries` into the REPL; returns its exit status, standard output and error.
 fn repl(entries: &str) -> (Option<i32>, String, String) {
-    let output = piped(entries);
+    let output = piped(&[], entries);
     let text = |bytes: &[u8]| String::from_utf8_lossy(bytes).into_owned();
     (output.status.code(), text(&output.stdout), text(&output.stderr))
 }

@@ -421,6 +421,41 @@ fn cobegin_runs_are_identical_and_record_their_branches() {
     assert!(motion[1].0 == "start" && motion[1].1 == motion[0].1, "{motion:?}");
 }
 
+/// The two-arm hand-over (scripts/handover.aml on robots/dual): two traced runs give the same
+/// messages; the trace has both arms' joints and sensors, moves of both arms overlap, and
+/// the statements of the two branches interleave.
+#[test]
+fn handover_runs_are_identical_and_record_both_arms() {
+    let args = ["--robot", "robots/dual/dual.toml", "--world", "robots/dual/workcell.toml", "scripts/handover.aml"];
+    let (code, trace, first) = traced("handover1.mcap", &args);
+    assert_eq!(code, Some(0));
+    let (_, _, second) = traced("handover2.mcap", &args);
+    assert!(messages(&first) == messages(&second), "the two traces' messages differ");
+    assert_eq!(trace.joint_names.len(), 14);
+    assert_eq!(trace.joint_names[7], "JX2");
+    assert!(trace.sensor_names.iter().any(|s| s == "FZ2"));
+    let last = trace.joints.last().map(|j| j.position.clone()).unwrap_or_default();
+    assert!(last.len() == 14 && last[7] > 25.0, "arm 2 ended over the beam: {last:?}");
+    // A move of arm 1 (JX) and one of arm 2 (JX2) running at the same time.
+    let mut running: Vec<(u32, bool)> = Vec::new();
+    let mut overlapped = false;
+    for motion in &trace.motions {
+        let arm2 = motion.joints.iter().any(|j| j.ends_with('2'));
+        match motion.event.as_str() {
+            "start" => {
+                overlapped |= running.iter().any(|&(_, other)| other != arm2);
+                running.push((motion.number, arm2));
+            }
+            "end" => running.retain(|&(n, _)| n != motion.number),
+            _ => {}
+        }
+    }
+    assert!(overlapped, "the arms never moved at once");
+    let branches: Vec<u32> = trace.program.iter().map(|s| s.branch).collect();
+    let switches = branches.windows(2).filter(|w| w[0] != w[1] && w[0] != 0 && w[1] != 0).count();
+    assert!(switches >= 4, "the branches interleaved {switches} times");
+}
+
 /// Runs `aml replay args...` with `input` on standard input.
 fn replay(args: &[&str], input: &str) -> (Option<i32>, String, String) {
     aml_with_input(&[&["replay"], args].concat(), input)

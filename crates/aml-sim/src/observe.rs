@@ -35,7 +35,7 @@ pub struct SimState<'a> {
     /// Every link's world pose (m), in [`RobotModel::links`](crate::RobotModel) order.
     pub link_poses: &'a [Isometry3<f64>],
     pub(crate) physics: &'a Physics,
-    pub(crate) held: Option<usize>,
+    pub(crate) held: &'a [crate::sim::Held],
 }
 
 impl SimState<'_> {
@@ -51,7 +51,8 @@ impl SimState<'_> {
 
     /// The object the hand holds, by name.
     pub fn held_object(&self) -> Option<&str> {
-        self.held.map(|index| self.physics.body_name(Body::Object(index)))
+        let first = self.held.iter().min_by_key(|h| h.arm)?;
+        Some(self.physics.body_name(Body::Object(first.object)))
     }
 }
 

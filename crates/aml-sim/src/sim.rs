@@ -137,18 +137,17 @@ macro_rules! observed_state {
             readings: &$sim.readings,
             link_poses: &$sim.link_poses,
             physics: &$sim.physics,
-            held: $sim.held.as_ref().map(|h| h.object),
+            held: &$sim.held,
         }
     };
 }
 
-/// The part a hand holds: which object, its pose in the tool frame, and whose hand (the cell
-/// holds one part at a time: see `update_grasp`).
+/// A part a hand holds: which object, its pose in the tool frame, and whose hand.
 #[derive(Clone, Debug)]
-struct Held {
-    object: usize,
+pub(crate) struct Held {
+    pub(crate) object: usize,
     in_tool: Isometry3<f64>,
-    arm: usize,
+    pub(crate) arm: usize,
 }
 
 /// The whole simulated cell. Use it through [`SimRobot`].
@@ -165,7 +164,8 @@ pub struct Sim {
     positions: Vec<f64>,
     readings: Vec<f64>,
     contacts: Vec<RobotContact>,
-    held: Option<Held>,
+    /// The parts the hands hold, at most one per hand, in the order taken.
+    held: Vec<Held>,
     /// Each arm's tool position at the last three ticks (m), oldest first, for its velocity
     /// and acceleration.
     tool_history: Vec<[Vector3<f64>; 3]>,
@@ -239,7 +239,7 @@ impl Sim {
             positions: model.home.clone(),
             readings: vec![0.0; model.sensors.len()],
             contacts: Vec::new(),
-            held: None,
+            held: Vec::new(),
             tool_history,
             noise: Noise(options.seed),
             vision_noise: Noise(options.seed ^ VISION_STREAM),
@@ -360,14 +360,19 @@ impl Sim {
         self.physics.body_name(body)
     }
 
-    /// The object a hand holds, by name.
+    /// The object a hand holds, by name (of several, the lowest-numbered arm's).
     pub fn held_object(&self) -> Option<&str> {
-        self.held.as_ref().map(|h| self.physics.body_name(Body::Object(h.object)))
+        self.holding_arm().and_then(|arm| self.held_by(arm))
     }
 
-    /// The arm (0-based) whose hand holds a part, if one does.
+    /// The arm (0-based) whose hand holds a part, if one does (of several, the lowest).
     pub fn holding_arm(&self) -> Option<usize> {
-        self.held.as_ref().map(|h| h.arm)
+        self.held.iter().map(|h| h.arm).min()
+    }
+
+    /// The object arm `arm`'s hand holds, by name.
+    pub fn held_by(&self, arm: usize) -> Option<&str> {
+        self.held.iter().find(|h| h.arm == arm).map(|h| self.physics.body_name(Body::Object(h.object)))
     }
 
     /// Every object's name and current pose (m).
@@ -411,8 +416,8 @@ impl Sim {
     pub fn tick(&mut self, targets: &[f64]) {
         self.positions.copy_from_slice(targets);
         let poses = self.physics.command(&self.positions);
-        if let Some(held) = &self.held {
-            self.physics.move_held(&(poses[self.model.arms[held.arm].tool_link] * held.in_tool));
+        for held in &self.held {
+            self.physics.move_held(held.object, &(poses[self.model.arms[held.arm].tool_link] * held.in_tool));
         }
         self.physics.step();
         self.ticks += 1;
@@ -464,7 +469,7 @@ impl Sim {
     fn wrist(&self, arm: usize, poses: &[Isometry3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
         let tool = poses[self.model.arms[arm].tool_link];
         let hand = &self.model.arms[arm].hand;
-        let held = self.held.as_ref().filter(|h| h.arm == arm).map(|h| h.object);
+        let held = self.held.iter().find(|h| h.arm == arm).map(|h| h.object);
         let mut force = Vector3::zeros();
         let mut torque = Vector3::zeros();
         let origin = tool.translation.vector;
@@ -547,62 +552,70 @@ impl Sim {
         (squeeze(gripper.left_finger), squeeze(gripper.right_finger))
     }
 
-    /// Takes hold of a part a hand squeezes, lets go of one it no longer holds, and hands a
-    /// part over: when the arm holding a part lets go while another arm's fingers squeeze it
-    /// as a grasp does, the other arm holds it from then on. The cell holds one part at a
-    /// time (a hand squeezing a second part while another holds one pushes it as a free body).
+    /// Lets go of a part its hand no longer holds, hands a part over, and takes hold of a part
+    /// a free hand squeezes. When the arm holding a part lets go while another arm's hand,
+    /// holding nothing, squeezes it as a grasp does, that hand holds it from then on (it never
+    /// falls between); while both squeeze it, it moves with the hand that took it first.
     fn update_grasp(&mut self) {
         let dt = self.options.physics.dt_s;
         let tool = |sim: &Sim, arm: usize| sim.link_poses[sim.model.arms[arm].tool_link];
-        match &self.held {
-            Some(held) => {
-                let (object, arm) = (held.object, held.arm);
-                let (left, right) = self.pinch_on(arm, object);
-                let [a, b, c] = self.tool_history[arm];
-                let velocity = (c - b) / dt;
-                let accel = (c - 2.0 * b + a) / (dt * dt);
-                let friction = self.physics.object_friction(object);
-                // What the fingers must carry: the part's weight and its acceleration with the
-                // hand (from the tool's last three positions).
-                let gravity = Vector3::new(0.0, 0.0, -self.options.physics.gravity_m_s2);
-                let needed = self.physics.object_mass(object) * (accel - gravity).norm();
-                let holds = left > 0.0 && right > 0.0 && friction * (left + right) >= needed;
-                if !holds {
-                    let taker = (0..self.model.arms.len()).find(|&other| other != arm && self.grasps_it(other, object));
-                    match (taker, self.physics.object_pose(object)) {
-                        (Some(taker), Some(pose)) => {
-                            let in_tool = tool(self, taker).inverse() * pose;
-                            self.held = Some(Held { object, in_tool, arm: taker });
-                        }
-                        _ => {
-                            self.physics.release(&velocity);
-                            self.held = None;
-                            self.fault_grasp_ended();
-                        }
-                    }
+        let mut index = 0;
+        while index < self.held.len() {
+            let (object, arm) = (self.held[index].object, self.held[index].arm);
+            let (left, right) = self.pinch_on(arm, object);
+            let [a, b, c] = self.tool_history[arm];
+            let velocity = (c - b) / dt;
+            let accel = (c - 2.0 * b + a) / (dt * dt);
+            let friction = self.physics.object_friction(object);
+            // What the fingers must carry: the part's weight and its acceleration with the
+            // hand (from the tool's last three positions).
+            let gravity = Vector3::new(0.0, 0.0, -self.options.physics.gravity_m_s2);
+            let needed = self.physics.object_mass(object) * (accel - gravity).norm();
+            if left > 0.0 && right > 0.0 && friction * (left + right) >= needed {
+                index += 1;
+                continue;
+            }
+            let free_hand = |sim: &Sim, other: usize| other != arm && sim.held.iter().all(|h| h.arm != other);
+            let taker =
+                (0..self.model.arms.len()).find(|&other| free_hand(self, other) && self.grasps_it(other, object));
+            match (taker, self.physics.object_pose(object)) {
+                (Some(taker), Some(pose)) => {
+                    let in_tool = tool(self, taker).inverse() * pose;
+                    self.held[index] = Held { object, in_tool, arm: taker };
+                    index += 1;
+                }
+                _ => {
+                    self.physics.release(object, &velocity);
+                    self.held.remove(index);
+                    self.fault_grasp_ended();
                 }
             }
-            None => {
-                let candidates: Vec<usize> = self
-                    .contacts
-                    .iter()
-                    .filter_map(|c| match c.other {
-                        Body::Object(i) if self.physics.is_free(i) && self.physics.slipping() != Some(i) => Some(i),
-                        _ => None,
-                    })
-                    .collect();
-                'arms: for arm in 0..self.model.arms.len() {
-                    for &object in &candidates {
-                        if self.grasps_it(arm, object) {
-                            if let Some(pose) = self.physics.object_pose(object) {
-                                self.physics.hold(object);
-                                self.held = Some(Held { object, in_tool: tool(self, arm).inverse() * pose, arm });
-                                self.grasps += 1;
-                                self.fault_grasp_made(self.grasps);
-                            }
-                            break 'arms;
-                        }
+        }
+        for arm in 0..self.model.arms.len() {
+            if self.held.iter().any(|h| h.arm == arm) {
+                continue;
+            }
+            let candidates: Vec<usize> = self
+                .contacts
+                .iter()
+                .filter_map(|c| match c.other {
+                    Body::Object(i)
+                        if self.physics.is_free(i) && !self.physics.is_held(i) && !self.physics.is_slipping(i) =>
+                    {
+                        Some(i)
                     }
+                    _ => None,
+                })
+                .collect();
+            for object in candidates {
+                if self.grasps_it(arm, object) {
+                    if let Some(pose) = self.physics.object_pose(object) {
+                        self.physics.hold(object);
+                        self.held.push(Held { object, in_tool: tool(self, arm).inverse() * pose, arm });
+                        self.grasps += 1;
+                        self.fault_grasp_made(self.grasps);
+                    }
+                    break;
                 }
             }
         }

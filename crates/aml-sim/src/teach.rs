@@ -72,9 +72,10 @@ pub enum Pose {
 }
 
 impl Pose {
-    /// Where `sim`'s robot is now: its joint positions with `joints`, else its tool frame.
-    pub fn of(sim: &Sim, joints: bool) -> Pose {
-        if joints { Pose::Joints(sim.positions().to_vec()) } else { Pose::Tool(sim.tool_frame(0)) }
+    /// Where `sim`'s robot is now: its joint positions with `joints`, else the tool frame of
+    /// arm `arm` (0-based).
+    pub fn of(sim: &Sim, joints: bool, arm: usize) -> Pose {
+        if joints { Pose::Joints(sim.positions().to_vec()) } else { Pose::Tool(sim.tool_frame(arm)) }
     }
 
     /// As AML source: [`frame_aml`], or the positions as an aggregate.

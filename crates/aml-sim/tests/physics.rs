@@ -267,7 +267,7 @@ fn carry_a_part_into_the_table(free_ticks: bool) -> Vec<TickRecord> {
         let ticks = (profile.duration() / 0.001).ceil() as usize + 20;
         for tick in 1..=ticks {
             let poses = physics.command(&profile.positions(tick as f64 * 0.001));
-            physics.move_held(&(tool(&poses) * in_tool));
+            physics.move_held(part, &(tool(&poses) * in_tool));
             physics.step();
             record(&mut physics);
         }
@@ -375,4 +375,51 @@ fn a_dropped_part_settles_within_a_tenth_of_a_second() {
     assert!(unsettled < landed + 100, "landed at tick {landed}, still 0.005 in off its rest at {unsettled}");
     // One tick of its fall (1.1 m/s at the table) is 0.044 in.
     assert!(sank < 0.02, "sank {sank:.4} in");
+}
+
+/// The two-arm robot and its two-cube world (tests/worlds/dual_two_cubes.toml).
+fn dual_with_two_cubes() -> (RobotModel, World) {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let model = RobotModel::load_file(&repo.join("robots/dual/dual.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let world = World::load_file(&repo.join("tests/worlds/dual_two_cubes.toml")).unwrap_or_else(|e| panic!("{e}"));
+    (model, world)
+}
+
+/// Two parts in two hands pressed into each other: each is a stiff contact on the other, equal
+/// and opposite, as the arms' links are on each other; apart, none.
+#[test]
+fn two_held_parts_touch_each_other() {
+    let (model, world) = dual_with_two_cubes();
+    let mut physics =
+        Physics::new(&model, &world, &model.home, &PhysicsParams::default()).unwrap_or_else(|e| panic!("{e}"));
+    let (one, two) = (0..world.objects.len()).fold((0, 0), |(a, b), i| match world.objects[i].name.as_str() {
+        "cube1" => (i, b),
+        "cube2" => (a, i),
+        _ => (a, b),
+    });
+    physics.hold(one);
+    physics.hold(two);
+    assert!(physics.is_held(one) && physics.is_held(two));
+    let at = |x_in: f64| nalgebra::Isometry3::translation(x_in * IN, 15.0 * IN, 5.0 * IN);
+    for (gap_in, touching) in [(0.1, false), (-0.01, true)] {
+        physics.command(&model.home);
+        physics.move_held(one, &at(20.0));
+        physics.move_held(two, &at(21.0 + gap_in));
+        physics.step();
+        let contacts = physics.robot_contacts(1e4 * 0.278 / IN);
+        let between: Vec<_> = contacts
+            .iter()
+            .filter(|c| matches!((c.robot, c.other), (Body::Object(a), Body::Object(b)) if a != b))
+            .collect();
+        assert_eq!(!between.is_empty(), touching, "gap {gap_in} in: {between:?}");
+        if touching {
+            let on = |body: usize| {
+                between.iter().filter(|c| c.robot == Body::Object(body)).map(|c| c.force_n).sum::<Vector3<f64>>()
+            };
+            assert!(on(one).x < 0.0 && on(two).x > 0.0, "pushed apart: {:?} {:?}", on(one), on(two));
+            assert!((on(one) + on(two)).norm() < 1e-9, "equal and opposite");
+        }
+    }
+    physics.release(two, &Vector3::zeros());
+    assert!(physics.is_held(one) && !physics.is_held(two));
 }

@@ -30,16 +30,27 @@ impl Points {
         robot: &SimRobot,
         args: &[&str],
     ) -> Result<String, String> {
-        let usage = "usage: :teach NAME (the tool frame) or :teach NAME joints (the joint positions)";
-        let (name, joints) = match args {
-            [name] => (*name, false),
-            [name, kind] if kind.eq_ignore_ascii_case("joints") => (*name, true),
-            _ => return Err(usage.to_string()),
+        let arms = robot.lock().model().arms.len();
+        let usage = if arms == 1 {
+            "usage: :teach NAME (the tool frame) or :teach NAME joints (the joint positions)".to_string()
+        } else {
+            let words = if arms == 2 { "arm2".to_string() } else { format!("arm2 ... arm{arms}") };
+            format!("usage: :teach NAME (arm 1's tool frame), :teach NAME {words} (that arm's), or :teach NAME joints")
+        };
+        let arm_word = |word: &str| {
+            let n: usize = word.get(..3).filter(|w| w.eq_ignore_ascii_case("arm"))?.len();
+            word[n..].parse::<usize>().ok().filter(|a| (1..=arms).contains(a))
+        };
+        let (name, joints, arm) = match args {
+            [name] => (*name, false, 0),
+            [name, kind] if kind.eq_ignore_ascii_case("joints") => (*name, true, 0),
+            [name, kind] if arm_word(kind).is_some() => (*name, false, arm_word(kind).unwrap_or(1) - 1),
+            _ => return Err(usage),
         };
         let upper = point_name(name)?;
         let (pose, time_s) = {
             let sim = robot.lock();
-            (Pose::of(&sim, joints), sim.time())
+            (Pose::of(&sim, joints, arm), sim.time())
         };
         interp.set_global(&upper, pose.value()).map_err(|e| format!("cannot teach {upper}: {}", e.message))?;
         let shown = format!("{upper} = {}", pose.aml());

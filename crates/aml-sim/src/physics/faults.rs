@@ -13,18 +13,21 @@ use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d::prelude::{ColliderHandle, Group, InteractionGroups, InteractionTestMode};
 
 impl Physics {
-    /// The held part slips out of the hand and falls, moving at `velocity_m_s`; its index.
-    pub fn slip(&mut self, velocity_m_s: &Vector3<f64>) -> Option<usize> {
-        let index = self.held?;
-        self.release(velocity_m_s);
+    /// Held part `index` slips out of its hand and falls, moving at `velocity_m_s`.
+    pub fn slip(&mut self, index: usize, velocity_m_s: &Vector3<f64>) {
+        if !self.is_held(index) {
+            return;
+        }
+        self.release(index, velocity_m_s);
         self.touch_robot(index, false);
-        self.slipping = Some(index);
-        Some(index)
+        if !self.slipping.contains(&index) {
+            self.slipping.push(index);
+        }
     }
 
-    /// The part slipping out of the hand, until it is clear of the robot.
-    pub fn slipping(&self) -> Option<usize> {
-        self.slipping
+    /// Whether part `index` is slipping out of a hand, not yet clear of the robot.
+    pub fn is_slipping(&self, index: usize) -> bool {
+        self.slipping.contains(&index)
     }
 
     fn object_colliders_of(&self, index: usize) -> Vec<ColliderHandle> {
@@ -49,28 +52,32 @@ impl Physics {
     /// The boxes are computed where the colliders are now: a free tick moves the links
     /// without telling the broad phase, so its tree may be behind.
     pub(super) fn end_slip_if_clear(&mut self) {
-        let Some(index) = self.slipping else { return };
+        if self.slipping.is_empty() {
+            return;
+        }
         let robot: Vec<Aabb> = self
             .link_colliders
             .iter()
             .filter_map(|(h, _)| self.world.colliders.get(*h))
             .map(|c| c.compute_aabb())
             .collect();
-        for handle in self.object_colliders_of(index) {
-            let Some(collider) = self.world.colliders.get(handle) else { continue };
-            let aabb = collider.compute_aabb();
-            if robot.iter().any(|r| r.intersects(&aabb)) {
-                return;
+        for index in self.slipping.clone() {
+            let clear = self.object_colliders_of(index).into_iter().all(|handle| {
+                let Some(collider) = self.world.colliders.get(handle) else { return true };
+                let aabb = collider.compute_aabb();
+                !robot.iter().any(|r| r.intersects(&aabb))
+            });
+            if clear {
+                self.touch_robot(index, true);
+                self.slipping.retain(|&i| i != index);
             }
         }
-        self.touch_robot(index, true);
-        self.slipping = None;
     }
 
     /// Moves free object `index` by `by_m` and leaves it at rest; false (and nothing moves)
     /// when it is held or fixed.
     pub fn push(&mut self, index: usize, by_m: &Vector3<f64>) -> bool {
-        if self.held == Some(index) || !self.is_free(index) {
+        if self.is_held(index) || !self.is_free(index) {
             return false;
         }
         let Some(body) = self.object_bodies.get(index).and_then(|h| self.world.bodies.get_mut(*h)) else {

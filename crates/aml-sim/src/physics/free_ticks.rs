@@ -2,10 +2,10 @@
 //! robot's bodies at their commanded poses without a rapier step (see [`Physics::step`]),
 //! and the clearance budgets that let a body found clear skip the query for a while.
 
-use super::{Physics, WORLD_GROUP};
+use super::Physics;
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::BoundingVolume;
-use rapier3d::prelude::{Group, InteractionGroups, InteractionTestMode, QueryFilter, RigidBodyHandle};
+use rapier3d::prelude::RigidBodyHandle;
 
 /// How close (m) a robot-side collider's box may come to another collider's before the tick
 /// must be a full physics step: rapier pairs colliders whose boxes come within its prediction
@@ -23,11 +23,11 @@ impl Physics {
         self.last_tick_free
     }
 
-    /// The robot-side bodies: the held object, then the links from the last (the hand's
+    /// The robot-side bodies: the held objects, then the links from the last (the hand's
     /// end of the chain, what comes near things first) to the first.
     pub(super) fn robot_bodies(&self) -> Vec<RigidBodyHandle> {
-        let held = self.held.and_then(|i| self.object_bodies.get(i).copied());
-        held.into_iter().chain(self.link_bodies.iter().rev().copied()).collect()
+        let held = self.held.iter().filter_map(|h| self.object_bodies.get(h.index).copied());
+        held.chain(self.link_bodies.iter().rev().copied()).collect()
     }
 
     /// How far each of [`Physics::robot_bodies`] reaches from its origin (m): the farthest
@@ -59,12 +59,7 @@ impl Physics {
         if self.rebuilt || self.world.islands.active_bodies().any(|h| bodies.get(h).is_some_and(|b| b.is_dynamic())) {
             return None;
         }
-        let held = self.held.and_then(|i| self.object_bodies.get(i).copied());
-        let mut others =
-            QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
-        if let Some(body) = held {
-            others = others.exclude_rigid_body(body);
-        }
+        let others = super::held_excluded();
         let mut budgets = Vec::with_capacity(robot.len());
         for (i, &handle) in robot.iter().enumerate() {
             let body = bodies.get(handle)?;

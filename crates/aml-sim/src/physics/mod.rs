@@ -19,7 +19,7 @@ use rapier3d::dynamics::SpringCoefficients;
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::prelude::{
     ActiveCollisionTypes, ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, PairContacts,
-    PhysicsWorld, QueryFilter, Ray, RigidBodyBuilder, RigidBodyHandle, SharedShape,
+    PhysicsWorld, QueryFilter, QueryFilterFlags, Ray, RigidBodyBuilder, RigidBodyHandle, SharedShape,
 };
 use std::collections::HashMap;
 
@@ -190,8 +190,9 @@ pub struct Physics {
     owners: ColliderMap<Body>,
     dt_s: f64,
     steps: u64,
-    /// The object the hand holds, moved as a kinematic body with the hand.
-    held: Option<usize>,
+    /// The parts the hands hold (one per hand at most), in the order taken, each moved as a
+    /// kinematic body with its hand.
+    held: Vec<HeldPart>,
     /// Robot-side overlaps found at the last tick (m), by collider pair.
     last_depths: PairMap<f64>,
     /// Every collider's pose at the last tick.
@@ -209,24 +210,32 @@ pub struct Physics {
     robot_reach: Vec<f64>,
     /// A body was built or rebuilt since the last full step: the next tick must be one.
     rebuilt: bool,
-    /// Where the links and the held object were last commanded to (m), exactly.
+    /// Where the links were last commanded to (m), exactly.
     commanded_links: Vec<Isometry3<f64>>,
-    commanded_held: Option<Isometry3<f64>>,
-    /// The overlap of a link collider with a collider of the held object, in the link
+    /// The overlap of a link collider with a collider of a held object, in the link
     /// collider's frame, by pair, with the relative pose it was found at (its bits).
     /// By link collider and held collider: a map, as a held part of many shapes makes many
     /// pairs (a list searched in order was a third of the insertion's time with the bolt's
     /// fourteen).
     hand_overlaps: HashMap<(ColliderHandle, ColliderHandle), HandOverlap>,
-    /// The held object's colliders, in handle order.
-    held_set: Vec<ColliderHandle>,
-    /// How deep the held part rested in fixed geometry when the hand took hold of it (m), by
+    /// How deep each held part rested in fixed geometry when its hand took hold of it (m), by
     /// pair: the solver's resting penetration, which held the part's weight, not a push the
     /// hand feels. A pair presses only beyond it; the rest shrinks as the part lifts off and
     /// is forgotten once the pair parts.
     resting_depths: PairMap<f64>,
-    /// A part slipping out of the hand (a fault), passing through the robot until clear.
-    slipping: Option<usize>,
+    /// Parts slipping out of a hand (a fault), passing through the robot until clear.
+    slipping: Vec<usize>,
+}
+
+/// A part a hand holds.
+#[derive(Clone, Debug)]
+pub(super) struct HeldPart {
+    /// The object.
+    pub(super) index: usize,
+    /// Its colliders, in handle order.
+    pub(super) colliders: Vec<ColliderHandle>,
+    /// Where it was last commanded to (m), exactly.
+    pub(super) commanded: Option<Isometry3<f64>>,
 }
 
 impl std::fmt::Debug for Physics {
@@ -237,6 +246,16 @@ impl std::fmt::Debug for Physics {
 
 const ROBOT_GROUP: Group = Group::GROUP_1;
 const WORLD_GROUP: Group = Group::GROUP_2;
+
+/// A query of the world's objects but those the hands hold (the world's only kinematic
+/// bodies: the links are not in the world's group).
+fn held_excluded() -> QueryFilter<'static> {
+    QueryFilter { flags: QueryFilterFlags::EXCLUDE_KINEMATIC, ..QueryFilter::default() }.groups(InteractionGroups::new(
+        Group::ALL,
+        WORLD_GROUP,
+        InteractionTestMode::And,
+    ))
+}
 
 fn to_pose(iso: &Isometry3<f64>) -> Pose {
     let t = iso.translation.vector;
@@ -441,7 +460,7 @@ impl Physics {
             owners,
             dt_s: params.dt_s,
             steps: 0,
-            held: None,
+            held: Vec::new(),
             last_depths: PairMap::default(),
             last_positions: ColliderMap::default(),
             free_ticks: params.free_ticks,
@@ -451,11 +470,9 @@ impl Physics {
             robot_reach: Vec::new(),
             rebuilt: true,
             commanded_links: Vec::new(),
-            commanded_held: None,
             hand_overlaps: HashMap::new(),
-            held_set: Vec::new(),
             resting_depths: PairMap::default(),
-            slipping: None,
+            slipping: Vec::new(),
         };
         physics.robot_reach = physics.robot_reaches();
         Ok(physics)
@@ -504,48 +521,50 @@ impl Physics {
         self.steps += 1;
     }
 
-    /// The object the hand holds.
-    pub fn held(&self) -> Option<usize> {
-        self.held
+    /// Whether a hand holds object `index`.
+    pub fn is_held(&self, index: usize) -> bool {
+        self.held.iter().any(|h| h.index == index)
     }
 
     /// Takes hold of an object: from now on it moves rigidly where [`Physics::move_held`]
     /// puts it, and what it touches is felt by the robot.
     pub fn hold(&mut self, index: usize) {
-        if self.held.is_none() && self.is_free(index) {
+        if !self.is_held(index) && self.is_free(index) {
             self.rebuild_object(index, RigidBodyBuilder::kinematic_position_based());
-            self.held = Some(index);
-            self.commanded_held = None;
-            self.hand_overlaps.clear();
             let mut colliders: Vec<ColliderHandle> =
                 self.owners.iter().filter(|(_, b)| **b == Body::Object(index)).map(|(h, _)| h).collect();
             colliders.sort_by_key(|h| h.into_raw_parts());
-            self.held_set = colliders;
-            self.resting_depths = self.held_resting_depths();
+            self.forget_pairs_of(&colliders);
+            let resting = self.held_resting_depths(&colliders);
+            self.resting_depths.extend(resting);
+            self.held.push(HeldPart { index, colliders, commanded: None });
             self.robot_reach = self.robot_reaches();
         }
     }
 
-    /// Sets where the held object will be at the end of the next step (m).
-    pub fn move_held(&mut self, pose: &Isometry3<f64>) {
-        if let Some(body) =
-            self.held.and_then(|i| self.object_bodies.get(i)).and_then(|h| self.world.bodies.get_mut(*h))
-        {
+    /// Sets where held object `index` will be at the end of the next step (m).
+    pub fn move_held(&mut self, index: usize, pose: &Isometry3<f64>) {
+        let Some(held) = self.held.iter_mut().find(|h| h.index == index) else { return };
+        if let Some(body) = self.object_bodies.get(index).and_then(|h| self.world.bodies.get_mut(*h)) {
             body.set_next_kinematic_position(to_pose(pose));
-            self.commanded_held = Some(*pose);
+            held.commanded = Some(*pose);
         }
     }
 
-    /// Lets go of the held object: it becomes a free body again, moving at `velocity_m_s`.
-    pub fn release(&mut self, velocity_m_s: &Vector3<f64>) {
-        let Some(index) = self.held.take() else { return };
-        self.commanded_held = None;
-        self.hand_overlaps.clear();
-        self.held_set.clear();
-        self.resting_depths.clear();
+    /// Lets go of held object `index`: it becomes a free body again, moving at `velocity_m_s`.
+    pub fn release(&mut self, index: usize, velocity_m_s: &Vector3<f64>) {
+        let Some(at) = self.held.iter().position(|h| h.index == index) else { return };
+        let held = self.held.remove(at);
+        self.forget_pairs_of(&held.colliders);
         let velocity = Vector::new(velocity_m_s.x as f32, velocity_m_s.y as f32, velocity_m_s.z as f32);
         self.rebuild_object(index, RigidBodyBuilder::dynamic().linvel(velocity));
         self.robot_reach = self.robot_reaches();
+    }
+
+    /// Forgets what is kept about pairs of these colliders (a part taken or let go).
+    fn forget_pairs_of(&mut self, colliders: &[ColliderHandle]) {
+        self.hand_overlaps.retain(|(_, held), _| !colliders.contains(held));
+        self.resting_depths.retain(|(held, _)| !colliders.contains(held));
     }
 
     /// The mass of an object (kg; 0 for fixed ones).
@@ -583,16 +602,12 @@ impl Physics {
             Vector::new(from.x as f32, from.y as f32, from.z as f32),
             Vector::new(dir.x as f32, dir.y as f32, dir.z as f32),
         );
-        let mut filter =
-            QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
-        // The held object moves with the hand, and the broad phase's boxes follow it only at a
-        // full step (see `step`): its own shapes are tested directly.
-        let held = self.held.and_then(|i| self.object_bodies.get(i).copied());
-        if let Some(body) = held {
-            filter = filter.exclude_rigid_body(body);
-        }
+        // The held objects move with the hands, and the broad phase's boxes follow them only
+        // at a full step (see `step`): their own shapes are tested directly. (They are the
+        // world's only kinematic bodies.)
+        let filter = held_excluded();
         let mut nearest = self.world.cast_ray(&ray, length as f32, true, filter).map(|(handle, toi)| (toi, handle));
-        for &handle in self.held_colliders() {
+        for handle in self.held_colliders() {
             let Some(collider) = self.world.colliders.get(handle) else { continue };
             let hit = collider.shape().cast_ray(collider.position(), &ray, length as f32, true);
             if let Some(toi) = hit.filter(|&toi| nearest.is_none_or(|(best, _)| toi < best)) {

@@ -2,14 +2,12 @@
 //! graph's pairs of the robot's own colliders and parry's exact overlaps, and the overlap of
 //! the hand on the part it holds, kept in the link's frame while the gripper is still.
 
-use super::{Body, Physics, WORLD_GROUP, from_pose, to_pose};
-use nalgebra::Vector3;
+use super::{Body, Physics, from_pose, to_pose};
+use nalgebra::{Isometry3, Vector3};
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::parry::utils::PoseOpt;
-use rapier3d::prelude::{
-    ColliderHandle, ContactPair, Group, InteractionGroups, InteractionTestMode, PairContacts, QueryFilter,
-};
+use rapier3d::prelude::{ColliderHandle, ContactPair, PairContacts};
 
 /// A contact on the robot side (a link, or the object the hand holds) from the world, with
 /// the force the world applies to it.
@@ -50,8 +48,16 @@ impl<V> PairMap<V> {
         }
     }
 
-    pub(super) fn clear(&mut self) {
-        self.0.clear();
+    /// Adds (or updates) every pair of `other`.
+    pub(super) fn extend(&mut self, other: PairMap<V>) {
+        for (pair, value) in other.0 {
+            self.insert(pair, value);
+        }
+    }
+
+    /// Keeps the pairs `keep` says to.
+    pub(super) fn retain(&mut self, keep: impl Fn(&(ColliderHandle, ColliderHandle)) -> bool) {
+        self.0.retain(|(pair, _)| keep(pair));
     }
 }
 
@@ -185,18 +191,13 @@ fn merge_faces(found: Vec<(RobotContact, bool)>) -> Vec<RobotContact> {
 }
 
 impl Physics {
-    /// How deep each collider of the held object rests in fixed geometry now (m), by pair
-    /// (see `Physics::resting_depths`). The part's colliders were just rebuilt, so the broad
-    /// phase has no pairs of theirs yet: each one's box is looked up among the others'.
-    pub(super) fn held_resting_depths(&self) -> PairMap<f64> {
+    /// How deep each of a just-held object's `colliders` rests in fixed geometry now (m), by
+    /// pair (see `Physics::resting_depths`). The part's colliders were just rebuilt, so the
+    /// broad phase has no pairs of theirs yet: each one's box is looked up among the others'.
+    pub(super) fn held_resting_depths(&self, colliders: &[ColliderHandle]) -> PairMap<f64> {
         let mut depths = PairMap::default();
-        let held_body = self.held.and_then(|i| self.object_bodies.get(i).copied());
-        let mut others =
-            QueryFilter::default().groups(InteractionGroups::new(Group::ALL, WORLD_GROUP, InteractionTestMode::And));
-        if let Some(body) = held_body {
-            others = others.exclude_rigid_body(body);
-        }
-        for &held in &self.held_set {
+        let others = super::held_excluded();
+        for &held in colliders {
             let Some(collider) = self.world.colliders.get(held) else { continue };
             let aabb = collider.compute_aabb();
             for (other, other_collider) in self.world.intersect_aabb_conservative(aabb, others) {
@@ -218,16 +219,16 @@ impl Physics {
         depths
     }
 
-    /// The colliders of the held object, in handle order (none when nothing is held).
-    pub(super) fn held_colliders(&self) -> &[ColliderHandle] {
-        &self.held_set
+    /// The colliders of every held object, part by part, each in handle order.
+    pub(super) fn held_colliders(&self) -> impl Iterator<Item = ColliderHandle> + '_ {
+        self.held.iter().flat_map(|h| h.colliders.iter().copied())
     }
 
-    /// Whether a body is on the robot's side: a link, or the object the hand holds.
+    /// Whether a body is on the robot's side: a link, or an object a hand holds.
     pub(super) fn robot_side(&self, body: Body) -> bool {
         match body {
             Body::Link(_) => true,
-            Body::Object(i) => self.held == Some(i),
+            Body::Object(i) => self.is_held(i),
         }
     }
 
@@ -238,8 +239,8 @@ impl Physics {
     /// contact normal, once per face (see `merge_faces`). This is what a strain-gauge sensor
     /// in a stiff structure reads. Each force acts at its contact's centre of pressure.
     pub fn robot_contacts(&mut self, stiffness_n_per_m: f64) -> Vec<RobotContact> {
-        let held_colliders = self.held_set.clone();
-        let held = self.held;
+        let held: Vec<(usize, Vec<ColliderHandle>, Option<Isometry3<f64>>)> =
+            self.held.iter().map(|h| (h.index, h.colliders.clone(), h.commanded)).collect();
         let mut found = Vec::new();
         let mut seen = PairMap::default();
         let mut resting = PairMap::default();
@@ -250,7 +251,7 @@ impl Physics {
             .link_colliders
             .iter()
             .map(|&(handle, link)| (handle, Body::Link(link)))
-            .chain(held.into_iter().flat_map(|i| held_colliders.iter().map(move |&h| (h, Body::Object(i)))));
+            .chain(held.iter().flat_map(|(i, colliders, _)| colliders.iter().map(move |&h| (h, Body::Object(*i)))));
         for (robot_collider, robot) in robot_side {
             for pair in self.world.narrow_phase.contact_pairs_with(robot_collider) {
                 let (other_collider, flip) =
@@ -296,7 +297,7 @@ impl Physics {
                     .push((RobotContact { robot, other, point_m: point, force_n: force, depth_m: depth }, !free_other));
             }
         }
-        if let Some(held) = held {
+        for (held, held_colliders, commanded) in held {
             // Bounding spheres that do not meet rule a pair out before its poses are looked at:
             // of a held part of many shapes, most never come near most links.
             let sphere = |physics: &Physics, handle: ColliderHandle| {
@@ -316,7 +317,7 @@ impl Physics {
                     {
                         continue;
                     }
-                    let overlap = self.hand_overlap(link_collider, link, held_collider);
+                    let overlap = self.hand_overlap(link_collider, link, held_collider, commanded);
                     if let Some((depth, normal, point)) = self.checked(link_collider, held_collider, overlap, &mut seen)
                     {
                         let force = -normal * stiffness_n_per_m * depth;
@@ -333,6 +334,7 @@ impl Physics {
             }
         }
         found.extend(self.arm_on_arm_contacts(stiffness_n_per_m, &mut seen));
+        found.extend(self.held_on_held_contacts(stiffness_n_per_m, &mut seen));
         self.last_depths = seen;
         self.resting_depths = resting;
         self.last_positions.record(&self.world.colliders);
@@ -380,6 +382,41 @@ impl Physics {
                 found.push((RobotContact { robot: a, other: b, point_m: point, force_n: force, depth_m: depth }, true));
                 found
                     .push((RobotContact { robot: b, other: a, point_m: point, force_n: -force, depth_m: depth }, true));
+            }
+        }
+        found
+    }
+
+    /// Where two held parts (in two hands) touch, each side's contact (stiff: both move with
+    /// servoed hands), tested as the arms' links are in [`Physics::arm_on_arm_contacts`].
+    fn held_on_held_contacts(&self, stiffness_n_per_m: f64, seen: &mut PairMap<f64>) -> Vec<(RobotContact, bool)> {
+        let mut found = Vec::new();
+        let sphere = |handle: ColliderHandle| {
+            self.world
+                .colliders
+                .get(handle)
+                .map(|c| c.shape().compute_bounding_sphere(c.position()).loosened(BOUND_SLACK_M))
+        };
+        for (i, first) in self.held.iter().enumerate() {
+            for second in &self.held[i + 1..] {
+                for &a in &first.colliders {
+                    for &b in &second.colliders {
+                        if let (Some(x), Some(y)) = (sphere(a), sphere(b))
+                            && !x.intersects(&y)
+                        {
+                            continue;
+                        }
+                        let Some((depth, normal, point)) = self.checked_overlap(a, b, seen) else { continue };
+                        let force = -normal * stiffness_n_per_m * depth;
+                        let (p, q) = (Body::Object(first.index), Body::Object(second.index));
+                        let contact =
+                            RobotContact { robot: p, other: q, point_m: point, force_n: force, depth_m: depth };
+                        found.push((contact, true));
+                        let contact =
+                            RobotContact { robot: q, other: p, point_m: point, force_n: -force, depth_m: depth };
+                        found.push((contact, true));
+                    }
+                }
             }
         }
         found
@@ -439,10 +476,11 @@ impl Physics {
         link_collider: ColliderHandle,
         link: usize,
         held_collider: ColliderHandle,
+        commanded: Option<Isometry3<f64>>,
     ) -> Option<Overlap> {
         let (Some(link_pose), Some(held_pose), Some(c1), Some(c2)) = (
             self.commanded_links.get(link),
-            self.commanded_held,
+            commanded,
             self.world.colliders.get(link_collider),
             self.world.colliders.get(held_collider),
         ) else {
@@ -493,14 +531,16 @@ mod tests {
         // part1's origin is its bottom face; its middle 0.3 in above the fingertips.
         let turn = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_deg.to_radians());
         let part = Isometry3::from_parts(Translation3::new(tool.x, tool.y, tool.z - 0.2 * IN), turn);
-        physics.move_held(&part);
+        let index = physics.held[0].index;
+        physics.move_held(index, &part);
         physics.step();
-        let held = physics.held_colliders().to_vec();
+        let held: Vec<ColliderHandle> = physics.held_colliders().collect();
+        let commanded = physics.held[0].commanded;
         let links = physics.link_colliders.clone();
         let mut found = Vec::new();
         for &(link_collider, link) in &links {
             for &held_collider in &held {
-                let kept = physics.hand_overlap(link_collider, link, held_collider);
+                let kept = physics.hand_overlap(link_collider, link, held_collider, commanded);
                 found.push([kept, physics.overlap(link_collider, held_collider)]);
             }
         }

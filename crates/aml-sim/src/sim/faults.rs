@@ -91,12 +91,16 @@ impl Sim {
         }
     }
 
-    /// The held part slips out of the gripper; what happened, in words.
+    /// The held part (of several, the one held longest) slips out of the gripper; what
+    /// happened, in words.
     fn drop_held(&mut self) -> String {
-        let Some(held) = self.held.take() else { return "fault: a drop was due, but the hand held nothing".into() };
+        if self.held.is_empty() {
+            return "fault: a drop was due, but the hand held nothing".into();
+        }
+        let held = self.held.remove(0);
         let [_, b, c] = self.tool_history[held.arm];
         let velocity = (c - b) / self.options.physics.dt_s;
-        self.physics.slip(&velocity);
+        self.physics.slip(held.object, &velocity);
         let name = self.world.objects.get(held.object).map_or("?", |o| o.name.as_str());
         format!("fault: '{name}' slipped out of the gripper")
     }

@@ -136,7 +136,7 @@ impl Sim {
         let (base, to, with) = match frame.to {
             Attach::Object(i) => {
                 let pose = self.physics.object_pose(i).unwrap_or(self.world.objects[i].world_pose);
-                let holder = self.held.as_ref().filter(|h| h.object == i).map(|h| h.arm);
+                let holder = self.held.iter().find(|h| h.object == i).map(|h| h.arm);
                 (pose, self.world.objects[i].name.clone(), holder)
             }
             Attach::Hand(arm) => (self.link_poses[self.hand_link(arm)], Sim::arm_word("HAND", arm), Some(arm)),
