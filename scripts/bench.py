@@ -145,33 +145,27 @@ def main():
                 goal, met = "faster than numpy", ratio > 1
             rows.append(("language", name, f"{ours} ms", f"{who} {peer} ms", f"{ratio:.2f}x", goal, met))
 
+    def step_rates(job, name, options=()):
+        """Median ticks per wall second of `job` run with NAME = 1 and with NAME = 2."""
+        rates = {1: [], 2: []}
+        for _ in range(RUNS):
+            for value in (1, 2):
+                setting = os.path.join(tmp, f"{name.lower()}{value}.aml")
+                with open(setting, "w") as f:
+                    f.write(f"{name} = {value};\n")
+                wall, out = run_measured([AML, "run", *options, setting, job])
+                rates[value].append(int(re.findall(r"ticks (\d+)", out)[-1]) / wall)
+        return statistics.median(rates[1]), statistics.median(rates[2])
+
     section("concurrency (scripts/sim-jobs/cobegin.aml): COBEGIN's step rate")
-    rates = {1: [], 2: []}
-    for _ in range(RUNS):
-        for branches in (1, 2):
-            setting = os.path.join(tmp, f"branches{branches}.aml")
-            with open(setting, "w") as f:
-                f.write(f"BRANCHES = {branches};\n")
-            wall, out = run_measured([AML, "run", setting, "scripts/sim-jobs/cobegin.aml"])
-            ticks = int(re.findall(r"ticks (\d+)", out)[-1])
-            rates[branches].append(ticks / wall)
-    one, two = statistics.median(rates[1]), statistics.median(rates[2])
+    one, two = step_rates("scripts/sim-jobs/cobegin.aml", "BRANCHES")
     print(f"one branch (the arm): {one:,.0f} ticks/s; two branches (the arm, the gripper beside it): {two:,.0f} ticks/s")
     rows.append(("concurrency", "COBEGIN, two branches vs one (one arm)", f"{two:,.0f} ticks/s", f"one branch {one:,.0f}",
                  f"{two / one:.2f}x", ">= 0.9x", two / one >= 0.9))
 
     section("two arms (scripts/sim-jobs/dual.aml on robots/dual): the step rate with both arms moving")
     dual = ["--robot", "robots/dual/dual.toml", "--world", "robots/dual/workcell.toml"]
-    rates = {1: [], 2: []}
-    for _ in range(RUNS):
-        for arms in (1, 2):
-            setting = os.path.join(tmp, f"arms{arms}.aml")
-            with open(setting, "w") as f:
-                f.write(f"ARMS = {arms};\n")
-            wall, out = run_measured([AML, "run", *dual, setting, "scripts/sim-jobs/dual.aml"])
-            ticks = int(re.findall(r"ticks (\d+)", out)[-1])
-            rates[arms].append(ticks / wall)
-    one, two = statistics.median(rates[1]), statistics.median(rates[2])
+    one, two = step_rates("scripts/sim-jobs/dual.aml", "ARMS", dual)
     print(f"one arm moving (one branch): {one:,.0f} ticks/s; both arms (two branches): {two:,.0f} ticks/s")
     rows.append(("concurrency", "two arms moving in two branches vs one arm in one (robots/dual)", f"{two:,.0f} ticks/s",
                  f"one arm {one:,.0f}", f"{two / one:.2f}x", ">= 0.9x", two / one >= 0.9))

@@ -142,6 +142,15 @@ macro_rules! observed_state {
     };
 }
 
+/// An arm's wrist at a tick: its tool's Z axis (world), and the force (ozf) and the torque
+/// about the tool point (ozf*in) it feels, in its tool frame.
+#[derive(Clone, Copy, Debug, Default)]
+struct Wrist {
+    tool_z: Vector3<f64>,
+    force: Vector3<f64>,
+    torque: Vector3<f64>,
+}
+
 /// A part a hand holds: which object, its pose in the tool frame, and whose hand.
 #[derive(Clone, Debug)]
 pub(crate) struct Held {
@@ -159,6 +168,8 @@ pub struct Sim {
     info: RobotInfo,
     physics: Physics,
     sources: Vec<Source>,
+    /// Each arm's wrist at the last tick (a buffer `sense` refills).
+    wrists: Vec<Wrist>,
     stiffness_n_per_m: f64,
     safety_force_ozf: f64,
     positions: Vec<f64>,
@@ -234,6 +245,7 @@ impl Sim {
             info: model.info(),
             physics,
             sources,
+            wrists: Vec::new(),
             stiffness_n_per_m: model.contact_stiffness_ozf_per_in * N_PER_OZF / M_PER_IN,
             safety_force_ozf: model.safety_force_ozf,
             positions: model.home.clone(),
@@ -443,17 +455,18 @@ impl Sim {
     fn sense(&mut self) {
         self.contacts = self.physics.robot_contacts(self.stiffness_n_per_m);
         let poses = std::mem::take(&mut self.link_poses);
-        let wrists: Vec<(Vector3<f64>, Vector3<f64>)> =
-            (0..self.model.arms.len()).map(|arm| self.wrist(arm, &poses)).collect();
+        // Each arm's tool axis and wrist, in a buffer kept from tick to tick.
+        let mut wrists = std::mem::take(&mut self.wrists);
+        wrists.clear();
+        wrists.extend((0..self.model.arms.len()).map(|arm| self.wrist(arm, &poses)));
         for (idx, source) in self.sources.iter().enumerate() {
             let value = match *source {
                 Source::Pinch(link) => self.finger_force(link, &poses, None),
-                Source::Tip(link, arm) | Source::Side(link, arm) => {
-                    self.finger_force(link, &poses, Some((arm, matches!(source, Source::Tip(..)))))
-                }
+                Source::Tip(link, arm) => self.finger_force(link, &poses, Some((wrists[arm].tool_z, true))),
+                Source::Side(link, arm) => self.finger_force(link, &poses, Some((wrists[arm].tool_z, false))),
                 Source::Beam(arm) => f64::from(self.beam_broken(arm, &poses)),
-                Source::Force(axis, arm) => wrists[arm].0[axis],
-                Source::Torque(axis, arm) => wrists[arm].1[axis],
+                Source::Force(axis, arm) => wrists[arm].force[axis],
+                Source::Torque(axis, arm) => wrists[arm].torque[axis],
                 Source::Joint(joint) => self.positions.get(joint).copied().unwrap_or(0.0),
             };
             let spec = &self.model.sensors[idx];
@@ -461,12 +474,13 @@ impl Sim {
             let noisy = if sigma > 0.0 { value + sigma * self.noise.gaussian() } else { value };
             self.readings[idx] = noisy + spec.bias_in_reading_unit;
         }
+        self.wrists = wrists;
         self.link_poses = poses;
     }
 
-    /// What arm `arm`'s hand and the part it holds feel from outside, as the hand applies it:
-    /// the force (ozf) and the torque about the tool point (ozf*in), in its tool frame.
-    fn wrist(&self, arm: usize, poses: &[Isometry3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
+    /// What arm `arm`'s hand and the part it holds feel from outside, as the hand applies it.
+    #[inline]
+    fn wrist(&self, arm: usize, poses: &[Isometry3<f64>]) -> Wrist {
         let tool = poses[self.model.arms[arm].tool_link];
         let hand = &self.model.arms[arm].hand;
         let held = self.held.iter().find(|h| h.arm == arm).map(|h| h.object);
@@ -496,19 +510,22 @@ impl Sim {
             force -= weight;
             torque -= (at - origin).cross(&weight);
         }
-        (tool.rotation.inverse() * force / N_PER_OZF, tool.rotation.inverse() * torque / N_PER_OZF / M_PER_IN)
+        Wrist {
+            tool_z: tool.rotation * Vector3::z(),
+            force: tool.rotation.inverse() * force / N_PER_OZF,
+            torque: tool.rotation.inverse() * torque / N_PER_OZF / M_PER_IN,
+        }
     }
 
-    /// What a finger feels (ozf): its pinch, or with `Some((arm, tip))` its tip or side force
-    /// in the arm's tool frame.
-    fn finger_force(&self, link: usize, poses: &[Isometry3<f64>], along: Option<(usize, bool)>) -> f64 {
+    /// What a finger feels (ozf): its pinch, or with `Some((tool_z, tip))` its tip or side
+    /// force by its arm's tool axis.
+    #[inline]
+    fn finger_force(&self, link: usize, poses: &[Isometry3<f64>], along: Option<(Vector3<f64>, bool)>) -> f64 {
         let outward = self.finger_outward(link, poses);
         let direction = match along {
             None => outward,
-            Some((arm, tip)) => {
-                let tool_z = poses[self.model.arms[arm].tool_link].rotation * Vector3::z();
-                if tip { -tool_z } else { tool_z.cross(&outward) }
-            }
+            Some((tool_z, true)) => -tool_z,
+            Some((tool_z, false)) => tool_z.cross(&outward),
         };
         let total: Vector3<f64> = self.contacts.iter().filter(|c| c.robot == Body::Link(link)).map(|c| c.force_n).sum();
         total.dot(&direction) / N_PER_OZF

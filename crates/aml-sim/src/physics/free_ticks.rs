@@ -26,8 +26,10 @@ impl Physics {
     /// The robot-side bodies: the held objects, then the links from the last (the hand's
     /// end of the chain, what comes near things first) to the first.
     pub(super) fn robot_bodies(&self) -> Vec<RigidBodyHandle> {
-        let held = self.held.iter().filter_map(|h| self.object_bodies.get(h.index).copied());
-        held.chain(self.link_bodies.iter().rev().copied()).collect()
+        let mut bodies = Vec::with_capacity(self.held.len() + self.link_bodies.len());
+        bodies.extend(self.held.iter().filter_map(|h| self.object_bodies.get(h.index).copied()));
+        bodies.extend(self.link_bodies.iter().rev().copied());
+        bodies
     }
 
     /// How far each of [`Physics::robot_bodies`] reaches from its origin (m): the farthest
@@ -59,7 +61,7 @@ impl Physics {
         if self.rebuilt || self.world.islands.active_bodies().any(|h| bodies.get(h).is_some_and(|b| b.is_dynamic())) {
             return None;
         }
-        let others = super::held_excluded();
+        let others = super::held_excluded(!self.held.is_empty());
         let mut budgets = Vec::with_capacity(robot.len());
         for (i, &handle) in robot.iter().enumerate() {
             let body = bodies.get(handle)?;

@@ -248,9 +248,11 @@ const ROBOT_GROUP: Group = Group::GROUP_1;
 const WORLD_GROUP: Group = Group::GROUP_2;
 
 /// A query of the world's objects but those the hands hold (the world's only kinematic
-/// bodies: the links are not in the world's group).
-fn held_excluded() -> QueryFilter<'static> {
-    QueryFilter { flags: QueryFilterFlags::EXCLUDE_KINEMATIC, ..QueryFilter::default() }.groups(InteractionGroups::new(
+/// bodies: the links are not in the world's group); with nothing held, of them all (without
+/// the flag to test, no candidate's body is looked up).
+fn held_excluded(anything_held: bool) -> QueryFilter<'static> {
+    let flags = if anything_held { QueryFilterFlags::EXCLUDE_KINEMATIC } else { QueryFilterFlags::empty() };
+    QueryFilter { flags, ..QueryFilter::default() }.groups(InteractionGroups::new(
         Group::ALL,
         WORLD_GROUP,
         InteractionTestMode::And,
@@ -605,7 +607,7 @@ impl Physics {
         // The held objects move with the hands, and the broad phase's boxes follow them only
         // at a full step (see `step`): their own shapes are tested directly. (They are the
         // world's only kinematic bodies.)
-        let filter = held_excluded();
+        let filter = held_excluded(!self.held.is_empty());
         let mut nearest = self.world.cast_ray(&ray, length as f32, true, filter).map(|(handle, toi)| (toi, handle));
         for handle in self.held_colliders() {
             let Some(collider) = self.world.colliders.get(handle) else { continue };

@@ -196,7 +196,7 @@ impl Physics {
     /// broad phase has no pairs of theirs yet: each one's box is looked up among the others'.
     pub(super) fn held_resting_depths(&self, colliders: &[ColliderHandle]) -> PairMap<f64> {
         let mut depths = PairMap::default();
-        let others = super::held_excluded();
+        let others = super::held_excluded(!self.held.is_empty());
         for &held in colliders {
             let Some(collider) = self.world.colliders.get(held) else { continue };
             let aabb = collider.compute_aabb();
@@ -245,8 +245,9 @@ impl Physics {
         let mut seen = PairMap::default();
         let mut resting = PairMap::default();
         // The contact graph's pairs of each robot-side collider with the world. Links never
-        // meet links, and a link on the held object is measured directly below (a freshly
-        // held object's pairs are not in the contact graph until the next step).
+        // meet links there; a link on a held object, two arms' links and two held parts are
+        // measured directly below (a freshly held object's pairs are not in the contact graph
+        // until the next step).
         let robot_side = self
             .link_colliders
             .iter()
