@@ -363,6 +363,9 @@ def main():
         ("hanoi", ["scripts/hanoi.aml"], 0, list(CHANNELS), ["protobuf"]),
         # COBEGIN's branches: /program's branch field, and moves that overlap on /motion.
         ("cobegin", ["scripts/cobegin.aml"], 0, ["/program", "/motion", "/log"], ["protobuf", "json"]),
+        # Two arms (robots/dual): fourteen joints, both arms' sensors, the hand-over's branches.
+        ("handover", ["--robot", "robots/dual/dual.toml", "--world", "robots/dual/workcell.toml", "scripts/handover.aml"], 0,
+         list(CHANNELS), ["protobuf"]),
         ("no-bolt", ["--world", "tests/worlds/no_bolt.toml", "scripts/insert.aml"], 1, ["/program", "/motion", "/log"],
          ["protobuf"]),
         ("blocked-bore", ["--world", "tests/worlds/blocked_bore.toml", "scripts/insert.aml"], 1, ["/monitor", "/log"],
