@@ -617,16 +617,18 @@ impl Shell {
 
     /// One jog step, as ``:jog`` makes at the REPL: ``target`` is a joint's name (``'JX'``), or
     /// ``'X'``, ``'Y'``, ``'Z'`` (the tool along the world's axis, ``step`` inches) or ``'RX'``,
-    /// ``'RY'``, ``'RZ'`` (about it through the tool's point, degrees); ``speed`` is the speed
-    /// fraction for this step (the shell's own is kept). A step the robot cannot make raises
-    /// as ``run`` does.
+    /// ``'RY'``, ``'RZ'`` (about it through the tool's point, degrees), with the arm's number
+    /// for another arm's tool (``'X2'``, ``'RZ2'``); ``speed`` is the speed fraction for this
+    /// step (the shell's own is kept). A step the robot cannot make raises as ``run`` does.
     #[pyo3(signature = (target, step = 1.0, *, speed = 0.5))]
     fn jog(&self, py: Python<'_>, target: String, step: f64, speed: f64) -> PyResult<()> {
         self.check_open(py)?;
         let names = self.joint_names();
-        let jog = aml_sim::teach::JogTarget::parse(&target, &names).ok_or_else(|| {
+        let arms = self.info.arms.len();
+        let jog = aml_sim::teach::JogTarget::parse(&target, &names, arms).ok_or_else(|| {
+            let tools = if arms == 1 { String::new() } else { format!(", or those with an arm's number 2 to {arms}") };
             PyValueError::new_err(format!(
-                "{target} is neither a joint ({}) nor X, Y, Z, RX, RY or RZ",
+                "{target} is neither a joint ({}) nor X, Y, Z, RX, RY or RZ{tools}",
                 names.join(", ")
             ))
         })?;

@@ -58,3 +58,12 @@ def test_held_by_says_which_hand_has_the_part(dual: aml.Shell) -> None:
     assert (dual.held, dual.held_by) == ("bolt", 2)
     taught = dual.teach("AT2", arm=2)
     assert taught.position == pytest.approx(dual.frame(2).position)
+
+
+def test_jogging_arm_2s_tool(dual: aml.Shell) -> None:
+    x, y, z = dual.frame(2).position
+    dual.jog("Z2", -2.0)
+    assert dual.frame(2).position == pytest.approx((x, y, z - 2))
+    assert dual.frame(1).position == pytest.approx((6, 15, 15))
+    with pytest.raises(ValueError, match="arm's number 2 to 2"):
+        dual.jog("X3")

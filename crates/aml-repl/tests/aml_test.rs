@@ -79,10 +79,10 @@ fn the_suite_reports_failures_with_values_and_source() {
     assert_eq!(root.tag_name().name(), "testsuites");
     assert_eq!(
         (root.attribute("tests"), root.attribute("failures"), root.attribute("errors")),
-        (Some("11"), Some("2"), Some("3"))
+        (Some("12"), Some("2"), Some("4"))
     );
     let cases: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("testcase")).collect();
-    assert_eq!(cases.len(), 11);
+    assert_eq!(cases.len(), 12);
     let failure = cases
         .iter()
         .find(|c| c.attribute("name") == Some("TEST_A_BROKEN_ASSERTION"))

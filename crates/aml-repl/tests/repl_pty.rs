@@ -17,8 +17,13 @@ fn history_file(name: &str) -> PathBuf {
 }
 
 fn start(history: &Path) -> Pty {
+    start_with(history, &[])
+}
+
+/// `aml` with these arguments (a robot, a world) at the prompt.
+fn start_with(history: &Path, args: &[&str]) -> Pty {
     let mut command = Command::new(env!("CARGO_BIN_EXE_aml"));
-    command.env("AML_HISTORY", history).env("NO_COLOR", "1").env("TERM", "xterm");
+    command.args(args).env("AML_HISTORY", history).env("NO_COLOR", "1").env("TERM", "xterm");
     let mut session = Session::spawn(command).unwrap_or_else(|e| panic!("cannot start aml in a pty: {e}"));
     session.set_expect_timeout(Some(Duration::from_secs(30)));
     expect(&mut session, READY);
@@ -305,6 +310,29 @@ fn jogging_with_keys_then_teaching_the_point() {
     assert!(out.contains("JOGGED = <11.1, 15, 17.9,"), "{out}");
     let out = enter(&mut s, "SPEED();", READY);
     assert!(out.contains('1'), "the session's speed should be back: {out}");
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
+/// The pendant on the two-arm robot: `a` goes to arm 2, whose joints the number keys then
+/// choose and whose tool the axis keys move.
+#[test]
+fn jogging_the_second_arm() {
+    let dual = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/dual/");
+    let (robot, world) = (format!("{dual}dual.toml"), format!("{dual}workcell.toml"));
+    let mut s = start_with(&history_file("jog2"), &["--robot", &robot, "--world", &world]);
+    s.send_line(":jog").unwrap_or_else(|e| panic!("{e}"));
+    expect(&mut s, "a the next arm");
+    expect(&mut s, "JX, step 1 in, speed 50 % | JX 6 ");
+    for key in ["a", "+", "y", "+", "+"] {
+        s.send(key).unwrap_or_else(|e| panic!("{e}"));
+        std::thread::sleep(Duration::from_millis(150));
+    }
+    expect(&mut s, "tool 2 along Y, step 1 in, speed 50 % | JX2 35 JY2 17 ");
+    s.send("\x1b").unwrap_or_else(|e| panic!("{e}"));
+    expect(&mut s, READY);
+    let out = enter(&mut s, "DISPLAY(QPOSITION(<JX, JX2, JY2>), QFRAME(2)(1));", READY);
+    assert!(out.contains("<6.0, 35.0, 17.0> <35.0, 17.0, 15.0>"), "{out}");
     s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
     let _ = s.expect(expectrl::Eof);
 }

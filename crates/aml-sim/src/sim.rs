@@ -576,6 +576,8 @@ impl Sim {
     fn update_grasp(&mut self) {
         let dt = self.options.physics.dt_s;
         let tool = |sim: &Sim, arm: usize| sim.link_poses[sim.model.arms[arm].tool_link];
+        // A hand that lets go takes hold of nothing until the next tick.
+        let mut let_go = Vec::new();
         let mut index = 0;
         while index < self.held.len() {
             let (object, arm) = (self.held[index].object, self.held[index].arm);
@@ -604,12 +606,13 @@ impl Sim {
                 _ => {
                     self.physics.release(object, &velocity);
                     self.held.remove(index);
+                    let_go.push(arm);
                     self.fault_grasp_ended();
                 }
             }
         }
         for arm in 0..self.model.arms.len() {
-            if self.held.iter().any(|h| h.arm == arm) {
+            if let_go.contains(&arm) || self.held.iter().any(|h| h.arm == arm) {
                 continue;
             }
             let candidates: Vec<usize> = self

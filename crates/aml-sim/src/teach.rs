@@ -11,34 +11,43 @@ use aml_core::value::Value;
 pub enum JogTarget {
     /// A joint, by its AML name.
     Joint(String),
-    /// The tool along a world axis (0 X, 1 Y, 2 Z), in inches.
-    Along(usize),
-    /// The tool about a world axis through its point, in degrees.
-    About(usize),
+    /// An arm's tool (`arm` 0-based) along a world axis (0 X, 1 Y, 2 Z), in inches.
+    Along { axis: usize, arm: usize },
+    /// An arm's tool about a world axis through its point, in degrees.
+    About { axis: usize, arm: usize },
 }
 
 const AXES: [&str; 3] = ["X", "Y", "Z"];
 
 impl JogTarget {
-    /// A joint's name (any case), `X`, `Y`, `Z` (the tool along) or `RX`, `RY`, `RZ` (about).
-    pub fn parse(word: &str, joints: &[String]) -> Option<JogTarget> {
+    /// A joint's name (any case), `X`, `Y`, `Z` (arm 1's tool along) or `RX`, `RY`, `RZ`
+    /// (about), or on a robot of `arms` arms the same with the arm's number (`X2`, `RZ2`).
+    pub fn parse(word: &str, joints: &[String], arms: usize) -> Option<JogTarget> {
         let upper = word.to_ascii_uppercase();
         if let Some(joint) = joints.iter().find(|j| j.eq_ignore_ascii_case(&upper)) {
             return Some(JogTarget::Joint(joint.clone()));
         }
+        let (name, arm) = match upper.find(|c: char| c.is_ascii_digit()) {
+            Some(at) => {
+                let arm = upper[at..].parse::<usize>().ok().filter(|n| (2..=arms).contains(n))?;
+                (&upper[..at], arm - 1)
+            }
+            None => (upper.as_str(), 0),
+        };
         let axis = |name: &str| AXES.iter().position(|a| *a == name);
-        match upper.strip_prefix('R') {
-            Some(rest) if axis(rest).is_some() => axis(rest).map(JogTarget::About),
-            _ => axis(&upper).map(JogTarget::Along),
+        match name.strip_prefix('R') {
+            Some(rest) if axis(rest).is_some() => axis(rest).map(|axis| JogTarget::About { axis, arm }),
+            _ => axis(name).map(|axis| JogTarget::Along { axis, arm }),
         }
     }
 
-    /// As a status line names it: `JX`, `tool along Z`, `tool about X`.
+    /// As a status line names it: `JX`, `tool along Z`, `tool about X`, `tool 2 along Y`.
     pub fn describe(&self) -> String {
+        let tool = |arm: usize| if arm == 0 { "tool".to_string() } else { format!("tool {}", arm + 1) };
         match self {
             JogTarget::Joint(name) => name.clone(),
-            JogTarget::Along(axis) => format!("tool along {}", AXES[*axis]),
-            JogTarget::About(axis) => format!("tool about {}", AXES[*axis]),
+            JogTarget::Along { axis, arm } => format!("{} along {}", tool(*arm), AXES[*axis]),
+            JogTarget::About { axis, arm } => format!("{} about {}", tool(*arm), AXES[*axis]),
         }
     }
 }
@@ -100,15 +109,28 @@ impl Pose {
 pub fn jog_statement(target: &JogTarget, step: f64, speed: f64) -> String {
     let (step, speed) = (number(step), number(speed));
     let mut three = ["0"; 3];
+    // Arm 1's tool with the prelude's MOVEF; another arm's with the subroutines MOVEF2 is
+    // written on (the prelude has commands for arm 2 only).
+    let moved = |arm: usize, frame: String| {
+        if arm == 0 {
+            format!("SPEED({speed}); MOVEF({frame});")
+        } else {
+            let n = arm + 1;
+            format!("SPEED({speed}); MOVE(ARMJOINTS({n}), JOINTS({frame}, {n}));")
+        }
+    };
+    let qframe = |arm: usize| if arm == 0 { "QFRAME()".to_string() } else { format!("QFRAME({})", arm + 1) };
     match target {
         JogTarget::Joint(name) => format!("SPEED({speed}); DMOVE({name}, {step});"),
-        JogTarget::Along(axis) => {
+        JogTarget::Along { axis, arm } => {
             three[*axis] = &step;
-            format!("SPEED({speed}); MOVEF(<QFRAME()(1) + <{}>, QFRAME()(2)>);", three.join(", "))
+            let q = qframe(*arm);
+            moved(*arm, format!("<{q}(1) + <{}>, {q}(2)>", three.join(", ")))
         }
-        JogTarget::About(axis) => {
+        JogTarget::About { axis, arm } => {
             three[*axis] = &step;
-            format!("SPEED({speed}); MOVEF(<QFRAME()(1), DOT(EULERROT(<{}>), QFRAME()(2))>);", three.join(", "))
+            let q = qframe(*arm);
+            moved(*arm, format!("<{q}(1), DOT(EULERROT(<{}>), {q}(2))>", three.join(", ")))
         }
     }
 }
@@ -137,10 +159,17 @@ mod tests {
     #[test]
     fn targets_and_names() {
         let joints = vec!["JX".to_string(), "GRIPPER".to_string()];
-        assert_eq!(JogTarget::parse("jx", &joints), Some(JogTarget::Joint("JX".into())));
-        assert_eq!(JogTarget::parse("z", &joints), Some(JogTarget::Along(2)));
-        assert_eq!(JogTarget::parse("RX", &joints), Some(JogTarget::About(0)));
-        assert_eq!(JogTarget::parse("W", &joints), None);
+        assert_eq!(JogTarget::parse("jx", &joints, 1), Some(JogTarget::Joint("JX".into())));
+        assert_eq!(JogTarget::parse("z", &joints, 1), Some(JogTarget::Along { axis: 2, arm: 0 }));
+        assert_eq!(JogTarget::parse("RX", &joints, 1), Some(JogTarget::About { axis: 0, arm: 0 }));
+        assert_eq!(JogTarget::parse("W", &joints, 1), None);
+        // Another arm's tool by its number, on a robot that has it.
+        assert_eq!(JogTarget::parse("y2", &joints, 2), Some(JogTarget::Along { axis: 1, arm: 1 }));
+        assert_eq!(JogTarget::parse("RZ2", &joints, 2), Some(JogTarget::About { axis: 2, arm: 1 }));
+        assert_eq!(JogTarget::parse("X2", &joints, 1), None);
+        assert_eq!(JogTarget::parse("X1", &joints, 2), None);
+        assert_eq!(JogTarget::parse("X3", &joints, 2), None);
+        assert_eq!(JogTarget::About { axis: 2, arm: 1 }.describe(), "tool 2 about Z");
         assert_eq!(point_name("pick_1"), Ok("PICK_1".into()));
         assert!(point_name("1P").is_err() && point_name("A-B").is_err() && point_name("").is_err());
         assert!(point_name("while").is_err_and(|e| e.contains("word of the language")));
@@ -151,8 +180,12 @@ mod tests {
     fn jog_statements() {
         assert_eq!(jog_statement(&JogTarget::Joint("JX".into()), -0.1, 0.5), "SPEED(0.5); DMOVE(JX, -0.1);");
         assert_eq!(
-            jog_statement(&JogTarget::Along(2), 1.0, 1.0),
+            jog_statement(&JogTarget::Along { axis: 2, arm: 0 }, 1.0, 1.0),
             "SPEED(1); MOVEF(<QFRAME()(1) + <0, 0, 1>, QFRAME()(2)>);"
+        );
+        assert_eq!(
+            jog_statement(&JogTarget::About { axis: 0, arm: 1 }, 5.0, 0.25),
+            "SPEED(0.25); MOVE(ARMJOINTS(2), JOINTS(<QFRAME(2)(1), DOT(EULERROT(<5, 0, 0>), QFRAME(2)(2))>, 2));"
         );
     }
 }

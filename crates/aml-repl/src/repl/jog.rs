@@ -19,6 +19,9 @@ const SPEEDS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
 const KEYS: &str = "jog: 1-9 a joint, x y z the tool along, X Y Z the tool about the world's axes; \
 + or Right/Up a step forward, - or Left/Down back; [ ] the step, < > the speed; Esc or q leaves";
 
+/// What a robot of several arms adds.
+const ARM_KEYS: &str = "     a the next arm (the joint keys and the tool are that arm's)";
+
 /// The terminal in raw mode (keys one at a time, no echo; reads wait 0.1 s at most), put
 /// back as it was when dropped.
 struct Raw {
@@ -64,12 +67,14 @@ enum Press {
     Coarser,
     Slower,
     Faster,
+    NextArm,
     Leave,
     Nothing,
 }
 
-/// Reads one key press (an arrow key is three bytes; Esc alone is one).
-fn press(joints: &[String]) -> Press {
+/// Reads one key press (an arrow key is three bytes; Esc alone is one). `joints` are the
+/// names the number keys choose, `arm` the arm whose tool the axis keys move.
+fn press(joints: &[String], arm: usize, arms: usize) -> Press {
     let Some(first) = key() else { return Press::Nothing };
     match first {
         b'+' | b'=' => Press::Step(1.0),
@@ -77,8 +82,9 @@ fn press(joints: &[String]) -> Press {
         b'1'..=b'9' if usize::from(first - b'1') < joints.len() => {
             Press::Choose(JogTarget::Joint(joints[usize::from(first - b'1')].clone()))
         }
-        b'x' | b'y' | b'z' => Press::Choose(JogTarget::Along(usize::from(first - b'x'))),
-        b'X' | b'Y' | b'Z' => Press::Choose(JogTarget::About(usize::from(first - b'X'))),
+        b'x' | b'y' | b'z' => Press::Choose(JogTarget::Along { axis: usize::from(first - b'x'), arm }),
+        b'X' | b'Y' | b'Z' => Press::Choose(JogTarget::About { axis: usize::from(first - b'X'), arm }),
+        b'a' | b'A' if arms > 1 => Press::NextArm,
         b'[' => Press::Finer,
         b']' => Press::Coarser,
         b'<' | b',' => Press::Slower,
@@ -97,22 +103,37 @@ fn press(joints: &[String]) -> Press {
     }
 }
 
-/// The status line: what moves, the step, the speed, the joints and the tool's point.
-fn status(shell: &SharedShell, target: &JogTarget, step: f64, speed: f64) -> String {
+/// The joints (0-based) the number keys choose on arm `arm`: every joint of a robot with one
+/// arm, else the joints that move with that arm.
+fn arm_joints(robot: &SimRobot, arm: usize) -> Vec<usize> {
+    let sim = robot.lock();
+    let model = sim.model();
+    let count = model.aml_joints.len();
+    if model.arms.len() == 1 {
+        return (0..count).collect();
+    }
+    (0..count).filter(|&j| model.arms[arm].links[model.joints[model.aml_joints[j].urdf_joint].child]).collect()
+}
+
+/// The status line: what moves, the step, the speed, the arm's joints and its tool's point.
+fn status(shell: &SharedShell, target: &JogTarget, arm: usize, step: f64, speed: f64) -> String {
     let robot = lock(shell).robot.clone();
+    let shown = arm_joints(&robot, arm);
     let sim = robot.lock();
     let info = sim.info();
     let unit = match target {
         JogTarget::Joint(name) => info.joints.iter().find(|j| &j.name == name).map_or("", |j| j.kind.unit()),
-        JogTarget::Along(_) => "in",
-        JogTarget::About(_) => "deg",
+        JogTarget::Along { .. } => "in",
+        JogTarget::About { .. } => "deg",
     };
     let what = target.describe();
+    let positions = sim.positions();
     let joints: Vec<String> =
-        info.joints.iter().zip(sim.positions()).map(|(j, v)| format!("{} {}", j.name, host::rounded(*v, 3))).collect();
-    let p = sim.tool_frame(0).position;
+        shown.iter().map(|&j| format!("{} {}", info.joints[j].name, host::rounded(positions[j], 3))).collect();
+    let p = sim.tool_frame(arm).position;
+    let tool = if info.arms.len() == 1 { "tool".to_string() } else { format!("tool {}", arm + 1) };
     format!(
-        "{what}, step {} {unit}, speed {:.0} % | {} | tool <{}, {}, {}>",
+        "{what}, step {} {unit}, speed {:.0} % | {} | {tool} <{}, {}, {}>",
         short(step),
         speed * 100.0,
         joints.join(" "),
@@ -128,23 +149,36 @@ pub(super) fn jog(shell: &SharedShell, interp: &mut Interpreter) -> Result<(), S
         return Err(":jog needs a terminal (the keys are read one at a time)".to_string());
     }
     let robot = lock(shell).robot.clone();
-    let names: Vec<String> = robot.lock().info().joints.iter().map(|j| j.name.clone()).collect();
+    let all: Vec<String> = robot.lock().info().joints.iter().map(|j| j.name.clone()).collect();
+    let arms = robot.lock().model().arms.len();
+    let names_of =
+        |arm: usize| -> Vec<String> { arm_joints(&robot, arm).into_iter().map(|j| all[j].clone()).collect() };
+    let mut arm = 0;
+    let mut names = names_of(arm);
     let Some(first) = names.first() else { return Err("the robot has no joints to jog".to_string()) };
     let (mut target, mut step, mut speed) = (JogTarget::Joint(first.clone()), 3, 3);
     let was = run(interp, &robot, "SPEED();").ok().flatten().map(|v| v.repr());
     println!("{KEYS}");
+    if arms > 1 {
+        println!("{ARM_KEYS}");
+    }
     let raw = Raw::enter()?;
     let mut out = std::io::stdout();
     let mut show = |text: String| {
         let _ = write!(out, "\r\x1b[K{text}");
         let _ = out.flush();
     };
-    show(status(shell, &target, STEPS[step], SPEEDS[speed]));
+    show(status(shell, &target, arm, STEPS[step], SPEEDS[speed]));
     loop {
-        match press(&names) {
+        match press(&names, arm, arms) {
             Press::Nothing => continue,
             Press::Leave => break,
             Press::Choose(next) => target = next,
+            Press::NextArm => {
+                arm = (arm + 1) % arms;
+                names = names_of(arm);
+                target = names.first().map_or(target, |first| JogTarget::Joint(first.clone()));
+            }
             Press::Finer => step = step.saturating_sub(1),
             Press::Coarser => step = (step + 1).min(STEPS.len() - 1),
             Press::Slower => speed = speed.saturating_sub(1),
@@ -157,7 +191,7 @@ pub(super) fn jog(shell: &SharedShell, interp: &mut Interpreter) -> Result<(), S
                 }
             }
         }
-        show(status(shell, &target, STEPS[step], SPEEDS[speed]));
+        show(status(shell, &target, arm, STEPS[step], SPEEDS[speed]));
     }
     drop(raw);
     println!();

@@ -181,6 +181,21 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
     };
     let dir = file.parent().unwrap_or(Path::new("."));
     let parsed = syntax::parse(&text);
+    if !parsed.errors.is_empty() {
+        // Its tests and directives cannot be told apart from what does not parse: the syntax
+        // errors are the file's problem (as `aml check` shows them).
+        let mut sources = aml_core::source::SourceMap::default();
+        let id = sources.add(file.display().to_string(), text.as_str());
+        let shown: String = parsed
+            .errors
+            .iter()
+            .take(3)
+            .map(|e| aml_core::diagnostics::Diagnostic::syntax(id, e).render(&sources, false))
+            .collect();
+        let more = parsed.errors.len().saturating_sub(3);
+        let more = if more > 0 { format!("and {more} more syntax errors\n") } else { String::new() };
+        return vec![problem_case(format!("{} does not parse:\n{shown}{more}", file.display()))];
+    }
     let lines: Vec<&str> = text.lines().collect();
     let line_of = |offset: u32| text[..(offset as usize).min(text.len())].matches('\n').count();
     let first_code = parsed.program.stmts.first().map_or(lines.len(), |s| line_of(s.span.start));

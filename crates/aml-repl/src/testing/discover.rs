@@ -5,7 +5,8 @@ use aml_core::syntax::{self, ast::StmtKind};
 use std::path::{Path, PathBuf};
 
 /// Test files under `path`: the file itself, or every `*.aml` below a directory that
-/// defines a `TEST_` subroutine (hidden directories and `target` are skipped).
+/// defines a `TEST_` subroutine, or looks as if it meant to and does not parse (hidden
+/// directories and `target` are skipped).
 pub(super) fn discover(path: &Path, found: &mut Vec<PathBuf>) -> Result<(), String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     if meta.is_file() {
@@ -25,14 +26,31 @@ pub(super) fn discover(path: &Path, found: &mut Vec<PathBuf>) -> Result<(), Stri
             }
         } else if name.ends_with(".aml")
             && let Ok(text) = aml_sim::files::read_text(&entry, aml_sim::files::FileKind::Text)
-            && syntax::parse(&text)
-                .program
-                .stmts
-                .iter()
-                .any(|s| matches!(&s.kind, StmtKind::Subr { name, .. } if name.name.starts_with("TEST_")))
+            && is_test_file(&text)
         {
             found.push(entry);
         }
     }
     Ok(())
+}
+
+/// Whether a file's text defines a `TEST_` subroutine; one that does not parse, when a line
+/// starts like one (`TEST_NAME:`), so that its syntax errors are reported rather than the
+/// file passed over.
+fn is_test_file(text: &str) -> bool {
+    let parsed = syntax::parse(text);
+    let defines = parsed
+        .program
+        .stmts
+        .iter()
+        .any(|s| matches!(&s.kind, StmtKind::Subr { name, .. } if name.name.starts_with("TEST_")));
+    defines
+        || (!parsed.errors.is_empty()
+            && text.lines().any(|line| {
+                let line = line.trim_start();
+                line.starts_with("TEST_")
+                    && line
+                        .split_once(':')
+                        .is_some_and(|(name, _)| name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+            }))
 }
