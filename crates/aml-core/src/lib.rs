@@ -12,6 +12,7 @@
 //! assert_eq!(value.ok().flatten().map(|v| v.repr()), Some("55".to_string()));
 //! ```
 
+pub mod al;
 pub mod builtins;
 pub mod diagnostics;
 pub mod eval;

@@ -108,6 +108,76 @@ const VOCABULARY: &[&str] = &[
     "ARMJOINTS(0)",
 ];
 
+/// AL's words and signs, for programs that come near parsing.
+const AL_VOCABULARY: &[&str] = &[
+    "BEGIN",
+    "END",
+    "IF",
+    "THEN",
+    "ELSE",
+    "DO",
+    "UNTIL",
+    "WHILE",
+    "FOR",
+    "STEP",
+    "TO",
+    "VIA",
+    "WITH",
+    "ON",
+    "MOVE barm",
+    "OPEN bhand",
+    "CLOSE bhand",
+    "DIRECTLY",
+    "WRT",
+    "ABORT(\"x\")",
+    "AFFIX",
+    "UNFIX",
+    "RIGIDLY",
+    "COBEGIN",
+    "COEND",
+    "SIGNAL",
+    "WAIT",
+    "PROCEDURE",
+    "RETURN",
+    "AND",
+    "OR",
+    "NOT",
+    "x",
+    "←",
+    ":=",
+    "=",
+    "⊗",
+    "$\\otimes$",
+    "(",
+    ")",
+    ",",
+    ";",
+    ".",
+    "+",
+    "-",
+    "*",
+    "/",
+    "<",
+    "≤",
+    "≠",
+    "1",
+    "2.5",
+    "inches",
+    "Z",
+    "FORCE(Z)",
+    "APPROACH",
+    "DURATION",
+    "VECTOR(1, 2, 3)",
+    "{ c }",
+    "{",
+    "}",
+    "\"s",
+];
+
+fn al_program() -> impl Strategy<Value = String> {
+    prop::collection::vec(prop::sample::select(AL_VOCABULARY), 0..60).prop_map(|words| words.join(" "))
+}
+
 fn program() -> impl Strategy<Value = String> {
     prop::collection::vec(prop::sample::select(VOCABULARY), 0..60).prop_map(|words| words.join(" "))
 }
@@ -133,6 +203,22 @@ proptest! {
         let mut interp = Interpreter::new();
         let _ = interp.check("<prop>", &text);
         let _ = parsed.is_incomplete();
+    }
+
+    #[test]
+    fn parsing_any_text_as_al_never_panics(text in "\\PC{0,200}") {
+        let parsed = aml_core::al::parse_al(&text);
+        let _ = aml_core::al::print::program(&parsed.stmts);
+    }
+
+    #[test]
+    fn parsing_al_made_of_its_words_never_panics(text in al_program()) {
+        let parsed = aml_core::al::parse_al(&text);
+        let _ = aml_core::al::print::program(&parsed.stmts);
+        // Every error is located inside the text.
+        for error in &parsed.errors {
+            prop_assert!(error.span.end as usize <= text.len() && error.span.start <= error.span.end);
+        }
     }
 
     #[test]

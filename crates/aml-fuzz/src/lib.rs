@@ -11,7 +11,9 @@
 //! - [`robot_files`]: a URDF and a companion file (split at the first NUL byte), loaded as a
 //!   robot, and when that succeeds simulated on the workcell for a few ticks;
 //! - [`world_file`]: a world file, loaded for the RS-1, and simulated for a few ticks;
-//! - [`trace_file`]: a trace, read back as `aml replay` reads one.
+//! - [`trace_file`]: a trace, read back as `aml replay` reads one;
+//! - [`al_parse`]: bytes as an AL program: lexed and parsed by the AL front end, the tree
+//!   printed and every syntax error rendered.
 
 pub mod grammar;
 
@@ -28,13 +30,14 @@ use std::path::Path;
 pub type Target = fn(&[u8]);
 
 /// The targets, by the names of their libFuzzer binaries and corpus folders.
-pub const TARGETS: [(&str, Target); 6] = [
+pub const TARGETS: [(&str, Target); 7] = [
     ("parse_eval", parse_eval),
     ("robot_program", robot_program),
     ("generated", generated),
     ("robot_files", robot_files),
     ("world_file", world_file),
     ("trace_file", trace_file),
+    ("al_parse", al_parse),
 ];
 
 /// The bounds every program runs under: a step budget (each step a statement, a call, or
@@ -134,4 +137,16 @@ pub fn world_file(data: &[u8]) {
 /// A trace, read as `aml replay` and Python read one (also one cut short or damaged).
 pub fn trace_file(data: &[u8]) {
     let _ = aml_sim::trace::TraceFile::from_bytes(data, "<fuzz>");
+}
+
+/// An AL program: parsed, printed, its syntax errors rendered.
+pub fn al_parse(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let parsed = aml_core::al::parse_al(text);
+    let _ = aml_core::al::print::program(&parsed.stmts);
+    let mut sources = aml_core::source::SourceMap::default();
+    let id = sources.add("<fuzz>", text);
+    for error in &parsed.errors {
+        let _ = aml_core::diagnostics::Diagnostic::syntax(id, error).render(&sources, false);
+    }
 }

@@ -47,7 +47,7 @@ macro_rules! corpus_tests {
     )*};
 }
 
-corpus_tests!(parse_eval, robot_program, generated, robot_files, world_file, trace_file);
+corpus_tests!(parse_eval, robot_program, generated, robot_files, world_file, trace_file, al_parse);
 
 /// Every target has its test above; the cases that once crashed or hung are kept in
 /// `found/` (the fuzzer's, and those issue 17 found by hand: the operator and postfix chains
@@ -55,7 +55,7 @@ corpus_tests!(parse_eval, robot_program, generated, robot_files, world_file, tra
 /// physics' panic on a huge box, traces that claimed more than they held).
 #[test]
 fn every_target_has_a_corpus_test_and_found_cases_are_kept() {
-    assert_eq!(aml_fuzz::TARGETS.len(), 6, "a new target needs its corpus test");
+    assert_eq!(aml_fuzz::TARGETS.len(), 7, "a new target needs its corpus test");
     let found: usize = aml_fuzz::TARGETS.iter().map(|(t, _)| inputs("found", t).len()).sum();
     assert!(found >= 9, "only {found} found cases");
 }

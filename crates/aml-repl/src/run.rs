@@ -11,6 +11,13 @@ use std::time::Duration;
 /// the run with its status. Every file is read and compiled before anything runs, so a
 /// syntax error in the last file moves no joint.
 pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>, cell: &Cell, view: &View) -> Status {
+    if let Some(al) = paths.iter().find(|p| is_al(p)) {
+        eprintln!(
+            "error: {} is AL: AL programs are read (`aml check` shows their syntax errors) but do not run yet",
+            al.display()
+        );
+        return Status::Syntax;
+    }
     let Ok(texts) = paths.iter().map(|p| host::read_source(p)).collect::<Result<Vec<_>, _>>() else {
         return Status::Syntax;
     };
@@ -101,6 +108,12 @@ pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
     let mut status = Status::Success;
     for (path, text) in paths.iter().zip(&texts) {
         let name = path.display().to_string();
+        if is_al(path) {
+            if !check_al(&name, text) {
+                status = Status::Syntax;
+            }
+            continue;
+        }
         match interp.compile(&name, text) {
             Err(errors) => {
                 host::report(&interp, &errors);
@@ -121,4 +134,28 @@ pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
         }
     }
     status
+}
+
+/// Whether a file is AL (by its extension, `.al`).
+fn is_al(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("al"))
+}
+
+/// `aml check` of an AL file: its syntax errors, rendered as AML's are; true when it has
+/// none. (AL's names, types and units are not checked yet.)
+fn check_al(name: &str, text: &str) -> bool {
+    let parsed = aml_core::al::parse_al(text);
+    if parsed.errors.is_empty() {
+        println!("{name}: ok (AL: its syntax; its names, types and units are not checked yet)");
+        let _ = std::io::stdout().flush();
+        return true;
+    }
+    let mut sources = aml_core::source::SourceMap::default();
+    let id = sources.add(name, text);
+    let color = host::stderr_color();
+    let mut stderr = std::io::stderr().lock();
+    for error in &parsed.errors {
+        let _ = write!(stderr, "{}", aml_core::diagnostics::Diagnostic::syntax(id, error).render(&sources, color));
+    }
+    false
 }

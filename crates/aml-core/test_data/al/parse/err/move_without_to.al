@@ -1,0 +1,2 @@
+MOVE barm bolt_grasp;
+OPEN bhand 2*inches;
