@@ -68,61 +68,67 @@ pub enum TokenKind {
     Eof,
 }
 
-macro_rules! keywords {
-    ($($variant:ident => $text:literal,)*) => {
-        /// The reserved words of AML.
+/// A language's reserved words as an enum, each with its spelling: `from_word`, `as_str`,
+/// `ALL` (AML's here, AL's in `crate::al::lexer`).
+macro_rules! keyword_enum {
+    ($(#[$meta:meta])* $name:ident { $($variant:ident => $text:literal,)* }) => {
+        $(#[$meta])*
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-        pub enum Keyword { $( #[doc = $text] $variant, )* }
+        pub enum $name { $( #[doc = $text] $variant, )* }
 
-        impl Keyword {
+        impl $name {
             /// The keyword spelled (upper-case) `word`, if it is one.
-            pub fn from_word(word: &str) -> Option<Keyword> {
-                match word { $( $text => Some(Keyword::$variant), )* _ => None }
+            pub fn from_word(word: &str) -> Option<$name> {
+                match word { $( $text => Some($name::$variant), )* _ => None }
             }
 
             /// The keyword as written, upper-case.
             pub fn as_str(self) -> &'static str {
-                match self { $( Keyword::$variant => $text, )* }
+                match self { $( $name::$variant => $text, )* }
             }
 
             /// Every keyword.
-            pub const ALL: &'static [Keyword] = &[$(Keyword::$variant,)*];
+            pub const ALL: &'static [$name] = &[$($name::$variant,)*];
         }
     };
 }
+pub(crate) use keyword_enum;
 
-keywords! {
-    If => "IF",
-    Then => "THEN",
-    Else => "ELSE",
-    While => "WHILE",
-    Do => "DO",
-    Repeat => "REPEAT",
-    Until => "UNTIL",
-    Begin => "BEGIN",
-    End => "END",
-    For => "FOR",
-    To => "TO",
-    By => "BY",
-    Return => "RETURN",
-    Branch => "BRANCH",
-    Try => "TRY",
-    Catch => "CATCH",
-    Cobegin => "COBEGIN",
-    Coend => "COEND",
-    Subr => "SUBR",
-    New => "NEW",
-    Static => "STATIC",
-    Opt => "OPT",
-    And => "AND",
-    Or => "OR",
-    Not => "NOT",
-    EqWord => "EQ",
-    Ne => "NE",
-    LtWord => "LT",
-    Le => "LE",
-    GtWord => "GT",
-    Ge => "GE",
+keyword_enum! {
+    /// The reserved words of AML.
+    Keyword {
+        If => "IF",
+        Then => "THEN",
+        Else => "ELSE",
+        While => "WHILE",
+        Do => "DO",
+        Repeat => "REPEAT",
+        Until => "UNTIL",
+        Begin => "BEGIN",
+        End => "END",
+        For => "FOR",
+        To => "TO",
+        By => "BY",
+        Return => "RETURN",
+        Branch => "BRANCH",
+        Try => "TRY",
+        Catch => "CATCH",
+        Cobegin => "COBEGIN",
+        Coend => "COEND",
+        Subr => "SUBR",
+        New => "NEW",
+        Static => "STATIC",
+        Opt => "OPT",
+        And => "AND",
+        Or => "OR",
+        Not => "NOT",
+        EqWord => "EQ",
+        Ne => "NE",
+        LtWord => "LT",
+        Le => "LE",
+        GtWord => "GT",
+        Ge => "GE",
+    }
 }
 
 impl Keyword {

@@ -72,62 +72,42 @@ pub enum AlTokenKind {
     Eof,
 }
 
-macro_rules! al_keywords {
-    ($($variant:ident => $text:literal,)*) => {
-        /// The reserved words of AL.
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-        pub enum AlKeyword { $( #[doc = $text] $variant, )* }
-
-        impl AlKeyword {
-            /// The keyword spelled (upper-case) `word`, if it is one.
-            pub fn from_word(word: &str) -> Option<AlKeyword> {
-                match word { $( $text => Some(AlKeyword::$variant), )* _ => None }
-            }
-
-            /// The keyword as written, upper-case.
-            pub fn as_str(self) -> &'static str {
-                match self { $( AlKeyword::$variant => $text, )* }
-            }
-
-            /// Every keyword.
-            pub const ALL: &'static [AlKeyword] = &[$(AlKeyword::$variant,)*];
-        }
-    };
-}
-
-al_keywords! {
-    Begin => "BEGIN",
-    End => "END",
-    If => "IF",
-    Then => "THEN",
-    Else => "ELSE",
-    Do => "DO",
-    Until => "UNTIL",
-    While => "WHILE",
-    For => "FOR",
-    Step => "STEP",
-    To => "TO",
-    Via => "VIA",
-    With => "WITH",
-    On => "ON",
-    Move => "MOVE",
-    Open => "OPEN",
-    Close => "CLOSE",
-    Directly => "DIRECTLY",
-    Wrt => "WRT",
-    Abort => "ABORT",
-    Affix => "AFFIX",
-    Unfix => "UNFIX",
-    Rigidly => "RIGIDLY",
-    Cobegin => "COBEGIN",
-    Coend => "COEND",
-    Signal => "SIGNAL",
-    Wait => "WAIT",
-    Procedure => "PROCEDURE",
-    Return => "RETURN",
-    And => "AND",
-    Or => "OR",
-    Not => "NOT",
+crate::lexer::keyword_enum! {
+    /// The reserved words of AL.
+    AlKeyword {
+        Begin => "BEGIN",
+        End => "END",
+        If => "IF",
+        Then => "THEN",
+        Else => "ELSE",
+        Do => "DO",
+        Until => "UNTIL",
+        While => "WHILE",
+        For => "FOR",
+        Step => "STEP",
+        To => "TO",
+        Via => "VIA",
+        With => "WITH",
+        On => "ON",
+        Move => "MOVE",
+        Open => "OPEN",
+        Close => "CLOSE",
+        Directly => "DIRECTLY",
+        Wrt => "WRT",
+        Abort => "ABORT",
+        Affix => "AFFIX",
+        Unfix => "UNFIX",
+        Rigidly => "RIGIDLY",
+        Cobegin => "COBEGIN",
+        Coend => "COEND",
+        Signal => "SIGNAL",
+        Wait => "WAIT",
+        Procedure => "PROCEDURE",
+        Return => "RETURN",
+        And => "AND",
+        Or => "OR",
+        Not => "NOT",
+    }
 }
 
 impl AlTokenKind {
