@@ -304,6 +304,18 @@ impl Diagnostic {
         }
     }
 
+    /// A problem of an AL program's names, types or units, found before it runs.
+    pub fn al(file: FileId, error: &crate::al::lower::AlError) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Error,
+            code: "TYPE",
+            message: error.message.clone(),
+            location: Some(Location { file, span: error.span }),
+            label: Some("here".to_string()),
+            notes: Vec::new(),
+        }
+    }
+
     /// The `file:line:column` of the diagnostic, if it has a location.
     pub fn position(&self, sources: &SourceMap) -> Option<String> {
         let location = self.location?;

@@ -35,6 +35,10 @@ struct Cli {
     /// /joints and /sensors are every tick whatever it is.
     #[arg(long, value_name = "HZ", global = true, allow_negative_numbers = true)]
     tf_rate: Option<f64>,
+    /// The language of the programs: aml or al (default: by each file's extension, `.al`
+    /// being AL; AML at the REPL, where `:lang` changes it).
+    #[arg(long, value_name = "LANG", global = true, value_parser = ["aml", "al"])]
+    lang: Option<String>,
 }
 
 /// How a run is watched: a live view and the pace of simulated time.
@@ -85,8 +89,8 @@ impl CellArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run an AML program. Several files run in order in one session, as if loaded one
-    /// after the other: a library of subroutines, then the program that uses them.
+    /// Run an AML (or AL) program. Several files run in order in one session, as if loaded
+    /// one after the other: a library of subroutines, then the program that uses them.
     Run {
         /// The program file(s).
         #[arg(required = true, num_args = 1..)]
@@ -214,7 +218,8 @@ fn main() -> ExitCode {
     let viewed = cli.view.live.is_some() || cli.view.pace.is_some();
     let recording = cli.trace_encoding.is_some() || cli.tf_rate.is_some();
     let refused = refused.or_else(|| match &cli.command {
-        Some(Command::Run { .. }) | None => None,
+        Some(Command::Run { .. } | Command::Check { .. }) | None => None,
+        Some(_) if cli.lang.is_some() => Some("--lang goes with aml run, aml check and the REPL".to_string()),
         Some(command) if recording && !matches!(command, Command::Test { .. }) => Some(
             "--trace-encoding and --tf-rate go with aml run, aml test and the REPL (a replay serves and reads the \
              trace's own)"
@@ -261,16 +266,17 @@ fn main() -> ExitCode {
     }
     host::set_trace_format(format);
     let view = host::View { live: cli.view.live, pace };
+    let lang = cli.lang.as_deref().and_then(aml_core::eval::Lang::parse);
     let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed.unwrap_or(0) };
     let status = match cli.command {
         Some(Command::Run { files, max_time, trace }) => {
-            run::run_files(&files, max_time, trace.as_deref(), &cell, &view)
+            run::run_files(&files, lang, max_time, trace.as_deref(), &cell, &view)
         }
         Some(Command::Test { paths, jobs, junit, trace_failures, filter, list, max_time }) => {
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             testing::run(&testing::Options { paths, jobs, junit, trace_failures, filter, list, max_time }, &cell)
         }
-        Some(Command::Check { files }) => run::check_files(&files, cell.robot.as_deref()),
+        Some(Command::Check { files }) => run::check_files(&files, lang, cell.robot.as_deref()),
         Some(Command::Sweep(options)) => sweep::run(&options, &cell),
         Some(Command::Plot { file, out, channels, from, to, width }) => {
             plot::run(&file, &out, &plot::PlotRequest { channels, from, to, width })
@@ -287,7 +293,7 @@ fn main() -> ExitCode {
             time_limit,
             triangle,
         }),
-        None => repl::run(&cell, &view),
+        None => repl::run(&cell, &view, lang.unwrap_or_default()),
     };
     ExitCode::from(status.code())
 }

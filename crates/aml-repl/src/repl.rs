@@ -17,8 +17,7 @@ mod teach;
 
 use crate::host::{self, Status};
 use aml_core::diagnostics::{ErrorKind, Location, RuntimeError};
-use aml_core::eval::{ErrorHook, Interpreter, Resume};
-use aml_core::syntax;
+use aml_core::eval::{ErrorHook, Interpreter, Lang, Resume};
 use aml_sim::SimRobot;
 use aml_sim::files::FileKind;
 use aml_sim::session::{Host, Role};
@@ -35,9 +34,10 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// The `:` commands, for `:help` and completion.
-const COMMANDS: [(&str, &str); 25] = [
+const COMMANDS: [(&str, &str); 26] = [
     (":help", ":help [NAME]  the commands, or what a builtin or subroutine takes and does"),
-    (":load", ":load FILE  define and run a file"),
+    (":load", ":load FILE  define and run a file (AL when it ends .al)"),
+    (":lang", ":lang [aml | al]  the language entries are read in (AL's statements, on the same session), or show it"),
     (":where", ":where  joint positions and the tool frame"),
     (":sensors", ":sensors  every sensor's reading"),
     (":objects", ":objects  the world's objects and where they are"),
@@ -131,7 +131,7 @@ impl Highlighter for AmlHelper {}
 impl Validator for AmlHelper {
     fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
         let input = ctx.input();
-        if input.trim_start().starts_with(':') || input.trim().is_empty() || !syntax::parse(input).is_incomplete() {
+        if input.trim_start().starts_with(':') || input.trim().is_empty() || !lang().is_incomplete(input) {
             Ok(ValidationResult::Valid(None))
         } else {
             Ok(ValidationResult::Incomplete)
@@ -218,7 +218,7 @@ impl Input {
                     }
                     pending.push_str(&line);
                     pending.push('\n');
-                    if !syntax::parse(&pending).is_incomplete() {
+                    if !lang().is_incomplete(&pending) {
                         return Read::Entry(pending);
                     }
                 }
@@ -257,12 +257,25 @@ struct Shell {
 
 type SharedShell = Arc<Mutex<Shell>>;
 
+/// The language entries are read in (`--lang`, `:lang`): 0 AML, 1 AL. One REPL runs in a
+/// process; the line editor's validator reads it too.
+static LANG: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+fn lang() -> Lang {
+    if LANG.load(std::sync::atomic::Ordering::Relaxed) == 1 { Lang::Al } else { Lang::Aml }
+}
+
+fn set_lang(lang: Lang) {
+    LANG.store(u8::from(lang == Lang::Al), std::sync::atomic::Ordering::Relaxed);
+}
+
 fn lock(shell: &SharedShell) -> std::sync::MutexGuard<'_, Shell> {
     shell.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 /// Runs the REPL until end of input or `:quit`.
-pub fn run(cell: &host::Cell, view: &host::View) -> Status {
+pub fn run(cell: &host::Cell, view: &host::View, language: Lang) -> Status {
+    set_lang(language);
     let (mut interp, robot) = match host::session(cell) {
         Ok(session) => session.into_parts(),
         Err(status) => return status,
@@ -305,7 +318,7 @@ pub fn run(cell: &host::Cell, view: &host::View) -> Status {
     }
     loop {
         let names = completion_names(&interp);
-        let read = lock(&shell).input.read("aml> ", &names);
+        let read = lock(&shell).input.read(if lang() == Lang::Al { "al> " } else { "aml> " }, &names);
         match read {
             Read::Eof => break,
             Read::Refused(why) => {
@@ -379,7 +392,7 @@ fn run_entry(shell: &SharedShell, interp: &mut Interpreter, entry: &str) {
         (name, source, interactive, shell.robot.clone())
     };
     let mut host = Host::new(interp, &robot);
-    match host.compile(&name, &source, Role::Program) {
+    match host.compile_in(lang(), &name, &source, Role::Program) {
         Err(errors) => {
             host::report(host.interp(), &errors);
             lock(shell).status = Status::Syntax;
@@ -471,6 +484,14 @@ fn run_command(shell: &SharedShell, interp: &mut Interpreter, command: &str, pau
                 println!("{}", sensors_help(&robot));
             }
         }
+        "lang" => match rest.first().map(|l| Lang::parse(l)) {
+            None => println!("{}", lang().name()),
+            Some(Some(chosen)) if rest.len() == 1 => {
+                set_lang(chosen);
+                println!("entries are {} now", if chosen == Lang::Al { "AL" } else { "AML" });
+            }
+            Some(_) => eprintln!("error: :lang takes aml or al"),
+        },
         "load" => match argument {
             None => eprintln!("error: :load takes a file name"),
             Some(path) => load(shell, interp, path),
@@ -693,7 +714,7 @@ fn load(shell: &SharedShell, interp: &mut Interpreter, path: &str) {
     };
     let robot = lock(shell).robot.clone();
     let mut host = Host::new(interp, &robot);
-    match host.compile(path, &text, Role::Program) {
+    match host.compile_in(Lang::of_path(Path::new(path)), path, &text, Role::Program) {
         Err(errors) => host::report(host.interp(), &errors),
         Ok(unit) => {
             host.interp().stop_flag().clear();

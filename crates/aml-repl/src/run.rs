@@ -2,6 +2,7 @@
 //! session, and the outcome as an exit status.
 
 use crate::host::{self, Cell, Status, View};
+use aml_core::eval::Lang;
 use aml_sim::session::{self, Role, Watchdog};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -10,14 +11,14 @@ use std::time::Duration;
 /// `aml run FILE...`: the files run in order in one session; the first that fails ends
 /// the run with its status. Every file is read and compiled before anything runs, so a
 /// syntax error in the last file moves no joint.
-pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>, cell: &Cell, view: &View) -> Status {
-    if let Some(al) = paths.iter().find(|p| is_al(p)) {
-        eprintln!(
-            "error: {} is AL: AL programs are read (`aml check` shows their syntax errors) but do not run yet",
-            al.display()
-        );
-        return Status::Syntax;
-    }
+pub fn run_files(
+    paths: &[PathBuf],
+    lang: Option<Lang>,
+    max_time: Option<f64>,
+    trace: Option<&Path>,
+    cell: &Cell,
+    view: &View,
+) -> Status {
     let Ok(texts) = paths.iter().map(|p| host::read_source(p)).collect::<Result<Vec<_>, _>>() else {
         return Status::Syntax;
     };
@@ -44,8 +45,8 @@ pub fn run_files(paths: &[PathBuf], max_time: Option<f64>, trace: Option<&Path>,
     }
     let mut units = Vec::with_capacity(paths.len());
     let mut syntax_errors = false;
-    for (name, text) in names.iter().zip(&texts) {
-        match session.compile(name, text, Role::Program) {
+    for ((name, text), path) in names.iter().zip(&texts).zip(paths) {
+        match session.compile_in(lang.unwrap_or_else(|| Lang::of_path(path)), name, text, Role::Program) {
             Ok(unit) => units.push(unit),
             Err(errors) => {
                 host::report(session.interp(), &errors);
@@ -90,8 +91,9 @@ fn finish(session: &mut aml_sim::Session, status: Status) -> Status {
     }
 }
 
-/// `aml check FILE...`: each file is checked knowing what the earlier ones define.
-pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
+/// `aml check FILE...`: each file is checked knowing what the earlier ones define (AL files
+/// by their extension, or all of them with `--lang al`).
+pub fn check_files(paths: &[PathBuf], lang: Option<Lang>, robot: Option<&Path>) -> Status {
     let Ok(texts) = paths.iter().map(|p| host::read_source(p)).collect::<Result<Vec<_>, _>>() else {
         return Status::Syntax;
     };
@@ -108,13 +110,7 @@ pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
     let mut status = Status::Success;
     for (path, text) in paths.iter().zip(&texts) {
         let name = path.display().to_string();
-        if is_al(path) {
-            if !check_al(&name, text) {
-                status = Status::Syntax;
-            }
-            continue;
-        }
-        match interp.compile(&name, text) {
+        match interp.compile_in(lang.unwrap_or_else(|| Lang::of_path(path)), &name, text, false) {
             Err(errors) => {
                 host::report(&interp, &errors);
                 status = Status::Syntax;
@@ -134,28 +130,4 @@ pub fn check_files(paths: &[PathBuf], robot: Option<&Path>) -> Status {
         }
     }
     status
-}
-
-/// Whether a file is AL (by its extension, `.al`).
-fn is_al(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("al"))
-}
-
-/// `aml check` of an AL file: its syntax errors, rendered as AML's are; true when it has
-/// none. (AL's names, types and units are not checked yet.)
-fn check_al(name: &str, text: &str) -> bool {
-    let parsed = aml_core::al::parse_al(text);
-    if parsed.errors.is_empty() {
-        println!("{name}: ok (AL: its syntax; its names, types and units are not checked yet)");
-        let _ = std::io::stdout().flush();
-        return true;
-    }
-    let mut sources = aml_core::source::SourceMap::default();
-    let id = sources.add(name, text);
-    let color = host::stderr_color();
-    let mut stderr = std::io::stderr().lock();
-    for error in &parsed.errors {
-        let _ = write!(stderr, "{}", aml_core::diagnostics::Diagnostic::syntax(id, error).render(&sources, color));
-    }
-    false
 }

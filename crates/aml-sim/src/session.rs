@@ -17,7 +17,7 @@ use crate::observe::{HostEvent, SimObserver};
 use crate::sim::SimRobot;
 use crate::trace::{self, RecordError, TraceInfo, TraceSummary};
 use aml_core::diagnostics::{Diagnostic, RuntimeError};
-use aml_core::eval::{Interpreter, Observer, Output, ProgramEvent, Unit};
+use aml_core::eval::{Interpreter, Lang, Observer, Output, ProgramEvent, Unit};
 use aml_core::robot::{RobotInfo, StopFlag, StopReason};
 use aml_core::value::Value;
 use std::path::Path;
@@ -109,6 +109,11 @@ impl Session {
     /// [`Host::compile`].
     pub fn compile(&mut self, name: &str, text: &str, role: Role) -> Result<Unit, Vec<Diagnostic>> {
         self.host().compile(name, text, role)
+    }
+
+    /// [`Host::compile_in`].
+    pub fn compile_in(&mut self, lang: Lang, name: &str, text: &str, role: Role) -> Result<Unit, Vec<Diagnostic>> {
+        self.host().compile_in(lang, name, text, role)
     }
 
     /// [`Host::run`].
@@ -207,16 +212,19 @@ impl<'a> Host<'a> {
     /// Compiles `text` as the source `name`. Observers are shown the source; a source that
     /// does not compile is told them as an error, and its diagnostics returned.
     pub fn compile(&mut self, name: &str, text: &str, role: Role) -> Result<Unit, Vec<Diagnostic>> {
+        self.compile_in(Lang::Aml, name, text, role)
+    }
+
+    /// [`Host::compile`] of a source in either language (AL is checked and lowered onto
+    /// the same compiled form; the trace records its text as written).
+    pub fn compile_in(&mut self, lang: Lang, name: &str, text: &str, role: Role) -> Result<Unit, Vec<Diagnostic>> {
         {
             let mut sim = self.robot.lock();
             if sim.is_observed() {
                 sim.host_event(HostEvent::Source { name, text });
             }
         }
-        let compiled = match role {
-            Role::Program => self.interp.compile(name, text),
-            Role::Library => self.interp.compile_library(name, text),
-        };
+        let compiled = self.interp.compile_in(lang, name, text, role == Role::Library);
         compiled.inspect_err(|diagnostics| {
             let mut sim = self.robot.lock();
             if sim.is_observed() {

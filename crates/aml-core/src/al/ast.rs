@@ -43,6 +43,16 @@ pub struct OnClause {
     pub action: Box<AlStmt>,
 }
 
+/// A parameter of a procedure: its type's words (`SCALAR`, `DISTANCE VECTOR`, `FRAME`)
+/// and its name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlParam {
+    /// The words of its type, as written (none when it has none).
+    pub ty: Vec<Ident>,
+    /// Its name.
+    pub name: Ident,
+}
+
 /// The kinds of statement.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AlStmtKind {
@@ -147,7 +157,7 @@ pub enum AlStmtKind {
         /// Its name.
         name: Ident,
         /// Its parameters.
-        params: Vec<Ident>,
+        params: Vec<AlParam>,
         /// Its body (a block).
         body: Box<AlStmt>,
     },

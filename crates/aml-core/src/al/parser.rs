@@ -6,7 +6,7 @@
 //! block, with an optional `.` after it. At the start of a statement `name = value` is an
 //! assignment, as `←` and `:=` are (Table 9.7 writes `grasped = true;`); elsewhere `=` compares.
 
-use super::ast::{AlBinOp, AlExpr, AlExprKind, AlStmt, AlStmtKind, OnClause, WithClause};
+use super::ast::{AlBinOp, AlExpr, AlExprKind, AlParam, AlStmt, AlStmtKind, OnClause, WithClause};
 use super::lexer::{AlKeyword as K, AlToken, AlTokenKind as T, tokenize};
 use crate::diagnostics::SyntaxError;
 use crate::source::Span;
@@ -27,6 +27,14 @@ pub struct AlParsed {
     pub stmts: Vec<AlStmt>,
     /// Every syntax error, in source order.
     pub errors: Vec<SyntaxError>,
+}
+
+impl AlParsed {
+    /// Whether the only errors are at the end of the text, so that more could complete it
+    /// (the REPL then reads another line).
+    pub fn is_incomplete(&self) -> bool {
+        !self.errors.is_empty() && self.errors.iter().all(|e| e.incomplete)
+    }
 }
 
 /// Parses a whole AL source.
@@ -432,7 +440,7 @@ impl Parser {
     }
 
     /// `PROCEDURE name[(params)]; body` (a parameter may be preceded by its type's word,
-    /// `SCALAR x`, which is read and left to the checker).
+    /// `SCALAR x`, `DISTANCE VECTOR v`, kept for the checker).
     fn procedure(&mut self) -> PResult<AlStmtKind> {
         self.bump();
         let name = self.ident("the procedure's name")?;
@@ -441,10 +449,13 @@ impl Parser {
             self.bump();
             if !self.at(&T::RParen) {
                 loop {
-                    let first = self.ident("a parameter's name")?;
-                    let param =
-                        if matches!(self.kind(), T::Ident(_)) { self.ident("a parameter's name")? } else { first };
-                    params.push(param);
+                    let mut ty = Vec::new();
+                    let mut name = self.ident("a parameter's name")?;
+                    while matches!(self.kind(), T::Ident(_)) && ty.len() < 2 {
+                        ty.push(name);
+                        name = self.ident("a parameter's name")?;
+                    }
+                    params.push(AlParam { ty, name });
                     if !self.at(&T::Comma) {
                         break;
                     }

@@ -99,7 +99,10 @@ fn statement(out: &mut String, stmt: &AlStmt, depth: usize) {
         AlStmtKind::Signal(event) => line(out, depth, &format!("SIGNAL {}", event.name)),
         AlStmtKind::Wait(event) => line(out, depth, &format!("WAIT {}", event.name)),
         AlStmtKind::Procedure { name, params, body: inner } => {
-            let params: Vec<&str> = params.iter().map(|p| p.name.as_str()).collect();
+            let params: Vec<String> = params
+                .iter()
+                .map(|p| p.ty.iter().chain([&p.name]).map(|w| w.name.as_str()).collect::<Vec<_>>().join(" "))
+                .collect();
             line(out, depth, &format!("PROCEDURE {}({})", name.name, params.join(", ")));
             statement(out, inner, depth + 1);
         }

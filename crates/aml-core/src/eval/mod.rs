@@ -19,6 +19,7 @@ mod lower;
 mod vm;
 pub(crate) mod watch;
 
+pub use crate::al::Lang;
 use crate::builtins::{self, BuiltinId};
 use crate::diagnostics::{Diagnostic, ErrorKind, Location, RuntimeError, Severity};
 use crate::robot::{Robot, StopFlag};
@@ -29,6 +30,21 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 pub use exec::{ErrorHook, Resume};
+
+/// A program's statements as a library: its `SUBR`s, assignments and declarations (with
+/// `blocks`, those of its top-level blocks too, as an AL program is one block).
+fn library_of(stmts: Vec<syntax::ast::Stmt>, blocks: bool) -> Vec<syntax::ast::Stmt> {
+    use crate::syntax::ast::StmtKind;
+    let mut kept = Vec::new();
+    for stmt in stmts {
+        match stmt.kind {
+            StmtKind::Subr { .. } | StmtKind::Assign { .. } | StmtKind::Decl { .. } | StmtKind::Error => kept.push(stmt),
+            StmtKind::Block(inner) if blocks => kept.extend(library_of(inner, true)),
+            _ => {}
+        }
+    }
+    kept
+}
 
 /// Where `DISPLAY` and `WRITE` send their text.
 pub trait Output: Send {
@@ -222,6 +238,8 @@ pub enum EvalError {
 pub struct Interpreter {
     pub(crate) globals: Vec<Global>,
     pub(crate) global_index: HashMap<Arc<str>, ir::GlobalId>,
+    /// What the AL sources compiled so far defined (their variables' types, procedures).
+    al_context: crate::al::lower::Context,
     pub(crate) statics: Vec<Option<Value>>,
     /// Frame slots of all active calls.
     pub(crate) stack: Vec<Option<Value>>,
@@ -321,6 +339,7 @@ impl Interpreter {
         Interpreter {
             globals: Vec::new(),
             global_index: HashMap::new(),
+            al_context: Default::default(),
             statics: Vec::new(),
             stack: Vec::new(),
             base: 0,
@@ -557,20 +576,56 @@ impl Interpreter {
         }
     }
 
+    /// [`Interpreter::compile`] (or, with `library`, [`Interpreter::compile_library`]) of a
+    /// source in either language. AL is parsed, its names, types and units checked, and
+    /// lowered onto AML's tree (the AL runtime is loaded first, once); an AL library is the
+    /// procedures and assignments of its blocks.
+    pub fn compile_in(&mut self, lang: Lang, name: &str, text: &str, library: bool) -> Result<Unit, Vec<Diagnostic>> {
+        if lang == Lang::Aml {
+            return self.compile_as(name, text, library);
+        }
+        let loaded = self.global_index.get("AL_MOVE").is_some_and(|&i| self.globals[i as usize].kind == GlobalKind::Subr);
+        if !loaded {
+            self.eval_source("<AL runtime>", crate::al::RUNTIME).map_err(|err| match err {
+                EvalError::Syntax(errors) => errors,
+                EvalError::Runtime(error) => vec![error.to_diagnostic(&self.sources)],
+            })?;
+        }
+        let file = self.sources.add(name, text);
+        let parsed = crate::al::parse_al(text);
+        let mut errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
+        let mut context = std::mem::take(&mut self.al_context);
+        let lowered = crate::al::lower::lower(&parsed.stmts, self.arms.max(1), &mut context);
+        self.al_context = context;
+        errors.extend(lowered.errors.iter().map(|e| Diagnostic::al(file, e)));
+        if !errors.is_empty() {
+            errors.sort_by_key(|d| d.location.map(|l| l.span.start));
+            return Err(errors);
+        }
+        let mut program = lowered.program;
+        if library {
+            program.stmts = library_of(program.stmts, true);
+        }
+        self.finish_compile(file, &program, Vec::new())
+    }
+
     fn compile_as(&mut self, name: &str, text: &str, library: bool) -> Result<Unit, Vec<Diagnostic>> {
         let file = self.sources.add(name, text);
         let mut parsed = syntax::parse(text);
         if library {
-            use crate::syntax::ast::StmtKind;
-            parsed.program.stmts.retain(|stmt| {
-                matches!(
-                    stmt.kind,
-                    StmtKind::Subr { .. } | StmtKind::Assign { .. } | StmtKind::Decl { .. } | StmtKind::Error
-                )
-            });
+            parsed.program.stmts = library_of(std::mem::take(&mut parsed.program.stmts), false);
         }
-        let mut errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
-        let (unit, compile_errors) = compile::compile(self, file, &parsed.program, self.inspected);
+        let errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
+        self.finish_compile(file, &parsed.program, errors)
+    }
+
+    fn finish_compile(
+        &mut self,
+        file: FileId,
+        program: &syntax::ast::Program,
+        mut errors: Vec<Diagnostic>,
+    ) -> Result<Unit, Vec<Diagnostic>> {
+        let (unit, compile_errors) = compile::compile(self, file, program, self.inspected);
         errors.extend(compile_errors);
         if errors.is_empty() {
             Ok(unit)

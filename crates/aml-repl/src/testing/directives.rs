@@ -2,6 +2,7 @@
 //! (worlds, seeds, jitter offsets).
 
 use aml_core::diagnostics::ErrorKind;
+use aml_core::eval::Lang;
 use aml_core::syntax::{self, ast::StmtKind};
 use aml_sim::session::Role;
 use std::path::{Path, PathBuf};
@@ -153,11 +154,63 @@ pub(super) fn apply(
     Ok(())
 }
 
-/// A `--! key: value` line.
+/// A `--! key: value` line (in AL, a comment `{! key: value }`).
 pub(super) fn directive(line: &str) -> Option<(String, String)> {
-    let rest = line.trim_start().strip_prefix("--!")?;
+    let line = line.trim();
+    let rest = match line.strip_prefix("{!") {
+        Some(al) => al.strip_suffix('}')?,
+        None => line.strip_prefix("--!")?,
+    };
     let (key, value) = rest.split_once(':')?;
     Some((key.trim().to_ascii_lowercase(), value.trim().to_string()))
+}
+
+/// What the runner needs of a test file's text: where its first statement starts, its tests
+/// (`TEST_` subroutines; in AL, procedures) and where each starts, or its syntax errors.
+pub(super) struct Outline {
+    pub(super) first_code: Option<u32>,
+    pub(super) tests: Vec<(String, u32)>,
+    pub(super) errors: Vec<aml_core::SyntaxError>,
+}
+
+/// The outline of a test file in its language. An AL file's procedures may be in its
+/// outermost blocks.
+pub(super) fn outline(text: &str, lang: Lang) -> Outline {
+    use aml_core::al::ast::{AlStmt, AlStmtKind};
+    fn al_tests(stmts: &[AlStmt], tests: &mut Vec<(String, u32)>) {
+        for s in stmts {
+            match &s.kind {
+                AlStmtKind::Procedure { name, .. } if name.name.starts_with("TEST_") => {
+                    tests.push((name.name.clone(), s.span.start))
+                }
+                AlStmtKind::Block { body, .. } => al_tests(body, tests),
+                _ => {}
+            }
+        }
+    }
+    match lang {
+        Lang::Aml => {
+            let parsed = syntax::parse(text);
+            let tests = parsed
+                .program
+                .stmts
+                .iter()
+                .filter_map(|s| match &s.kind {
+                    StmtKind::Subr { name, .. } if name.name.starts_with("TEST_") => {
+                        Some((name.name.clone(), s.span.start))
+                    }
+                    _ => None,
+                })
+                .collect();
+            Outline { first_code: parsed.program.stmts.first().map(|s| s.span.start), tests, errors: parsed.errors }
+        }
+        Lang::Al => {
+            let parsed = aml_core::al::parse_al(text);
+            let mut tests = Vec::new();
+            al_tests(&parsed.stmts, &mut tests);
+            Outline { first_code: parsed.stmts.first().map(|s| s.span.start), tests, errors: parsed.errors }
+        }
+    }
 }
 
 /// The cases of one test file.
@@ -180,25 +233,25 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
         Err(err) => return vec![problem_case(format!("cannot read {}: {err}", file.display()))],
     };
     let dir = file.parent().unwrap_or(Path::new("."));
-    let parsed = syntax::parse(&text);
-    if !parsed.errors.is_empty() {
+    let outline = outline(&text, Lang::of_path(file));
+    if !outline.errors.is_empty() {
         // Its tests and directives cannot be told apart from what does not parse: the syntax
         // errors are the file's problem (as `aml check` shows them).
         let mut sources = aml_core::source::SourceMap::default();
         let id = sources.add(file.display().to_string(), text.as_str());
-        let shown: String = parsed
+        let shown: String = outline
             .errors
             .iter()
             .take(3)
             .map(|e| aml_core::diagnostics::Diagnostic::syntax(id, e).render(&sources, false))
             .collect();
-        let more = parsed.errors.len().saturating_sub(3);
+        let more = outline.errors.len().saturating_sub(3);
         let more = if more > 0 { format!("and {more} more syntax errors\n") } else { String::new() };
         return vec![problem_case(format!("{} does not parse:\n{shown}{more}", file.display()))];
     }
     let lines: Vec<&str> = text.lines().collect();
     let line_of = |offset: u32| text[..(offset as usize).min(text.len())].matches('\n').count();
-    let first_code = parsed.program.stmts.first().map_or(lines.len(), |s| line_of(s.span.start));
+    let first_code = outline.first_code.map_or(lines.len(), line_of);
     let mut file_settings = defaults.clone();
     let mut loads = Vec::new();
     for (number, line) in lines.iter().enumerate().take(first_code) {
@@ -212,17 +265,13 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
     // (a directive above a helper, or cut off from its test by a blank line).
     let mut placed: std::collections::BTreeSet<usize> = (0..first_code).collect();
     let mut cases = Vec::new();
-    for stmt in &parsed.program.stmts {
-        let StmtKind::Subr { name, .. } = &stmt.kind else { continue };
-        if !name.name.starts_with("TEST_") {
-            continue;
-        }
+    for (test, start) in &outline.tests {
         let mut settings = file_settings.clone();
-        let subr_line = line_of(stmt.span.start);
+        let subr_line = line_of(*start);
         let mut block = Vec::new();
         for number in (0..subr_line).rev() {
             let line = lines[number].trim_start();
-            if !line.starts_with("--") || number < first_code {
+            if !(line.starts_with("--") || line.starts_with('{')) || number < first_code {
                 break;
             }
             block.push(number);
@@ -244,7 +293,7 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
         let shifts: Vec<Option<(Vec<String>, [f64; 2])>> = match &settings.jitter {
             None => vec![None],
             Some(jitter) => (0..jitter.count)
-                .map(|n| Some((jitter.objects.clone(), shift(&name.name, n, jitter.radius_in))))
+                .map(|n| Some((jitter.objects.clone(), shift(test, n, jitter.radius_in))))
                 .collect(),
         };
         for world in &worlds {
@@ -265,7 +314,7 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
                     }
                     cases.push(Case {
                         file: file.to_path_buf(),
-                        test: name.name.clone(),
+                        test: test.clone(),
                         variant: variant.join(" "),
                         robot: settings.robot.clone(),
                         world: world.clone(),

@@ -1,7 +1,7 @@
 //! Finding test files: the files named, and every `*.aml` below a directory that defines a
-//! `TEST_` subroutine.
+//! `TEST_` subroutine (and every `*.al` with a `TEST_` procedure).
 
-use aml_core::syntax::{self, ast::StmtKind};
+use aml_core::eval::Lang;
 use std::path::{Path, PathBuf};
 
 /// Test files under `path`: the file itself, or every `*.aml` below a directory that
@@ -24,9 +24,9 @@ pub(super) fn discover(path: &Path, found: &mut Vec<PathBuf>) -> Result<(), Stri
             if !name.starts_with('.') && name != "target" {
                 discover(&entry, found)?;
             }
-        } else if name.ends_with(".aml")
+        } else if (name.ends_with(".aml") || name.ends_with(".al"))
             && let Ok(text) = aml_sim::files::read_text(&entry, aml_sim::files::FileKind::Text)
-            && is_test_file(&text)
+            && is_test_file(&text, Lang::of_path(&entry))
         {
             found.push(entry);
         }
@@ -37,20 +37,20 @@ pub(super) fn discover(path: &Path, found: &mut Vec<PathBuf>) -> Result<(), Stri
 /// Whether a file's text defines a `TEST_` subroutine; one that does not parse, when a line
 /// starts like one (`TEST_NAME:`), so that its syntax errors are reported rather than the
 /// file passed over.
-fn is_test_file(text: &str) -> bool {
-    let parsed = syntax::parse(text);
-    let defines = parsed
-        .program
-        .stmts
-        .iter()
-        .any(|s| matches!(&s.kind, StmtKind::Subr { name, .. } if name.name.starts_with("TEST_")));
-    defines
-        || (!parsed.errors.is_empty()
+fn is_test_file(text: &str, lang: Lang) -> bool {
+    let outline = super::directives::outline(text, lang);
+    !outline.tests.is_empty()
+        || (!outline.errors.is_empty()
             && text.lines().any(|line| {
                 let line = line.trim_start();
-                line.starts_with("TEST_")
-                    && line
-                        .split_once(':')
-                        .is_some_and(|(name, _)| name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+                match lang {
+                    Lang::Aml => {
+                        line.starts_with("TEST_")
+                            && line.split_once(':').is_some_and(|(name, _)| {
+                                name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                            })
+                    }
+                    Lang::Al => line.to_ascii_uppercase().starts_with("PROCEDURE TEST_"),
+                }
             }))
 }

@@ -81,7 +81,8 @@ pub(super) fn run_case(case: &Case, trace_dir: Option<&Path>, interrupt: &StopFl
     let roles: Vec<Option<Role>> = case.loads.iter().map(|(_, role)| Some(*role)).chain([None]).collect();
     let ran = session.host().guarded(|host| -> Result<(), Failure> {
         for ((name, text), role) in sources.iter().zip(&roles) {
-            let unit = host.compile(name, text, role.unwrap_or(Role::Program)).map_err(|diagnostics| {
+            let lang = aml_core::eval::Lang::of_path(std::path::Path::new(name));
+            let unit = host.compile_in(lang, name, text, role.unwrap_or(Role::Program)).map_err(|diagnostics| {
                 Failure::Broken("SYNTAX", diagnostics.iter().map(|d| host.interp().render(d, false)).collect())
             })?;
             // A program under test failing is the test's outcome; anything else failing is
