@@ -172,6 +172,28 @@ const AL_VOCABULARY: &[&str] = &[
     "{",
     "}",
     "\"s",
+    "x ←",
+    "y ←",
+    "x",
+    "y;",
+    "FRAME(nilrot, VECTOR(1, 2, 3)*inches)",
+    "ROT(Z, 90*deg)",
+    "ROT(X + Y, 30*deg)",
+    "TRANS(nilrot, nilvect)",
+    "nilrot",
+    "nilvect",
+    "deg",
+    "ounces",
+    "seconds",
+    "MOVE barm TO ⊗ - 1*Z*inches",
+    "WITH FORCE(Z) = -10*ounces",
+    "ON FORCE(Z) > 10*ounces DO",
+    "PROCEDURE p(SCALAR s);",
+    "p(1)",
+    "AFFIX x TO barm",
+    "UNFIX x",
+    "SIGNAL e",
+    "WAIT e",
 ];
 
 fn al_program() -> impl Strategy<Value = String> {
@@ -218,6 +240,31 @@ proptest! {
         // Every error is located inside the text.
         for error in &parsed.errors {
             prop_assert!(error.span.end as usize <= text.len() && error.span.start <= error.span.end);
+        }
+    }
+
+    #[test]
+    fn checking_and_running_random_al_never_panics(text in al_program()) {
+        // With a robot or without: the checker, the lowering, AML's compiler on the tree it
+        // lowers to, and the AL runtime.
+        for robot in [false, true] {
+            let mut interp = Interpreter::new();
+            interp.set_limits(Limits { max_call_depth: 200, max_agg_len: 10_000, max_steps: Some(20_000) });
+            if robot {
+                interp.attach_robot(Box::new(common::TestRobot::new()));
+            }
+            match interp.compile_in(aml_core::eval::Lang::Al, "<prop>", &text, false) {
+                Ok(unit) => {
+                    if let Err(error) = interp.run(&unit) {
+                        let _ = interp.render_error(&error, false);
+                    }
+                }
+                Err(errors) => {
+                    for error in &errors {
+                        let _ = interp.render(error, false);
+                    }
+                }
+            }
         }
     }
 

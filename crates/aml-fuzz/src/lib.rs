@@ -139,7 +139,7 @@ pub fn trace_file(data: &[u8]) {
     let _ = aml_sim::trace::TraceFile::from_bytes(data, "<fuzz>");
 }
 
-/// An AL program: parsed, printed, its syntax errors rendered.
+/// An AL program: parsed, printed, its syntax errors rendered; checked, lowered and compiled.
 pub fn al_parse(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let parsed = aml_core::al::parse_al(text);
@@ -148,5 +148,12 @@ pub fn al_parse(data: &[u8]) {
     let id = sources.add("<fuzz>", text);
     for error in &parsed.errors {
         let _ = aml_core::diagnostics::Diagnostic::syntax(id, error).render(&sources, false);
+    }
+    // The checker and lowering, then AML's compiler on the tree: errors, never a panic.
+    let mut interp = aml_core::eval::Interpreter::new();
+    if let Err(errors) = interp.compile_in(aml_core::eval::Lang::Al, "<fuzz>", text, false) {
+        for error in &errors {
+            let _ = interp.render(error, false);
+        }
     }
 }

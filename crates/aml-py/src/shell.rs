@@ -13,7 +13,7 @@ use crate::convert::{frame_to_py, from_py, to_py, type_name};
 use crate::errors::{Failure, aml_error, file_error, unreadable};
 use crate::host_fn;
 use aml_core::diagnostics::ErrorKind;
-use aml_core::eval::Output;
+use aml_core::eval::{Lang, Output};
 use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
 use aml_core::value::Value;
 use aml_sim::session::{Role, Watchdog, panic_message};
@@ -102,7 +102,9 @@ type Ran<T> = Result<T, String>;
 /// of real time) says otherwise; ``pace`` alone paces a run without a view.
 /// ``trace_encoding`` is how the trace and the view encode their messages: ``"protobuf"``
 /// (the default) or ``"json"``; ``tf_rate`` how often (Hz) they give the moving frames'
-/// poses on ``/tf`` (default 100; 1000 for every tick; and at every event).
+/// poses on ``/tf`` (default 100; 1000 for every tick; and at every event). ``lang`` is
+/// the language :meth:`run` reads: ``"aml"`` (the default) or ``"al"`` (Stanford's AL, on
+/// the same session); :meth:`run_file` reads ``.al`` files as AL and ``.aml`` files as AML.
 #[pyclass(module = "aml", name = "Shell", frozen)]
 pub struct Shell {
     id: u64,
@@ -124,6 +126,8 @@ pub struct Shell {
     trace: Option<PathBuf>,
     /// Where the live view listens.
     live: Option<String>,
+    /// The language `run` reads.
+    lang: Lang,
     label: String,
 }
 
@@ -268,6 +272,7 @@ impl Shell {
     fn execute(
         &self,
         py: Python<'_>,
+        lang: Lang,
         name: Option<String>,
         source: String,
         timeout: Option<f64>,
@@ -278,7 +283,7 @@ impl Shell {
             let name = name.unwrap_or_else(|| format!("<python {}>", state.inputs));
             let session = &mut state.session;
             let unit = session
-                .compile(&name, &source, Role::Program)
+                .compile_in(lang, &name, &source, Role::Program)
                 .map_err(|diagnostics| Failure::syntax(session.interp(), &diagnostics))?;
             session.run(&unit).map_err(|error| Failure::runtime(session.interp(), &error))
         })?;
@@ -312,7 +317,7 @@ impl Shell {
     // Python sees shows it.
     #[pyo3(signature = (
         robot = None, world = None, seed = 0, trace = None, output = None, live = None, pace = None,
-        trace_encoding = "protobuf", tf_rate = 100.0
+        trace_encoding = "protobuf", tf_rate = 100.0, lang = "aml"
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -326,7 +331,10 @@ impl Shell {
         pace: Option<f64>,
         trace_encoding: &str,
         tf_rate: f64,
+        lang: &str,
     ) -> PyResult<Shell> {
+        let lang =
+            Lang::parse(lang).ok_or_else(|| PyValueError::new_err(format!("lang is 'aml' or 'al', found '{lang}'")))?;
         let encoding = aml_sim::trace::Encoding::from_name(trace_encoding).ok_or_else(|| {
             PyValueError::new_err(format!("trace_encoding is 'protobuf' or 'json', found '{trace_encoding}'"))
         })?;
@@ -396,11 +404,13 @@ impl Shell {
             functions: Arc::new(Mutex::new(Vec::new())),
             trace,
             live,
+            lang,
             label,
         })
     }
 
-    /// Runs AML statements (a program, or a few lines). Their output goes to the shell's
+    /// Runs AML statements (AL's, for a shell made with ``lang="al"``; a program, or a few
+    /// lines). Their output goes to the shell's
     /// output; an uncaught error raises ``AmlRuntimeError`` (or ``ProtectiveStop``,
     /// ``LimitError``) and a program that does not parse raises ``AmlSyntaxError`` before
     /// anything runs. ``name`` names the source in messages and traces; ``timeout`` stops it
@@ -408,10 +418,11 @@ impl Shell {
     /// ``KeyboardInterrupt``.
     #[pyo3(signature = (source, *, name = None, timeout = None))]
     fn run(&self, py: Python<'_>, source: String, name: Option<String>, timeout: Option<f64>) -> PyResult<()> {
-        self.execute(py, name, source, timeout).map(|_| ())
+        self.execute(py, self.lang, name, source, timeout).map(|_| ())
     }
 
-    /// Runs an AML file, like ``aml run FILE``.
+    /// Runs an AML file, like ``aml run FILE`` (an ``.al`` file as AL, an ``.aml`` file as
+    /// AML, any other in the shell's language).
     #[pyo3(signature = (path, *, timeout = None))]
     fn run_file(&self, py: Python<'_>, path: PathBuf, timeout: Option<f64>) -> PyResult<()> {
         self.check_open(py)?;
@@ -422,7 +433,12 @@ impl Shell {
                     Ok(_) => unreadable(&path, &reason, "the program"),
                 },
             )?;
-        self.execute(py, Some(path.display().to_string()), text, timeout).map(|_| ())
+        let lang = match path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()) {
+            Some(e) if e == "al" => Lang::Al,
+            Some(e) if e == "aml" => Lang::Aml,
+            _ => self.lang,
+        };
+        self.execute(py, lang, Some(path.display().to_string()), text, timeout).map(|_| ())
     }
 
     /// The value of an AML expression: ``int``, ``float``, ``str``, nested ``tuple`` for an
@@ -435,7 +451,7 @@ impl Shell {
             // On a line of its own after a trailing comment.
             source.push_str(if source.contains("--") { "\n;" } else { ";" });
         }
-        let value = self.execute(py, Some("<eval>".to_string()), source, timeout)?;
+        let value = self.execute(py, Lang::Aml, Some("<eval>".to_string()), source, timeout)?;
         value.map(|v| to_py(py, &v)).transpose()
     }
 
@@ -638,10 +654,16 @@ impl Shell {
         if !(speed > 0.0 && speed <= 1.0) {
             return Err(PyValueError::new_err(format!("a jog speed is a fraction in (0, 1], not {speed}")));
         }
-        let was = self.execute(py, Some("<jog>".to_string()), "SPEED();".to_string(), None)?;
-        let moved = self.execute(py, Some("<jog>".to_string()), aml_sim::teach::jog_statement(&jog, step, speed), None);
+        let was = self.execute(py, Lang::Aml, Some("<jog>".to_string()), "SPEED();".to_string(), None)?;
+        let moved = self.execute(
+            py,
+            Lang::Aml,
+            Some("<jog>".to_string()),
+            aml_sim::teach::jog_statement(&jog, step, speed),
+            None,
+        );
         if let Some(was) = was {
-            self.execute(py, Some("<jog>".to_string()), format!("SPEED({});", was.repr()), None)?;
+            self.execute(py, Lang::Aml, Some("<jog>".to_string()), format!("SPEED({});", was.repr()), None)?;
         }
         moved.map(|_| ())
     }

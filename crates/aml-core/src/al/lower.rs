@@ -45,7 +45,8 @@ pub struct Context {
 /// arm 2), knowing what earlier sources defined; `context` takes in what this one defines
 /// when it has no errors.
 pub fn lower(stmts: &[AlStmt], arms: usize, context: &mut Context) -> Lowered {
-    let mut lowerer = Lowerer { arms, globals: context.globals.clone(), procs: context.procs.clone(), ..Lowerer::default() };
+    let mut lowerer =
+        Lowerer { arms, globals: context.globals.clone(), procs: context.procs.clone(), ..Lowerer::default() };
     for stmt in stmts {
         lowerer.survey(stmt);
     }
@@ -271,7 +272,9 @@ impl Lowerer {
                 let body = self.boxed(body);
                 StmtKind::For { var: var.clone(), first, last, step: Some(step), body }
             }
-            AlStmtKind::Move { arm, goal, via, directly: _, with, on } => return self.move_stmt(arm, goal, via, with, on, span),
+            AlStmtKind::Move { arm, goal, via, directly: _, with, on } => {
+                return self.move_stmt(arm, goal, via, with, on, span);
+            }
             AlStmtKind::Hand { open, hand, to } => {
                 let n = self.hand(hand)?;
                 let (to, ty) = self.expr(to);
@@ -308,8 +311,12 @@ impl Lowerer {
                 if arm > self.arms {
                     self.error(to.span, format!("{}: the robot has {} arm{}", to.name, self.arms, plural(self.arms)));
                 }
-                let args =
-                    vec![string(&what.name, what.span), int(arm as i64, to.span), string(&object, to.span), name(&what.name, what.span)];
+                let args = vec![
+                    string(&what.name, what.span),
+                    int(arm as i64, to.span),
+                    string(&object, to.span),
+                    name(&what.name, what.span),
+                ];
                 StmtKind::Expr(call("AL_AFFIX", args, span))
             }
             AlStmtKind::Unfix { what } => {
@@ -444,7 +451,9 @@ impl Lowerer {
         let mut stmts: Vec<Stmt> = scope
             .locals
             .iter()
-            .map(|(local, at)| stmt(StmtKind::Decl { name: ident(local, *at), kind: DeclKind::New, init: int(0, *at) }, *at))
+            .map(|(local, at)| {
+                stmt(StmtKind::Decl { name: ident(local, *at), kind: DeclKind::New, init: int(0, *at) }, *at)
+            })
             .collect();
         stmts.extend(lowered);
         let params = params.iter().map(|p| Param { name: p.name.clone(), default: None }).collect();
@@ -490,7 +499,10 @@ impl Lowerer {
     fn displacement(&mut self, value: &AlExpr, what: &str) -> Expr {
         let (lowered, ty) = self.expr(value);
         if !matches!(ty, Ty::Vector(Dim::NONE) | Ty::Vector(Dim::LENGTH) | Ty::Unknown) {
-            self.error(value.span, format!("{what} needs a vector in inches (or a direction with no unit), found {ty}"));
+            self.error(
+                value.span,
+                format!("{what} needs a vector in inches (or a direction with no unit), found {ty}"),
+            );
         }
         lowered
     }
@@ -570,7 +582,8 @@ impl Lowerer {
             _ => {
                 self.temps += 1;
                 let temp = format!("AL_ON{}", self.temps);
-                let mut body = vec![stmt(StmtKind::Decl { name: ident(&temp, span), kind: DeclKind::New, init: moved }, span)];
+                let mut body =
+                    vec![stmt(StmtKind::Decl { name: ident(&temp, span), kind: DeclKind::New, init: moved }, span)];
                 for (i, action) in actions.into_iter().enumerate() {
                     let cond = binary(BinOp::Eq, name(&temp, span), int(i as i64 + 1, span), span);
                     body.push(stmt(StmtKind::If { cond, then_branch: action, else_branch: None }, span));
@@ -582,7 +595,8 @@ impl Lowerer {
 
     /// `ON FORCE(axis) > value` (or `<`, `≥`, `≤`, either way round): the monitor.
     fn watch(&mut self, n: usize, cond: &AlExpr) -> Option<Expr> {
-        let usage = "ON needs FORCE(axis) or TORQUE(axis) compared with a value (>, <, ≥ or ≤), the axis X, Y or Z of the hand";
+        let usage =
+            "ON needs FORCE(axis) or TORQUE(axis) compared with a value (>, <, ≥ or ≤), the axis X, Y or Z of the hand";
         let AlExprKind::Binary(op, a, b) = &cond.kind else {
             self.error(cond.span, usage);
             return None;
@@ -607,7 +621,11 @@ impl Lowerer {
         let unit = if torque { Dim::TORQUE } else { Dim::FORCE };
         self.want(ty, Ty::Scalar(unit), value.span, if torque { "a TORQUE limit" } else { "a FORCE limit" });
         let code = (index as i64 + 1 + if torque { 3 } else { 0 }) * sign;
-        Some(call("AL_WATCH", vec![int(n as i64, cond.span), int(code, axis.span), int(above, cond.span), lowered], cond.span))
+        Some(call(
+            "AL_WATCH",
+            vec![int(n as i64, cond.span), int(code, axis.span), int(above, cond.span), lowered],
+            cond.span,
+        ))
     }
 
     /// An expression lowered, with its type.
@@ -733,7 +751,10 @@ impl Lowerer {
                 let unit = if n == "FORCE" { Dim::FORCE } else { Dim::TORQUE };
                 let arm = int(self.arm_now.max(1) as i64, span);
                 let mut exprs = exprs;
-                (call(if n == "FORCE" { "AL_FORCE" } else { "AL_TORQUE" }, vec![arm, exprs.remove(0)], span), Ty::Scalar(unit))
+                (
+                    call(if n == "FORCE" { "AL_FORCE" } else { "AL_TORQUE" }, vec![arm, exprs.remove(0)], span),
+                    Ty::Scalar(unit),
+                )
             }
             "SIN" | "COS" | "TAN" => {
                 if !arity(self, 1) {

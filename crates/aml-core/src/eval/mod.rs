@@ -38,7 +38,9 @@ fn library_of(stmts: Vec<syntax::ast::Stmt>, blocks: bool) -> Vec<syntax::ast::S
     let mut kept = Vec::new();
     for stmt in stmts {
         match stmt.kind {
-            StmtKind::Subr { .. } | StmtKind::Assign { .. } | StmtKind::Decl { .. } | StmtKind::Error => kept.push(stmt),
+            StmtKind::Subr { .. } | StmtKind::Assign { .. } | StmtKind::Decl { .. } | StmtKind::Error => {
+                kept.push(stmt)
+            }
             StmtKind::Block(inner) if blocks => kept.extend(library_of(inner, true)),
             _ => {}
         }
@@ -584,7 +586,8 @@ impl Interpreter {
         if lang == Lang::Aml {
             return self.compile_as(name, text, library);
         }
-        let loaded = self.global_index.get("AL_MOVE").is_some_and(|&i| self.globals[i as usize].kind == GlobalKind::Subr);
+        let loaded =
+            self.global_index.get("AL_MOVE").is_some_and(|&i| self.globals[i as usize].kind == GlobalKind::Subr);
         if !loaded {
             self.eval_source("<AL runtime>", crate::al::RUNTIME).map_err(|err| match err {
                 EvalError::Syntax(errors) => errors,

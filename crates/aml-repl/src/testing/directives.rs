@@ -292,9 +292,9 @@ pub(super) fn cases_of(file: &Path, defaults: &Settings, max_time: f64) -> Vec<C
         let seeds: Vec<u64> = settings.seeds.clone().unwrap_or_else(|| vec![settings.seed]);
         let shifts: Vec<Option<(Vec<String>, [f64; 2])>> = match &settings.jitter {
             None => vec![None],
-            Some(jitter) => (0..jitter.count)
-                .map(|n| Some((jitter.objects.clone(), shift(test, n, jitter.radius_in))))
-                .collect(),
+            Some(jitter) => {
+                (0..jitter.count).map(|n| Some((jitter.objects.clone(), shift(test, n, jitter.radius_in)))).collect()
+            }
         };
         for world in &worlds {
             for &seed in &seeds {

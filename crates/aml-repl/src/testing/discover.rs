@@ -46,9 +46,9 @@ fn is_test_file(text: &str, lang: Lang) -> bool {
                 match lang {
                     Lang::Aml => {
                         line.starts_with("TEST_")
-                            && line.split_once(':').is_some_and(|(name, _)| {
-                                name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-                            })
+                            && line
+                                .split_once(':')
+                                .is_some_and(|(name, _)| name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
                     }
                     Lang::Al => line.to_ascii_uppercase().starts_with("PROCEDURE TEST_"),
                 }

@@ -1,0 +1,80 @@
+{ AL tests: aml test runs every TEST_ procedure of an AL file, each on a fresh cell, and a
+  test fails when it ABORTs. Here the statements of the textbook's Tables 9.2 to 9.6 run on
+  the default workcell, where its feeder, bolt and beam are as those tables place them.
+  Directives are comments of the form: }
+{! timeout: 120 }
+
+BEGIN tables
+  { Table 9.2: base frames }
+  base ← FRAME(nilrot, VECTOR(20, 0, 15)*inches);
+  beam ← FRAME(ROT(Z, 90*deg), VECTOR(20, 15, 0)*inches);
+  feeder ← FRAME(nilrot, VECTOR(25, 20, 0)*inches);
+
+  { Table 9.3: feature frames }
+  T6 ← base * TRANS(ROT(X, 180*deg), VECTOR(15, 0, 0)*inches);
+  E ← T6 * TRANS(nilrot, VECTOR(0, 0, 5)*inches);
+  bolt_tip ← feeder * TRANS(nilrot, nilvect);
+  bolt_grasp ← bolt_tip * TRANS(nilrot, VECTOR(0, 0, 1)*inches);
+  beam_bore ← beam * TRANS(nilrot, VECTOR(0, 2, 3)*inches);
+
+  { Table 9.4's via point A, as Table 9.7 defines it; and points over the bore. }
+  A ← feeder * TRANS(nilrot, VECTOR(0, 0, 5)*inches);
+  over_bore ← beam_bore * TRANS(nilrot, VECTOR(0, 0, 4)*inches);
+  at_mouth ← beam_bore * TRANS(nilrot, VECTOR(0, 0, 1.5)*inches);
+
+  { Whether two frames are at one place. }
+  PROCEDURE near(FRAME f, FRAME g);
+    RETURN MAGNITUDE(f*nilvect - g*nilvect) < 0.01*inches;
+
+  PROCEDURE TEST_table_9_3_frames;
+  BEGIN
+    IF NOT near(E, FRAME(nilrot, VECTOR(35, 0, 10)*inches)) THEN ABORT("E is not 5 in below T6");
+    IF NOT near(beam_bore, FRAME(nilrot, VECTOR(18, 15, 3)*inches)) THEN ABORT("beam_bore misplaced")
+  END;
+
+  PROCEDURE TEST_table_9_4_motion;
+  BEGIN
+    OPEN bhand TO 2.5*inches;
+    { Move arm from rest to frame A and then to bolt_grasp }
+    MOVE barm TO A;
+    IF NOT near(⊗, A) THEN ABORT("not at A");
+    MOVE barm TO bolt_grasp;
+    IF NOT near(barm, bolt_grasp) THEN ABORT("not at bolt_grasp");
+    { Another way of specifying the above movement }
+    MOVE barm TO A;
+    MOVE barm TO bolt_grasp VIA A;
+    IF NOT near(⊗, bolt_grasp) THEN ABORT("not at bolt_grasp by A");
+    { Move along the current Z axis by 1 inch, i.e., move relative }
+    MOVE barm TO A;
+    MOVE barm TO ⊗ - 1*Z*inches;
+    IF NOT near(⊗, A - 1*Z*inches) THEN ABORT("not 1 in below A")
+  END;
+
+  PROCEDURE TEST_tables_9_5_and_9_6_insert;
+  BEGIN
+    { Table 9.5: open the hand to 2.5 inches, take the bolt, move from bolt_grasp to A }
+    OPEN bhand TO 2.5*inches;
+    MOVE barm TO bolt_grasp VIA A;
+    CLOSE bhand TO 0.25*inches;
+    IF bhand < 0.45*inches THEN ABORT("no bolt between the fingers");
+    MOVE barm TO A
+    WITH DEPARTURE = Z WRT feeder
+    WITH DURATION = 5*seconds;
+    IF NOT near(⊗, A) THEN ABORT("not at A");
+    IF bhand < 0.45*inches THEN ABORT("the bolt was lost");
+    { Over the bore, the bolt's tip 0.5 in above its mouth }
+    MOVE barm TO at_mouth VIA over_bore;
+    { Table 9.6: test for presence of hole with force sensing }
+    MOVE barm TO ⊗ -1*Z*inches ON FORCE(Z) > 10*ounces
+    DO ABORT("No Hole");
+    { Insert bolt, exert downward force while complying side forces }
+    MOVE barm TO beam_bore
+    WITH FORCE(Z) = -10*ounces WITH FORCE(X) = 0*ounces
+    WITH FORCE(Y) = 0*ounces WITH DURATION = 3*seconds;
+    { The fingertips rest on the beam with the bolt 1 in down the bore, pressing 10 ounces:
+      the hand feels the beam push back up. }
+    IF FORCE(Z) < 9*ounces OR FORCE(Z) > 11*ounces THEN ABORT("not pressing 10 ounces");
+    IF MAGNITUDE(VECTOR(FORCE(X), FORCE(Y), 0*ounces)) > 1*ounces THEN ABORT("side force left");
+    IF NOT near(⊗, beam_bore) THEN ABORT("the hand is not at the bore's mouth")
+  END
+END tables.
