@@ -76,5 +76,46 @@ BEGIN tables
     IF FORCE(Z) < 9*ounces OR FORCE(Z) > 11*ounces THEN ABORT("not pressing 10 ounces");
     IF MAGNITUDE(VECTOR(FORCE(X), FORCE(Y), 0*ounces)) > 1*ounces THEN ABORT("side force left");
     IF NOT near(⊗, beam_bore) THEN ABORT("the hand is not at the bore's mouth")
+  END;
+
+  { AFFIX: the bolt's tip goes with the hand that holds it, and MOVE moves it. }
+  PROCEDURE TEST_affixed_frames;
+  BEGIN
+    OPEN bhand TO 2.5*inches;
+    MOVE barm TO bolt_grasp VIA A;
+    CLOSE bhand TO 0.25*inches;
+    AFFIX bolt_tip TO barm RIGIDLY;
+    MOVE barm TO A;
+    IF NOT near(bolt_tip, A - 1*Z*inches) THEN ABORT("the tip did not come along");
+    { The tip to 1 in above the bore's mouth: the arm moves so that it arrives. }
+    MOVE bolt_tip TO beam_bore + 1*Z*inches VIA over_bore;
+    IF NOT near(bolt_tip, beam_bore + 1*Z*inches) THEN ABORT("the tip is not over the bore");
+    IF NOT near(⊗, beam_bore + 2*Z*inches) THEN ABORT("the hand is not 1 in above the tip");
+    { Unfixed, the variable keeps where it was and no longer follows. }
+    UNFIX bolt_tip;
+    MOVE barm TO over_bore;
+    IF NOT near(bolt_tip, beam_bore + 1*Z*inches) THEN ABORT("the unfixed tip moved")
+  END;
+
+  { The signs of force: WITH FORCE(axis) = f is what the hand applies along the axis, and
+    FORCE(axis) what it feels (Table 9.7 presses with FORCE(Z) = -10*ounces and watches for
+    FORCE(Z) > 10*ounces). In free space a compliant axis seeks contact towards its
+    set-point; against the feeder's fence the hand pushing -X feels +X. }
+  PROCEDURE TEST_force_signs;
+  BEGIN
+    high ← FRAME(nilrot, VECTOR(25, 20, 5)*inches);
+    MOVE barm TO high;
+    MOVE barm TO high WITH FORCE(X) = 5*ounces WITH FORCE(-Y) = 5*ounces WITH DURATION = 2*seconds;
+    IF NOT near(⊗, high + VECTOR(0.5, -0.5, 0)*inches) THEN ABORT("did not seek along +X and -Y");
+    MOVE barm TO high;
+    MOVE barm TO high WITH TORQUE(Z) = 5*ounces*inches WITH DURATION = 2*seconds;
+    IF MAGNITUDE(⊗ * (X*inches) - high * (VECTOR(COS(10*deg), SIN(10*deg), 0)*inches)) > 0.01*inches THEN
+      ABORT("did not turn 10 degrees about +Z");
+    CLOSE bhand TO 0*inches;
+    beside ← FRAME(nilrot, VECTOR(26.6, 20, 0.25)*inches);
+    MOVE barm TO beside + 3*Z*inches;
+    MOVE barm TO beside;
+    MOVE barm TO beside WITH FORCE(X) = -5*ounces WITH DURATION = 6*seconds;
+    IF FORCE(X) < 4.5*ounces OR FORCE(X) > 5.5*ounces THEN ABORT("the fence's push is not felt along +X")
   END
 END tables.

@@ -38,7 +38,9 @@ fn check_case(name: &str, text: &str) -> Result<String, String> {
     if !parse_al(text).errors.is_empty() {
         return Err("a check case must parse".to_string());
     }
+    // As hosts make it: with the prelude, whose names AL may not take.
     let mut interp = Interpreter::new();
+    interp.load_prelude().map_err(|e| format!("the prelude does not load: {e:?}"))?;
     match interp.compile_in(Lang::Al, name, text, false) {
         Ok(_) => Err("expected errors of names, types or units, found none".to_string()),
         Err(errors) => Ok(errors.iter().map(|d| interp.render(d, false)).collect()),
@@ -96,7 +98,7 @@ fn golden() {
         Ok(tree) => golden.check(&root.join("parse/table_9_7.golden"), &tree),
         Err(problem) => golden.fail(format!("scripts/table_9_7.al: {problem}")),
     }
-    let lowered = lower(&parse_al(&text).stmts, 1, &mut Context::default());
+    let lowered = lower(&parse_al(&text).stmts, 1, &mut Context::default(), &|_| None);
     if lowered.errors.is_empty() {
         golden.check(&root.join("lower/table_9_7.golden"), &program_to_sexpr(&lowered.program));
     } else {

@@ -421,6 +421,35 @@ fn cobegin_runs_are_identical_and_record_their_branches() {
     assert!(motion[1].0 == "start" && motion[1].1 == motion[0].1, "{motion:?}");
 }
 
+/// Table 9.7 (AL) traced: two runs give the same messages; the trace holds the AL source, and
+/// its `/program` records the AL statements at their lines as written, with the AL
+/// runtime's own statements beneath them; the grasp's pinch monitor tripped.
+#[test]
+fn an_al_run_records_its_al_lines() {
+    let args = ["--world", "robots/al_insertion.toml", "scripts/table_9_7.al"];
+    let (code, trace, first) = traced("table_9_7_1.mcap", &args);
+    assert_eq!(code, Some(0));
+    check_complete(&trace, "table 9.7");
+    let (_, _, second) = traced("table_9_7_2.mcap", &args);
+    assert!(messages(&first) == messages(&second), "the two traces' messages differ");
+    assert!(
+        trace.sources().iter().any(|(name, text)| name == "scripts/table_9_7.al" && text.contains("BEGIN insertion"))
+    );
+    let al: Vec<(u32, &str)> = trace
+        .program
+        .iter()
+        .filter(|p| p.event == "statement_start" && p.file == "scripts/table_9_7.al")
+        .map(|p| (p.line, p.text.as_str()))
+        .collect();
+    assert_eq!(al.first(), Some(&(1, al[0].1)), "{al:?}");
+    assert!(al.contains(&(4, "bolt_diameter ← 0.5*inches")), "{al:?}");
+    assert!(al.contains(&(32, "CLOSE bhand TO 0.9*bolt_diameter")), "{al:?}");
+    assert!(al.iter().any(|(line, text)| *line == 57 && text.starts_with("MOVE barm TO beam_bore DIRECTLY")), "{al:?}");
+    // The runtime's statements run inside the AL statements, deeper.
+    assert!(trace.program.iter().any(|p| p.file == "<AL runtime>" && p.depth >= 1 && p.subr == "AL_MOVE"));
+    assert!(trace.trips.iter().any(|t| t.sensor == "SLP" || t.sensor == "SRP"), "{:?}", trace.trips);
+}
+
 /// The two-arm hand-over (scripts/handover.aml on robots/dual): two traced runs give the same
 /// messages; the trace has both arms' joints and sensors, moves of both arms overlap, and
 /// the statements of the two branches interleave.

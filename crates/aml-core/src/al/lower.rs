@@ -12,7 +12,7 @@ use super::ast::{AlBinOp, AlExpr, AlExprKind, AlParam, AlStmt, AlStmtKind, OnCla
 use super::types::{Dim, Ty, declared, unit};
 use crate::source::Span;
 use crate::syntax::ast::{BinOp, DeclKind, Expr, ExprKind, Ident, Param, Program, Stmt, StmtKind, UnOp};
-use std::collections::{BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeSet, HashMap};
 
 /// A problem the checker found in an AL program.
 #[derive(Clone, Debug, PartialEq)]
@@ -43,10 +43,21 @@ pub struct Context {
 
 /// Checks and lowers an AL program for a robot with `arms` arms (`barm` is arm 1, `yarm`
 /// arm 2), knowing what earlier sources defined; `context` takes in what this one defines
-/// when it has no errors.
-pub fn lower(stmts: &[AlStmt], arms: usize, context: &mut Context) -> Lowered {
-    let mut lowerer =
-        Lowerer { arms, globals: context.globals.clone(), procs: context.procs.clone(), ..Lowerer::default() };
+/// when it has no errors. `reserved` says what a name the program may not define is (AML's
+/// system subroutines and the robot's names, say), or `None` for one it may.
+pub fn lower(
+    stmts: &[AlStmt],
+    arms: usize,
+    context: &mut Context,
+    reserved: &dyn Fn(&str) -> Option<String>,
+) -> Lowered {
+    let mut lowerer = Lowerer {
+        arms,
+        globals: context.globals.clone(),
+        procs: context.procs.clone(),
+        reserved: Some(reserved),
+        ..Lowerer::default()
+    };
     for stmt in stmts {
         lowerer.survey(stmt);
     }
@@ -88,14 +99,16 @@ struct Scope {
     returns: Option<Ty>,
 }
 
-#[derive(Debug, Default)]
-struct Lowerer {
+#[derive(Default)]
+struct Lowerer<'r> {
     arms: usize,
+    reserved: Option<&'r dyn Fn(&str) -> Option<String>>,
     globals: HashMap<String, Ty>,
     procs: HashMap<String, Proc>,
     scope: Option<Scope>,
-    /// Variables some AFFIX names: their reads ask the runtime where they are now.
-    affixed: HashSet<String>,
+    /// Variables some AFFIX names, and the arm of the hand it affixes them to (0 for an
+    /// object of the world): their reads ask the runtime where they are now.
+    affixed: HashMap<String, usize>,
     events: BTreeSet<String>,
     first_event: Option<Span>,
     /// The arm `⊗`, `FORCE(axis)` and `TORQUE(axis)` are of: the MOVE's, else barm.
@@ -179,7 +192,7 @@ fn predefined(word: &str) -> bool {
         || hand_of(word).is_some()
 }
 
-impl Lowerer {
+impl Lowerer<'_> {
     fn error(&mut self, span: Span, message: impl Into<String>) {
         self.errors.push(AlError { span, message: message.into() });
     }
@@ -192,8 +205,9 @@ impl Lowerer {
                 self.events.insert(ev.name.clone());
                 self.first_event.get_or_insert(s.span);
             }
-            AlStmtKind::Affix { what, .. } => {
-                self.affixed.insert(what.name.clone());
+            AlStmtKind::Affix { what, to, .. } => {
+                let arm = arm_of(&to.name).or_else(|| hand_of(&to.name)).unwrap_or(0);
+                self.affixed.insert(what.name.clone(), arm);
             }
             AlStmtKind::Block { body, .. } | AlStmtKind::DoUntil { body, .. } | AlStmtKind::Cobegin(body) => {
                 body.iter().for_each(|s| self.survey(s));
@@ -210,6 +224,19 @@ impl Lowerer {
             AlStmtKind::Move { on, .. } => on.iter().for_each(|c| self.survey(&c.action)),
             _ => {}
         }
+    }
+
+    /// Why a variable or procedure cannot have this name, when it cannot.
+    fn taken(&self, n: &str) -> Option<String> {
+        if n.starts_with("AL_") {
+            return Some(format!("{n}: names beginning AL_ belong to the AL runtime"));
+        }
+        // A procedure of this program (or an earlier entry) may be defined again.
+        if self.procs.contains_key(n) {
+            return None;
+        }
+        let what = self.reserved.and_then(|r| r(n))?;
+        Some(format!("{n} is {what}: an AL variable or procedure cannot have its name"))
     }
 
     fn var(&self, n: &str) -> Option<Ty> {
@@ -410,8 +437,8 @@ impl Lowerer {
         let (lowered, ty) = self.expr(value);
         if predefined(&target.name) {
             self.error(target.span, format!("{} is AL's own and cannot be assigned", target.name));
-        } else if target.name.starts_with("AL_") {
-            self.error(target.span, format!("{}: names beginning AL_ belong to the AL runtime", target.name));
+        } else if let Some(problem) = self.taken(&target.name) {
+            self.error(target.span, problem);
         } else {
             self.bind(target, ty);
         }
@@ -422,6 +449,12 @@ impl Lowerer {
         if self.scope.is_some() {
             self.error(proc_name.span, "a procedure cannot be declared inside another");
             return;
+        }
+        if let Some(problem) = self.taken(&proc_name.name).or_else(|| {
+            (predefined(&proc_name.name) || self.globals.contains_key(&proc_name.name))
+                .then(|| format!("{} is a name already: a procedure needs its own", proc_name.name))
+        }) {
+            self.error(proc_name.span, problem);
         }
         let mut scope = Scope { name: proc_name.name.clone(), ..Scope::default() };
         let mut types = Vec::new();
@@ -469,21 +502,28 @@ impl Lowerer {
         on: &[OnClause],
         span: Span,
     ) -> Option<Stmt> {
-        let Some(n) = arm_of(&arm.name) else {
-            let message = if self.affixed.contains(&arm.name) {
-                format!("MOVE of an affixed frame ({}) is not built: MOVE barm or yarm", arm.name)
-            } else {
-                format!("{} is not an arm (barm, yarm)", arm.name)
-            };
-            self.error(arm.span, message);
-            return None;
+        // An arm moves its hand; a frame affixed to a hand moves with it (AL's MOVE bolt TO
+        // beam_bore: the arm moves so that the frame arrives).
+        let (n, what) = match (arm_of(&arm.name), self.affixed.get(&arm.name)) {
+            (Some(n), _) => (n, String::new()),
+            (None, Some(&n)) if n > 0 => (n, arm.name.clone()),
+            (None, Some(_)) => {
+                let message = format!("{} is affixed to an object, not to a hand: MOVE cannot move it", arm.name);
+                self.error(arm.span, message);
+                return None;
+            }
+            (None, None) => {
+                let message = format!("{} is not an arm (barm, yarm) nor a frame affixed to a hand", arm.name);
+                self.error(arm.span, message);
+                return None;
+            }
         };
         if n > self.arms {
             self.error(arm.span, format!("{}: the robot has {} arm{}", arm.name, self.arms, self.plural_arms()));
             return None;
         }
         let outer = std::mem::replace(&mut self.arm_now, n);
-        let lowered = self.move_parts(n, goal, via, with, on, span);
+        let lowered = self.move_parts(n, &what, goal, via, with, on, span);
         self.arm_now = outer;
         lowered
     }
@@ -507,9 +547,11 @@ impl Lowerer {
         lowered
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn move_parts(
         &mut self,
         n: usize,
+        what: &str,
         goal: &AlExpr,
         via: &[AlExpr],
         with: &[WithClause],
@@ -564,6 +606,7 @@ impl Lowerer {
         };
         let args = vec![
             int(n as i64, span),
+            string(what, span),
             goal,
             agg(vias, span),
             departure.unwrap_or_else(none),
@@ -658,7 +701,7 @@ impl Lowerer {
         let span = id.span;
         let n = id.name.as_str();
         if let Some(ty) = self.var(n) {
-            if self.affixed.contains(n) {
+            if self.affixed.contains_key(n) {
                 return (call("AL_VALUE", vec![string(n, span), name(n, span)], span), ty);
             }
             return (name(n, span), ty);
@@ -694,7 +737,7 @@ impl Lowerer {
     fn call(&mut self, f: &Ident, args: &[AlExpr], span: Span) -> (Expr, Ty) {
         let lowered: Vec<(Expr, Ty)> = args.iter().map(|a| self.expr(a)).collect();
         let n = f.name.as_str();
-        let arity = |this: &mut Lowerer, want: usize| {
+        let arity = |this: &mut Lowerer<'_>, want: usize| {
             if lowered.len() != want {
                 this.error(span, format!("{n} takes {want} argument{}, found {}", plural(want), lowered.len()));
                 false
@@ -841,11 +884,11 @@ impl Lowerer {
             };
             return (int(0, span), ty);
         }
-        let mismatch = |this: &mut Lowerer| {
+        let mismatch = |this: &mut Lowerer<'_>| {
             this.error(span, format!("{} of {ta} and {tb}: AL has no such operation", describe(op)));
             (int(0, span), Unknown)
         };
-        let units = |this: &mut Lowerer, da: Dim, db: Dim| {
+        let units = |this: &mut Lowerer<'_>, da: Dim, db: Dim| {
             if da != db {
                 this.error(span, format!("{} needs the same unit on both sides, found {da} and {db}", describe(op)));
             }

@@ -598,7 +598,8 @@ impl Interpreter {
         let parsed = crate::al::parse_al(text);
         let mut errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
         let mut context = std::mem::take(&mut self.al_context);
-        let lowered = crate::al::lower::lower(&parsed.stmts, self.arms.max(1), &mut context);
+        let reserved = |name: &str| self.reserved_for_al(name);
+        let lowered = crate::al::lower::lower(&parsed.stmts, self.arms.max(1), &mut context, &reserved);
         self.al_context = context;
         errors.extend(lowered.errors.iter().map(|e| Diagnostic::al(file, e)));
         if !errors.is_empty() {
@@ -610,6 +611,23 @@ impl Interpreter {
             program.stmts = library_of(program.stmts, true);
         }
         self.finish_compile(file, &program, Vec::new())
+    }
+
+    /// What a name AL may not define is, if it is one: a system subroutine, a constant (the
+    /// robot's joint and sensor names), or a subroutine of the prelude or the AL runtime,
+    /// which AL's statements call.
+    fn reserved_for_al(&self, name: &str) -> Option<String> {
+        let global = &self.globals[*self.global_index.get(name)? as usize];
+        match (&global.kind, &global.value) {
+            (GlobalKind::Builtin, _) => Some("AML's system subroutine".to_string()),
+            (GlobalKind::Constant, _) => Some("a constant: a joint, sensor or group of the robot".to_string()),
+            (GlobalKind::Subr, Some(Value::Subr(subr))) => match self.sources.name(subr.file) {
+                "<prelude>" => Some("a subroutine of AML's prelude".to_string()),
+                "<AL runtime>" => Some("a subroutine of the AL runtime".to_string()),
+                _ => None,
+            },
+            _ => None,
+        }
     }
 
     fn compile_as(&mut self, name: &str, text: &str, library: bool) -> Result<Unit, Vec<Diagnostic>> {

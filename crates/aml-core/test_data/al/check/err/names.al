@@ -12,10 +12,15 @@ BEGIN names
   AL_MOVE ← 1;
   MOVE yarm TO ⊗;
   MOVE bolt TO ⊗;
+  AFFIX bolt_grasp TO beam;
+  MOVE bolt_grasp TO ⊗;
   OPEN feeder TO 1*inches;
   bhand;
   RETURN 5;
   MOVE barm TO ⊗ WITH FORCE(Z WRT ⊗) = 1*ounces;
   MOVE barm TO ⊗ ON bhand > 1*inches DO ABORT("no");
-  AFFIX ghost TO barm
+  AFFIX ghost TO barm;
+  time ← 3*seconds;
+  PROCEDURE grasp(SCALAR w);
+    RETURN w
 END names.
