@@ -370,6 +370,9 @@ def main():
          ["protobuf"]),
         ("blocked-bore", ["--world", "tests/worlds/blocked_bore.toml", "scripts/insert.aml"], 1, ["/monitor", "/log"],
          ["protobuf", "json"]),
+        # AL: Table 9.7 as printed (it prints nothing: no /log).
+        ("table-9-7", ["--world", "robots/al_insertion.toml", "scripts/table_9_7.al"], 0,
+         [c for c in CHANNELS if c != "/log"], ["protobuf"]),
     ]
     for label, run_args, status, expect, encodings in runs:
         shaped = {}
