@@ -41,16 +41,14 @@ pub struct Context {
     procs: HashMap<String, Proc>,
 }
 
+/// What a name AL may not define is, or `None` for one it may.
+pub type Reserved<'a> = dyn Fn(&str) -> Option<String> + 'a;
+
 /// Checks and lowers an AL program for a robot with `arms` arms (`barm` is arm 1, `yarm`
 /// arm 2), knowing what earlier sources defined; `context` takes in what this one defines
 /// when it has no errors. `reserved` says what a name the program may not define is (AML's
 /// system subroutines and the robot's names, say), or `None` for one it may.
-pub fn lower(
-    stmts: &[AlStmt],
-    arms: usize,
-    context: &mut Context,
-    reserved: &dyn Fn(&str) -> Option<String>,
-) -> Lowered {
+pub fn lower(stmts: &[AlStmt], arms: usize, context: &mut Context, reserved: &Reserved<'_>) -> Lowered {
     let mut lowerer = Lowerer {
         arms,
         globals: context.globals.clone(),
@@ -102,7 +100,7 @@ struct Scope {
 #[derive(Default)]
 struct Lowerer<'r> {
     arms: usize,
-    reserved: Option<&'r dyn Fn(&str) -> Option<String>>,
+    reserved: Option<&'r Reserved<'r>>,
     globals: HashMap<String, Ty>,
     procs: HashMap<String, Proc>,
     scope: Option<Scope>,
