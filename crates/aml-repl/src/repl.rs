@@ -784,7 +784,8 @@ impl ErrorHook for Pause {
         lock(&self.shell).paused_at = error.location;
         loop {
             let names = completion_names(interp);
-            let read = lock(&self.shell).input.read("aml (paused)> ", &names);
+            let prompt = if lang() == Lang::Al { "al (paused)> " } else { "aml (paused)> " };
+            let read = lock(&self.shell).input.read(prompt, &names);
             match read {
                 Read::Eof | Read::Refused(_) => {
                     lock(&self.shell).paused_at = None;

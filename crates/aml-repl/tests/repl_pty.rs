@@ -22,11 +22,16 @@ fn start(history: &Path) -> Pty {
 
 /// `aml` with these arguments (a robot, a world) at the prompt.
 fn start_with(history: &Path, args: &[&str]) -> Pty {
+    spawn(history, args, READY)
+}
+
+/// `aml` with these arguments, once it shows the prompt `ready`.
+fn spawn(history: &Path, args: &[&str], ready: &str) -> Pty {
     let mut command = Command::new(env!("CARGO_BIN_EXE_aml"));
     command.args(args).env("AML_HISTORY", history).env("NO_COLOR", "1").env("TERM", "xterm");
     let mut session = Session::spawn(command).unwrap_or_else(|e| panic!("cannot start aml in a pty: {e}"));
     session.set_expect_timeout(Some(Duration::from_secs(30)));
-    expect(&mut session, READY);
+    expect(&mut session, ready);
     session
 }
 
@@ -123,6 +128,27 @@ fn an_error_fixed_by_redefinition_then_retry() {
     let out = enter(&mut s, ":retry", READY);
     assert!(!out.contains("Error"), "{out}");
     assert!(enter(&mut s, "Y + 1000;", READY).contains("1042"));
+    s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
+    let _ = s.expect(expectrl::Eof);
+}
+
+/// AL at the prompt (`aml --lang al`): an error pauses the program as AML's do, an AL
+/// procedure redefined at the paused prompt is what `:retry` calls, and `:lang aml` reads
+/// AML on the same session.
+#[test]
+fn al_at_the_prompt_pauses_and_retries() {
+    const AL_READY: &str = "al> \r\x1b[4C";
+    const AL_PAUSED: &str = "al (paused)> \r\x1b[13C";
+    let mut s = spawn(&history_file("al"), &["--lang", "al"], AL_READY);
+    enter(&mut s, "PROCEDURE part(SCALAR n); RETURN 10/n;", AL_READY);
+    let out = enter(&mut s, "r ← 5 + part(0);", AL_PAUSED);
+    assert!(out.contains("division by zero") && out.contains("paused"), "{out}");
+    enter(&mut s, "PROCEDURE part(SCALAR n); RETURN 37;", AL_PAUSED);
+    let out = enter(&mut s, ":retry", AL_READY);
+    assert!(!out.contains("Error"), "{out}");
+    assert!(enter(&mut s, "PRINT(r + 1000);", AL_READY).contains("1042"));
+    enter(&mut s, ":lang aml", READY);
+    assert!(enter(&mut s, "DISPLAY(R * 2);", READY).contains("84"));
     s.send(ControlCode::EndOfTransmission).unwrap_or_else(|e| panic!("{e}"));
     let _ = s.expect(expectrl::Eof);
 }

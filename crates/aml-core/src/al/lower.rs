@@ -8,7 +8,7 @@
 //! The AML tree keeps the AL spans, so a runtime error points into the AL source and the
 //! trace's `/program` records AL lines.
 
-use super::ast::{AlBinOp, AlExpr, AlExprKind, AlParam, AlStmt, AlStmtKind, OnClause, WithClause};
+use super::ast::{AlBinOp, AlExpr, AlExprKind, AlParam, AlStmt, AlStmtKind, WithClause};
 use super::types::{Dim, Ty, declared, unit};
 use crate::source::Span;
 use crate::syntax::ast::{BinOp, DeclKind, Expr, ExprKind, Ident, Param, Program, Stmt, StmtKind, UnOp};
@@ -297,9 +297,7 @@ impl Lowerer<'_> {
                 let body = self.boxed(body);
                 StmtKind::For { var: var.clone(), first, last, step: Some(step), body }
             }
-            AlStmtKind::Move { arm, goal, via, directly: _, with, on } => {
-                return self.move_stmt(arm, goal, via, with, on, span);
-            }
+            AlStmtKind::Move { .. } => return self.move_stmt(s),
             AlStmtKind::Hand { open, hand, to } => {
                 let n = self.hand(hand)?;
                 let (to, ty) = self.expr(to);
@@ -491,15 +489,9 @@ impl Lowerer<'_> {
         self.subrs.push(stmt(StmtKind::Subr { name: proc_name.clone(), params, body: stmts }, span));
     }
 
-    fn move_stmt(
-        &mut self,
-        arm: &Ident,
-        goal: &AlExpr,
-        via: &[AlExpr],
-        with: &[WithClause],
-        on: &[OnClause],
-        span: Span,
-    ) -> Option<Stmt> {
+    /// A `MOVE` statement.
+    fn move_stmt(&mut self, s: &AlStmt) -> Option<Stmt> {
+        let AlStmtKind::Move { arm, .. } = &s.kind else { return None };
         // An arm moves its hand; a frame affixed to a hand moves with it (AL's MOVE bolt TO
         // beam_bore: the arm moves so that the frame arrives).
         let (n, what) = match (arm_of(&arm.name), self.affixed.get(&arm.name)) {
@@ -521,7 +513,7 @@ impl Lowerer<'_> {
             return None;
         }
         let outer = std::mem::replace(&mut self.arm_now, n);
-        let lowered = self.move_parts(n, &what, goal, via, with, on, span);
+        let lowered = self.move_parts(n, &what, s);
         self.arm_now = outer;
         lowered
     }
@@ -545,17 +537,10 @@ impl Lowerer<'_> {
         lowered
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn move_parts(
-        &mut self,
-        n: usize,
-        what: &str,
-        goal: &AlExpr,
-        via: &[AlExpr],
-        with: &[WithClause],
-        on: &[OnClause],
-        span: Span,
-    ) -> Option<Stmt> {
+    /// A `MOVE` of arm `n`'s hand (`what` empty) or of the frame `what` affixed to it.
+    fn move_parts(&mut self, n: usize, what: &str, s: &AlStmt) -> Option<Stmt> {
+        let AlStmtKind::Move { goal, via, with, on, .. } = &s.kind else { return None };
+        let span = s.span;
         let goal = self.frame_expr(goal, "MOVE's goal");
         let vias: Vec<Expr> = via.iter().map(|v| self.frame_expr(v, "a VIA point")).collect();
         let (mut departure, mut approach, mut duration) = (None, None, None);

@@ -597,6 +597,10 @@ impl Interpreter {
         let file = self.sources.add(name, text);
         let parsed = crate::al::parse_al(text);
         let mut errors: Vec<Diagnostic> = parsed.errors.iter().map(|e| Diagnostic::syntax(file, e)).collect();
+        if !errors.is_empty() {
+            // The checker would only repeat them (a procedure that did not parse is unknown).
+            return Err(errors);
+        }
         let mut context = std::mem::take(&mut self.al_context);
         let reserved = |name: &str| self.reserved_for_al(name);
         let lowered = crate::al::lower::lower(&parsed.stmts, self.arms.max(1), &mut context, &reserved);
