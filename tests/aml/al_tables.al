@@ -97,6 +97,44 @@ BEGIN tables
     IF NOT near(bolt_tip, beam_bore + 1*Z*inches) THEN ABORT("the unfixed tip moved")
   END;
 
+  { The textbook's example of AFFIX (section 9.3), as it writes it: beam_bore affixed to
+    beam and placed by the assignment after; moving the beam moves the bore with it. }
+  PROCEDURE TEST_a_frame_affixed_to_a_frame;
+  BEGIN
+    AFFIX beam_bore TO beam RIGIDLY;
+    beam_bore = FRAME(nilrot, VECTOR(1,0,0)*inches);
+    IF NOT near(beam_bore, FRAME(nilrot, VECTOR(1, 0, 0)*inches)) THEN ABORT("the bore is not where it was put");
+    { The beam 2 in along Y and turned a half turn: 20 in along and 15 across of it }
+    beam ← FRAME(ROT(Z, 180*deg), VECTOR(20, 17, 0)*inches);
+    IF NOT near(beam_bore, FRAME(ROT(Z, 90*deg), VECTOR(35, -2, 0)*inches)) THEN ABORT("the bore did not follow");
+    UNFIX beam_bore;
+    beam ← FRAME(nilrot, nilvect);
+    IF NOT near(beam_bore, FRAME(nilrot, VECTOR(35, -2, 0)*inches)) THEN ABORT("the unfixed bore moved")
+  END;
+
+  { A feature of a part the hand holds: affixed to the part, which is affixed to the hand;
+    moving the feature moves the arm. Assigning an affixed frame moves where it is held. }
+  PROCEDURE TEST_a_chain_of_affixed_frames;
+  BEGIN
+    OPEN bhand TO 2.5*inches;
+    MOVE barm TO bolt_grasp VIA A;
+    CLOSE bhand TO 0.25*inches;
+    bolt ← bolt_tip;
+    AFFIX bolt TO barm;
+    collar ← bolt * TRANS(nilrot, VECTOR(0, 0, 0.5)*inches);
+    AFFIX collar TO bolt;
+    MOVE barm TO A;
+    MOVE collar TO beam_bore + 2*Z*inches VIA over_bore;
+    IF NOT near(collar, beam_bore + 2*Z*inches) THEN ABORT("the collar is not over the bore");
+    IF NOT near(bolt, beam_bore + 1.5*Z*inches) THEN ABORT("the bolt did not come along");
+    IF NOT near(⊗, beam_bore + 2.5*Z*inches) THEN ABORT("the hand is not 1 in above the tip");
+    { Held 1 in lower than it was: the collar follows, and so does a move of it. }
+    bolt ← bolt - 1*Z*inches;
+    IF NOT near(collar, beam_bore + 1*Z*inches) THEN ABORT("the collar did not follow the bolt");
+    MOVE collar TO beam_bore + 3*Z*inches;
+    IF NOT near(⊗, beam_bore + 4.5*Z*inches) THEN ABORT("the hand did not carry the bolt 1 in lower")
+  END;
+
   { The signs of force: WITH FORCE(axis) = f is what the hand applies along the axis, and
     FORCE(axis) what it feels (Table 9.7 presses with FORCE(Z) = -10*ounces and watches for
     FORCE(Z) > 10*ounces). In free space a compliant axis seeks contact towards its

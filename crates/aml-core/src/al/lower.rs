@@ -12,7 +12,7 @@ use super::ast::{AlBinOp, AlExpr, AlExprKind, AlParam, AlStmt, AlStmtKind, WithC
 use super::types::{Dim, Ty, declared, unit};
 use crate::source::Span;
 use crate::syntax::ast::{BinOp, DeclKind, Expr, ExprKind, Ident, Param, Program, Stmt, StmtKind, UnOp};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 
 /// A problem the checker found in an AL program.
 #[derive(Clone, Debug, PartialEq)]
@@ -56,8 +56,10 @@ pub fn lower(stmts: &[AlStmt], arms: usize, context: &mut Context, reserved: &Re
         reserved: Some(reserved),
         ..Lowerer::default()
     };
+    let mut assigned = HashSet::new();
+    stmts.iter().for_each(|s| assignments(s, &mut assigned));
     for stmt in stmts {
-        lowerer.survey(stmt);
+        lowerer.survey(stmt, &assigned);
     }
     let mut body = Vec::new();
     for stmt in stmts {
@@ -104,9 +106,11 @@ struct Lowerer<'r> {
     globals: HashMap<String, Ty>,
     procs: HashMap<String, Proc>,
     scope: Option<Scope>,
-    /// Variables some AFFIX names, and the arm of the hand it affixes them to (0 for an
-    /// object of the world): their reads ask the runtime where they are now.
-    affixed: HashMap<String, usize>,
+    /// Variables some AFFIX names, and what it affixes them to: their reads ask the runtime
+    /// where they are now.
+    affixed: HashMap<String, Parent>,
+    /// Affixed variables being read (a chain of affixments), against a cycle.
+    reading: Vec<String>,
     events: BTreeSet<String>,
     first_event: Option<Span>,
     /// The arm `⊗`, `FORCE(axis)` and `TORQUE(axis)` are of: the MOVE's, else barm.
@@ -115,6 +119,17 @@ struct Lowerer<'r> {
     errors: Vec<AlError>,
     /// Names for the temporaries of MOVEs with several ON clauses.
     temps: usize,
+}
+
+/// What an AFFIX attaches a frame to.
+#[derive(Clone, Debug, PartialEq)]
+enum Parent {
+    /// The hand of an arm (1, 2): the simulator's affixed frame follows it.
+    Hand(usize),
+    /// An object of the world, by name.
+    Object,
+    /// Another frame variable: its value follows that one's.
+    Frame(String),
 }
 
 /// The names AL gives to things other than variables.
@@ -197,29 +212,46 @@ impl Lowerer<'_> {
 
     /// Events and affixed variables, found before lowering (a WAIT may come before its SIGNAL
     /// in the text; a read of a variable before its AFFIX must already ask the runtime).
-    fn survey(&mut self, s: &AlStmt) {
+    fn survey(&mut self, s: &AlStmt, assigned: &HashSet<String>) {
         match &s.kind {
             AlStmtKind::Signal(ev) | AlStmtKind::Wait(ev) => {
                 self.events.insert(ev.name.clone());
                 self.first_event.get_or_insert(s.span);
             }
             AlStmtKind::Affix { what, to, .. } => {
-                let arm = arm_of(&to.name).or_else(|| hand_of(&to.name)).unwrap_or(0);
-                self.affixed.insert(what.name.clone(), arm);
+                let parent = match arm_of(&to.name).or_else(|| hand_of(&to.name)) {
+                    Some(n) => Parent::Hand(n),
+                    None if assigned.contains(&to.name) || self.globals.contains_key(&to.name) => {
+                        Parent::Frame(to.name.clone())
+                    }
+                    None => Parent::Object,
+                };
+                match self.affixed.get(&what.name) {
+                    Some(before) if *before != parent => self.error(
+                        to.span,
+                        format!(
+                            "{} is affixed to something else elsewhere: a frame is affixed to one thing",
+                            what.name
+                        ),
+                    ),
+                    _ => {
+                        self.affixed.insert(what.name.clone(), parent);
+                    }
+                }
             }
             AlStmtKind::Block { body, .. } | AlStmtKind::DoUntil { body, .. } | AlStmtKind::Cobegin(body) => {
-                body.iter().for_each(|s| self.survey(s));
+                body.iter().for_each(|s| self.survey(s, assigned));
             }
             AlStmtKind::If { then_branch, else_branch, .. } => {
-                self.survey(then_branch);
+                self.survey(then_branch, assigned);
                 if let Some(other) = else_branch {
-                    self.survey(other);
+                    self.survey(other, assigned);
                 }
             }
             AlStmtKind::While { body, .. } | AlStmtKind::For { body, .. } | AlStmtKind::Procedure { body, .. } => {
-                self.survey(body)
+                self.survey(body, assigned)
             }
-            AlStmtKind::Move { on, .. } => on.iter().for_each(|c| self.survey(&c.action)),
+            AlStmtKind::Move { on, .. } => on.iter().for_each(|c| self.survey(&c.action, assigned)),
             _ => {}
         }
     }
@@ -311,44 +343,21 @@ impl Lowerer<'_> {
                 };
                 StmtKind::Expr(call("ABORT", vec![message], span))
             }
-            AlStmtKind::Affix { what, to, rigidly: _ } => {
-                let Some(ty) = self.var(&what.name) else {
-                    self.error(what.span, format!("{} is not assigned before it is affixed", what.name));
-                    return None;
-                };
-                self.want(ty, Ty::Frame, what.span, "AFFIX");
-                let (arm, object) = match (arm_of(&to.name).or_else(|| hand_of(&to.name)), self.var(&to.name)) {
-                    (Some(n), _) => (n, String::new()),
-                    (None, Some(_)) => {
-                        self.error(
-                            to.span,
-                            format!(
-                                "AFFIX to a frame variable ({}) is not built: affix to barm or yarm, or to an object of the world",
-                                to.name
-                            ),
-                        );
-                        return None;
-                    }
-                    (None, None) => (0, to.name.to_lowercase()),
-                };
-                if arm > self.arms {
-                    self.error(to.span, format!("{}: the robot has {} arm{}", to.name, self.arms, plural(self.arms)));
-                }
-                let args = vec![
-                    string(&what.name, what.span),
-                    int(arm as i64, to.span),
-                    string(&object, to.span),
-                    name(&what.name, what.span),
-                ];
-                StmtKind::Expr(call("AL_AFFIX", args, span))
-            }
+            AlStmtKind::Affix { what, to, rigidly: _ } => return self.affix(what, to, span),
             AlStmtKind::Unfix { what } => {
                 let Some(ty) = self.var(&what.name) else {
                     self.error(what.span, format!("{} is not assigned before it is unfixed", what.name));
                     return None;
                 };
                 self.want(ty, Ty::Frame, what.span, "UNFIX");
-                let value = call("AL_UNFIX", vec![string(&what.name, what.span), name(&what.name, what.span)], span);
+                let here = string(&what.name, what.span);
+                let value = match self.affixed.get(&what.name).cloned() {
+                    Some(Parent::Frame(parent)) => {
+                        let (parent, _) = self.name(&Ident { name: parent, span: what.span });
+                        call("AL_UNLINK", vec![here, name(&what.name, what.span), parent], span)
+                    }
+                    _ => call("AL_UNFIX", vec![here, name(&what.name, what.span)], span),
+                };
                 StmtKind::Assign { target: name(&what.name, what.span), value }
             }
             AlStmtKind::Cobegin(branches) => StmtKind::Cobegin(self.stmts(branches)),
@@ -438,7 +447,20 @@ impl Lowerer<'_> {
         } else {
             self.bind(target, ty);
         }
-        stmt(StmtKind::Assign { target: name(&target.name, target.span), value: lowered }, span)
+        let assigned = stmt(StmtKind::Assign { target: name(&target.name, target.span), value: lowered }, span);
+        // An affixed frame assigned: it is affixed from where it is put now (it follows the
+        // hand, the object or the other frame from there).
+        let here = string(&target.name, span);
+        let value = name(&target.name, target.span);
+        let moved = match self.affixed.get(&target.name).cloned() {
+            None => return assigned,
+            Some(Parent::Frame(parent)) => {
+                let (parent, _) = self.name(&Ident { name: parent, span: target.span });
+                call("AL_RELINK", vec![here, value, parent], span)
+            }
+            Some(_) => call("AL_REAFFIX", vec![here, value], span),
+        };
+        stmt(StmtKind::Block(vec![assigned, expr_stmt(moved, span)]), span)
     }
 
     fn procedure(&mut self, proc_name: &Ident, params: &[AlParam], body: &AlStmt, span: Span) {
@@ -489,31 +511,97 @@ impl Lowerer<'_> {
         self.subrs.push(stmt(StmtKind::Subr { name: proc_name.clone(), params, body: stmts }, span));
     }
 
+    /// `AFFIX what TO to`: to a hand or an object, the simulator's affixed frame; to a frame
+    /// variable, the runtime's link (from where `what` is, or from its next assignment).
+    fn affix(&mut self, what: &Ident, to: &Ident, span: Span) -> Option<Stmt> {
+        let parent = self.affixed.get(&what.name).cloned().unwrap_or(Parent::Object);
+        if let Parent::Frame(p) = &parent {
+            let Some(parent_ty) = self.var(p) else {
+                self.error(to.span, format!("{p} is not assigned before a frame is affixed to it"));
+                return None;
+            };
+            self.want(parent_ty, Ty::Frame, to.span, "AFFIX ... TO");
+            let has_value = match self.var(&what.name) {
+                Some(ty) => {
+                    self.want(ty, Ty::Frame, what.span, "AFFIX");
+                    true
+                }
+                None => {
+                    // Affixed first and placed by its next assignment (the textbook's example).
+                    self.bind(what, Ty::Frame);
+                    false
+                }
+            };
+            let (parent_now, _) = self.name(to);
+            let value = if has_value { name(&what.name, what.span) } else { int(0, what.span) };
+            let args = vec![string(&what.name, what.span), value, parent_now, int(i64::from(has_value), span)];
+            return Some(expr_stmt(call("AL_LINK", args, span), span));
+        }
+        let Some(ty) = self.var(&what.name) else {
+            self.error(what.span, format!("{} is not assigned before it is affixed", what.name));
+            return None;
+        };
+        self.want(ty, Ty::Frame, what.span, "AFFIX");
+        let (arm, object) = match parent {
+            Parent::Hand(n) => (n, String::new()),
+            _ => (0, to.name.to_lowercase()),
+        };
+        if arm > self.arms {
+            self.error(to.span, format!("{}: the robot has {} arm{}", to.name, self.arms, plural(self.arms)));
+        }
+        let args = vec![
+            string(&what.name, what.span),
+            int(arm as i64, to.span),
+            string(&object, to.span),
+            name(&what.name, what.span),
+        ];
+        Some(expr_stmt(call("AL_AFFIX", args, span), span))
+    }
+
+    /// The arm whose hand carries a frame: the hand it is affixed to, through any frames it
+    /// is affixed to in turn.
+    fn carrier(&self, frame: &str) -> Result<usize, String> {
+        let mut at = frame.to_string();
+        for _ in 0..=self.affixed.len() {
+            match self.affixed.get(&at) {
+                Some(Parent::Hand(n)) => return Ok(*n),
+                Some(Parent::Frame(p)) => at = p.clone(),
+                Some(Parent::Object) => {
+                    return Err(format!("{frame} is affixed to an object, not to a hand: MOVE cannot move it"));
+                }
+                None if at == frame => break,
+                None => return Err(format!("{frame} is affixed to {at}, which no hand carries: MOVE cannot move it")),
+            }
+        }
+        Err(format!("{frame} is not an arm (barm, yarm) nor a frame affixed to a hand"))
+    }
+
     /// A `MOVE` statement.
     fn move_stmt(&mut self, s: &AlStmt) -> Option<Stmt> {
         let AlStmtKind::Move { arm, .. } = &s.kind else { return None };
         // An arm moves its hand; a frame affixed to a hand moves with it (AL's MOVE bolt TO
         // beam_bore: the arm moves so that the frame arrives).
-        let (n, what) = match (arm_of(&arm.name), self.affixed.get(&arm.name)) {
-            (Some(n), _) => (n, String::new()),
-            (None, Some(&n)) if n > 0 => (n, arm.name.clone()),
-            (None, Some(_)) => {
-                let message = format!("{} is affixed to an object, not to a hand: MOVE cannot move it", arm.name);
-                self.error(arm.span, message);
-                return None;
-            }
-            (None, None) => {
-                let message = format!("{} is not an arm (barm, yarm) nor a frame affixed to a hand", arm.name);
-                self.error(arm.span, message);
-                return None;
-            }
+        let (n, carried) = match arm_of(&arm.name) {
+            Some(n) => (n, None),
+            None => match self.carrier(&arm.name) {
+                Ok(n) => (n, Some(arm)),
+                Err(message) => {
+                    self.error(arm.span, message);
+                    return None;
+                }
+            },
         };
         if n > self.arms {
             self.error(arm.span, format!("{}: the robot has {} arm{}", arm.name, self.arms, self.plural_arms()));
             return None;
         }
         let outer = std::mem::replace(&mut self.arm_now, n);
-        let lowered = self.move_parts(n, &what, s);
+        // Where the carried frame is as the move starts.
+        let carried = match carried {
+            Some(frame) => self.name(frame).0,
+            None => agg(Vec::new(), s.span),
+        };
+        let lowered = self.move_parts(n, carried, s);
         self.arm_now = outer;
         lowered
     }
@@ -537,8 +625,9 @@ impl Lowerer<'_> {
         lowered
     }
 
-    /// A `MOVE` of arm `n`'s hand (`what` empty) or of the frame `what` affixed to it.
-    fn move_parts(&mut self, n: usize, what: &str, s: &AlStmt) -> Option<Stmt> {
+    /// A `MOVE` of arm `n`'s hand (`carried` is `<>`) or of a frame it carries (`carried` is
+    /// where it is).
+    fn move_parts(&mut self, n: usize, carried: Expr, s: &AlStmt) -> Option<Stmt> {
         let AlStmtKind::Move { goal, via, with, on, .. } = &s.kind else { return None };
         let span = s.span;
         let goal = self.frame_expr(goal, "MOVE's goal");
@@ -589,7 +678,7 @@ impl Lowerer<'_> {
         };
         let args = vec![
             int(n as i64, span),
-            string(what, span),
+            carried,
             goal,
             agg(vias, span),
             departure.unwrap_or_else(none),
@@ -684,10 +773,20 @@ impl Lowerer<'_> {
         let span = id.span;
         let n = id.name.as_str();
         if let Some(ty) = self.var(n) {
-            if self.affixed.contains_key(n) {
-                return (call("AL_VALUE", vec![string(n, span), name(n, span)], span), ty);
-            }
-            return (name(n, span), ty);
+            return match self.affixed.get(n).cloned() {
+                None => (name(n, span), ty),
+                Some(Parent::Frame(parent)) => {
+                    if self.reading.iter().any(|r| r == n) {
+                        self.error(span, format!("{n} is affixed to itself, through {}", self.reading.join(", ")));
+                        return (name(n, span), ty);
+                    }
+                    self.reading.push(n.to_string());
+                    let (parent, _) = self.name(&Ident { name: parent, span });
+                    self.reading.pop();
+                    (call("AL_FOLLOW", vec![string(n, span), name(n, span), parent], span), ty)
+                }
+                Some(_) => (call("AL_VALUE", vec![string(n, span), name(n, span)], span), ty),
+            };
         }
         let axis = |v: [i64; 3]| agg(v.iter().map(|&c| int(c, span)).collect(), span);
         match n {
@@ -977,6 +1076,31 @@ impl Lowerer<'_> {
             AlExprKind::Name(id) if self.var(&id.name).is_none() => unit(&id.name),
             _ => None,
         }
+    }
+}
+
+/// The names a statement assigns, anywhere in it.
+fn assignments(s: &AlStmt, names: &mut HashSet<String>) {
+    match &s.kind {
+        AlStmtKind::Assign { target, .. } => {
+            names.insert(target.name.clone());
+        }
+        AlStmtKind::For { var, body, .. } => {
+            names.insert(var.name.clone());
+            assignments(body, names);
+        }
+        AlStmtKind::Block { body, .. } | AlStmtKind::DoUntil { body, .. } | AlStmtKind::Cobegin(body) => {
+            body.iter().for_each(|s| assignments(s, names));
+        }
+        AlStmtKind::If { then_branch, else_branch, .. } => {
+            assignments(then_branch, names);
+            if let Some(other) = else_branch {
+                assignments(other, names);
+            }
+        }
+        AlStmtKind::While { body, .. } | AlStmtKind::Procedure { body, .. } => assignments(body, names),
+        AlStmtKind::Move { on, .. } => on.iter().for_each(|c| assignments(&c.action, names)),
+        _ => {}
     }
 }
 
