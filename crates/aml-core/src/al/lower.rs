@@ -959,12 +959,29 @@ impl Lowerer<'_> {
         let (lb, tb) = self.expr(b);
         use Ty::{Bool, Frame, Rot, Scalar, Str, Unknown, Vector};
         if ta == Unknown || tb == Unknown {
-            let ty = match op {
-                AlBinOp::Eq | AlBinOp::Ne | AlBinOp::Lt | AlBinOp::Le | AlBinOp::Gt | AlBinOp::Ge => Bool,
-                AlBinOp::And | AlBinOp::Or => Bool,
-                _ => Unknown,
+            // Not known until it runs (a recursive procedure's value): AML's operation on
+            // numbers and vectors, unchecked; after an error it is never run.
+            let (ty, aml) = match op {
+                AlBinOp::Eq => (Bool, BinOp::Eq),
+                AlBinOp::Ne => (Bool, BinOp::Ne),
+                AlBinOp::Lt => (Bool, BinOp::Lt),
+                AlBinOp::Le => (Bool, BinOp::Le),
+                AlBinOp::Gt => (Bool, BinOp::Gt),
+                AlBinOp::Ge => (Bool, BinOp::Ge),
+                AlBinOp::And => (Bool, BinOp::And),
+                AlBinOp::Or => (Bool, BinOp::Or),
+                AlBinOp::Add => (Unknown, BinOp::Add),
+                AlBinOp::Sub => (Unknown, BinOp::Sub),
+                AlBinOp::Mul => (Unknown, BinOp::Mul),
+                AlBinOp::Div => (Unknown, BinOp::Div),
+                AlBinOp::Wrt => {
+                    return (
+                        call("DOT", vec![e(ExprKind::Call(Box::new(lb), vec![int(2, span)]), span), la], span),
+                        Unknown,
+                    );
+                }
             };
-            return (int(0, span), ty);
+            return (binary(aml, la, lb, span), ty);
         }
         let mismatch = |this: &mut Lowerer<'_>| {
             this.error(span, format!("{} of {ta} and {tb}: AL has no such operation", describe(op)));

@@ -21,6 +21,10 @@ BEGIN frames
   PROCEDURE lifted(FRAME f, DISTANCE SCALAR by);
     RETURN f + by*Z;
   PRINT("lifted", lifted(beam, 2*inches));
+  { A recursive procedure: its value's type is known once it has returned. }
+  PROCEDURE fact(SCALAR k);
+    IF k ≤ 1 THEN RETURN 1 ELSE RETURN k * fact(k - 1);
+  PRINT("fact", fact(5));
   total ← 0*inches;
   FOR i ← 1 STEP 2 UNTIL 7 DO total ← total + i*inches;
   PRINT("total", total);
