@@ -903,11 +903,13 @@ impl Lowerer<'_> {
                 if !arity(self, 1) {
                     return unknown;
                 }
-                let Ty::Scalar(d) = tys[0] else {
-                    if tys[0] != Ty::Unknown {
-                        self.error(args[0].span, format!("{n} needs a scalar, found {}", tys[0]));
+                let d = match tys[0] {
+                    Ty::Scalar(d) => d,
+                    Ty::Unknown => return (call(n, exprs, span), Ty::Unknown),
+                    other => {
+                        self.error(args[0].span, format!("{n} needs a scalar, found {other}"));
+                        return unknown;
                     }
-                    return unknown;
                 };
                 let d = if n == "SQRT" {
                     d.sqrt().unwrap_or_else(|| {
@@ -923,11 +925,14 @@ impl Lowerer<'_> {
                 if !arity(self, 1) {
                     return unknown;
                 }
-                let Ty::Vector(d) = tys[0] else {
-                    self.want(tys[0], Ty::Vector(Dim::NONE), args[0].span, n);
-                    return unknown;
-                };
-                (call("NORM", exprs, span), Ty::Scalar(d))
+                match tys[0] {
+                    Ty::Vector(d) => (call("NORM", exprs, span), Ty::Scalar(d)),
+                    Ty::Unknown => (call("NORM", exprs, span), Ty::Unknown),
+                    other => {
+                        self.error(args[0].span, format!("{n} needs a vector, found {other}"));
+                        unknown
+                    }
+                }
             }
             "INV" => {
                 if !arity(self, 1) {

@@ -24,7 +24,7 @@ BEGIN frames
   { A recursive procedure: its value's type is known once it has returned. }
   PROCEDURE fact(SCALAR k);
     IF k ≤ 1 THEN RETURN 1 ELSE RETURN k * fact(k - 1);
-  PRINT("fact", fact(5));
+  PRINT("fact", fact(5), ABS(0 - fact(3)), MAGNITUDE(fact(2)*Z), fact(2)*inches + 1*inches);
   total ← 0*inches;
   FOR i ← 1 STEP 2 UNTIL 7 DO total ← total + i*inches;
   PRINT("total", total);
