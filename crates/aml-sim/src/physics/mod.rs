@@ -23,6 +23,7 @@ use rapier3d::prelude::{
 };
 use std::collections::HashMap;
 
+pub mod clearance;
 mod faults;
 mod free_ticks;
 mod robot_contacts;
