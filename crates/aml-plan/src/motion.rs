@@ -409,7 +409,7 @@ mod tests {
 
     #[test]
     fn a_path_goes_round_the_wall_and_every_segment_is_clear() {
-        let path = run(1, wall).expect("a path");
+        let path = run(1, wall).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(path.waypoints.first(), Some(&vec![1.0, 1.0]));
         assert_eq!(path.waypoints.last(), Some(&vec![9.0, 1.0]));
         assert!(densely_clear(&path, bare_wall));
@@ -423,14 +423,14 @@ mod tests {
     fn the_same_seed_gives_the_same_path_and_others_valid_ones() {
         assert_eq!(run(7, wall), run(7, wall));
         for seed in 0..20 {
-            let path = run(seed, wall).expect("a path");
+            let path = run(seed, wall).unwrap_or_else(|e| panic!("{e}"));
             assert!(densely_clear(&path, bare_wall), "seed {seed}");
         }
     }
 
     #[test]
     fn a_clear_straight_line_is_the_path() {
-        let path = run(1, |_| true).expect("a path");
+        let path = run(1, |_| true).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(path.waypoints, vec![vec![1.0, 1.0], vec![9.0, 1.0]]);
         assert_eq!(path.samples, 0);
     }
@@ -484,7 +484,8 @@ mod tests {
         let mut test = |q: &[f64]| grown(q, 0.1);
         let start = [5.0, 15.0, 2.0, 0.0, 0.0, 0.0];
         let goal = [35.0, 15.0, 2.0, 90.0, 0.0, 0.0];
-        let path = plan(&space, &start, &goal, &Limits::default(), 3, &mut test, &|| false).expect("a path");
+        let path =
+            plan(&space, &start, &goal, &Limits::default(), 3, &mut test, &|| false).unwrap_or_else(|e| panic!("{e}"));
         for w in path.waypoints.windows(2) {
             for i in 0..=2000 {
                 let t = f64::from(i) / 2000.0;

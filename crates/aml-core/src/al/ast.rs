@@ -210,6 +210,27 @@ pub enum AlBinOp {
 }
 
 impl AlBinOp {
+    /// AML's operator of the same meaning on numbers (and, for `+ - * /`, on vectors);
+    /// `None` for `WRT`, which AML has no operator for.
+    pub fn aml(self) -> Option<crate::syntax::ast::BinOp> {
+        use crate::syntax::ast::BinOp;
+        Some(match self {
+            AlBinOp::Mul => BinOp::Mul,
+            AlBinOp::Div => BinOp::Div,
+            AlBinOp::Add => BinOp::Add,
+            AlBinOp::Sub => BinOp::Sub,
+            AlBinOp::Wrt => return None,
+            AlBinOp::Eq => BinOp::Eq,
+            AlBinOp::Ne => BinOp::Ne,
+            AlBinOp::Lt => BinOp::Lt,
+            AlBinOp::Le => BinOp::Le,
+            AlBinOp::Gt => BinOp::Gt,
+            AlBinOp::Ge => BinOp::Ge,
+            AlBinOp::And => BinOp::And,
+            AlBinOp::Or => BinOp::Or,
+        })
+    }
+
     /// As AL writes it.
     pub fn as_str(self) -> &'static str {
         match self {
