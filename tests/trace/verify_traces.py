@@ -340,6 +340,42 @@ def verify_killed(aml, path, label):
     print(f"ok: {label}: killed at {printed:.3f} s, {len(recovered)} ticks recovered, up to {last:.3f} s")
 
 
+def verify_free_moves(path, label, planned):
+    """FREEMOVE's moves (a /motion start with `via`, the path's corners) touched nothing: at
+    every tick of each, the hand's and the fingers' force sensors read within 1.5 ozf of what
+    they read as it started (a part held weighs on the wrist, and its grip on the fingers, all
+    along; a touch would add to them). `planned` such moves are expected."""
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
+        running, first, worst, moves, ticks = {}, None, 0.0, 0, 0
+        for _, channel, message, decoded in reader.iter_decoded_messages(topics=["/motion", "/sensors"],
+                                                                          log_time_order=True):
+            data = shape(decoded) if isinstance(decoded, Message) else decoded
+            if channel.topic == "/motion":
+                if data.get("event") == "start" and data.get("via"):
+                    joints = len(data["joints"])
+                    check(len(data["via"]) % joints == 0, f"{label}: move {data['move']}'s via is not whole corners")
+                    running[data["move"]] = None
+                    moves += 1
+                elif data.get("event") == "end" and data.get("move") in running:
+                    check(data.get("reason") == "done", f"{label}: free move {data['move']} ended {data.get('reason')}")
+                    del running[data["move"]]
+            elif running:
+                values = data["values"]
+                forces = {k: values[k] for k in ("FX", "FY", "FZ", "SLP", "SRP")}
+                for number, start in running.items():
+                    if start is None:
+                        running[number] = forces
+                        continue
+                    ticks += 1
+                    for k, v in forces.items():
+                        if abs(v - start[k]) > worst:
+                            worst, first = abs(v - start[k]), (number, k, message.log_time / 1e9)
+    check(moves == planned, f"{label}: {moves} free moves (with via), expected {planned}")
+    check(worst <= 1.5, f"{label}: a free move touched something: {worst:.2f} ozf change at {first}")
+    print(f"ok: {label}: {moves} free moves, {ticks} ticks, forces within {worst:.3f} ozf of their start")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--aml", required=True)
@@ -373,6 +409,9 @@ def main():
         # AL: Table 9.7 as printed (it prints nothing: no /log).
         ("table-9-7", ["--world", "robots/al_insertion.toml", "scripts/table_9_7.al"], 0,
          [c for c in CHANNELS if c != "/log"], ["protobuf"]),
+        # FREEMOVE over a wall, empty and carrying the bolt: /motion's via (its corners).
+        ("freemove", ["--world", "tests/worlds/wall.toml", "scripts/freemove.aml"], 0,
+         [c for c in CHANNELS if c != "/monitor"], ["protobuf", "json"]),
     ]
     for label, run_args, status, expect, encodings in runs:
         shaped = {}
@@ -383,6 +422,9 @@ def main():
             shaped[encoding] = verify_finished(path, label, foxglove, expect, encoding, protos)
         if len(shaped) == 2 and all(shaped.values()):
             compare_encodings(label, shaped["protobuf"], shaped["json"])
+        if label == "freemove":
+            for encoding in encodings:
+                verify_free_moves(os.path.join(out, f"{label}.{encoding}.mcap"), f"{label} ({encoding})", 2)
     verify_killed(aml, os.path.join(out, "killed.mcap"), "killed")
     if failures:
         print(f"{len(failures)} check(s) failed")

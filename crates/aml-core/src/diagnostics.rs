@@ -41,6 +41,8 @@ pub enum ErrorKind {
     Collision,
     /// No joint solution for a frame.
     Reach,
+    /// No collision-free path to the goal within the planning limit (`FREEMOVE`).
+    NoPath,
     /// Any other fault the robot reports.
     Robot,
     /// No plan: the task is unsolvable, or the search gave up (`PLAN`, `PLANEX`).
@@ -77,6 +79,7 @@ impl ErrorKind {
             ErrorKind::Limit => "LIMIT",
             ErrorKind::Collision => "COLLISION",
             ErrorKind::Reach => "REACH",
+            ErrorKind::NoPath => "NOPATH",
             ErrorKind::Robot => "ROBOT",
             ErrorKind::Plan => "PLAN",
             ErrorKind::Deadlock => "DEADLOCK",
@@ -93,7 +96,7 @@ impl ErrorKind {
     }
 
     /// Every kind, in declaration order.
-    pub const ALL: [ErrorKind; 22] = [
+    pub const ALL: [ErrorKind; 23] = [
         ErrorKind::Name,
         ErrorKind::Type,
         ErrorKind::Shape,
@@ -109,6 +112,7 @@ impl ErrorKind {
         ErrorKind::Limit,
         ErrorKind::Collision,
         ErrorKind::Reach,
+        ErrorKind::NoPath,
         ErrorKind::Robot,
         ErrorKind::Plan,
         ErrorKind::Deadlock,
@@ -142,6 +146,7 @@ impl ErrorKind {
             ErrorKind::Limit => "joint limit",
             ErrorKind::Collision => "protective stop",
             ErrorKind::Reach => "out of reach",
+            ErrorKind::NoPath => "no path",
             ErrorKind::Robot => "robot fault",
             ErrorKind::Plan => "no plan",
             ErrorKind::Deadlock => "deadlock",

@@ -241,6 +241,10 @@ pub struct MoveRequest {
     pub joints: Vec<usize>,
     /// Absolute targets, one per joint, within travel (in or deg).
     pub targets: Vec<f64>,
+    /// Positions of the same joints the move passes through first, in order (a planned
+    /// path's corners, `FREEMOVE`'s): the arm goes straight from each to the next in joint
+    /// space, coming to rest at each, all joints synchronised on every segment.
+    pub via: Vec<Vec<f64>>,
     /// The move's own profiles: none (the joints' own limits, scaled by `speed`), one for
     /// every joint (each in its own units), or one per joint of `joints`.
     pub profiles: Vec<Profile>,
@@ -328,6 +332,10 @@ pub enum RobotFault {
         /// The joint that alone takes longest.
         slowest: String,
     },
+    /// No collision-free path (`FREEMOVE`): the start or the goal is not clear, or the
+    /// planner found none within its limit.
+    #[error("{0}")]
+    NoPath(String),
     /// The stop flag was raised during the motion; the arm has decelerated to a stop.
     #[error("the motion was stopped")]
     Stopped,
@@ -343,6 +351,7 @@ impl RobotFault {
             RobotFault::Limit { .. } | RobotFault::Duration { .. } => ErrorKind::Limit,
             RobotFault::Collision { .. } => ErrorKind::Collision,
             RobotFault::Reach { .. } => ErrorKind::Reach,
+            RobotFault::NoPath(_) => ErrorKind::NoPath,
             RobotFault::Stopped => return stop.error(),
             RobotFault::Other(_) => ErrorKind::Robot,
         };
@@ -369,6 +378,14 @@ pub trait Robot: Send {
     fn solve(&self, arm: usize, frame: &Frame) -> Result<Vec<f64>, RobotFault>;
     /// Carries out a validated move.
     fn execute_move(&mut self, request: &MoveRequest, stop: &StopFlag) -> Result<MoveOutcome, RobotFault>;
+    /// A path for `joints` from where they are now to `targets` (within travel), keeping the
+    /// robot, its gripper and what it holds clear of the world as it is now by a margin (the
+    /// robot's own): the corners a move passes through on the way ([`MoveRequest::via`]),
+    /// none when the straight move is clear, or a `NoPath` fault. It polls `stop`.
+    fn plan_path(&mut self, joints: &[usize], targets: &[f64], stop: &StopFlag) -> Result<Vec<Vec<f64>>, RobotFault> {
+        let _ = (joints, targets, stop);
+        Err(RobotFault::Other(format!("{} has no model of its world to plan a path in", self.info().name)))
+    }
     /// Lets `seconds` of simulated time pass with the arm holding still.
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault>;
     /// Simulated seconds since the start.

@@ -4,17 +4,22 @@
 //! "clear" means: the arm, its gripper and what it holds kept a margin from the world) is
 //! the caller's; this module knows only points of a box in R^n.
 //!
-//! Segments are checked at configurations a resolution apart, so a path is clear between
-//! them only if the test keeps a margin larger than the resolution (the caller's clearance
-//! margin: 0.1 in against checks 0.05 apart). Deterministic: the same space, endpoints,
-//! limits, seed and test give the same path, on every machine (the generator is SplitMix64;
-//! nothing depends on time or addresses).
+//! The test of a configuration gives its room: `None` when it is not clear, else how far
+//! every point of the arm may move from it and stay clear (the caller's distance from the
+//! world less what it keeps in reserve). A joint's weight is how far one unit of it can move
+//! a point, so the weighted sum of the joints' changes bounds how far any point moves; a
+//! segment is checked by marching along it, each step as long as the room at the last
+//! configuration allows and at least the resolution (a bool test gives no room: then the
+//! checks are a resolution apart, and the test must keep a margin larger than the
+//! resolution). In open space one check covers a whole step; near obstacles they close up.
+//! Deterministic: the same space, endpoints, limits, seed and test give the same path, on
+//! every machine (the generator is SplitMix64; nothing depends on time or addresses).
 
 use thiserror::Error;
 
 /// The configuration space: a box of joint values, and how far one unit of each joint
-/// counts (so inches and degrees can share a metric: a weight of 0.05 on a joint in degrees
-/// makes 20 degrees as far as 1 inch).
+/// counts: at most how far it moves a point of the arm (so inches and degrees share a
+/// metric: a weight of 0.05 on a joint in degrees makes 20 degrees as far as 1 inch).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Space {
     /// The least value of each joint.
@@ -59,8 +64,8 @@ pub struct Limits {
     pub max_samples: usize,
     /// The longest step a tree grows by (weighted distance).
     pub step: f64,
-    /// A segment is clear when configurations along it this far apart (weighted distance)
-    /// and its ends are: the check's resolution.
+    /// The shortest step between the configurations checked along a segment (in the units
+    /// the weights measure: how far a point moves), whatever room the test gives.
     pub resolution: f64,
     /// Shortcuts tried on the path found.
     pub shortcuts: usize,
@@ -146,35 +151,36 @@ impl SplitMix64 {
 /// The test of configurations, counted.
 struct Checker<'a> {
     space: &'a Space,
-    clear: &'a mut dyn FnMut(&[f64]) -> bool,
+    clear: &'a mut dyn FnMut(&[f64]) -> Option<f64>,
     resolution: f64,
     checks: usize,
 }
 
 impl Checker<'_> {
-    fn point(&mut self, q: &[f64]) -> bool {
+    /// The room a configuration has (`None`: it is not clear).
+    fn point(&mut self, q: &[f64]) -> Option<f64> {
         self.checks += 1;
         (self.clear)(q)
     }
 
-    /// Whether the segment from `a` (taken as clear) to `b` is: every configuration along it
-    /// at most `resolution` apart, and `b`.
+    /// Whether the segment from `a` to `b` is clear: marching from `a`, each configuration
+    /// checked says how far the next may be (its room: no point of the arm moves farther
+    /// than the weighted sum of the joints' changes), at least `resolution`; `b` last.
     fn segment(&mut self, a: &[f64], b: &[f64]) -> bool {
-        let n = (self.space.distance(a, b) / self.resolution).ceil().max(1.0) as usize;
-        let mut q = vec![0.0; a.len()];
-        // Coarse to fine (midpoints first) finds a collision sooner; every point is tried.
-        let mut order: Vec<usize> = (1..=n).collect();
-        order.sort_by_key(|&i| (std::cmp::Reverse(i.trailing_zeros()), i));
-        for i in order {
-            let t = i as f64 / n as f64;
-            for (k, x) in q.iter_mut().enumerate() {
-                *x = a[k] + (b[k] - a[k]) * t;
+        // The most any point moves per unit of the segment's parameter.
+        let sweep: f64 = a.iter().zip(b).zip(&self.space.weights).map(|((x, y), w)| w * (y - x).abs()).sum();
+        let mut q = a.to_vec();
+        let mut t = 0.0;
+        loop {
+            let Some(room) = self.point(&q) else { return false };
+            if t >= 1.0 || sweep == 0.0 {
+                return true;
             }
-            if !self.point(&q) {
-                return false;
+            t = (t + room.max(self.resolution) / sweep).min(1.0);
+            for (k, x) in q.iter_mut().enumerate() {
+                *x = if t >= 1.0 { b[k] } else { a[k] + (b[k] - a[k]) * t };
             }
         }
-        true
     }
 }
 
@@ -255,7 +261,7 @@ pub fn plan(
     goal: &[f64],
     limits: &Limits,
     seed: u64,
-    clear: &mut dyn FnMut(&[f64]) -> bool,
+    clear: &mut dyn FnMut(&[f64]) -> Option<f64>,
     stop: &dyn Fn() -> bool,
 ) -> Result<Path, MotionError> {
     if space.upper.len() != space.dim() || space.weights.len() != space.dim() || space.dim() == 0 {
@@ -270,10 +276,10 @@ pub fn plan(
     space.check("start", start)?;
     space.check("goal", goal)?;
     let mut checker = Checker { space, clear, resolution: limits.resolution, checks: 0 };
-    if !checker.point(start) {
+    if checker.point(start).is_none() {
         return Err(MotionError::StartBlocked);
     }
-    if !checker.point(goal) {
+    if checker.point(goal).is_none() {
         return Err(MotionError::GoalBlocked);
     }
     if checker.segment(start, goal) {
@@ -287,8 +293,7 @@ pub fn plan(
         if samples % 64 == 0 && stop() {
             return Err(MotionError::Stopped);
         }
-        let target: Vec<f64> =
-            space.lower.iter().zip(&space.upper).map(|(lo, hi)| lo + (hi - lo) * rng.unit()).collect();
+        let target = sample(space, start, goal, &mut rng, samples % 2 == 0);
         let grown = match extend(&mut a, &mut checker, limits.step, &target) {
             Grown::Reached(i) | Grown::Advanced(i) => i,
             Grown::Trapped => {
@@ -324,13 +329,38 @@ pub fn plan(
     Err(MotionError::NoPath { samples: limits.max_samples })
 }
 
+/// A random configuration: uniform in the space, or (`near`) uniform in a box round a
+/// random point of the straight line from `start` to `goal`, reaching as far from it in each
+/// joint as the two are apart (in the metric), clamped to the space. Half the samples near
+/// the line keep the path from wandering far in joints that need not move (a wrist turned
+/// half round on the way over a wall); the other half, uniform, keep the search complete.
+fn sample(space: &Space, start: &[f64], goal: &[f64], rng: &mut SplitMix64, near: bool) -> Vec<f64> {
+    if !near {
+        return space.lower.iter().zip(&space.upper).map(|(lo, hi)| lo + (hi - lo) * rng.unit()).collect();
+    }
+    let reach = space.distance(start, goal);
+    let u = rng.unit();
+    (0..space.dim())
+        .map(|k| {
+            let on_line = start[k] + (goal[k] - start[k]) * u;
+            let spread = reach / space.weights[k];
+            (on_line + spread * (2.0 * rng.unit() - 1.0)).clamp(space.lower[k], space.upper[k])
+        })
+        .collect()
+}
+
 /// The path shortened: `rounds` times, two random points on it (on its segments, not only
-/// its waypoints) are joined straight when that segment is clear; then waypoints whose
-/// neighbours see each other are dropped. Never longer than it was.
+/// its waypoints) are joined when that is shorter and clear: every other round straight
+/// (every joint at once), and in the others in one joint only, that joint going evenly
+/// from its value at one point to its value at the other while the rest keep to the path
+/// (a partial shortcut: it takes out a wrist's wandering the straight shortcut cannot,
+/// as the other joints' detour is still needed). Then waypoints whose neighbours see each
+/// other are dropped. Never longer than it was.
 fn shortcut(mut path: Vec<Vec<f64>>, checker: &mut Checker<'_>, rng: &mut SplitMix64, rounds: usize) -> Vec<Vec<f64>> {
     let space = checker.space;
     let lerp = |a: &[f64], b: &[f64], t: f64| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect() };
-    for _ in 0..rounds {
+    let length = |points: &[Vec<f64>]| points.windows(2).map(|w| space.distance(&w[0], &w[1])).sum::<f64>();
+    for round in 0..rounds {
         if path.len() < 3 {
             break;
         }
@@ -338,21 +368,35 @@ fn shortcut(mut path: Vec<Vec<f64>>, checker: &mut Checker<'_>, rng: &mut SplitM
         if i > j {
             std::mem::swap(&mut i, &mut j);
         }
+        let (s, t) = (rng.unit(), rng.unit());
+        let joint = rng.below(space.dim());
         if j < i + 1 {
             continue;
         }
-        let (s, t) = (rng.unit(), rng.unit());
         let p = lerp(&path[i], &path[i + 1], s);
         let q = lerp(&path[j], &path[j + 1], t);
-        // What it replaces: p to path[i+1] ... path[j] to q.
-        let mut before = space.distance(&p, &path[i + 1]) + space.distance(&path[j], &q);
-        before += path[i + 1..=j].windows(2).map(|w| space.distance(&w[0], &w[1])).sum::<f64>();
-        if space.distance(&p, &q) + 1e-12 >= before || !checker.segment(&p, &q) {
+        // What it replaces: p, path[i+1] ... path[j], q.
+        let mut old = vec![p.clone()];
+        old.extend_from_slice(&path[i + 1..=j]);
+        old.push(q.clone());
+        let before = length(&old);
+        let new = if round % 2 == 0 {
+            vec![p, q]
+        } else {
+            // The joint evenly along the old stretch, by its length.
+            let mut new = old.clone();
+            let mut along = 0.0;
+            for k in 1..new.len() - 1 {
+                along += space.distance(&old[k - 1], &old[k]);
+                new[k][joint] = p[joint] + (q[joint] - p[joint]) * (along / before.max(f64::MIN_POSITIVE));
+            }
+            new
+        };
+        if length(&new) + 1e-9 >= before || !new.windows(2).all(|w| checker.segment(&w[0], &w[1])) {
             continue;
         }
         let mut shorter = path[..=i].to_vec();
-        shorter.push(p);
-        shorter.push(q);
+        shorter.extend(new);
         shorter.extend_from_slice(&path[j + 1..]);
         path = shorter;
     }
@@ -392,9 +436,13 @@ mod tests {
         wall_by(q, 0.0)
     }
 
+    /// A yes-or-no test as the planner takes it: no room beyond the resolution.
+    fn room(clear: impl Fn(&[f64]) -> bool) -> impl FnMut(&[f64]) -> Option<f64> {
+        move |q| clear(q).then_some(0.0)
+    }
+
     fn run(seed: u64, clear: fn(&[f64]) -> bool) -> Result<Path, MotionError> {
-        let mut test = clear;
-        plan(&square(), &[1.0, 1.0], &[9.0, 1.0], &Limits::default(), seed, &mut test, &|| false)
+        plan(&square(), &[1.0, 1.0], &[9.0, 1.0], &Limits::default(), seed, &mut room(clear), &|| false)
     }
 
     /// Every segment checked far more finely than the planner did.
@@ -439,7 +487,7 @@ mod tests {
     fn no_path_blocked_ends_and_bad_input_are_errors() {
         // The goal walled in: a box round (9, 1).
         let boxed = |q: &[f64]| !(q[0] >= 7.5 && q[1] <= 2.5 && !(q[0] > 8.0 && q[1] < 2.0));
-        let mut test = boxed;
+        let mut test = room(boxed);
         let limits = Limits { max_samples: 300, ..Limits::default() };
         let result = plan(&square(), &[1.0, 1.0], &[9.0, 1.0], &limits, 1, &mut test, &|| false);
         assert_eq!(result, Err(MotionError::NoPath { samples: 300 }));
@@ -447,7 +495,7 @@ mod tests {
         assert_eq!(run(1, blocked), Err(MotionError::StartBlocked));
         let blocked = |q: &[f64]| q[0] < 8.0;
         assert_eq!(run(1, blocked), Err(MotionError::GoalBlocked));
-        let mut free = |_: &[f64]| true;
+        let mut free = room(|_| true);
         let outside = plan(&square(), &[1.0, 11.0], &[9.0, 1.0], &Limits::default(), 1, &mut free, &|| false);
         assert!(matches!(outside, Err(MotionError::Input(m)) if m.contains("joint 2 of the start is 11")));
         let short = plan(&square(), &[1.0], &[9.0, 1.0], &Limits::default(), 1, &mut free, &|| false);
@@ -461,8 +509,7 @@ mod tests {
 
     #[test]
     fn a_stop_stops_the_search() {
-        let never = |q: &[f64]| q[0] < 5.0 || q[0] > 5.5;
-        let mut test = never;
+        let mut test = room(|q| q[0] < 5.0 || q[0] > 5.5);
         let wide = Space { lower: vec![0.0, -1e6], upper: vec![10.0, 1e6], weights: vec![1.0, 1.0] };
         let result = plan(&wide, &[1.0, 1.0], &[9.0, 1.0], &Limits::default(), 1, &mut test, &|| true);
         assert_eq!(result, Err(MotionError::Stopped));
@@ -481,7 +528,7 @@ mod tests {
             !((15.0 - m..=25.0 + m).contains(&q[0]) && (5.0 - m..=25.0 + m).contains(&q[1]) && q[2] <= 18.0 + m)
         };
         let obstacle = |q: &[f64]| grown(q, 0.0);
-        let mut test = |q: &[f64]| grown(q, 0.1);
+        let mut test = room(|q| grown(q, 0.1));
         let start = [5.0, 15.0, 2.0, 0.0, 0.0, 0.0];
         let goal = [35.0, 15.0, 2.0, 90.0, 0.0, 0.0];
         let path =
@@ -495,5 +542,28 @@ mod tests {
         }
         // Over the box (z above 18) or round it (y outside 5..25): not far from the shortest.
         assert!(path.length(&space) < 1.5 * (30.0f64.hypot(32.0) + 4.5), "{}", path.length(&space));
+    }
+
+    /// A test that gives its room (the distance from a disc, less half the margin) is
+    /// checked far less often than a yes-or-no one on the same disc, and its path is as clear.
+    #[test]
+    fn room_lets_the_checks_stride_in_open_space() {
+        let distance = |q: &[f64]| (q[0] - 5.0).hypot(q[1] - 5.0) - 2.0;
+        let mut with_room = |q: &[f64]| (distance(q) > 0.1).then(|| distance(q) - 0.05);
+        let mut yes_or_no = room(|q| distance(q) > 0.1);
+        let (start, goal) = ([1.0, 5.0], [9.0, 5.0]);
+        let limits = Limits::default();
+        let strided = plan(&square(), &start, &goal, &limits, 1, &mut with_room, &|| false);
+        let strided = strided.unwrap_or_else(|e| panic!("{e}"));
+        let dense = plan(&square(), &start, &goal, &limits, 1, &mut yes_or_no, &|| false);
+        let dense = dense.unwrap_or_else(|e| panic!("{e}"));
+        assert!(strided.checks * 3 < dense.checks, "{} against {}", strided.checks, dense.checks);
+        for w in strided.waypoints.windows(2) {
+            for i in 0..=1000 {
+                let t = f64::from(i) / 1000.0;
+                let q = [w[0][0] + (w[1][0] - w[0][0]) * t, w[0][1] + (w[1][1] - w[0][1]) * t];
+                assert!(distance(&q) > 0.05 - 1e-9, "{q:?}");
+            }
+        }
     }
 }

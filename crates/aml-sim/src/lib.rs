@@ -39,5 +39,5 @@ pub mod world;
 pub use description::{DescriptionError, RobotModel};
 pub use observe::{SimObserver, SimState};
 pub use session::Session;
-pub use sim::{SafetyParams, Sim, SimOptions, SimRobot};
+pub use sim::{FreeSpace, Planned, SafetyParams, Sim, SimOptions, SimRobot};
 pub use world::{World, WorldError};

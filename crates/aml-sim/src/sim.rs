@@ -48,8 +48,10 @@ mod compliance;
 mod faults;
 mod frames;
 mod motion;
+mod planning;
 mod robot;
 use compliance::ForceLoop;
+pub use planning::{FreeSpace, Planned};
 pub use robot::{SimRobot, panic_message};
 
 /// Newtons in one ounce-force.

@@ -211,6 +211,71 @@ impl Profile {
     }
 }
 
+/// A move through corners (a planned path's): one [`Profile`] per straight segment, run one
+/// after another, each coming to rest at its end, so the joints stay on the segments
+/// between the corners (where the path was checked). A path of one segment is that
+/// segment's profile exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Path {
+    segments: Vec<Profile>,
+    /// When each segment starts (s after the path's start).
+    starts: Vec<f64>,
+    /// Stopped early: the segment stopped in is the last.
+    stopped: bool,
+}
+
+impl Path {
+    /// The segments in order; the first starts at rest where the path starts, each next
+    /// where the one before ends.
+    pub fn new(segments: Vec<Profile>) -> Path {
+        let mut starts = Vec::with_capacity(segments.len());
+        let mut t = 0.0;
+        for segment in &segments {
+            starts.push(t);
+            t += segment.duration();
+        }
+        Path { segments, starts, stopped: false }
+    }
+
+    /// The segment running at `t`, and the time into it.
+    fn at(&self, t: f64) -> Option<(usize, f64)> {
+        let i = self.starts.iter().rposition(|&start| start <= t).unwrap_or(0);
+        Some((i, t - self.starts.get(i)?))
+    }
+
+    /// Seconds from start to rest (shorter once stopped early).
+    pub fn duration(&self) -> f64 {
+        match (self.starts.last(), self.segments.last()) {
+            (Some(start), Some(last)) => start + last.duration(),
+            _ => 0.0,
+        }
+    }
+
+    /// Joint positions at `t` seconds after the start (clamped to the path's time span).
+    pub fn positions(&self, t: f64) -> Vec<f64> {
+        match self.at(t) {
+            Some((i, local)) => self.segments[i].positions(local),
+            None => Vec::new(),
+        }
+    }
+
+    /// Stops the path early: from `t` on, the joints decelerate along the segment they are
+    /// on at their stopping limit, and the segments after it are dropped.
+    pub fn stop_from(&mut self, t: f64) {
+        let Some((i, local)) = self.at(t) else { return };
+        self.segments[i].stop_from(local);
+        let dropped = self.segments.len() > i + 1;
+        self.segments.truncate(i + 1);
+        self.starts.truncate(i + 1);
+        self.stopped |= dropped || self.segments[i].was_stopped();
+    }
+
+    /// Whether [`Path::stop_from`] stopped it before its end.
+    pub fn was_stopped(&self) -> bool {
+        self.stopped
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -313,5 +378,24 @@ mod tests {
         let profile = Profile::new(&[joint(1.0, 1.0, 1.0, 1.0)]);
         assert_eq!(profile.duration(), 0.0);
         assert_eq!(profile.positions(0.0), vec![1.0]);
+    }
+
+    /// A path of two segments comes to rest at the corner between them, on each segment the
+    /// joints go straight; stopped in the first, it never takes the second.
+    #[test]
+    fn a_path_rests_at_its_corners_and_a_stop_drops_what_follows() {
+        let first = Profile::new(&[joint(0.0, 10.0, 5.0, 20.0), joint(0.0, 0.0, 5.0, 20.0)]);
+        let second = Profile::new(&[joint(10.0, 10.0, 5.0, 20.0), joint(0.0, 4.0, 5.0, 20.0)]);
+        let (t1, t2) = (first.duration(), second.duration());
+        let mut path = Path::new(vec![first, second]);
+        assert!((path.duration() - (t1 + t2)).abs() < 1e-12);
+        assert_eq!(path.positions(t1), vec![10.0, 0.0]);
+        assert!(path.positions(t1 * 0.5)[1] == 0.0 && path.positions(t1 + t2 * 0.5)[0] == 10.0);
+        assert_eq!(path.positions(t1 + t2 + 1.0), vec![10.0, 4.0]);
+        assert!(!path.was_stopped());
+        path.stop_from(t1 * 0.5);
+        assert!(path.was_stopped() && path.duration() < t1);
+        let rest = path.positions(path.duration());
+        assert!(rest[0] > 5.0 && rest[0] < 10.0 && rest[1] == 0.0, "{rest:?}");
     }
 }

@@ -136,6 +136,7 @@ fn guarded_descent(
     let over = MoveRequest {
         joints: vec![0, 1, 2],
         targets: vec![38.0, 28.0, 7.0],
+        via: vec![],
         profiles: vec![],
         duration: None,
         speed: 1.0,
@@ -147,6 +148,7 @@ fn guarded_descent(
     let down = MoveRequest {
         joints: vec![2],
         targets: vec![4.0],
+        via: vec![],
         profiles: vec![Profile { speed, accel: 40.0, decel }],
         duration: None,
         speed: 1.0,

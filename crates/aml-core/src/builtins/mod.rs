@@ -8,6 +8,7 @@ pub(crate) mod aggregates;
 pub(crate) mod arith;
 pub(crate) mod events;
 pub mod frames;
+pub(crate) mod geometric;
 pub mod math;
 pub(crate) mod output;
 pub mod plan;
@@ -534,6 +535,24 @@ static TABLE: &[Def] = &[
         robot::move_to,
         "MOVETO(what, goal [, profile] [, seconds] [, monitors] [, force])",
         "moves the arm so that the affixed frame what (on the hand, the tool or the part held) arrives at goal, a frame or an affixed frame's name (AL's MOVE bolt_tip TO beam_bore), with MOVE's options",
+    ),
+    robot_def(
+        Family::Robot,
+        "FREEMOVE",
+        2,
+        Some(4),
+        geometric::freemove,
+        "FREEMOVE(joints, goals [, profile] [, monitors])",
+        "absolute move along a path planned to keep the arm, its gripper and what it holds clear of the world (the robot's planning margin, 0.1 in by default), through the path's corners as one move under the monitors; a 'NOPATH' error when the start or goal is not clear or no path is found within the planning limit",
+    ),
+    robot_def(
+        Family::Robot,
+        "FREEPATH",
+        2,
+        Some(2),
+        geometric::freepath,
+        "FREEPATH(joints, goals)",
+        "the path FREEMOVE would take, without moving: the joints' values at its corners, from where they are now to goals; a 'NOPATH' error as FREEMOVE's",
     ),
     robot_def(
         Family::Robot,

@@ -205,49 +205,82 @@ fn move_options(name: &str, extra: &[Value], joint_count: usize) -> Result<MoveO
     Ok(options)
 }
 
+/// A move's arguments checked against the robot: the request and its monitors, or the
+/// goals refused for a target outside travel (before any motion).
+pub(super) enum Checked {
+    Move(Box<MoveRequest>, Vec<MonitorHandle>),
+    Refused(Vec<usize>, Vec<f64>, RuntimeError),
+}
+
+/// Checks `name`'s arguments `(joints, goals or deltas [, options])`.
+pub(super) fn check_move(
+    interp: &Interpreter,
+    name: &str,
+    args: &[Value],
+    relative: bool,
+) -> Result<Checked, RuntimeError> {
+    let robot = robot_of(interp)?;
+    let info = robot.info();
+    let (joints, single) = joint_list(info, &args[0])?;
+    let goals =
+        goal_list(&args[1], joints.len(), single, if relative { "deltas" } else { "goals" }, ["joint", "joints"])?;
+    let MoveOptions { profiles, duration, monitors, force } = move_options(name, &args[2..], joints.len())?;
+    let current = robot.positions();
+    let mut targets = Vec::with_capacity(joints.len());
+    for (&joint, &goal) in joints.iter().zip(&goals) {
+        let target = if relative { current.get(joint).copied().unwrap_or(0.0) + goal } else { goal };
+        let spec = &info.joints[joint];
+        if !target.is_finite() || target < spec.min - LIMIT_EPS || target > spec.max + LIMIT_EPS {
+            let unit = spec.kind.unit();
+            let error = RuntimeError::new(
+                ErrorKind::Limit,
+                format!(
+                    "joint {} ({}) target {} {unit} is outside its travel {} to {} {unit}",
+                    joint + 1,
+                    spec.name,
+                    crate::value::format_real(target),
+                    crate::value::format_real(spec.min),
+                    crate::value::format_real(spec.max),
+                ),
+            );
+            return Ok(Checked::Refused(joints, goals, error));
+        }
+        targets.push(target.clamp(spec.min, spec.max));
+    }
+    let specs = monitors.iter().map(MonitorHandle::spec).collect();
+    let request = MoveRequest {
+        joints,
+        targets,
+        via: Vec::new(),
+        profiles,
+        duration,
+        speed: interp.speed,
+        monitors: specs,
+        force,
+    };
+    Ok(Checked::Move(Box::new(request), monitors))
+}
+
+/// Tells the robot (its recorder) of a move refused before any motion; the error to raise.
+pub(super) fn refuse(interp: &mut Interpreter, joints: &[usize], goals: &[f64], error: RuntimeError) -> RuntimeError {
+    if let Some(robot) = interp.robot.as_deref_mut() {
+        robot.move_refused(joints, goals, &error.message);
+    }
+    error
+}
+
 fn execute(interp: &mut Interpreter, args: Vec<Value>, relative: bool) -> R<Option<Value>> {
     let name = if relative { "DMOVE" } else { "MOVE" };
-    let mut refused = None;
-    let (request, monitors) = 'checked: {
-        let robot = robot_of(interp)?;
-        let info = robot.info();
-        let (joints, single) = joint_list(info, &args[0])?;
-        let goals =
-            goal_list(&args[1], joints.len(), single, if relative { "deltas" } else { "goals" }, ["joint", "joints"])?;
-        let MoveOptions { profiles, duration, monitors, force } = move_options(name, &args[2..], joints.len())?;
-        let current = robot.positions();
-        let mut targets = Vec::with_capacity(joints.len());
-        for (&joint, &goal) in joints.iter().zip(&goals) {
-            let target = if relative { current.get(joint).copied().unwrap_or(0.0) + goal } else { goal };
-            let spec = &info.joints[joint];
-            if !target.is_finite() || target < spec.min - LIMIT_EPS || target > spec.max + LIMIT_EPS {
-                let unit = spec.kind.unit();
-                let error = RuntimeError::new(
-                    ErrorKind::Limit,
-                    format!(
-                        "joint {} ({}) target {} {unit} is outside its travel {} to {} {unit}",
-                        joint + 1,
-                        spec.name,
-                        crate::value::format_real(target),
-                        crate::value::format_real(spec.min),
-                        crate::value::format_real(spec.max),
-                    ),
-                );
-                refused = Some((joints.clone(), goals.clone(), error));
-                break 'checked (MoveRequest::default(), Vec::new());
-            }
-            targets.push(target.clamp(spec.min, spec.max));
-        }
-        let specs = monitors.iter().map(MonitorHandle::spec).collect();
-        (MoveRequest { joints, targets, profiles, duration, speed: interp.speed, monitors: specs, force }, monitors)
-    };
-    if let Some((joints, goals, error)) = refused {
-        if let Some(robot) = interp.robot.as_deref_mut() {
-            robot.move_refused(&joints, &goals, &error.message);
-        }
-        return Err(error.into());
+    match check_move(interp, name, &args, relative)? {
+        Checked::Move(request, monitors) => run_move(interp, *request, &monitors),
+        Checked::Refused(joints, goals, error) => Err(refuse(interp, &joints, &goals, error).into()),
     }
-    for monitor in &monitors {
+}
+
+/// Runs a checked move with its monitors armed: alone, or beside the other branches of the
+/// `COBEGIN` it is in. A trip is the monitor's, not an error.
+pub(super) fn run_move(interp: &mut Interpreter, request: MoveRequest, monitors: &[MonitorHandle]) -> R<Option<Value>> {
+    for monitor in monitors {
         monitor.arm();
     }
     let stop = interp.stop.clone();

@@ -4,8 +4,8 @@
 
 use super::{
     AmlJoint, ArmModel, Axis, ComplianceParams, DEFAULT_BEAM_HEIGHT_IN, DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
-    DEFAULT_GRASP_PINCH_OZF, DEFAULT_SAFETY_FORCE_OZF, DescriptionError, Finger, GripperSpec, RobotModel, SensorKind,
-    SensorSpec, UrdfJointKind, aml_name_from, finite, is_aml_name,
+    DEFAULT_GRASP_PINCH_OZF, DEFAULT_SAFETY_FORCE_OZF, DescriptionError, Finger, GripperSpec, PlanningParams,
+    RobotModel, SensorKind, SensorSpec, UrdfJointKind, aml_name_from, finite, is_aml_name,
 };
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
@@ -33,6 +33,31 @@ pub(super) struct Companion {
     home: Option<Vec<f64>>,
     contact_stiffness_ozf_per_in: Option<f64>,
     compliance: Option<CompanionCompliance>,
+    planning: Option<CompanionPlanning>,
+}
+
+/// `[planning]`: see [`super::PlanningParams`].
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct CompanionPlanning {
+    margin_in: Option<f64>,
+    max_samples: Option<u32>,
+    shortcuts: Option<u32>,
+}
+
+impl CompanionPlanning {
+    fn checked(&self) -> Result<PlanningParams, DescriptionError> {
+        let d = PlanningParams::default();
+        let margin_in = positive("planning margin_in", self.margin_in.unwrap_or(d.margin_in))?;
+        let max_samples = self.max_samples.map_or(d.max_samples, |n| n as usize);
+        if max_samples == 0 {
+            return Err(DescriptionError::BadValue {
+                element: "planning max_samples".into(),
+                problem: "must be at least 1, found 0".into(),
+            });
+        }
+        Ok(PlanningParams { margin_in, max_samples, shortcuts: self.shortcuts.map_or(d.shortcuts, |n| n as usize) })
+    }
 }
 
 /// `[compliance]`: see [`super::ComplianceParams`].
@@ -211,6 +236,7 @@ impl RobotModel {
             home: None,
             contact_stiffness_ozf_per_in: None,
             compliance: None,
+            planning: None,
         });
         let find_link = |name: &str| {
             link_index
@@ -416,6 +442,10 @@ impl RobotModel {
         self.compliance = match &companion.compliance {
             Some(compliance) => compliance.checked()?,
             None => ComplianceParams::default(),
+        };
+        self.planning = match &companion.planning {
+            Some(planning) => planning.checked()?,
+            None => PlanningParams::default(),
         };
         // Every name the language will bind must be an AML name and unique.
         let mut seen = HashMap::new();

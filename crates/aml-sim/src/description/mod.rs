@@ -373,6 +373,26 @@ pub struct RobotModel {
     pub contact_stiffness_ozf_per_in: f64,
     /// How the wrist's force control yields (the companion's `[compliance]`).
     pub compliance: ComplianceParams,
+    /// How `FREEMOVE` plans (the companion's `[planning]`).
+    pub planning: PlanningParams,
+}
+
+/// How collision-free moves are planned (the companion's `[planning]`, AML units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanningParams {
+    /// The least distance a planned path keeps between the robot (with what it holds) and
+    /// the world (in).
+    pub margin_in: f64,
+    /// The planner's limit: random samples drawn before it gives up with `'NOPATH'`.
+    pub max_samples: usize,
+    /// Shortcuts tried on a path found, to shorten it.
+    pub shortcuts: usize,
+}
+
+impl Default for PlanningParams {
+    fn default() -> PlanningParams {
+        PlanningParams { margin_in: 0.1, max_samples: 20_000, shortcuts: 200 }
+    }
 }
 
 /// How a compliant move's force-controlled axes yield, and when such a move has settled (the
@@ -625,6 +645,7 @@ impl RobotModel {
             arms: Vec::new(),
             safety_force_ozf: DEFAULT_SAFETY_FORCE_OZF,
             compliance: ComplianceParams::default(),
+            planning: PlanningParams::default(),
             home: Vec::new(),
             contact_stiffness_ozf_per_in: DEFAULT_CONTACT_STIFFNESS_OZF_PER_IN,
         };

@@ -1,11 +1,13 @@
-//! How far an arm is from the world, for planning moves free of collisions (issue 21): the
-//! arm's links (everything that moves with its first tool joint: bridge, carriage, ram,
-//! wrist, hand, fingers), posed for a configuration by the kinematics, against the world's
-//! objects where they stand, with parry's distance queries on the shapes the physics itself
-//! builds. A configuration is clear when every pair is at least the margin apart.
+//! How far the robot is from the world, for planning moves free of collisions (issue 21):
+//! the links that move (an arm's: bridge, carriage, ram, wrist, hand, fingers), posed for a
+//! configuration by the kinematics, with the parts their hands hold, against the world's
+//! objects where they stand and the links that stay where they are (another arm's), with
+//! parry's distance queries on the shapes the physics itself builds. A configuration is
+//! clear when every such pair is farther apart than the margin.
 //!
-//! Not here yet: a part the hand holds (it should move with the hand and be kept clear of
-//! the world too), and the other arm of a two-arm robot.
+//! Moving shapes are not tested against each other (a hand touches the part it holds; an
+//! arm's links touch along their slides), nor the robot's fixed links (its base and rails,
+//! which the moving links run on) against anything.
 
 use super::{PhysicsError, rapier_shape, to_pose};
 use crate::description::{M_PER_IN, RobotModel};
@@ -14,15 +16,17 @@ use crate::world::WorldObject;
 use nalgebra::Isometry3;
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier3d::parry::query::ClosestPoints;
 use rapier3d::prelude::SharedShape;
 
-/// The arm's shapes and the world's, ready for queries.
+/// One shape that moves with a link: the link, the shape's pose in the link's frame, the
+/// shape, and what to call it (the link's name, or the held part's).
+type Moving = (usize, Isometry3<f64>, SharedShape, String);
+
+/// The moving shapes and the still ones, ready for queries.
 pub struct Clearance {
-    arm: usize,
-    /// The arm's links' shapes: the link, the shape's pose in it, the shape.
-    moving: Vec<(usize, Isometry3<f64>, SharedShape)>,
-    /// The world's shapes where they are, their boxes loosened by the margin, and their
-    /// objects' names.
+    moving: Vec<Moving>,
+    /// The still shapes where they are, their boxes, and their owners' names.
     world: Vec<(Pose, SharedShape, Aabb, String)>,
     margin_m: f32,
 }
@@ -30,7 +34,6 @@ pub struct Clearance {
 impl std::fmt::Debug for Clearance {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Clearance")
-            .field("arm", &self.arm)
             .field("moving", &self.moving.len())
             .field("world", &self.world.len())
             .field("margin_m", &self.margin_m)
@@ -47,60 +50,199 @@ impl Clearance {
         objects: &[(Isometry3<f64>, &WorldObject)],
         margin_in: f64,
     ) -> Result<Clearance, PhysicsError> {
-        let mut moving = Vec::new();
-        let links = model.arms.get(arm).map_or(&[][..], |a| &a.links[..]);
+        let links = model.arms.get(arm).map_or_else(|| vec![false; model.links.len()], |a| a.links.clone());
+        Clearance::of_links(model, &links, objects, margin_in)
+    }
+
+    /// The links of `model` marked in `moving` against `objects`, kept `margin_in` inches
+    /// clear.
+    pub fn of_links(
+        model: &RobotModel,
+        moving: &[bool],
+        objects: &[(Isometry3<f64>, &WorldObject)],
+        margin_in: f64,
+    ) -> Result<Clearance, PhysicsError> {
+        let margin_m = (margin_in.max(0.0) * M_PER_IN) as f32;
+        let mut clearance = Clearance { moving: Vec::new(), world: Vec::new(), margin_m };
         for (index, link) in model.links.iter().enumerate() {
-            if !links.get(index).copied().unwrap_or(false) {
+            if !moving.get(index).copied().unwrap_or(false) {
                 continue;
             }
             for (local, shape) in &link.collisions {
                 let (shared, along, _) = rapier_shape(&link.name, shape, false)?;
-                moving.push((index, local * along, shared));
+                clearance.moving.push((index, local * along, shared, link.name.clone()));
             }
         }
-        let margin_m = (margin_in.max(0.0) * M_PER_IN) as f32;
-        let mut world = Vec::new();
         for (pose, object) in objects {
             for (local, shape) in &object.shapes {
                 let (shared, along, _) = rapier_shape(&object.name, shape, object.fixed)?;
-                let at = to_pose(&(pose * local * along));
-                let aabb = shared.compute_aabb(&at).loosened(margin_m);
-                world.push((at, shared, aabb, object.name.clone()));
+                clearance.add_still(&(pose * local * along), shared, &object.name);
             }
         }
-        Ok(Clearance { arm, moving, world, margin_m })
+        Ok(clearance)
     }
 
-    /// Whether the arm at these AML joint positions (all of the robot's: the gripper's
-    /// opening counts) is farther than the margin from every object (with no margin: not
-    /// touching any).
+    fn add_still(&mut self, pose: &Isometry3<f64>, shape: SharedShape, name: &str) {
+        let at = to_pose(pose);
+        let aabb = shape.compute_aabb(&at);
+        self.world.push((at, shape, aabb, name.to_string()));
+    }
+
+    /// A part held by link `link` (its hand's tool link), at `in_link` in the link's frame:
+    /// it moves with the link and is kept clear too.
+    pub fn hold(&mut self, link: usize, in_link: &Isometry3<f64>, object: &WorldObject) -> Result<(), PhysicsError> {
+        for (local, shape) in &object.shapes {
+            let (shared, along, _) = rapier_shape(&object.name, shape, false)?;
+            self.moving.push((link, in_link * local * along, shared, object.name.clone()));
+        }
+        Ok(())
+    }
+
+    /// The links of `model` marked in `still`, at `poses` (every link's, in metres), as
+    /// obstacles: another arm, standing where it is.
+    pub fn add_links(
+        &mut self,
+        model: &RobotModel,
+        still: &[bool],
+        poses: &[Isometry3<f64>],
+    ) -> Result<(), PhysicsError> {
+        for (index, link) in model.links.iter().enumerate() {
+            let Some(pose) = poses.get(index).filter(|_| still.get(index).copied().unwrap_or(false)) else { continue };
+            for (local, shape) in &link.collisions {
+                let (shared, along, _) = rapier_shape(&link.name, shape, false)?;
+                self.add_still(&(pose * local * along), shared, &link.name);
+            }
+        }
+        Ok(())
+    }
+
+    /// The margin (in).
+    pub fn margin_in(&self) -> f64 {
+        f64::from(self.margin_m) / M_PER_IN
+    }
+
+    /// Whether the robot at these AML joint positions (all of the robot's: the gripper's
+    /// opening counts) is farther than the margin from everything still (with no margin:
+    /// not touching anything).
     pub fn clear(&self, model: &RobotModel, aml_positions: &[f64]) -> bool {
-        self.nearest(model, aml_positions).is_none()
+        let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
+        self.pairs(&poses, self.margin_m).all(|(pose, shape, object_pose, object_shape, _, _)| {
+            // Farther than the margin, or a query parry cannot answer (two meshes' concave
+            // parts), which counts as touching.
+            matches!(
+                rapier3d::parry::query::closest_points(&pose, shape, object_pose, object_shape, self.margin_m),
+                Ok(ClosestPoints::Disjoint)
+            )
+        })
     }
 
     /// The closest pair no farther apart than the margin, if any: the distance (m, 0 when
-    /// they touch or overlap), the link's name and the object's.
+    /// they touch or overlap), the moving shape's owner (a link, or a part held) and the
+    /// still one's (an object, or a link of another arm).
     pub fn nearest(&self, model: &RobotModel, aml_positions: &[f64]) -> Option<(f64, String, String)> {
         let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
         let mut worst: Option<(f64, String, String)> = None;
-        for (link, local, shape) in &self.moving {
-            let Some(link_pose) = poses.get(*link) else { continue };
-            let pose = to_pose(&(link_pose * local));
-            let aabb = shape.compute_aabb(&pose);
-            for (object_pose, object_shape, object_aabb, name) in &self.world {
-                // Boxes farther apart than the margin: so are the shapes.
-                if !aabb.intersects(object_aabb) {
-                    continue;
-                }
-                // A query parry cannot answer (two meshes' concave parts) counts as touching.
-                let distance =
-                    rapier3d::parry::query::distance(&pose, shape.as_ref(), object_pose, object_shape.as_ref())
-                        .map_or(0.0, |d| d.distance);
-                if distance <= self.margin_m && worst.as_ref().is_none_or(|w| f64::from(distance) < w.0) {
-                    worst = Some((f64::from(distance), model.links[*link].name.clone(), name.clone()));
-                }
+        for (pose, shape, object_pose, object_shape, owner, name) in self.pairs(&poses, self.margin_m) {
+            let distance =
+                rapier3d::parry::query::distance(&pose, shape, object_pose, object_shape).map_or(0.0, |d| d.distance);
+            if distance <= self.margin_m && worst.as_ref().is_none_or(|w| f64::from(distance) < w.0) {
+                worst = Some((f64::from(distance), owner.to_string(), name.to_string()));
             }
         }
         worst
+    }
+
+    /// How far (m) any point of the moving shapes hanging below URDF joint `joint` can be
+    /// from the joint's origin (the child link's), whatever the joints between do: along the
+    /// chain from the joint down to each shape, the distances between the joints' origins
+    /// (fixed across a revolute joint; across a prismatic one, longer by at most its travel),
+    /// then to the shape's bounding sphere. A turn of the joint by θ moves no point of them
+    /// farther than this times θ. Measured with the joints at `aml_positions`.
+    pub fn reach_below(&self, model: &RobotModel, aml_positions: &[f64], joint: usize) -> f64 {
+        let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
+        let Some(top) = model.joints.get(joint) else { return 0.0 };
+        let origin = |j: usize| poses[model.joints[j].child].translation.vector;
+        let mut reach: f64 = 0.0;
+        for (link, local, shape, _) in &self.moving {
+            // The joints from the shape's link up to `joint`, nearest the shape first.
+            let mut chain = Vec::new();
+            let mut at = *link;
+            let found = loop {
+                let Some(parent) = model.joints.iter().position(|j| j.child == at) else { break false };
+                if parent == joint {
+                    break true;
+                }
+                chain.push(parent);
+                at = model.joints[parent].parent;
+            };
+            if !found {
+                continue;
+            }
+            let sphere = shape.compute_bounding_sphere(&to_pose(&(poses[*link] * local)));
+            let centre = nalgebra::Vector3::new(
+                f64::from(sphere.center.x),
+                f64::from(sphere.center.y),
+                f64::from(sphere.center.z),
+            );
+            let mut length = f64::from(sphere.radius);
+            let mut from = centre;
+            for &j in &chain {
+                length += (from - origin(j)).norm();
+                if model.joints[j].kind == crate::description::UrdfJointKind::Prismatic {
+                    length += model.joints[j].upper - model.joints[j].lower;
+                }
+                from = origin(j);
+            }
+            length += (from - poses[top.child].translation.vector).norm();
+            reach = reach.max(length);
+        }
+        reach
+    }
+
+    /// How far the robot at these AML joint positions is from everything still (in), up to
+    /// `cutoff_in` (anything farther counts as that far); 0 when it touches something.
+    pub fn distance_in(&self, model: &RobotModel, aml_positions: &[f64], cutoff_in: f64) -> f64 {
+        let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
+        let mut best = (cutoff_in.max(0.0) * M_PER_IN) as f32;
+        for (pose, shape, object_pose, object_shape, _, _) in self.pairs(&poses, best) {
+            match rapier3d::parry::query::closest_points(&pose, shape, object_pose, object_shape, best) {
+                Ok(ClosestPoints::Disjoint) => {}
+                Ok(ClosestPoints::WithinMargin(a, b)) => best = best.min((a - b).length()),
+                // Touching, or a query parry cannot answer (two meshes' concave parts).
+                Ok(ClosestPoints::Intersecting) | Err(_) => return 0.0,
+            }
+        }
+        f64::from(best) / M_PER_IN
+    }
+
+    /// Every pair of a moving shape (posed by `poses`) and a still one whose boxes are
+    /// within `within` (m) of each other: boxes farther apart, so are the shapes.
+    #[allow(clippy::type_complexity)]
+    fn pairs<'a>(
+        &'a self,
+        poses: &'a [Isometry3<f64>],
+        within: f32,
+    ) -> impl Iterator<
+        Item = (
+            Pose,
+            &'a dyn rapier3d::parry::shape::Shape,
+            &'a Pose,
+            &'a dyn rapier3d::parry::shape::Shape,
+            &'a str,
+            &'a str,
+        ),
+    > + 'a {
+        self.moving
+            .iter()
+            .filter_map(move |(link, local, shape, owner)| Some((poses.get(*link)?, local, shape, owner)))
+            .flat_map(move |(link_pose, local, shape, owner)| {
+                let pose = to_pose(&(link_pose * local));
+                let aabb = shape.compute_aabb(&pose).loosened(within);
+                self.world.iter().filter(move |(_, _, object_aabb, _)| aabb.intersects(object_aabb)).map(
+                    move |(object_pose, object_shape, _, name)| {
+                        (pose, shape.as_ref(), object_pose, object_shape.as_ref(), owner.as_str(), name.as_str())
+                    },
+                )
+            })
     }
 }

@@ -12,7 +12,7 @@
 use super::{ForceLoop, Sim};
 use crate::observe::{MoveEnd, SimEvent};
 use crate::physics::Body;
-use crate::trajectory::{JointMove, Profile};
+use crate::trajectory::{JointMove, Path, Profile};
 use aml_core::robot::{MoveOutcome, MoveRequest, RobotFault, Started, StopFlag, Trip};
 
 /// A move that has started and not yet ended.
@@ -21,7 +21,7 @@ pub(super) struct Running {
     /// Its number among the moves started beside others (0 for a move alone).
     id: usize,
     request: MoveRequest,
-    profile: Profile,
+    profile: Path,
     force: Option<ForceLoop>,
     trip: Option<Trip>,
     /// Stopped by the stop flag or halted (`Sim::halt_move`): it ends `Stopped`.
@@ -192,12 +192,11 @@ impl Sim {
     /// A validated move's profile (refused when its duration cannot be kept), its first
     /// event and its force loop.
     fn begin_move(&mut self, request: &MoveRequest, id: usize) -> Result<Running, RobotFault> {
-        let moves: Vec<JointMove> = request
+        let limits: Vec<(f64, f64, f64, f64)> = request
             .joints
             .iter()
-            .zip(&request.targets)
             .enumerate()
-            .map(|(i, (&joint, &target))| {
+            .map(|(i, &joint)| {
                 let limits = &self.info.joints[joint];
                 let (speed, accel, decel) = match request.profile_of(i) {
                     Some(p) => {
@@ -205,19 +204,37 @@ impl Sim {
                     }
                     None => (limits.max_speed * request.speed, limits.max_accel, limits.max_accel),
                 };
-                JointMove {
-                    start: self.positions[joint],
-                    target,
-                    max_speed: speed,
-                    max_accel: accel,
-                    max_decel: decel,
-                    stop_decel: limits.max_accel,
-                }
+                (speed, accel, decel, limits.max_accel)
             })
             .collect();
-        let mut profile = Profile::new(&moves);
+        let segment = |from: &[f64], to: &[f64]| -> Vec<JointMove> {
+            from.iter()
+                .zip(to)
+                .zip(&limits)
+                .map(|((&start, &target), &(max_speed, max_accel, max_decel, stop_decel))| JointMove {
+                    start,
+                    target,
+                    max_speed,
+                    max_accel,
+                    max_decel,
+                    stop_decel,
+                })
+                .collect()
+        };
+        let start: Vec<f64> = request.joints.iter().map(|&j| self.positions[j]).collect();
+        let mut corners = vec![start];
+        corners.extend(request.via.iter().cloned());
+        corners.push(request.targets.clone());
+        if corners.iter().any(|c| c.len() != request.joints.len()) {
+            return Err(RobotFault::Other("a via point of the move does not give every joint of it".into()));
+        }
+        if request.duration.is_some() && !request.via.is_empty() {
+            return Err(RobotFault::Other("a move through via points cannot be given a duration".into()));
+        }
+        let moves = segment(&corners[0], &corners[1]);
+        let mut first = Profile::new(&moves);
         if let Some(seconds) = request.duration
-            && let Err(least) = profile.stretch_to(seconds)
+            && let Err(least) = first.stretch_to(seconds)
         {
             // The joint that alone takes longest at its limits.
             let alone = |m: &JointMove| Profile::new(std::slice::from_ref(m)).duration();
@@ -232,6 +249,9 @@ impl Sim {
             });
             return Err(fault);
         }
+        let mut segments = vec![first];
+        segments.extend(corners.windows(2).skip(1).map(|w| Profile::new(&segment(&w[0], &w[1]))));
+        let profile = Path::new(segments);
         self.notify(&SimEvent::MoveStarted(request));
         let force = match &request.force {
             Some(control) => match ForceLoop::new(self, control, request.duration) {

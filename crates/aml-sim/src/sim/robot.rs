@@ -83,6 +83,10 @@ impl Robot for SimRobot {
         self.physics_job(|sim| sim.execute_move(request, stop))
     }
 
+    fn plan_path(&mut self, joints: &[usize], targets: &[f64], stop: &StopFlag) -> Result<Vec<Vec<f64>>, RobotFault> {
+        self.physics_job(|sim| sim.plan_path(joints, targets, stop)).map(|planned| planned.via)
+    }
+
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault> {
         self.physics_job(|sim| sim.delay(seconds, stop))
     }

@@ -140,6 +140,9 @@ pub(super) struct MotionJson<'a> {
     pub(super) duration_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) end: Option<Vec<f64>>,
+    /// A planned path's corners, flattened: one value per joint for each.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) via: Option<Vec<f64>>,
 }
 
 #[derive(Serialize)]

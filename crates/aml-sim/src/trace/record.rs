@@ -608,6 +608,7 @@ impl Recorder {
             duration_asked_s: request.duration,
             speed_fraction: Some(request.speed),
             monitors: Some(monitors),
+            via: (!request.via.is_empty()).then(|| request.via.concat()),
             ..MotionJson::default()
         };
         let data = serde_json::to_vec(&message).map_err(|e| e.to_string());

@@ -1,0 +1,64 @@
+//! Geometric planning in the world the robot models (issue 21): `FREEMOVE`, a move planned
+//! clear of every object and every other arm, run as one move through the path's corners,
+//! and `FREEPATH`, the path it would take.
+
+use super::robot::{Checked, check_move, refuse, run_move};
+use crate::diagnostics::{ErrorKind, RuntimeError};
+use crate::eval::Interpreter;
+use crate::eval::exec::R;
+use crate::robot::{MonitorHandle, MoveRequest};
+use crate::value::Value;
+
+/// The checked move of `name`'s arguments, with the path planned for it (`via`), or the
+/// error to raise.
+fn planned(
+    interp: &mut Interpreter,
+    name: &str,
+    args: &[Value],
+) -> Result<(MoveRequest, Vec<MonitorHandle>), RuntimeError> {
+    let (mut request, monitors) = match check_move(interp, name, args, false)? {
+        Checked::Move(request, monitors) => (*request, monitors),
+        Checked::Refused(joints, goals, error) => return Err(refuse(interp, &joints, &goals, error)),
+    };
+    if request.duration.is_some() {
+        return Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!(
+                "{name} takes no duration: how long its path is is known only once it is planned (set SPEED or give a profile)"
+            ),
+        ));
+    }
+    if request.force.is_some() {
+        return Err(RuntimeError::new(
+            ErrorKind::Value,
+            format!("{name} cannot be compliant: a FORCE lets the arm leave the path planned clear of the world"),
+        ));
+    }
+    let stop = interp.stop.clone();
+    let Some(robot) = interp.robot.as_deref_mut() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached"));
+    };
+    request.via = robot.plan_path(&request.joints, &request.targets, &stop).map_err(|f| f.into_runtime_error(&stop))?;
+    Ok((request, monitors))
+}
+
+/// `FREEMOVE(joints, goals [, profile] [, monitors])`: MOVE's arguments, without a duration
+/// (the path's length is not known until it is planned) or a force control (a compliant move
+/// leaves its path by design). The robot plans the path; the move runs through its corners
+/// under the monitors and the protective stop.
+pub(crate) fn freemove(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let (request, monitors) = planned(interp, "FREEMOVE", &args)?;
+    run_move(interp, request, &monitors)
+}
+
+/// `FREEPATH(joints, goals)`: the path `FREEMOVE` would take, without moving: the joints'
+/// values at its corners, from where they are to the goals.
+pub(crate) fn freepath(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let (request, _) = planned(interp, "FREEPATH", &args)?;
+    let positions = interp.robot.as_deref().map(|r| r.positions()).unwrap_or_default();
+    let start: Vec<f64> = request.joints.iter().map(|&j| positions.get(j).copied().unwrap_or(0.0)).collect();
+    let mut corners = vec![Value::reals(start)];
+    corners.extend(request.via.into_iter().map(Value::reals));
+    corners.push(Value::reals(request.targets));
+    Ok(Some(Value::agg(corners)?))
+}
