@@ -8,7 +8,8 @@ peers), the language workloads against CPython and numpy (scripts/bench-lang), t
 the classic tasks' speed against real time, `aml run` start-up against importing mujoco, and
 the peak memory of a long traced palletizing loop against a short one, what a traced run killed
 outright loses, the Python bindings (shells in two threads against one, from a release
-wheel), and the planner against pyperplan (scripts/bench_plan.py).
+wheel), collision-free motion planning against OMPL (scripts/bench_motion.py), and the
+planner against pyperplan (scripts/bench_plan.py).
 """
 import datetime
 import json
@@ -261,6 +262,31 @@ def main():
     rows.append(("trace", "simulated time a killed run loses", f"{max(losses) * 1e3:.0f} ms at most",
                  "", f"median {statistics.median(losses) * 1e3:.0f} ms, {len(losses)} kills", "< 100 ms",
                  max(losses) < 0.1))
+
+    section("motion planning (scripts/bench_motion.py, the release wheel, beside OMPL's RRT-Connect)")
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "ompl==2.0.1"],
+                   check=True)
+    motion = subprocess.run([python, "scripts/bench_motion.py"], cwd=REPO, capture_output=True, text=True)
+    if motion.returncode != 0:
+        sys.exit(f"bench_motion failed:\n{motion.stderr[-3000:]}")
+    figures = json.loads(motion.stdout.strip().splitlines()[-1])
+    print(json.dumps(figures, indent=1))
+    n = figures["queries"]
+    ours, peer, loose = figures["ours"], figures["ompl"], figures["ompl_default"]
+    rows.append(("motion", f"queries solved ({n} in tests/worlds/obstacles.toml, six joints)", f"{ours['solved']}/{n}",
+                 f"OMPL {peer['solved']}/{n}", "", "every one OMPL solves", figures["solved_by_ompl_not_ours"] == 0))
+    rows.append(("motion", "median planning time, the same clearance guarantee", f"{ours['median_s'] * 1e3:.1f} ms",
+                 f"OMPL {peer['median_s'] * 1e3:.1f} ms", f"{peer['median_s'] / ours['median_s']:.2f}x", "<= OMPL's",
+                 ours["median_s"] <= peer["median_s"]))
+    rows.append(("motion", "median planning time, OMPL at its default resolution (1 % of the extent)",
+                 f"{ours['median_s'] * 1e3:.1f} ms", f"OMPL {loose['median_s'] * 1e3:.1f} ms",
+                 f"{loose['median_s'] / ours['median_s']:.2f}x", "<= OMPL's", ours["median_s"] <= loose["median_s"]))
+    rows.append(("motion", "path length (median of ours / OMPL's, after its simplification)",
+                 f"{ours['median_length']:.1f}", f"OMPL {peer['median_length']:.1f}", f"{figures['median_length_ratio']:.2f}x",
+                 "<= 1.2x", figures["median_length_ratio"] <= 1.2))
+    rows.append(("motion", "paths that touch the world (checked 400 times a segment)",
+                 str(ours["touching"]), f"OMPL {peer['touching']}, at default resolution {loose['touching']}", "", "0",
+                 ours["touching"] == 0))
 
     section("planning (scripts/bench_plan.py, beside pyperplan)")
     planning = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bench_plan.py"), "--aml", AML],

@@ -28,12 +28,28 @@ pub struct Space {
     pub upper: Vec<f64>,
     /// Each joint's weight in the distance.
     pub weights: Vec<f64>,
+    /// Sets of joints (indices) that together move a point by no more than the Euclidean
+    /// norm of their weighted changes: slides at right angles to each other, ahead of any
+    /// turn (a gantry's X, Y and Z). Every other joint moves a point by at most its weighted
+    /// change, and the joints' moves add up.
+    pub orthogonal: Vec<Vec<usize>>,
 }
 
 impl Space {
     /// The weighted Euclidean distance between two configurations.
     pub fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
         a.iter().zip(b).zip(&self.weights).map(|((x, y), w)| (w * (x - y)).powi(2)).sum::<f64>().sqrt()
+    }
+
+    /// The most any point of the arm moves from `a` to `b` (in the weights' units): the
+    /// Euclidean norm of each orthogonal set's weighted changes, plus every other joint's.
+    pub fn sweep(&self, a: &[f64], b: &[f64]) -> f64 {
+        let change = |k: usize| self.weights[k] * (b[k] - a[k]).abs();
+        let grouped: f64 =
+            self.orthogonal.iter().map(|set| set.iter().map(|&k| change(k).powi(2)).sum::<f64>().sqrt()).sum();
+        let alone: f64 =
+            (0..self.dim()).filter(|k| !self.orthogonal.iter().any(|set| set.contains(k))).map(change).sum();
+        grouped + alone
     }
 
     /// The number of joints.
@@ -168,7 +184,7 @@ impl Checker<'_> {
     /// than the weighted sum of the joints' changes), at least `resolution`; `b` last.
     fn segment(&mut self, a: &[f64], b: &[f64]) -> bool {
         // The most any point moves per unit of the segment's parameter.
-        let sweep: f64 = a.iter().zip(b).zip(&self.space.weights).map(|((x, y), w)| w * (y - x).abs()).sum();
+        let sweep = self.space.sweep(a, b);
         let mut q = a.to_vec();
         let mut t = 0.0;
         loop {
@@ -267,6 +283,15 @@ pub fn plan(
     if space.upper.len() != space.dim() || space.weights.len() != space.dim() || space.dim() == 0 {
         return Err(MotionError::Input("the space's bounds and weights must have one value per joint".into()));
     }
+    let mut grouped = Vec::new();
+    for &k in space.orthogonal.iter().flatten() {
+        if k >= space.dim() || grouped.contains(&k) {
+            return Err(MotionError::Input(
+                "each joint of an orthogonal set must be one of the space's, in one set".into(),
+            ));
+        }
+        grouped.push(k);
+    }
     if space.weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
         return Err(MotionError::Input("every joint's weight must be a number above 0".into()));
     }
@@ -349,7 +374,11 @@ fn sample(space: &Space, start: &[f64], goal: &[f64], rng: &mut SplitMix64, near
         .collect()
 }
 
-/// The path shortened: `rounds` times, two random points on it (on its segments, not only
+/// Shortcut rounds in a row that shorten the path by less than a thousandth before the
+/// shortening stops.
+const IDLE_SHORTCUTS: usize = 15;
+
+/// The path shortened: up to `rounds` times (stopping after 40 in a row gain less than a thousandth), two random points on it (on its segments, not only
 /// its waypoints) are joined when that is shorter and clear: every other round straight
 /// (every joint at once), and in the others in one joint only, that joint going evenly
 /// from its value at one point to its value at the other while the rest keep to the path
@@ -360,10 +389,12 @@ fn shortcut(mut path: Vec<Vec<f64>>, checker: &mut Checker<'_>, rng: &mut SplitM
     let space = checker.space;
     let lerp = |a: &[f64], b: &[f64], t: f64| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + (y - x) * t).collect() };
     let length = |points: &[Vec<f64>]| points.windows(2).map(|w| space.distance(&w[0], &w[1])).sum::<f64>();
+    let mut idle = 0;
     for round in 0..rounds {
-        if path.len() < 3 {
+        if path.len() < 3 || idle >= IDLE_SHORTCUTS {
             break;
         }
+        idle += 1;
         let (mut i, mut j) = (rng.below(path.len() - 1), rng.below(path.len() - 1));
         if i > j {
             std::mem::swap(&mut i, &mut j);
@@ -395,6 +426,10 @@ fn shortcut(mut path: Vec<Vec<f64>>, checker: &mut Checker<'_>, rng: &mut SplitM
         if length(&new) + 1e-9 >= before || !new.windows(2).all(|w| checker.segment(&w[0], &w[1])) {
             continue;
         }
+        // Only a gain of a thousandth of the path's length counts as progress.
+        if before - length(&new) > 1e-3 * length(&path) {
+            idle = 0;
+        }
         let mut shorter = path[..=i].to_vec();
         shorter.extend(new);
         shorter.extend_from_slice(&path[j + 1..]);
@@ -417,7 +452,7 @@ mod tests {
     use super::*;
 
     fn square() -> Space {
-        Space { lower: vec![0.0, 0.0], upper: vec![10.0, 10.0], weights: vec![1.0, 1.0] }
+        Space { lower: vec![0.0, 0.0], upper: vec![10.0, 10.0], weights: vec![1.0, 1.0], orthogonal: vec![] }
     }
 
     /// A wall at 4 <= x <= 6 from y = 0 up to y = 8, grown by `margin`: the way round is
@@ -510,7 +545,8 @@ mod tests {
     #[test]
     fn a_stop_stops_the_search() {
         let mut test = room(|q| q[0] < 5.0 || q[0] > 5.5);
-        let wide = Space { lower: vec![0.0, -1e6], upper: vec![10.0, 1e6], weights: vec![1.0, 1.0] };
+        let wide =
+            Space { lower: vec![0.0, -1e6], upper: vec![10.0, 1e6], weights: vec![1.0, 1.0], orthogonal: vec![] };
         let result = plan(&wide, &[1.0, 1.0], &[9.0, 1.0], &Limits::default(), 1, &mut test, &|| true);
         assert_eq!(result, Err(MotionError::Stopped));
     }
@@ -523,6 +559,7 @@ mod tests {
             lower: vec![0.0, 0.0, 0.0, -180.0, -90.0, -180.0],
             upper: vec![40.0, 30.0, 24.0, 180.0, 90.0, 180.0],
             weights: vec![1.0, 1.0, 1.0, 0.05, 0.05, 0.05],
+            orthogonal: vec![vec![0, 1, 2]],
         };
         let grown = |q: &[f64], m: f64| {
             !((15.0 - m..=25.0 + m).contains(&q[0]) && (5.0 - m..=25.0 + m).contains(&q[1]) && q[2] <= 18.0 + m)

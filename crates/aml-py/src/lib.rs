@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 
 mod convert;
 mod errors;
+mod free;
 mod host_fn;
 mod plan;
 mod shell;
@@ -26,6 +27,7 @@ fn _aml(module: &Bound<'_, PyModule>) -> PyResult<()> {
         aml_sim::trace::Channel::ALL.iter().map(|c| (c.topic(), c.schema().name())).collect();
     module.add("CHANNELS", pyo3::types::PyTuple::new(module.py(), channels)?)?;
     module.add_class::<shell::Shell>()?;
+    module.add_class::<free::FreeSpace>()?;
     module.add_class::<convert::AmlObject>()?;
     module.add_function(wrap_pyfunction!(trace::read_trace_data, module)?)?;
     module.add_function(wrap_pyfunction!(plan::plan, module)?)?;

@@ -148,6 +148,12 @@ fn load<T>(
 }
 
 impl Shell {
+    /// The simulated robot, while the shell is open.
+    pub(crate) fn sim_robot(&self, py: Python<'_>) -> PyResult<&SimRobot> {
+        self.check_open(py)?;
+        Ok(&self.robot)
+    }
+
     /// An arm's number (1, 2, ...) as its index, or a ``ValueError``.
     fn arm_index(&self, arm: i64) -> PyResult<usize> {
         let arms = self.info.arms.len();
@@ -558,7 +564,7 @@ impl Shell {
 
     /// The joint names, in AML's order.
     #[getter]
-    fn joint_names(&self) -> Vec<String> {
+    pub(crate) fn joint_names(&self) -> Vec<String> {
         self.info.joints.iter().map(|j| j.name.clone()).collect()
     }
 

@@ -45,7 +45,12 @@ fn a_path_over_the_beam_is_clear_all_the_way() {
     let (_, exact) = setup(0.0);
     let to_joints = |q: &[f64]| tool_at(q[0], q[1], q[2] - 5.0, 1.0);
     // X, Y, Z of the ram (in): the RS-1's travel.
-    let space = Space { lower: vec![0.0, 0.0, 0.0], upper: vec![40.0, 30.0, 24.0], weights: vec![1.0, 1.0, 1.0] };
+    let space = Space {
+        lower: vec![0.0, 0.0, 0.0],
+        upper: vec![40.0, 30.0, 24.0],
+        weights: vec![1.0, 1.0, 1.0],
+        orthogonal: vec![vec![0, 1, 2]],
+    };
     let (start, goal) = ([13.0, 15.0, 6.5], [24.0, 15.0, 6.5]);
     let mut clear = |q: &[f64]| clearance.clear(&model, &to_joints(q)).then_some(0.0);
     assert!(clear(&start).is_some() && clear(&goal).is_some());

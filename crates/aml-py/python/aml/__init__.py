@@ -5,7 +5,8 @@
 ...     shell.run_file("scripts/insert.aml")   # DISPLAY output goes to sys.stdout
 ...     bolt = shell.objects()["bolt"]         # an aml.Frame, inches
 
-See ``help(aml.Shell)`` for the whole API, :func:`read_trace` for traces, :func:`plan` for
+See ``help(aml.Shell)`` for the whole API, :class:`FreeSpace` for collision-free paths,
+:func:`read_trace` for traces, :func:`plan` for
 STRIPS plans, :func:`sweep` for a program over thousands of randomised worlds, and
 :mod:`aml.errors` for the exceptions (all rooted at :class:`AmlError`).
 """
@@ -14,12 +15,13 @@ from __future__ import annotations
 
 import atexit
 
-from ._aml import CHANNELS, AmlObject, Shell, __version__, _finish_traces, plan
+from ._aml import CHANNELS, AmlObject, FreeSpace, Shell, __version__, _finish_traces, plan
 from .errors import (
     AmlError,
     AmlRuntimeError,
     AmlSyntaxError,
     LimitError,
+    NoPathError,
     Problem,
     ProtectiveStop,
     SetupError,
@@ -43,7 +45,9 @@ __all__ = [
     "AmlSyntaxError",
     "Channel",
     "Frame",
+    "FreeSpace",
     "LimitError",
+    "NoPathError",
     "Problem",
     "ProtectiveStop",
     "SetupError",

@@ -29,6 +29,11 @@ class TraceError(AmlError):
     """A file that is not a readable aml trace (not MCAP, damaged, or a newer format)."""
 
 
+class NoPathError(AmlError):
+    """No path clear of the world (:meth:`aml.FreeSpace.plan`): the start or the goal is not
+    clear, or none was found within the planning limit."""
+
+
 class Problem(NamedTuple):
     """One syntax error of a source: where it is and what it says."""
 
@@ -104,6 +109,7 @@ __all__ = [
     "AmlRuntimeError",
     "AmlSyntaxError",
     "LimitError",
+    "NoPathError",
     "Problem",
     "ProtectiveStop",
     "SetupError",

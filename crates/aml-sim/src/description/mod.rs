@@ -391,7 +391,7 @@ pub struct PlanningParams {
 
 impl Default for PlanningParams {
     fn default() -> PlanningParams {
-        PlanningParams { margin_in: 0.1, max_samples: 20_000, shortcuts: 200 }
+        PlanningParams { margin_in: 0.1, max_samples: 20_000, shortcuts: 80 }
     }
 }
 

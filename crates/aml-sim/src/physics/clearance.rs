@@ -17,11 +17,23 @@ use nalgebra::Isometry3;
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d::parry::query::ClosestPoints;
+use rapier3d::parry::shape::Shape;
 use rapier3d::prelude::SharedShape;
 
 /// One shape that moves with a link: the link, the shape's pose in the link's frame, the
 /// shape, and what to call it (the link's name, or the held part's).
 type Moving = (usize, Isometry3<f64>, SharedShape, String);
+
+/// A moving shape where it is (its pose, shape and box) and a still one (its pose, shape and
+/// box), with their owners' names.
+type Pair<'a> = (Pose, &'a dyn Shape, Aabb, &'a Pose, &'a dyn Shape, Aabb, &'a str, &'a str);
+
+/// The least distance between a point of one box and a point of the other (m): no two
+/// shapes inside them are nearer.
+fn gap(a: &Aabb, b: &Aabb) -> f32 {
+    let apart = (a.mins - b.maxs).max(b.mins - a.maxs).max(rapier3d::math::Vector::ZERO);
+    apart.length()
+}
 
 /// The moving shapes and the still ones, ready for queries.
 pub struct Clearance {
@@ -126,7 +138,7 @@ impl Clearance {
     /// not touching anything).
     pub fn clear(&self, model: &RobotModel, aml_positions: &[f64]) -> bool {
         let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
-        self.pairs(&poses, self.margin_m).all(|(pose, shape, object_pose, object_shape, _, _)| {
+        self.pairs(&poses, self.margin_m).all(|(pose, shape, _, object_pose, object_shape, _, _, _)| {
             // Farther than the margin, or a query parry cannot answer (two meshes' concave
             // parts), which counts as touching.
             matches!(
@@ -142,7 +154,7 @@ impl Clearance {
     pub fn nearest(&self, model: &RobotModel, aml_positions: &[f64]) -> Option<(f64, String, String)> {
         let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
         let mut worst: Option<(f64, String, String)> = None;
-        for (pose, shape, object_pose, object_shape, owner, name) in self.pairs(&poses, self.margin_m) {
+        for (pose, shape, _, object_pose, object_shape, _, owner, name) in self.pairs(&poses, self.margin_m) {
             let distance =
                 rapier3d::parry::query::distance(&pose, shape, object_pose, object_shape).map_or(0.0, |d| d.distance);
             if distance <= self.margin_m && worst.as_ref().is_none_or(|w| f64::from(distance) < w.0) {
@@ -200,11 +212,19 @@ impl Clearance {
     }
 
     /// How far the robot at these AML joint positions is from everything still (in), up to
-    /// `cutoff_in` (anything farther counts as that far); 0 when it touches something.
+    /// `cutoff_in` (anything farther counts as that far); 0 when it touches something. The
+    /// pairs are measured in the order of their boxes' gaps, stopping at the first whose gap
+    /// is no nearer than the nearest pair found.
     pub fn distance_in(&self, model: &RobotModel, aml_positions: &[f64], cutoff_in: f64) -> f64 {
         let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
         let mut best = (cutoff_in.max(0.0) * M_PER_IN) as f32;
-        for (pose, shape, object_pose, object_shape, _, _) in self.pairs(&poses, best) {
+        let mut pairs: Vec<(f32, Pair<'_>)> =
+            self.pairs(&poses, best).map(|pair| (gap(&pair.2, &pair.5), pair)).collect();
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (gap, (pose, shape, _, object_pose, object_shape, _, _, _)) in pairs {
+            if gap >= best {
+                break;
+            }
             match rapier3d::parry::query::closest_points(&pose, shape, object_pose, object_shape, best) {
                 Ok(ClosestPoints::Disjoint) => {}
                 Ok(ClosestPoints::WithinMargin(a, b)) => best = best.min((a - b).length()),
@@ -216,33 +236,30 @@ impl Clearance {
     }
 
     /// Every pair of a moving shape (posed by `poses`) and a still one whose boxes are
-    /// within `within` (m) of each other: boxes farther apart, so are the shapes.
-    #[allow(clippy::type_complexity)]
-    fn pairs<'a>(
-        &'a self,
-        poses: &'a [Isometry3<f64>],
-        within: f32,
-    ) -> impl Iterator<
-        Item = (
-            Pose,
-            &'a dyn rapier3d::parry::shape::Shape,
-            &'a Pose,
-            &'a dyn rapier3d::parry::shape::Shape,
-            &'a str,
-            &'a str,
-        ),
-    > + 'a {
-        self.moving
+    /// within `within` (m) of each other (boxes farther apart, so are the shapes): the still
+    /// shapes near the moving ones' common box first, then each moving shape against those.
+    fn pairs<'a>(&'a self, poses: &[Isometry3<f64>], within: f32) -> impl Iterator<Item = Pair<'a>> + 'a {
+        let posed: Vec<(Pose, Aabb, &'a SharedShape, &'a str)> = self
+            .moving
             .iter()
-            .filter_map(move |(link, local, shape, owner)| Some((poses.get(*link)?, local, shape, owner)))
-            .flat_map(move |(link_pose, local, shape, owner)| {
-                let pose = to_pose(&(link_pose * local));
-                let aabb = shape.compute_aabb(&pose).loosened(within);
-                self.world.iter().filter(move |(_, _, object_aabb, _)| aabb.intersects(object_aabb)).map(
-                    move |(object_pose, object_shape, _, name)| {
-                        (pose, shape.as_ref(), object_pose, object_shape.as_ref(), owner.as_str(), name.as_str())
-                    },
-                )
+            .filter_map(|(link, local, shape, owner)| {
+                let pose = to_pose(&(poses.get(*link)? * local));
+                let aabb = shape.compute_aabb(&pose);
+                Some((pose, aabb, shape, owner.as_str()))
             })
+            .collect();
+        let common = posed.iter().map(|p| p.1.loosened(within)).reduce(|a, b| a.merged(&b));
+        let near: Vec<&'a (Pose, SharedShape, Aabb, String)> = match common {
+            Some(common) => self.world.iter().filter(|w| common.intersects(&w.2)).collect(),
+            None => Vec::new(),
+        };
+        posed.into_iter().flat_map(move |(pose, aabb, shape, owner)| {
+            let reach = aabb.loosened(within);
+            near.clone().into_iter().filter(move |w| reach.intersects(&w.2)).map(
+                move |(object_pose, object_shape, object_aabb, name)| {
+                    (pose, shape.as_ref(), aabb, object_pose, object_shape.as_ref(), *object_aabb, owner, name.as_str())
+                },
+            )
+        })
     }
 }

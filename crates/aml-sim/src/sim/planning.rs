@@ -102,7 +102,8 @@ impl FreeSpace {
     /// Whether these values of the joints keep the robot farther than the margin from the
     /// world.
     pub fn clear(&self, q: &[f64]) -> Result<bool, RobotFault> {
-        Ok(self.distance_in(q)? > self.params.margin_in)
+        self.check_len(q)?;
+        Ok(self.clearance.clear(&self.model, &self.full(q)))
     }
 
     /// The pair closest together within the margin at these values: the distance (in), the
@@ -116,10 +117,15 @@ impl FreeSpace {
     /// A path from where the joints are to `targets`, or a `NoPath` fault saying why not. It
     /// polls `stop`.
     pub fn plan(&self, targets: &[f64], stop: &StopFlag) -> Result<Planned, RobotFault> {
+        self.plan_from(&self.start(), targets, stop)
+    }
+
+    /// A path from `start` to `targets` (the other joints where they stand).
+    pub fn plan_from(&self, start: &[f64], targets: &[f64], stop: &StopFlag) -> Result<Planned, RobotFault> {
+        self.check_len(start)?;
         self.check_len(targets)?;
-        let start = self.start();
         let margin = self.params.margin_in;
-        for (what, q) in [("where it starts", &start[..]), ("at the goal", targets)] {
+        for (what, q) in [("where it starts", start), ("at the goal", targets)] {
             if let Some((distance, near, object)) = self.nearest(q)? {
                 let thousandths = (distance * 1000.0).round();
                 let how = if distance <= 0.0 {
@@ -137,7 +143,7 @@ impl FreeSpace {
         // the arm may move by its distance less half the margin and stay clear by that half.
         let limits = Limits {
             max_samples: self.params.max_samples,
-            step: 2.0,
+            step: STEP_OF_EXTENT * self.space.distance(&self.space.lower, &self.space.upper),
             resolution: margin / 2.0,
             shortcuts: self.params.shortcuts,
         };
@@ -145,7 +151,7 @@ impl FreeSpace {
             let distance = self.clearance.distance_in(&self.model, &self.full(q), ROOM_CUTOFF_IN);
             (distance > margin).then(|| distance - margin / 2.0)
         };
-        let found = plan(&self.space, &start, targets, &limits, self.seed, &mut clear, &|| stop.is_set());
+        let found = plan(&self.space, start, targets, &limits, self.seed, &mut clear, &|| stop.is_set());
         match found {
             Ok(path) => {
                 let n = path.waypoints.len();
@@ -162,6 +168,10 @@ impl FreeSpace {
         }
     }
 }
+
+/// The longest step a tree of the planner grows by, as a fraction of the space's diagonal
+/// (OMPL's RRT-Connect's default range).
+const STEP_OF_EXTENT: f64 = 0.2;
 
 impl Sim {
     /// A path for `joints` (AML, 0-based) from where they are to `targets`, clear of the
@@ -199,6 +209,7 @@ impl Sim {
             lower: joints.iter().map(|&j| self.info.joints[j].min).collect(),
             upper: joints.iter().map(|&j| self.info.joints[j].max).collect(),
             weights,
+            orthogonal: self.orthogonal_slides(joints),
         };
         Ok(FreeSpace {
             model: model.clone(),
@@ -209,6 +220,37 @@ impl Sim {
             params: model.planning.clone(),
             seed: self.options.seed,
         })
+    }
+
+    /// The slides among `joints` (their indices in it) ahead of every turn, when there are
+    /// two or more and their axes are at right angles: together they move every point by the
+    /// Euclidean norm of their changes (a gantry's X, Y and Z), not the sum.
+    fn orthogonal_slides(&self, joints: &[usize]) -> Vec<Vec<usize>> {
+        let model = &self.model;
+        let poses = crate::kinematics::link_poses(model, &model.urdf_positions(&self.positions));
+        let turned_above = |mut link: usize| {
+            while let Some(parent) = model.joints.iter().find(|j| j.child == link) {
+                if parent.kind != UrdfJointKind::Prismatic {
+                    return true;
+                }
+                link = parent.parent;
+            }
+            false
+        };
+        let mut slides: Vec<(usize, nalgebra::Vector3<f64>)> = Vec::new();
+        for (i, &joint) in joints.iter().enumerate() {
+            let urdf = &model.joints[model.aml_joints[joint].urdf_joint];
+            if urdf.kind == UrdfJointKind::Prismatic && !turned_above(urdf.parent) {
+                let axis = poses[urdf.parent].rotation * urdf.origin.rotation * urdf.axis.into_inner();
+                slides.push((i, axis));
+            }
+        }
+        let square =
+            slides.iter().enumerate().all(|(m, (_, a))| slides[m + 1..].iter().all(|(_, b)| a.dot(b).abs() < 1e-9));
+        if slides.len() < 2 || !square {
+            return Vec::new();
+        }
+        vec![slides.into_iter().map(|(i, _)| i).collect()]
     }
 
     /// The clearance of the arms `joints` move (with the parts their hands hold) from
