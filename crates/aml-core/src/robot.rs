@@ -190,6 +190,22 @@ pub struct Frame {
     pub rotation: Matrix3<f64>,
 }
 
+/// A way for a hand to hold an object (`GRASPS`): where its tool frame goes (the fingertips'
+/// centre between the two faces, Z along the approach, Y along the jaw axis), how far apart
+/// the fingers are there, and how good it is (0 to 1, higher better).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grasp {
+    /// The tool frame at the grasp.
+    pub frame: Frame,
+    /// The faces' distance apart along the jaw axis (in): the opening the fingers close to.
+    pub opening: f64,
+    /// The grasp's score.
+    pub score: f64,
+    /// How far back along the approach (in) the fingertips are clear of the object, and an
+    /// inch more: where a move onto the grasp starts.
+    pub approach: f64,
+}
+
 /// A move's speed profile, in joint units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Profile {
@@ -385,6 +401,11 @@ pub trait Robot: Send {
     fn plan_path(&mut self, joints: &[usize], targets: &[f64], stop: &StopFlag) -> Result<Vec<Vec<f64>>, RobotFault> {
         let _ = (joints, targets, stop);
         Err(RobotFault::Other(format!("{} has no model of its world to plan a path in", self.info().name)))
+    }
+    /// The ways arm `arm`'s hand can grasp the object `name` where it stands, best first.
+    fn grasps(&self, arm: usize, name: &str) -> Result<Vec<Grasp>, RobotFault> {
+        let _ = arm;
+        Err(RobotFault::Other(format!("{} has no model of its world to plan a grasp of '{name}' in", self.info().name)))
     }
     /// Lets `seconds` of simulated time pass with the arm holding still.
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault>;

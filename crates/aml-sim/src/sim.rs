@@ -47,6 +47,7 @@ use nalgebra::{Isometry3, Vector3};
 mod compliance;
 mod faults;
 mod frames;
+mod grasps;
 mod motion;
 mod planning;
 mod robot;

@@ -1,7 +1,8 @@
 //! Geometric planning in the world the robot models (issue 21): `FREEMOVE`, a move planned
 //! clear of every object and every other arm, run as one move through the path's corners,
-//! and `FREEPATH`, the path it would take.
+//! and `FREEPATH`, the path it would take; `GRASPS`, the ways a hand can hold an object.
 
+use super::frames::frame_value;
 use super::robot::{Checked, check_move, refuse, run_move};
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
@@ -61,4 +62,32 @@ pub(crate) fn freepath(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<V
     corners.extend(request.via.into_iter().map(Value::reals));
     corners.push(Value::reals(request.targets));
     Ok(Some(Value::agg(corners)?))
+}
+
+/// `GRASPS(name [, arm])`: the ways arm `arm`'s hand can grasp the object `name` where it
+/// stands, best first: each `<frame, opening, score, approach>`, the tool frame at the grasp,
+/// the fingers' opening there (in), its score (0 to 1) and how far back along the approach
+/// (in) a move onto it starts clear of the object.
+pub(crate) fn grasps(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let Value::Str(name) = &args[0] else {
+        return Err(super::arg_type_error("GRASPS", 1, "an object's name (a string)", &args[0]).into());
+    };
+    let Some(robot) = interp.robot.as_deref() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    };
+    let arm = super::robot::arm_argument(robot.info(), "GRASPS", 2, args.get(1))?;
+    let stop = interp.stop.clone();
+    let found = robot.grasps(arm, name).map_err(|f| f.into_runtime_error(&stop))?;
+    let items = found
+        .iter()
+        .map(|g| {
+            Value::agg(vec![
+                frame_value(&g.frame),
+                Value::Real(g.opening),
+                Value::Real(g.score),
+                Value::Real(g.approach),
+            ])
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Some(Value::agg(items)?))
 }

@@ -556,6 +556,15 @@ static TABLE: &[Def] = &[
     ),
     robot_def(
         Family::Robot,
+        "GRASPS",
+        1,
+        Some(2),
+        geometric::grasps,
+        "GRASPS(name [, arm])",
+        "the ways the hand can grasp the object name where it stands, best first: each <frame, opening, score, approach>, the tool frame at the grasp (Z along the approach, the fingers closing along its Y), the faces' distance apart (in), a score from 0 to 1 (less torque about the jaw axis, more clearance: higher) and how far back along the approach (in) a move onto it starts clear of the object; only grasps the arm reaches, its hand touching nothing on the way in",
+    ),
+    robot_def(
+        Family::Robot,
         "SENSOR",
         1,
         Some(1),

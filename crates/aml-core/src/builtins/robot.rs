@@ -362,7 +362,12 @@ pub(crate) fn arm_joints(interp: &mut Interpreter, args: Vec<Value>) -> R<Option
 }
 
 /// The arm (0-based) an optional argument numbers: 1 by default, else 1 to the robot's arms.
-fn arm_argument(info: &RobotInfo, function: &str, position: usize, arg: Option<&Value>) -> Result<usize, RuntimeError> {
+pub(super) fn arm_argument(
+    info: &RobotInfo,
+    function: &str,
+    position: usize,
+    arg: Option<&Value>,
+) -> Result<usize, RuntimeError> {
     let Some(value) = arg else { return Ok(0) };
     let arms = info.arms.len().max(1);
     match value.as_f64() {

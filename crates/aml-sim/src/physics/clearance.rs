@@ -138,7 +138,7 @@ impl Clearance {
     /// not touching anything).
     pub fn clear(&self, model: &RobotModel, aml_positions: &[f64]) -> bool {
         let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
-        self.pairs(&poses, self.margin_m).all(|(pose, shape, _, object_pose, object_shape, _, _, _)| {
+        self.pairs(&poses, self.margin_m).into_iter().all(|(pose, shape, _, object_pose, object_shape, _, _, _)| {
             // Farther than the margin, or a query parry cannot answer (two meshes' concave
             // parts), which counts as touching.
             matches!(
@@ -219,7 +219,7 @@ impl Clearance {
         let poses = kinematics::link_poses(model, &model.urdf_positions(aml_positions));
         let mut best = (cutoff_in.max(0.0) * M_PER_IN) as f32;
         let mut pairs: Vec<(f32, Pair<'_>)> =
-            self.pairs(&poses, best).map(|pair| (gap(&pair.2, &pair.5), pair)).collect();
+            self.pairs(&poses, best).into_iter().map(|pair| (gap(&pair.2, &pair.5), pair)).collect();
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (gap, (pose, shape, _, object_pose, object_shape, _, _, _)) in pairs {
             if gap >= best {
@@ -238,28 +238,37 @@ impl Clearance {
     /// Every pair of a moving shape (posed by `poses`) and a still one whose boxes are
     /// within `within` (m) of each other (boxes farther apart, so are the shapes): the still
     /// shapes near the moving ones' common box first, then each moving shape against those.
-    fn pairs<'a>(&'a self, poses: &[Isometry3<f64>], within: f32) -> impl Iterator<Item = Pair<'a>> + 'a {
-        let posed: Vec<(Pose, Aabb, &'a SharedShape, &'a str)> = self
-            .moving
-            .iter()
-            .filter_map(|(link, local, shape, owner)| {
-                let pose = to_pose(&(poses.get(*link)? * local));
-                let aabb = shape.compute_aabb(&pose);
-                Some((pose, aabb, shape, owner.as_str()))
-            })
-            .collect();
-        let common = posed.iter().map(|p| p.1.loosened(within)).reduce(|a, b| a.merged(&b));
-        let near: Vec<&'a (Pose, SharedShape, Aabb, String)> = match common {
-            Some(common) => self.world.iter().filter(|w| common.intersects(&w.2)).collect(),
-            None => Vec::new(),
-        };
-        posed.into_iter().flat_map(move |(pose, aabb, shape, owner)| {
+    fn pairs(&self, poses: &[Isometry3<f64>], within: f32) -> Vec<Pair<'_>> {
+        let mut posed = Vec::with_capacity(self.moving.len());
+        let mut common: Option<Aabb> = None;
+        for (link, local, shape, owner) in &self.moving {
+            let Some(link_pose) = poses.get(*link) else { continue };
+            let pose = to_pose(&(link_pose * local));
+            let aabb = shape.compute_aabb(&pose);
             let reach = aabb.loosened(within);
-            near.clone().into_iter().filter(move |w| reach.intersects(&w.2)).map(
-                move |(object_pose, object_shape, object_aabb, name)| {
-                    (pose, shape.as_ref(), aabb, object_pose, object_shape.as_ref(), *object_aabb, owner, name.as_str())
-                },
-            )
-        })
+            common = Some(common.map_or(reach, |c| c.merged(&reach)));
+            posed.push((pose, aabb, reach, shape.as_ref(), owner.as_str()));
+        }
+        let Some(common) = common else { return Vec::new() };
+        let near: Vec<&(Pose, SharedShape, Aabb, String)> =
+            self.world.iter().filter(|w| common.intersects(&w.2)).collect();
+        let mut pairs = Vec::new();
+        for (pose, aabb, reach, shape, owner) in posed {
+            for (object_pose, object_shape, object_aabb, name) in near.iter().copied() {
+                if reach.intersects(object_aabb) {
+                    pairs.push((
+                        pose,
+                        shape,
+                        aabb,
+                        object_pose,
+                        object_shape.as_ref(),
+                        *object_aabb,
+                        owner,
+                        name.as_str(),
+                    ));
+                }
+            }
+        }
+        pairs
     }
 }

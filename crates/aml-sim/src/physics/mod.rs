@@ -260,7 +260,7 @@ fn held_excluded(anything_held: bool) -> QueryFilter<'static> {
     ))
 }
 
-fn to_pose(iso: &Isometry3<f64>) -> Pose {
+pub(crate) fn to_pose(iso: &Isometry3<f64>) -> Pose {
     let t = iso.translation.vector;
     let q = iso.rotation.quaternion();
     let rotation = Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize();
@@ -279,7 +279,11 @@ fn from_pose(pose: &Pose) -> Isometry3<f64> {
 /// The rapier shape and the extra rotation that puts its axis along local Z (rapier's
 /// cylinders stand along Y), with its volume (m³) for sharing out an object's mass. A mesh is
 /// its triangles when `concave` (fixed objects), else its convex hull.
-fn rapier_shape(owner: &str, shape: &Shape, concave: bool) -> Result<(SharedShape, Isometry3<f64>, f64), PhysicsError> {
+pub(crate) fn rapier_shape(
+    owner: &str,
+    shape: &Shape,
+    concave: bool,
+) -> Result<(SharedShape, Isometry3<f64>, f64), PhysicsError> {
     let along_z = Isometry3::from_parts(
         Translation3::identity(),
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),

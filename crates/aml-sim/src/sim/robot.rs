@@ -87,6 +87,10 @@ impl Robot for SimRobot {
         self.physics_job(|sim| sim.plan_path(joints, targets, stop)).map(|planned| planned.via)
     }
 
+    fn grasps(&self, arm: usize, name: &str) -> Result<Vec<aml_core::robot::Grasp>, RobotFault> {
+        self.physics_job(|sim| sim.grasps(arm, name))
+    }
+
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault> {
         self.physics_job(|sim| sim.delay(seconds, stop))
     }
