@@ -407,6 +407,15 @@ pub trait Robot: Send {
         let _ = arm;
         Err(RobotFault::Other(format!("{} has no model of its world to plan a grasp of '{name}' in", self.info().name)))
     }
+    /// The world's objects in order: each name, and whether it is fixed to the world.
+    fn objects(&self) -> Vec<(String, bool)> {
+        Vec::new()
+    }
+    /// The box round the object `name` where it stands now: its least and greatest corners
+    /// (in, world coordinates).
+    fn bounds(&self, name: &str) -> Result<(Vector3<f64>, Vector3<f64>), RobotFault> {
+        Err(RobotFault::Other(format!("{} has no model of its world to find '{name}' in", self.info().name)))
+    }
     /// Lets `seconds` of simulated time pass with the arm holding still.
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault>;
     /// Simulated seconds since the start.

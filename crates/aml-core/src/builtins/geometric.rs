@@ -1,6 +1,8 @@
 //! Geometric planning in the world the robot models (issue 21): `FREEMOVE`, a move planned
 //! clear of every object and every other arm, run as one move through the path's corners,
-//! and `FREEPATH`, the path it would take; `GRASPS`, the ways a hand can hold an object.
+//! and `FREEPATH`, the path it would take; `GRASPS`, the ways a hand can hold an object;
+//! `OBJECTS` and `BOUNDS`, what the world holds and where (the prelude's `PICKUP` and
+//! `PLACE` stand on them).
 
 use super::frames::frame_value;
 use super::robot::{Checked, check_move, refuse, run_move};
@@ -90,4 +92,44 @@ pub(crate) fn grasps(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Val
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Some(Value::agg(items)?))
+}
+
+/// `OBJECTS(['FREE' | 'FIXED'])`: the names of the world's objects (in the world file's
+/// order), or of those free to move (that a hand can take), or fixed to the world.
+pub(crate) fn objects(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let which = match args.first() {
+        None => None,
+        Some(Value::Str(s)) if s.eq_ignore_ascii_case("FREE") => Some(false),
+        Some(Value::Str(s)) if s.eq_ignore_ascii_case("FIXED") => Some(true),
+        Some(other) => {
+            return Err(RuntimeError::new(
+                ErrorKind::Value,
+                format!("OBJECTS takes 'FREE' or 'FIXED', or nothing, found {}", other.repr()),
+            )
+            .into());
+        }
+    };
+    let Some(robot) = interp.robot.as_deref() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    };
+    let names = robot
+        .objects()
+        .into_iter()
+        .filter(|(_, fixed)| which.is_none_or(|w| w == *fixed))
+        .map(|(name, _)| Value::Str(name.into()))
+        .collect();
+    Ok(Some(Value::agg(names)?))
+}
+
+/// `BOUNDS(name)`: the box round the object where it stands now, `<least, greatest>`
+/// corners (in).
+pub(crate) fn bounds(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Value>> {
+    let Value::Str(name) = &args[0] else {
+        return Err(super::arg_type_error("BOUNDS", 1, "an object's name (a string)", &args[0]).into());
+    };
+    let Some(robot) = interp.robot.as_deref() else {
+        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
+    };
+    let (low, high) = robot.bounds(name).map_err(|f| f.into_runtime_error(&interp.stop))?;
+    Ok(Some(Value::agg(vec![Value::reals(low.iter().copied()), Value::reals(high.iter().copied())])?))
 }

@@ -6,7 +6,8 @@
 //! down). The tool point goes between the faces, near the far end of the shape along the
 //! approach (the fingers' pads grip from there back towards the hand). A candidate is kept
 //! when the arm reaches it and the point back along the approach where the fingertips are an
-//! inch clear of the shape, and its hand, open a little wider than the faces, touches
+//! inch clear of the shape, and its hand, open a little wider than the faces, is clear of
+//! everything there by FREEMOVE's margin (a free move can take it there) and touches
 //! nothing on the way in from there (not the object's other shapes, not its neighbours, not
 //! the other arm). Each is scored by the torque the part's weight would
 //! put about the jaw axis (the centre of mass's distance from it: 1 / (1 + inches)) and by
@@ -39,6 +40,28 @@ struct Candidate {
 }
 
 impl Sim {
+    /// The box round the object `name` where it stands now (in): the least and greatest
+    /// corners of its shapes' boxes.
+    pub fn bounds(&self, name: &str) -> Result<(Vector3<f64>, Vector3<f64>), RobotFault> {
+        let Some(index) = self.world.objects.iter().position(|o| o.name == name) else {
+            return Err(RobotFault::Other(format!("there is no object '{name}' in the world")));
+        };
+        let object = &self.world.objects[index];
+        let pose = self.object_pose_at(index).unwrap_or(object.world_pose);
+        let mut low = Vector3::repeat(f64::INFINITY);
+        let mut high = Vector3::repeat(f64::NEG_INFINITY);
+        for (local, shape) in &object.shapes {
+            let (shared, along, _) =
+                rapier_shape(&object.name, shape, object.fixed).map_err(|e| RobotFault::Other(e.to_string()))?;
+            let aabb = shared.compute_aabb(&to_pose(&(pose * local * along)));
+            for k in 0..3 {
+                low[k] = low[k].min(f64::from(aabb.mins[k]) / M_PER_IN);
+                high[k] = high[k].max(f64::from(aabb.maxs[k]) / M_PER_IN);
+            }
+        }
+        Ok((low, high))
+    }
+
     /// The ways arm `arm`'s hand can grasp the object `name` where it stands, best first.
     pub fn grasps(&self, arm: usize, name: &str) -> Result<Vec<Grasp>, RobotFault> {
         let model = &self.model;
@@ -93,6 +116,9 @@ impl Sim {
         }
         let mut touching = Clearance::new(model, arm, &with_it, 0.0).map_err(fault)?;
         touching.add_links(model, &still, &self.link_poses).map_err(fault)?;
+        // Where the approach starts, FREEMOVE must be able to go: clear by its margin.
+        let mut free = Clearance::new(model, arm, &with_it, model.planning.margin_in).map_err(fault)?;
+        free.add_links(model, &still, &self.link_poses).map_err(fault)?;
         let mut apart = Clearance::new(model, arm, &others, 0.0).map_err(fault)?;
         apart.add_links(model, &still, &self.link_poses).map_err(fault)?;
 
@@ -131,7 +157,7 @@ impl Sim {
                 let q: Vec<f64> = back_q.iter().zip(&grasp_q).map(|(b, g)| b + (g - b) * t).collect();
                 touching.clear(model, &q)
             });
-            if !clear_all_the_way {
+            if !clear_all_the_way || !free.clear(model, &back_q) {
                 continue;
             }
             let lever = distance_to_line(&centre, &frame.translation.vector, &candidate.jaw) / M_PER_IN;

@@ -91,6 +91,14 @@ impl Robot for SimRobot {
         self.physics_job(|sim| sim.grasps(arm, name))
     }
 
+    fn objects(&self) -> Vec<(String, bool)> {
+        self.lock().world().objects.iter().map(|o| (o.name.clone(), o.fixed)).collect()
+    }
+
+    fn bounds(&self, name: &str) -> Result<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>), RobotFault> {
+        self.physics_job(|sim| sim.bounds(name))
+    }
+
     fn delay(&mut self, seconds: f64, stop: &StopFlag) -> Result<(), RobotFault> {
         self.physics_job(|sim| sim.delay(seconds, stop))
     }
