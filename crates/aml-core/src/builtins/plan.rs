@@ -448,7 +448,7 @@ pub(crate) fn planex(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Val
     // moves.
     let subroutine_of = |interp: &Interpreter, bindings: &HashMap<String, Value>, op: &str| -> R<Value> {
         let subr = op.replace('-', "_").to_ascii_uppercase();
-        bindings.get(op).cloned().or_else(|| interp.subroutine(&subr)).ok_or_else(|| {
+        bindings.get(op).cloned().or_else(|| interp.program_subroutine(&subr)).ok_or_else(|| {
             value_error(format!(
                 "PLANEX: no subroutine for operator {} (define SUBR {subr} or bind one)",
                 op.to_ascii_uppercase()

@@ -625,6 +625,17 @@ impl Interpreter {
         self.named(name, true)
     }
 
+    /// The program's own subroutine of this name: one defined by a program, not a system
+    /// subroutine, nor the prelude's or the AL runtime's (`PLANEX` binds its operators to
+    /// these, so the prelude's `PICKUP` is not taken for a STRIPS operator's).
+    pub fn program_subroutine(&self, name: &str) -> Option<Value> {
+        let value = self.named(name, true)?;
+        match &value {
+            Value::Subr(subr) if !matches!(self.sources.name(subr.file), "<prelude>" | "<AL runtime>") => Some(value),
+            _ => None,
+        }
+    }
+
     /// The value bound to a global name, if it is a subroutine (or, with `subroutine`
     /// false, a variable or constant).
     fn named(&self, name: &str, subroutine: bool) -> Option<Value> {
