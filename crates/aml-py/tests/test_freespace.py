@@ -3,6 +3,7 @@ the shell's world as it stands, and plans FREEMOVE's path without moving."""
 
 import io
 import pathlib
+from typing import Iterator
 
 import pytest
 
@@ -16,13 +17,13 @@ FAR = [24.0, 8.0, 8.0, 0.0, 0.0, 0.0]
 
 
 @pytest.fixture
-def shell():
+def shell() -> Iterator[aml.Shell]:
     with aml.Shell(world=WALL, output=io.StringIO()) as shell:
         shell.run("MOVE(JZ, 24); MOVE(<JX, JY>, <10, 16>); MOVE(ARMJOINTS(), <10, 16, 8, 0, 0, 0>);")
         yield shell
 
 
-def test_clearance_distance_and_the_nearest_pair(shell) -> None:
+def test_clearance_distance_and_the_nearest_pair(shell: aml.Shell) -> None:
     space = aml.FreeSpace(shell, ["JX", "JY", "JZ", 4, 5, 6])
     assert space.joints == ["JX", "JY", "JZ", "JYAW", "JPITCH", "JROLL"]
     assert space.start == NEAR
@@ -38,11 +39,13 @@ def test_clearance_distance_and_the_nearest_pair(shell) -> None:
     # Into the wall.
     inside = [13.0, 16.0, 8.0, 0.0, 0.0, 0.0]
     assert not space.clear(inside) and space.distance(inside) == 0
-    distance, moving, still = space.nearest(inside)
+    nearest = space.nearest(inside)
+    assert nearest is not None
+    distance, moving, still = nearest
     assert distance == 0 and still == "wall", (moving, still)
 
 
-def test_a_path_over_the_wall_without_moving(shell) -> None:
+def test_a_path_over_the_wall_without_moving(shell: aml.Shell) -> None:
     space = aml.FreeSpace(shell, [1, 2, 3, 4, 5, 6])
     planned = space.plan(FAR)
     path = planned["path"]
@@ -60,20 +63,20 @@ def test_a_path_over_the_wall_without_moving(shell) -> None:
     assert space.plan(FAR) == planned
 
 
-def test_no_path_and_bad_input_are_clear_errors(shell) -> None:
+def test_no_path_and_bad_input_are_clear_errors(shell: aml.Shell) -> None:
     space = aml.FreeSpace(shell, [1, 2, 3])
     with pytest.raises(aml.NoPathError, match="at the goal z_ram touches wall"):
         space.plan([13.0, 16.0, 8.0])
     with pytest.raises(ValueError, match="2 joint values for 3 joints"):
         space.clear([1.0, 2.0])
     with pytest.raises(TypeError):
-        space.clear("abc")
+        space.clear("abc")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="there is no joint 99"):
         aml.FreeSpace(shell, [99])
     with pytest.raises(ValueError, match="no joint named"):
         aml.FreeSpace(shell, ["ELBOW"])
     with pytest.raises(TypeError, match="a joint is a number from 1 or a name"):
-        aml.FreeSpace(shell, [1.5])
+        aml.FreeSpace(shell, [1.5])  # type: ignore[list-item]
     with pytest.raises(ValueError, match="each named once"):
         aml.FreeSpace(shell, [1, 1])
     with pytest.raises(aml.NoPathError, match="outside its travel"):
