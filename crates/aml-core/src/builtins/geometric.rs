@@ -5,7 +5,7 @@
 //! `PLACE` stand on them).
 
 use super::frames::frame_value;
-use super::robot::{Checked, check_move, refuse, run_move};
+use super::robot::{Checked, check_move, refuse, robot_of, run_move};
 use crate::diagnostics::{ErrorKind, RuntimeError};
 use crate::eval::Interpreter;
 use crate::eval::exec::R;
@@ -74,9 +74,7 @@ pub(crate) fn grasps(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Val
     let Value::Str(name) = &args[0] else {
         return Err(super::arg_type_error("GRASPS", 1, "an object's name (a string)", &args[0]).into());
     };
-    let Some(robot) = interp.robot.as_deref() else {
-        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
-    };
+    let robot = robot_of(interp)?;
     let arm = super::robot::arm_argument(robot.info(), "GRASPS", 2, args.get(1))?;
     let stop = interp.stop.clone();
     let found = robot.grasps(arm, name).map_err(|f| f.into_runtime_error(&stop))?;
@@ -109,9 +107,7 @@ pub(crate) fn objects(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Va
             .into());
         }
     };
-    let Some(robot) = interp.robot.as_deref() else {
-        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
-    };
+    let robot = robot_of(interp)?;
     let names = robot
         .objects()
         .into_iter()
@@ -127,9 +123,7 @@ pub(crate) fn bounds(interp: &mut Interpreter, args: Vec<Value>) -> R<Option<Val
     let Value::Str(name) = &args[0] else {
         return Err(super::arg_type_error("BOUNDS", 1, "an object's name (a string)", &args[0]).into());
     };
-    let Some(robot) = interp.robot.as_deref() else {
-        return Err(RuntimeError::new(ErrorKind::NoRobot, "no robot is attached").into());
-    };
+    let robot = robot_of(interp)?;
     let (low, high) = robot.bounds(name).map_err(|f| f.into_runtime_error(&interp.stop))?;
     Ok(Some(Value::agg(vec![Value::reals(low.iter().copied()), Value::reals(high.iter().copied())])?))
 }

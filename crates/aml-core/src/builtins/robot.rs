@@ -17,7 +17,7 @@ use std::sync::Arc;
 /// Tolerance on travel limits, so a target computed as 40.000000000001 is still 40.
 const LIMIT_EPS: f64 = 1e-9;
 
-fn robot_of(interp: &Interpreter) -> Result<&dyn Robot, RuntimeError> {
+pub(super) fn robot_of(interp: &Interpreter) -> Result<&dyn Robot, RuntimeError> {
     interp
         .robot
         .as_deref()

@@ -99,9 +99,7 @@ impl Sim {
             .objects
             .iter()
             .enumerate()
-            .filter(|(i, o)| {
-                *i != index && !self.held.iter().any(|h| h.object == *i && h.arm == arm) && !o.name.is_empty()
-            })
+            .filter(|(i, _)| *i != index && !self.held.iter().any(|h| h.object == *i && h.arm == arm))
             .filter_map(|(i, o)| Some((self.object_pose_at(i)?, o)))
             .collect();
         let mut with_it = others.clone();
