@@ -217,6 +217,19 @@ fn register_code_agrees_on_known_cases() {
         "G = 0; F: SUBR(N); FOR G = 1 TO N DO DISPLAY(G); RETURN(G); END; F(3); DISPLAY(G);",
         // A real loop's first value is computed as every other (a first of -0.0 is 0.0).
         "F: SUBR; FOR X = 0 * (-1 / 1) TO 1 DO RETURN(X + 'A'); END; F;",
+        // The specialised forms (a register and a constant, two registers) on what they do
+        // not take: reals, strings, aggregates, no value yet, and integers that overflow.
+        "F: SUBR(N); IF N LT 2 THEN RETURN(N); RETURN(F(N - 1) + F(N - 2)); END; \
+         DISPLAY(F(6.5), F(<3, 4>)); F('A');",
+        "F: SUBR(N); IF N GE 1 THEN RETURN(F(N - 1) * 2); RETURN(N); END; F(2.5);",
+        "F: SUBR(N); RETURN(N); END; G: SUBR(N); RETURN(F(N + 1)); END; G(9223372036854775807);",
+        "F: SUBR(A, B); RETURN(A + B); END; G: SUBR(N); X: NEW N * 3; RETURN(F(X, X) + F(N, N)); END; \
+         DISPLAY(G(2), G(0.5)); G(3074457345618258602);",
+        "F: SUBR(A, B); IF A LT B THEN RETURN(1); IF A EQ B THEN RETURN(0); RETURN(-1); END; \
+         DISPLAY(F(1, 2), F(2, 2), F(3, 2), F(1.5, 2), F(2, 1.5), F(1, 'A'));",
+        "F: SUBR(N); X: NEW 0; IF N GT 0 THEN RETURN(X); RETURN(Y); Y: NEW 0; END; DISPLAY(F(1)); F(0);",
+        "F: SUBR(N); X: NEW N * 4611686018427387904; RETURN(X); END; DISPLAY(F(1)); F(2);",
+        "F: SUBR(N); IF N NE 0 THEN RETURN(N - 9223372036854775807 - 2); RETURN('Z'); END; DISPLAY(F(0)); F(1);",
     ];
     for case in cases {
         assert_eq!(outcome(case, true), outcome(case, false), "{case}");

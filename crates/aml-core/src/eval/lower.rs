@@ -129,13 +129,67 @@ pub(crate) enum Op {
         arg_span: Span,
     },
     Jump(u32),
+    /// `JumpIfCompare` of a comparison of a register with an integer constant: when the
+    /// register holds an integer, jumps by `orders` (as `JumpIfCompare`'s); else runs
+    /// `general`.
+    JumpCompareRI {
+        register: u32,
+        imm: i64,
+        orders: u8,
+        target: u32,
+        general: Box<Op>,
+    },
+    /// `JumpIfCompare` of a comparison of two registers (as `JumpCompareRI`).
+    JumpCompareRR {
+        a: u32,
+        b: u32,
+        orders: u8,
+        target: u32,
+        general: Box<Op>,
+    },
+    /// `CallBinary` whose last argument is a register `op` an integer constant: pushed
+    /// and called when the register holds an integer and the result is one; else `general`.
+    CallRI {
+        id: GlobalId,
+        n_args: u32,
+        dst: Option<u32>,
+        span: Span,
+        op: IntArith,
+        register: u32,
+        imm: i64,
+        general: Box<Op>,
+    },
+    /// `Return` of a register: its integer delivered to a caller in the loop, else `general`.
+    ReturnR {
+        register: u32,
+        general: Box<Op>,
+    },
+    /// `ReturnBinary` of `a op b` on two registers (as `ReturnR`).
+    ReturnRR {
+        op: IntArith,
+        a: u32,
+        b: u32,
+        general: Box<Op>,
+    },
+    /// `Binary` of a register and an integer constant into `dst` (integers; else
+    /// `general`).
+    BinaryRI {
+        op: IntArith,
+        dst: u32,
+        register: u32,
+        imm: i64,
+        general: Box<Op>,
+    },
     /// Jumps to `target` when the value of `a op b` (a condition, the error at `span`) is
-    /// `when`.
+    /// `when`. For a comparison, `orders` says the same of two integers by their order:
+    /// bit `o + 1` set for each `o` of `x.cmp(&y)` (-1, 0, 1) that jumps (0 for any other
+    /// operator).
     JumpIfCompare {
         op: BinOp,
         a: Operand,
         b: Operand,
         when: bool,
+        orders: u8,
         target: u32,
         span: Span,
     },
@@ -226,7 +280,107 @@ pub(crate) fn lower(body: &Block, n_slots: usize, checked: &dyn Fn(GlobalId, usi
         lowering.code.ops[pc] = Op::BranchOut { label, span };
     }
     lowering.code.n_regs = lowering.n_slots + lowering.max_temps;
+    for op in &mut lowering.code.ops {
+        specialize(op);
+    }
     lowering.code
+}
+
+/// Rewrites an operation whose operands have a common shape (a register and an integer
+/// constant, two registers) into a form the loop runs with fewer tests, keeping the general
+/// one for when they do not hold integers.
+fn specialize(op: &mut Op) {
+    let register = |operand: &Operand| match *operand {
+        Operand::Local(register, _) | Operand::Temp(register) => Some(register),
+        _ => None,
+    };
+    let general = Box::new(Op::Jump(0));
+    let special = match &*op {
+        &Op::JumpIfCompare { a, b: Operand::Int(imm), orders, target, .. } if orders != 0 => {
+            register(&a).map(|register| Op::JumpCompareRI { register, imm, orders, target, general })
+        }
+        &Op::JumpIfCompare { a, b, orders, target, .. } if orders != 0 => match (register(&a), register(&b)) {
+            (Some(a), Some(b)) => Some(Op::JumpCompareRR { a, b, orders, target, general }),
+            _ => None,
+        },
+        &Op::CallBinary { id, n_args, dst, span, op, a, b: Operand::Int(imm), .. } => {
+            match (IntArith::of(op), register(&a)) {
+                (Some(op), Some(register)) => Some(Op::CallRI { id, n_args, dst, span, op, register, imm, general }),
+                _ => None,
+            }
+        }
+        Op::Return(Some(value)) => register(value).map(|register| Op::ReturnR { register, general }),
+        &Op::ReturnBinary { op, a, b, .. } => match (IntArith::of(op), register(&a), register(&b)) {
+            (Some(op), Some(a), Some(b)) => Some(Op::ReturnRR { op, a, b, general }),
+            _ => None,
+        },
+        &Op::Binary { op, dst, a, b: Operand::Int(imm), .. } => match (IntArith::of(op), register(&a)) {
+            (Some(op), Some(register)) => Some(Op::BinaryRI { op, dst, register, imm, general }),
+            _ => None,
+        },
+        _ => None,
+    };
+    if let Some(mut special) = special {
+        let original = std::mem::replace(op, Op::Jump(0));
+        match &mut special {
+            Op::JumpCompareRI { general, .. }
+            | Op::JumpCompareRR { general, .. }
+            | Op::CallRI { general, .. }
+            | Op::ReturnR { general, .. }
+            | Op::ReturnRR { general, .. }
+            | Op::BinaryRI { general, .. } => **general = original,
+            _ => {}
+        }
+        *op = special;
+    }
+}
+
+/// An integer operation the loop's specialised forms compute in line.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum IntArith {
+    Add,
+    Sub,
+    Mul,
+}
+
+impl IntArith {
+    fn of(op: BinOp) -> Option<IntArith> {
+        match op {
+            BinOp::Add => Some(IntArith::Add),
+            BinOp::Sub => Some(IntArith::Sub),
+            BinOp::Mul => Some(IntArith::Mul),
+            _ => None,
+        }
+    }
+
+    /// `x op y`, unless it overflows (then the general form decides, as AML's arithmetic
+    /// does).
+    #[inline(always)]
+    pub(crate) fn apply(self, x: i64, y: i64) -> Option<i64> {
+        match self {
+            IntArith::Add => x.checked_add(y),
+            IntArith::Sub => x.checked_sub(y),
+            IntArith::Mul => x.checked_mul(y),
+        }
+    }
+}
+
+/// `JumpIfCompare::orders`: the orders of two integers for which `x op y` is `when`, bit
+/// `o + 1` for the order `o` (-1, 0, 1); 0 when `op` is not a comparison.
+fn jumping_orders(op: BinOp, when: bool) -> u8 {
+    const LESS: u8 = 1;
+    const EQUAL: u8 = 2;
+    const GREATER: u8 = 4;
+    let holds = match op {
+        BinOp::Lt => LESS,
+        BinOp::Le => LESS | EQUAL,
+        BinOp::Gt => GREATER,
+        BinOp::Ge => GREATER | EQUAL,
+        BinOp::Eq => EQUAL,
+        BinOp::Ne => LESS | GREATER,
+        _ => return 0,
+    };
+    if when { holds } else { !holds & (LESS | EQUAL | GREATER) }
 }
 
 /// Registers a `FOR` loop's state takes: the current value, the last, the step, and the
@@ -474,7 +628,8 @@ impl Lowering<'_> {
             ExprKind::Binary(op, lhs, rhs) => {
                 let (a, b) = self.pair(lhs, rhs);
                 self.release(&[a, b]);
-                self.emit(Op::JumpIfCompare { op: *op, a, b, when, target: 0, span: cond.span })
+                let orders = jumping_orders(*op, when);
+                self.emit(Op::JumpIfCompare { op: *op, a, b, when, orders, target: 0, span: cond.span })
             }
             _ => {
                 let value = self.expr(cond);

@@ -34,6 +34,19 @@ fn code_of<'a>(defs: &'a Option<Defs>, entry: &'a UserSubr, def: u32) -> &'a Cod
     }
 }
 
+/// What an operation leaves the loop to do.
+enum Next {
+    /// Call global `id` with the `n_args` arguments on the stack, its value to `dst`.
+    Call(GlobalId, u32, Option<u32>, Span),
+    /// The frame returns this value.
+    Return(Option<Value>),
+    /// Run the next operation.
+    Go,
+    /// The frame's code is over (`Control::Leave`).
+    Leave(Flow),
+    Fail(Box<Exc>),
+}
+
 /// What an operation run by `step` tells the loop.
 pub(super) enum Control {
     Next,
@@ -58,7 +71,7 @@ impl Interpreter {
         let mut pc = 0;
         'run: loop {
             let exc: Box<Exc> = 'fail: {
-                let Some(op) = code.ops.get(pc) else {
+                let Some(mut op) = code.ops.get(pc) else {
                     // The end of the code.
                     if self.frames.len() == floor {
                         return Ok(Flow::Next);
@@ -72,136 +85,223 @@ impl Interpreter {
                     }
                 };
                 pc += 1;
-                let (id, n_args, dst, span) = match op {
-                    &Op::Call { id, n_args, dst, span } => (id, n_args, dst, span),
-                    Op::CallBinary { id, n_args, dst, span, op, a, b, arg_span } => {
-                        if let Some((x, y)) = self.int_pair(*a, *b)
-                            && let Some(z) = int_op(*op, x, y)
-                        {
-                            self.stack.push(Some(Value::Int(z)));
-                        } else {
-                            match self.binary(code, *op, *a, *b, *arg_span) {
-                                Ok(value) => self.stack.push(Some(value)),
-                                Err(exc) => break 'fail exc,
-                            }
-                        }
-                        (*id, *n_args, *dst, *span)
-                    }
-                    _ => {
-                        let value = match op {
-                            // An integer returned to a caller in this loop: straight to its
-                            // register, no value moved on the way.
-                            Op::ReturnBinary { op, a, b, .. }
-                                if self.frames.len() > floor
-                                    && let Some((x, y)) = self.int_pair(*a, *b)
-                                    && let Some(z) = int_op(*op, x, y) =>
-                            {
-                                self.deliver_int(z);
-                                (cur, pc) = self.leave_code();
-                                code = code_of(&defs, entry, cur);
-                                continue 'run;
-                            }
-                            Op::Return(Some(value))
-                                if self.frames.len() > floor
-                                    && let Some(z) = self.int_of(*value) =>
-                            {
-                                self.deliver_int(z);
-                                (cur, pc) = self.leave_code();
-                                code = code_of(&defs, entry, cur);
-                                continue 'run;
-                            }
-                            Op::Return(value) => match value {
-                                Some(value) => match self.operand(code, *value) {
-                                    Ok(value) => Some(value),
-                                    Err(exc) => break 'fail exc,
-                                },
-                                None => None,
-                            },
-                            Op::ReturnBinary { op, a, b, span } => match self.int_pair(*a, *b) {
-                                Some((x, y)) if let Some(z) = int_op(*op, x, y) => Some(Value::Int(z)),
-                                _ => match self.binary(code, *op, *a, *b, *span) {
-                                    Ok(value) => Some(value),
-                                    Err(exc) => break 'fail exc,
-                                },
-                            },
-                            // Integers where they stand: no value made and moved to compare them,
-                            // or to push their sum.
-                            Op::JumpIfCompare { op, a, b, when, target, .. }
-                                if let Some((x, y)) = self.int_pair(*a, *b)
-                                    && let Some(truth) = int_op(*op, x, y) =>
-                            {
-                                if (truth != 0) == *when {
+                // What the operation leaves to the loop: a call to make, or the frame's
+                // value to return. A specialised form whose operands do not suit it goes
+                // round again as its general one.
+                let next = 'op: loop {
+                    break 'op match op {
+                        Op::JumpCompareRI { register, imm, orders, target, general } => {
+                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize) {
+                                if orders & (1 << (x.cmp(imm) as i8 + 1)) != 0 {
                                     pc = *target as usize;
                                 }
                                 continue 'run;
                             }
-                            Op::PushBinary { op, a, b, .. }
-                                if let Some((x, y)) = self.int_pair(*a, *b)
-                                    && let Some(z) = int_op(*op, x, y) =>
+                            op = general;
+                            continue 'op;
+                        }
+                        Op::JumpCompareRR { a, b, orders, target, general } => {
+                            if let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
+                                (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
                             {
-                                self.stack.push(Some(Value::Int(z)));
+                                if orders & (1 << (x.cmp(y) as i8 + 1)) != 0 {
+                                    pc = *target as usize;
+                                }
                                 continue 'run;
                             }
-                            Op::Binary { op, dst, a, b, .. }
-                                if let Some((x, y)) = self.int_pair(*a, *b)
-                                    && let Some(z) = int_op(*op, x, y) =>
+                            op = general;
+                            continue 'op;
+                        }
+                        Op::CallRI { id, n_args, dst, span, op: arith, register, imm, general } => {
+                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
+                                && let Some(z) = arith.apply(*x, *imm)
+                            {
+                                self.push_int(z);
+                                Next::Call(*id, *n_args, *dst, *span)
+                            } else {
+                                op = general;
+                                continue 'op;
+                            }
+                        }
+                        // An integer returned to a caller in this loop: straight to its
+                        // register, no value made and moved on the way.
+                        Op::ReturnR { register, general } => {
+                            if self.frames.len() > floor
+                                && let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize)
+                            {
+                                self.deliver_int(*z);
+                                (cur, pc) = self.leave_code();
+                                code = code_of(&defs, entry, cur);
+                                continue 'run;
+                            }
+                            op = general;
+                            continue 'op;
+                        }
+                        Op::ReturnRR { op: arith, a, b, general } => {
+                            if self.frames.len() > floor
+                                && let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
+                                    (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
+                                && let Some(z) = arith.apply(*x, *y)
+                            {
+                                self.deliver_int(z);
+                                (cur, pc) = self.leave_code();
+                                code = code_of(&defs, entry, cur);
+                                continue 'run;
+                            }
+                            op = general;
+                            continue 'op;
+                        }
+                        Op::BinaryRI { op: arith, dst, register, imm, general } => {
+                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
+                                && let Some(z) = arith.apply(*x, *imm)
                             {
                                 self.set_int(*dst, z);
                                 continue 'run;
                             }
-                            // A loop's `I = I + 1`, `S = S + X` on integers, in place.
-                            Op::UpdateLocal { slot, op, rhs, .. }
-                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *slot as usize)
-                                    && let Some(y) = self.int_of(*rhs)
-                                    && let Some(z) = int_op(*op, *x, y) =>
+                            op = general;
+                            continue 'op;
+                        }
+                        &Op::Call { id, n_args, dst, span } => Next::Call(id, n_args, dst, span),
+                        Op::CallBinary { id, n_args, dst, span, op, a, b, arg_span } => {
+                            if let Some((x, y)) = self.int_pair(*a, *b)
+                                && let Some(z) = int_op(*op, x, y)
                             {
-                                self.set_int(*slot, z);
-                                continue 'run;
+                                self.push_int(z);
+                            } else if let Err(exc) = self.push_binary(code, *op, *a, *b, *arg_span) {
+                                break 'fail exc;
                             }
-                            Op::UpdateCheck { slot, .. }
-                                if matches!(self.stack.get(self.base + *slot as usize), Some(Some(_))) =>
+                            Next::Call(*id, *n_args, *dst, *span)
+                        }
+                        Op::ReturnBinary { op, a, b, span } => {
+                            if let Some((x, y)) = self.int_pair(*a, *b)
+                                && let Some(z) = int_op(*op, x, y)
                             {
-                                continue 'run;
-                            }
-                            // The next pass of a `FOR` over integers into a local.
-                            Op::ForNext { var: Place::Local(slot), state, body, span }
-                                if let Some((current, last, step)) = self.int_loop(*state) =>
-                            {
-                                match current.checked_add(step) {
-                                    Some(next) if (step > 0 && next <= last) || (step < 0 && next >= last) => {
-                                        if let Err(exc) = self.tick(*span) {
-                                            break 'fail exc;
-                                        }
-                                        self.set_int(*state, next);
-                                        self.set_int(*slot, next);
-                                        pc = *body as usize;
-                                    }
-                                    _ => {}
+                                if self.frames.len() > floor {
+                                    self.deliver_int(z);
+                                    (cur, pc) = self.leave_code();
+                                    code = code_of(&defs, entry, cur);
+                                    continue 'run;
                                 }
-                                continue 'run;
+                                Next::Return(Some(Value::Int(z)))
+                            } else {
+                                match self.binary(code, *op, *a, *b, *span) {
+                                    Ok(value) => Next::Return(Some(value)),
+                                    Err(exc) => break 'fail exc,
+                                }
                             }
-                            Op::Tick(span) => match self.tick(*span) {
-                                Ok(()) => continue 'run,
-                                Err(exc) => break 'fail exc,
-                            },
-                            Op::Jump(target) => {
+                        }
+                        Op::Return(value) => match value {
+                            Some(value) => {
+                                if self.frames.len() > floor
+                                    && let Some(z) = self.int_of(*value)
+                                {
+                                    self.deliver_int(z);
+                                    (cur, pc) = self.leave_code();
+                                    code = code_of(&defs, entry, cur);
+                                    continue 'run;
+                                }
+                                match self.operand(code, *value) {
+                                    Ok(value) => Next::Return(Some(value)),
+                                    Err(exc) => break 'fail exc,
+                                }
+                            }
+                            None => Next::Return(None),
+                        },
+                        // Integers where they stand: no value made and moved to compare them,
+                        // or to push their sum.
+                        Op::JumpIfCompare { op: bin, a, b, when, orders, target, .. }
+                            if let Some((x, y)) = self.int_pair(*a, *b) =>
+                        {
+                            let jump = if *orders != 0 {
+                                orders & (1 << (x.cmp(&y) as i8 + 1)) != 0
+                            } else {
+                                match int_op(*bin, x, y) {
+                                    Some(truth) => (truth != 0) == *when,
+                                    None => break 'op self.general(code, op, &mut pc),
+                                }
+                            };
+                            if jump {
                                 pc = *target as usize;
-                                continue 'run;
                             }
-                            _ => match self.step(code, op, &mut pc) {
-                                Ok(Control::Next) => continue 'run,
-                                Ok(Control::Leave(flow)) => {
-                                    if self.frames.len() == floor {
-                                        return Ok(flow);
+                            continue 'run;
+                        }
+                        Op::PushBinary { op, a, b, .. }
+                            if let Some((x, y)) = self.int_pair(*a, *b)
+                                && let Some(z) = int_op(*op, x, y) =>
+                        {
+                            self.push_int(z);
+                            continue 'run;
+                        }
+                        Op::Binary { op, dst, a, b, .. }
+                            if let Some((x, y)) = self.int_pair(*a, *b)
+                                && let Some(z) = int_op(*op, x, y) =>
+                        {
+                            self.set_int(*dst, z);
+                            continue 'run;
+                        }
+                        // A loop's `I = I + 1`, `S = S + X` on integers, in place.
+                        Op::UpdateLocal { slot, op, rhs, .. }
+                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *slot as usize)
+                                && let Some(y) = self.int_of(*rhs)
+                                && let Some(z) = int_op(*op, *x, y) =>
+                        {
+                            self.set_int(*slot, z);
+                            continue 'run;
+                        }
+                        Op::UpdateCheck { slot, .. }
+                            if matches!(self.stack.get(self.base + *slot as usize), Some(Some(_))) =>
+                        {
+                            continue 'run;
+                        }
+                        // The next pass of a `FOR` over integers into a local.
+                        Op::ForNext { var: Place::Local(slot), state, body, span }
+                            if let Some((current, last, step)) = self.int_loop(*state) =>
+                        {
+                            match current.checked_add(step) {
+                                Some(next) if (step > 0 && next <= last) || (step < 0 && next >= last) => {
+                                    if let Err(exc) = self.tick(*span) {
+                                        break 'fail exc;
                                     }
-                                    match flow {
-                                        Flow::Return => self.returned.take(),
-                                        _ => None,
-                                    }
+                                    self.set_int(*state, next);
+                                    self.set_int(*slot, next);
+                                    pc = *body as usize;
                                 }
-                                Err(exc) => break 'fail exc,
-                            },
+                                _ => {}
+                            }
+                            continue 'run;
+                        }
+                        Op::Tick(span) => match self.tick(*span) {
+                            Ok(()) => continue 'run,
+                            Err(exc) => break 'fail exc,
+                        },
+                        Op::Jump(target) => {
+                            pc = *target as usize;
+                            continue 'run;
+                        }
+                        _ => self.general(code, op, &mut pc),
+                    };
+                };
+                let (id, n_args, dst, span) = match next {
+                    Next::Call(id, n_args, dst, span) => (id, n_args, dst, span),
+                    Next::Go => continue 'run,
+                    Next::Fail(exc) => break 'fail exc,
+                    Next::Leave(flow) => {
+                        if self.frames.len() == floor {
+                            return Ok(flow);
+                        }
+                        let value = match flow {
+                            Flow::Return => self.returned.take(),
+                            _ => None,
                         };
+                        let delivered = self.deliver(value);
+                        (cur, pc) = self.leave_code();
+                        code = code_of(&defs, entry, cur);
+                        match delivered {
+                            Ok(()) => continue 'run,
+                            Err(exc) => break 'fail exc,
+                        }
+                    }
+                    Next::Return(value) => {
                         // The frame returns `value`.
                         if self.frames.len() == floor {
                             self.returned = value;
@@ -270,6 +370,25 @@ impl Interpreter {
             (cur, pc) = self.unwind(defs.as_deref(), entry, cur, Some(pc - 1), exc, floor)?;
             code = code_of(&defs, entry, cur);
         }
+    }
+
+    /// An operation the loop does not run in line (`step`), as what the loop does next.
+    #[inline(always)]
+    fn general(&mut self, code: &Code, op: &Op, pc: &mut usize) -> Next {
+        match self.step(code, op, pc) {
+            Ok(Control::Next) => Next::Go,
+            Ok(Control::Leave(flow)) => Next::Leave(flow),
+            Err(exc) => Next::Fail(exc),
+        }
+    }
+
+    /// Pushes `a op b` onto the stack, in general (out of line, so that the loop's push of
+    /// an integer writes it straight to the stack).
+    #[inline(never)]
+    fn push_binary(&mut self, code: &Code, op: BinOp, a: Operand, b: Operand, span: Span) -> R<()> {
+        let value = self.binary(code, op, a, b, span)?;
+        self.stack.push(Some(value));
+        Ok(())
     }
 
     /// Whether a call may enter a subroutine, as `Interpreter::enter` checks: the depth,
@@ -499,7 +618,7 @@ impl Interpreter {
                 self.stack.push(Some(value));
             }
             Op::Jump(target) => *pc = *target as usize,
-            Op::JumpIfCompare { op, a, b, when, target, span } => {
+            Op::JumpIfCompare { op, a, b, when, target, span, .. } => {
                 // (Integers were tried by the loop.) Other numbers where they stand.
                 let truth = self.with_pair(code, *a, *b, |x, y| match builtins::arith::fast_scalar(*op, x, y) {
                     Some(Value::Int(truth)) => Some(truth != 0),
@@ -569,7 +688,16 @@ impl Interpreter {
                 self.tick(*span)?;
                 return Ok(Control::Leave(Flow::Branch(*label)));
             }
-            Op::Call { .. } | Op::CallBinary { .. } | Op::Return(_) | Op::ReturnBinary { .. } => {
+            Op::Call { .. }
+            | Op::CallBinary { .. }
+            | Op::Return(_)
+            | Op::ReturnBinary { .. }
+            | Op::JumpCompareRI { .. }
+            | Op::JumpCompareRR { .. }
+            | Op::CallRI { .. }
+            | Op::ReturnR { .. }
+            | Op::ReturnRR { .. }
+            | Op::BinaryRI { .. } => {
                 unreachable!("run by the loop")
             }
         }
@@ -633,16 +761,28 @@ impl Interpreter {
         }
     }
 
-    /// Truncates the stack to `from`: numbers go without a call to drop them.
+    /// Truncates the stack to `from`: registers holding only numbers (or nothing) are cut
+    /// off in one go, without a look at each to drop it.
     #[inline(always)]
     fn drop_registers(&mut self, from: usize) {
-        while self.stack.len() > from {
-            if let Some(Some(value)) = self.stack.pop() {
-                match value {
-                    Value::Int(_) | Value::Real(_) => std::mem::forget(value),
-                    value => drop(value),
-                }
-            }
+        let Some(tail) = self.stack.get(from..) else { return };
+        if tail.iter().all(|value| matches!(value, None | Some(Value::Int(_) | Value::Real(_)))) {
+            // A drained range that is forgotten leaves the vector at `from` and drops none
+            // of it: there is nothing in it to drop.
+            std::mem::forget(self.stack.drain(from..));
+        } else {
+            self.stack.truncate(from);
+        }
+    }
+
+    /// Pushes `Value::Int(z)`: its tag and its number stored apart (a value made whole and
+    /// copied to the stack at once stalls the store).
+    #[inline(always)]
+    fn push_int(&mut self, z: i64) {
+        let at = self.stack.len();
+        self.stack.push(None);
+        if let Some(slot) = self.stack.get_mut(at) {
+            *slot = Some(Value::Int(z));
         }
     }
 
