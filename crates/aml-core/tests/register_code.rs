@@ -20,8 +20,11 @@ struct Decider {
 
 impl ErrorHook for Decider {
     fn on_error(&mut self, interp: &mut Interpreter, error: &RuntimeError) -> Resume {
-        let frames: Vec<String> =
-            interp.paused_frames(error.location).iter().map(|f| format!("{} {:?}", f.subr, f.variables)).collect();
+        let frames: Vec<String> = interp
+            .paused_frames(error.location)
+            .iter()
+            .map(|f| format!("{} {:?} {:?}", f.subr, f.location, f.variables))
+            .collect();
         if let Ok(mut log) = self.log.lock() {
             log.push(format!("{error:?} in {frames:?}"));
         }
@@ -229,6 +232,10 @@ fn register_code_agrees_on_known_cases() {
          DISPLAY(F(1, 2), F(2, 2), F(3, 2), F(1.5, 2), F(2, 1.5), F(1, 'A'));",
         "F: SUBR(N); X: NEW 0; IF N GT 0 THEN RETURN(X); RETURN(Y); Y: NEW 0; END; DISPLAY(F(1)); F(0);",
         "F: SUBR(N); X: NEW N * 4611686018427387904; RETURN(X); END; DISPLAY(F(1)); F(2);",
+        // An unset local named in a frame register code entered in its own loop, and a
+        // value missing there, two calls down.
+        "F: SUBR(N); Y: NEW N; RETURN(Z + Y); Z: NEW 0; END; G: SUBR(N); RETURN(F(N) * 2); END; H: SUBR; RETURN(G(1)); END; H;",
+        "F: SUBR(N); IF N GT 0 THEN RETURN(N); END; G: SUBR(N); RETURN(F(N) - 1); END; H: SUBR; RETURN(G(1) + G(0)); END; H;",
         "F: SUBR(N); IF N NE 0 THEN RETURN(N - 9223372036854775807 - 2); RETURN('Z'); END; DISPLAY(F(0)); F(1);",
     ];
     for case in cases {

@@ -202,16 +202,7 @@ impl Interpreter {
         self.file = subr.file;
         self.depth += 1;
         let call = Location { file: caller.1, span };
-        self.frames.push(FrameInfo {
-            def: subr.def_id,
-            base,
-            call,
-            caller: 0,
-            caller_base: 0,
-            pc: 0,
-            dst: None,
-            id: 0,
-        });
+        self.frames.push(FrameInfo { def: subr.def_id, base, call });
         // Counted apart from `depth`: the calls register code makes in its own loop take no
         // native stack, so every so many of these nested calls is not every so many levels.
         self.nested_enters += 1;

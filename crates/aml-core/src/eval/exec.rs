@@ -71,20 +71,14 @@ pub(crate) enum Flow {
 
 /// An active call, for messages and the debugger: the index of the running definition in
 /// `Interpreter::defs` (a plain index, so a call costs no reference counting for it), where
-/// its slots start on the value stack, and where it was called from. A call register code
-/// runs in its own loop (`vm.rs`) also keeps there where its caller goes on.
+/// its slots start on the value stack, and where it was called from. The calls register
+/// code makes in its own loop are kept there as `vm::Ret`s and mirrored here only when
+/// something else may look (`Interpreter::sync_frames`).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct FrameInfo {
     pub def: u32,
     pub base: usize,
     pub call: Location,
-    /// The caller's definition, frame base and next operation (register code's calls).
-    pub caller: u32,
-    pub caller_base: usize,
-    pub pc: u32,
-    /// The caller's register for the value, if it needs one, and the callee's global.
-    pub dst: Option<u32>,
-    pub id: u32,
 }
 
 impl Interpreter {
@@ -580,13 +574,13 @@ impl Interpreter {
     }
 
     pub(super) fn slot_name(&self, slot: u32) -> String {
-        // The frame whose slots are in use: the innermost, or the one a paused program's
-        // prompt runs in.
-        self.frames
-            .iter()
-            .rev()
-            .find(|frame| frame.base == self.base)
-            .and_then(|frame| self.defs.get(frame.def as usize))
+        // The frame whose slots are in use: the innermost (a call register code made in
+        // its own loop, not yet in `frames`, or the last there), or the one a paused
+        // program's prompt runs in.
+        let unmirrored = self.rets.get(self.mirrored..).and_then(<[_]>::last).map(|ret| ret.def());
+        unmirrored
+            .or_else(|| self.frames.iter().rev().find(|frame| frame.base == self.base).map(|frame| frame.def))
+            .and_then(|def| self.defs.get(def as usize))
             .and_then(|subr| subr.slot_names.get(slot as usize).cloned())
             .unwrap_or_else(|| format!("local #{slot}"))
     }

@@ -252,6 +252,10 @@ pub struct Interpreter {
     pub(crate) try_depth: usize,
     /// The active user calls, innermost last.
     pub(crate) frames: Vec<exec::FrameInfo>,
+    /// The calls register code made in its own loop, innermost last (`vm.rs`); the first
+    /// `mirrored` of them are in `frames` too.
+    pub(crate) rets: Vec<vm::Ret>,
+    pub(crate) mirrored: usize,
     /// The frame (an index into `frames`) whose names source compiled now sees, at a paused
     /// program's prompt (see [`Interpreter::inspect_frame`]).
     pub(crate) inspected: Option<usize>,
@@ -343,6 +347,8 @@ impl Interpreter {
             error_hook: None,
             try_depth: 0,
             frames: Vec::new(),
+            rets: Vec::new(),
+            mirrored: 0,
             inspected: None,
             defs: Arc::default(),
             returned: None,

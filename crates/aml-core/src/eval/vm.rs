@@ -16,6 +16,7 @@ use super::{GlobalKind, Interpreter, UserSubr};
 use crate::builtins;
 use crate::builtins::arith::int_op;
 use crate::diagnostics::{ErrorKind, Location};
+use crate::source::FileId;
 use crate::source::Span;
 use crate::syntax::ast::BinOp;
 use crate::value::Value;
@@ -24,14 +25,58 @@ use std::sync::Arc;
 /// A snapshot of `Interpreter::defs`, which the loop borrows code from.
 type Defs = Arc<Vec<Arc<UserSubr>>>;
 
-/// The code of definition `def`: from the snapshot, or the loop's first subroutine's before
-/// there is one (it is the only one running then).
+/// Definition `def`: from the snapshot, or the loop's first subroutine before there is one
+/// (it is the only one running then).
 #[inline(always)]
-fn code_of<'a>(defs: &'a Option<Defs>, entry: &'a UserSubr, def: u32) -> &'a Code {
+fn subr_of<'a>(defs: Option<&'a Vec<Arc<UserSubr>>>, entry: &'a UserSubr, def: u32) -> &'a UserSubr {
     match defs {
-        Some(defs) => &defs[def as usize].code,
-        None => &entry.code,
+        Some(defs) => &defs[def as usize],
+        None => entry,
     }
+}
+
+/// The code of definition `def`, whose file the running frame's becomes.
+#[inline(always)]
+fn code_of<'a>(defs: &'a Option<Defs>, entry: &'a UserSubr, def: u32, file: &mut FileId) -> &'a Code {
+    let subr = subr_of(defs.as_deref(), entry, def);
+    *file = subr.file;
+    &subr.code
+}
+
+/// The global a call operation calls and its span (the operation before `pc`).
+fn call_site(code: &Code, pc: usize) -> (GlobalId, Span) {
+    match pc.checked_sub(1).and_then(|at| code.ops.get(at)) {
+        Some(
+            Op::Call { id, span, .. }
+            | Op::CallBinary { id, span, .. }
+            | Op::CallRI { id, span, .. }
+            | Op::CallCheck { id, span, .. },
+        ) => (*id, *span),
+        _ => (0, Span::default()),
+    }
+}
+
+impl Ret {
+    /// The definition called.
+    pub(crate) fn def(&self) -> u32 {
+        self.def
+    }
+}
+
+/// `Ret::dst` of a call whose value is dropped.
+const NO_DST: u32 = u32::MAX;
+
+/// A call register code made in its own loop (`Interpreter::rets`): the callee, and where
+/// its caller goes on (its definition, next operation, frame base, and the register for
+/// the value). Four words, pushed and popped in the loop; the call's `FrameInfo` is made
+/// from it only when something else may look at the frames (`sync_frames`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Ret {
+    def: u32,
+    caller: u32,
+    pc: u32,
+    caller_base: u32,
+    dst: u32,
 }
 
 /// What an operation leaves the loop to do.
@@ -42,6 +87,8 @@ enum Next {
     Return(Option<Value>),
     /// Run the next operation.
     Go,
+    /// Go on at this operation.
+    Jump(usize),
     /// The frame's code is over (`Control::Leave`).
     Leave(Flow),
     Fail(Box<Exc>),
@@ -50,6 +97,8 @@ enum Next {
 /// What an operation run by `step` tells the loop.
 pub(super) enum Control {
     Next,
+    /// Go on at this operation of the frame's code.
+    Jump(usize),
     /// The frame's code is over: a `RETURN` (its value in `Interpreter::returned`), or a
     /// `BRANCH` out of it.
     Leave(Flow),
@@ -63,7 +112,7 @@ impl Interpreter {
     /// are only ever added to), so register code calling register code grows no native
     /// stack and counts no references.
     pub(super) fn run_code(&mut self, entry: &UserSubr) -> R<Flow> {
-        let floor = self.frames.len();
+        let floor = self.rets.len();
         // Taken at the first call (a body that calls nothing counts no reference).
         let mut defs: Option<Defs> = None;
         let mut cur = entry.def_id;
@@ -73,16 +122,17 @@ impl Interpreter {
             let exc: Box<Exc> = 'fail: {
                 let Some(mut op) = code.ops.get(pc) else {
                     // The end of the code.
-                    if self.frames.len() == floor {
+                    if self.rets.len() == floor {
                         return Ok(Flow::Next);
                     }
-                    let delivered = self.deliver(None);
-                    (cur, pc) = self.leave_code();
-                    code = code_of(&defs, entry, cur);
-                    match delivered {
-                        Ok(()) => continue 'run,
-                        Err(exc) => break 'fail exc,
+                    let missing;
+                    (cur, pc, missing) = self.return_value(None);
+                    code = code_of(&defs, entry, cur, &mut self.file);
+                    if missing {
+                        let (id, span) = call_site(code, pc);
+                        break 'fail self.no_value(id, span);
                     }
+                    continue 'run;
                 };
                 pc += 1;
                 // What the operation leaves to the loop: a call to make, or the frame's
@@ -126,26 +176,24 @@ impl Interpreter {
                         // An integer returned to a caller in this loop: straight to its
                         // register, no value made and moved on the way.
                         Op::ReturnR { register, general } => {
-                            if self.frames.len() > floor
+                            if self.rets.len() > floor
                                 && let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize)
                             {
-                                self.deliver_int(*z);
-                                (cur, pc) = self.leave_code();
-                                code = code_of(&defs, entry, cur);
+                                (cur, pc) = self.return_int(*z);
+                                code = code_of(&defs, entry, cur, &mut self.file);
                                 continue 'run;
                             }
                             op = general;
                             continue 'op;
                         }
                         Op::ReturnRR { op: arith, a, b, general } => {
-                            if self.frames.len() > floor
+                            if self.rets.len() > floor
                                 && let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
                                     (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
                                 && let Some(z) = arith.apply(*x, *y)
                             {
-                                self.deliver_int(z);
-                                (cur, pc) = self.leave_code();
-                                code = code_of(&defs, entry, cur);
+                                (cur, pc) = self.return_int(z);
+                                code = code_of(&defs, entry, cur, &mut self.file);
                                 continue 'run;
                             }
                             op = general;
@@ -176,10 +224,9 @@ impl Interpreter {
                             if let Some((x, y)) = self.int_pair(*a, *b)
                                 && let Some(z) = int_op(*op, x, y)
                             {
-                                if self.frames.len() > floor {
-                                    self.deliver_int(z);
-                                    (cur, pc) = self.leave_code();
-                                    code = code_of(&defs, entry, cur);
+                                if self.rets.len() > floor {
+                                    (cur, pc) = self.return_int(z);
+                                    code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
                                 }
                                 Next::Return(Some(Value::Int(z)))
@@ -192,12 +239,11 @@ impl Interpreter {
                         }
                         Op::Return(value) => match value {
                             Some(value) => {
-                                if self.frames.len() > floor
+                                if self.rets.len() > floor
                                     && let Some(z) = self.int_of(*value)
                                 {
-                                    self.deliver_int(z);
-                                    (cur, pc) = self.leave_code();
-                                    code = code_of(&defs, entry, cur);
+                                    (cur, pc) = self.return_int(z);
+                                    code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
                                 }
                                 match self.operand(code, *value) {
@@ -217,7 +263,10 @@ impl Interpreter {
                             } else {
                                 match int_op(*bin, x, y) {
                                     Some(truth) => (truth != 0) == *when,
-                                    None => break 'op self.general(code, op, &mut pc),
+                                    None => {
+                                        self.sync_frames(defs.as_deref(), entry, cur);
+                                        break 'op self.general(code, op);
+                                    }
                                 }
                             };
                             if jump {
@@ -278,42 +327,51 @@ impl Interpreter {
                             pc = *target as usize;
                             continue 'run;
                         }
-                        _ => self.general(code, op, &mut pc),
+                        _ => {
+                            self.sync_frames(defs.as_deref(), entry, cur);
+                            self.general(code, op)
+                        }
                     };
                 };
                 let (id, n_args, dst, span) = match next {
                     Next::Call(id, n_args, dst, span) => (id, n_args, dst, span),
                     Next::Go => continue 'run,
+                    Next::Jump(target) => {
+                        pc = target;
+                        continue 'run;
+                    }
                     Next::Fail(exc) => break 'fail exc,
                     Next::Leave(flow) => {
-                        if self.frames.len() == floor {
+                        if self.rets.len() == floor {
                             return Ok(flow);
                         }
                         let value = match flow {
                             Flow::Return => self.returned.take(),
                             _ => None,
                         };
-                        let delivered = self.deliver(value);
-                        (cur, pc) = self.leave_code();
-                        code = code_of(&defs, entry, cur);
-                        match delivered {
-                            Ok(()) => continue 'run,
-                            Err(exc) => break 'fail exc,
+                        let missing;
+                        (cur, pc, missing) = self.return_value(value);
+                        code = code_of(&defs, entry, cur, &mut self.file);
+                        if missing {
+                            let (id, span) = call_site(code, pc);
+                            break 'fail self.no_value(id, span);
                         }
+                        continue 'run;
                     }
                     Next::Return(value) => {
                         // The frame returns `value`.
-                        if self.frames.len() == floor {
+                        if self.rets.len() == floor {
                             self.returned = value;
                             return Ok(Flow::Return);
                         }
-                        let delivered = self.deliver(value);
-                        (cur, pc) = self.leave_code();
-                        code = code_of(&defs, entry, cur);
-                        match delivered {
-                            Ok(()) => continue 'run,
-                            Err(exc) => break 'fail exc,
+                        let missing;
+                        (cur, pc, missing) = self.return_value(value);
+                        code = code_of(&defs, entry, cur, &mut self.file);
+                        if missing {
+                            let (id, span) = call_site(code, pc);
+                            break 'fail self.no_value(id, span);
                         }
+                        continue 'run;
                     }
                 };
                 let n_args = n_args as usize;
@@ -322,6 +380,7 @@ impl Interpreter {
                 let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
                     (global.kind, &global.value, self.register_code && self.observer.is_none())
                 else {
+                    self.sync_frames(defs.as_deref(), entry, cur);
                     match self.call_other(id, base, n_args, dst, span) {
                         Ok(()) => continue 'run,
                         Err(exc) => break 'fail exc,
@@ -334,19 +393,17 @@ impl Interpreter {
                     break 'fail exc;
                 }
                 let def = subr.def_id;
-                let snapshot = match &mut defs {
-                    Some(snapshot) if (def as usize) < snapshot.len() => snapshot,
+                if defs.as_ref().is_none_or(|snapshot| def as usize >= snapshot.len()) {
                     // The first call, or a callee defined since the snapshot was taken.
-                    defs => defs.insert(self.defs.clone()),
-                };
-                let callee = &snapshot[def as usize];
+                    defs = Some(self.defs.clone());
+                }
+                let callee = subr_of(defs.as_deref(), entry, def);
                 if let Err(exc) = self.may_enter(callee, span) {
                     self.stack.truncate(base);
                     break 'fail exc;
                 }
-                let call = Location { file: self.file, span };
-                let (caller, caller_base) = (cur, self.base);
-                self.frames.push(FrameInfo { def, base, call, caller, caller_base, pc: pc as u32, dst, id });
+                let dst = dst.unwrap_or(NO_DST);
+                self.rets.push(Ret { def, caller: cur, pc: pc as u32, caller_base: self.base as u32, dst });
                 self.base = base;
                 self.file = callee.file;
                 self.depth += 1;
@@ -358,25 +415,29 @@ impl Interpreter {
                 pc = 0;
                 code = &callee.code;
                 if n_args < callee.params.len()
-                    && let Err(exc) = self.defaults(callee, n_args)
+                    && let Err(exc) = {
+                        self.sync_frames(defs.as_deref(), entry, cur);
+                        self.defaults(callee, n_args)
+                    }
                 {
                     // In no statement of the callee.
                     (cur, pc) = self.unwind(defs.as_deref(), entry, cur, None, exc, floor)?;
-                    code = code_of(&defs, entry, cur);
+                    code = code_of(&defs, entry, cur, &mut self.file);
                 }
                 continue 'run;
             };
             // `exc` happened at the operation before `pc` in `cur`'s code.
             (cur, pc) = self.unwind(defs.as_deref(), entry, cur, Some(pc - 1), exc, floor)?;
-            code = code_of(&defs, entry, cur);
+            code = code_of(&defs, entry, cur, &mut self.file);
         }
     }
 
     /// An operation the loop does not run in line (`step`), as what the loop does next.
     #[inline(always)]
-    fn general(&mut self, code: &Code, op: &Op, pc: &mut usize) -> Next {
-        match self.step(code, op, pc) {
+    fn general(&mut self, code: &Code, op: &Op) -> Next {
+        match self.step(code, op) {
             Ok(Control::Next) => Next::Go,
+            Ok(Control::Jump(target)) => Next::Jump(target),
             Ok(Control::Leave(flow)) => Next::Leave(flow),
             Err(exc) => Next::Fail(exc),
         }
@@ -402,42 +463,72 @@ impl Interpreter {
         self.tick(span)
     }
 
-    /// Gives the value the callee this loop entered returns to its caller's register, if
-    /// the caller needs one: a missing value is the caller's error, after the frame is left.
+    /// Returns `Value::Int(z)` from the innermost frame this loop entered to its caller's
+    /// register (if it needs one): the caller's definition and where it goes on.
     #[inline(always)]
-    fn deliver(&mut self, value: Option<Value>) -> R<()> {
-        let frame = self.frames.last().expect("a frame entered by register code");
-        if let Some(dst) = frame.dst {
-            let register = frame.caller_base + dst as usize;
-            match value {
-                Some(value) => self.stack[register] = Some(value),
-                None => return Err(self.no_value(frame.id, frame.call.span)),
-            }
-        }
-        Ok(())
-    }
-
-    /// `deliver(Some(Value::Int(z)))`.
-    #[inline(always)]
-    fn deliver_int(&mut self, z: i64) {
-        let frame = self.frames.last().expect("a frame entered by register code");
-        if let Some(dst) = frame.dst {
-            match &mut self.stack[frame.caller_base + dst as usize] {
+    fn return_int(&mut self, z: i64) -> (u32, usize) {
+        let ret = self.leave();
+        if ret.dst != NO_DST {
+            match &mut self.stack[ret.caller_base as usize + ret.dst as usize] {
                 Some(Value::Int(x)) => *x = z,
                 register => *register = Some(Value::Int(z)),
             }
         }
+        (ret.caller, ret.pc as usize)
     }
 
-    /// Leaves the frame of a callee this loop entered: the caller's definition and where it
-    /// goes on.
+    /// Returns `value` (as `return_int`); true when the caller needs a value and there is
+    /// none (its error, raised at the call once the frame is left).
     #[inline(always)]
-    fn leave_code(&mut self) -> (u32, usize) {
-        let frame = self.frames.pop().expect("a frame entered by register code");
+    fn return_value(&mut self, value: Option<Value>) -> (u32, usize, bool) {
+        let ret = self.leave();
+        let mut missing = false;
+        if ret.dst != NO_DST {
+            match value {
+                Some(value) => self.stack[ret.caller_base as usize + ret.dst as usize] = Some(value),
+                None => missing = true,
+            }
+        }
+        (ret.caller, ret.pc as usize, missing)
+    }
+
+    /// Leaves the innermost frame this loop entered: its registers dropped, the caller's
+    /// base back (its file is the caller's code's, set with it).
+    #[inline(always)]
+    fn leave(&mut self) -> Ret {
+        let ret = self.rets.pop().expect("a frame entered by register code");
+        if self.rets.len() < self.mirrored {
+            self.frames.pop();
+            self.mirrored = self.rets.len();
+        }
         self.depth -= 1;
         self.drop_registers(self.base);
-        (self.base, self.file) = (frame.caller_base, frame.call.file);
-        (frame.caller, frame.pc as usize)
+        self.base = ret.caller_base as usize;
+        ret
+    }
+
+    /// Makes `frames` hold every frame this loop (and the loops it runs in) entered, before
+    /// anything but the loop may look at them: an operation run out of line, a call made
+    /// by `enter`, a default, an error. `cur` is the definition running now.
+    #[inline(always)]
+    fn sync_frames(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
+        if self.mirrored < self.rets.len() {
+            self.mirror_frames(defs, entry, cur);
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn mirror_frames(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
+        for at in self.mirrored..self.rets.len() {
+            let ret = self.rets[at];
+            debug_assert!(at + 1 < self.rets.len() || ret.def == cur, "the innermost frame runs {cur}");
+            let base = self.rets.get(at + 1).map_or(self.base, |next| next.caller_base as usize);
+            let caller = subr_of(defs, entry, ret.caller);
+            let (_, span) = call_site(&caller.code, ret.pc as usize);
+            self.frames.push(FrameInfo { def: ret.def, base, call: Location { file: caller.file, span } });
+        }
+        self.mirrored = self.rets.len();
     }
 
     /// A call from register code of anything but a user subroutine it can run in its own
@@ -490,25 +581,25 @@ impl Interpreter {
         mut exc: Box<Exc>,
         floor: usize,
     ) -> R<(u32, usize)> {
+        self.sync_frames(defs, entry, cur);
         loop {
-            let subr = match defs {
-                Some(defs) => &defs[cur as usize],
-                None => entry,
-            };
+            let subr = subr_of(defs, entry, cur);
             if let Some(at) = at {
                 match self.recover(&subr.code, at, exc) {
                     Ok(pc) => return Ok((cur, pc)),
                     Err(e) => exc = e,
                 }
             }
-            if self.frames.len() == floor {
+            if self.rets.len() == floor {
                 return Err(exc);
             }
-            let call = self.frames.last().expect("a frame entered by register code").call;
-            let (caller, pc) = self.leave_code();
-            exc = self.unwound(exc, subr, call.file, call.span);
-            cur = caller;
-            at = Some(pc - 1);
+            let ret = self.leave();
+            let caller = subr_of(defs, entry, ret.caller);
+            let (_, span) = call_site(&caller.code, ret.pc as usize);
+            self.file = caller.file;
+            exc = self.unwound(exc, subr, caller.file, span);
+            cur = ret.caller;
+            at = Some(ret.pc as usize - 1);
         }
     }
 
@@ -538,7 +629,7 @@ impl Interpreter {
     /// Runs one operation the loop does not run itself (out of line, so the loop's own
     /// operations keep their values in registers).
     #[inline(never)]
-    fn step(&mut self, code: &Code, op: &Op, pc: &mut usize) -> R<Control> {
+    fn step(&mut self, code: &Code, op: &Op) -> R<Control> {
         match op {
             Op::Binary { op, dst, a, b, span } => {
                 let value = self.binary(code, *op, *a, *b, *span)?;
@@ -563,7 +654,7 @@ impl Interpreter {
                         .iter()
                         .find_map(|&block| code.labels[block as usize].iter().find(|(l, _)| *l == label));
                     match target {
-                        Some(&(_, target)) => *pc = target as usize,
+                        Some(&(_, target)) => return Ok(Control::Jump(target as usize)),
                         None => return Ok(Control::Leave(Flow::Branch(label))),
                     }
                 }
@@ -588,7 +679,7 @@ impl Interpreter {
                     let value = result.ok_or_else(|| self.no_value(*id, *span))?;
                     self.set(*dst, value);
                 }
-                *pc = *skip as usize;
+                return Ok(Control::Jump(*skip as usize));
             }
             Op::UpdateLocal { slot, op, rhs, span, stmt } => {
                 if self.stack[self.base + *slot as usize].is_some() {
@@ -606,7 +697,7 @@ impl Interpreter {
             Op::UpdateCheck { slot, stmt, skip } => {
                 if self.stack[self.base + *slot as usize].is_none() {
                     self.exec_stmt(&code.stmts[*stmt as usize])?;
-                    *pc = *skip as usize;
+                    return Ok(Control::Jump(*skip as usize));
                 }
             }
             Op::Push(operand) => {
@@ -617,7 +708,7 @@ impl Interpreter {
                 let value = self.binary(code, *op, *a, *b, *span)?;
                 self.stack.push(Some(value));
             }
-            Op::Jump(target) => *pc = *target as usize,
+            Op::Jump(target) => return Ok(Control::Jump(*target as usize)),
             Op::JumpIfCompare { op, a, b, when, target, span, .. } => {
                 // (Integers were tried by the loop.) Other numbers where they stand.
                 let truth = self.with_pair(code, *a, *b, |x, y| match builtins::arith::fast_scalar(*op, x, y) {
@@ -632,7 +723,7 @@ impl Interpreter {
                     }
                 };
                 if truth == *when {
-                    *pc = *target as usize;
+                    return Ok(Control::Jump(*target as usize));
                 }
             }
             Op::ForPrep { first, last, step, spans, var, state, exit, span } => {
@@ -667,20 +758,20 @@ impl Interpreter {
                     self.set(*state + at as u32, value);
                 }
                 if !self.pass(*state, current, *var, *span)? {
-                    *pc = *exit as usize;
+                    return Ok(Control::Jump(*exit as usize));
                 }
             }
             Op::ForNext { var, state, body, span } => {
                 if let Some(current) = self.next_pass(*state)
                     && self.pass(*state, current, *var, *span)?
                 {
-                    *pc = *body as usize;
+                    return Ok(Control::Jump(*body as usize));
                 }
             }
             Op::JumpIf { cond, when, target, span } => {
                 let value = self.operand(code, *cond)?;
                 if self.truthy(&value, *span)? == *when {
-                    *pc = *target as usize;
+                    return Ok(Control::Jump(*target as usize));
                 }
             }
             Op::Tick(span) => self.tick(*span)?,
