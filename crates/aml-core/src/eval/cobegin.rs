@@ -187,6 +187,8 @@ impl Interpreter {
         self.defs = shared.defs;
         self.surveyed = shared.surveyed;
         self.observer = shared.observer;
+        // Bindings (and an observer) from elsewhere: what calls found no longer holds.
+        self.generation = super::next_generation();
         self.results = shared.results;
         self.events = shared.events;
         for (slot, value) in self.stack[base..].iter_mut().zip(shared.slots) {

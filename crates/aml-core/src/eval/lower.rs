@@ -15,6 +15,7 @@ use super::ir::{Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
 use crate::source::Span;
 use crate::syntax::ast::BinOp;
 use crate::value::Value;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Where an operation's input comes from.
 #[derive(Clone, Copy, Debug)]
@@ -115,6 +116,7 @@ pub(crate) enum Op {
         n_args: u32,
         dst: Option<u32>,
         span: Span,
+        cache: CallCache,
     },
     /// `Push(a op b)` (the error at `arg_span`) and `Call` in one: a call whose last argument
     /// is a binary operation, such as a recursion's `N - 1`.
@@ -123,6 +125,7 @@ pub(crate) enum Op {
         n_args: u32,
         dst: Option<u32>,
         span: Span,
+        cache: CallCache,
         op: BinOp,
         a: Operand,
         b: Operand,
@@ -154,6 +157,7 @@ pub(crate) enum Op {
         n_args: u32,
         dst: Option<u32>,
         span: Span,
+        cache: CallCache,
         op: IntArith,
         register: u32,
         imm: i64,
@@ -245,6 +249,9 @@ pub(crate) struct Code {
     pub ops: Vec<Op>,
     /// Registers of a frame: slots, then temporaries.
     pub n_regs: u32,
+    /// The registers before the temporaries: the slots and the loops' state (which start
+    /// unset; temporaries are written before they are read).
+    pub n_locals: u32,
     pub consts: Vec<Value>,
     pub exprs: Vec<Expr>,
     pub stmts: Vec<Stmt>,
@@ -280,6 +287,7 @@ pub(crate) fn lower(body: &Block, n_slots: usize, checked: &dyn Fn(GlobalId, usi
         lowering.code.ops[pc] = Op::BranchOut { label, span };
     }
     lowering.code.n_regs = lowering.n_slots + lowering.max_temps;
+    lowering.code.n_locals = lowering.n_slots;
     for op in &mut lowering.code.ops {
         specialize(op);
     }
@@ -305,7 +313,10 @@ fn specialize(op: &mut Op) {
         },
         &Op::CallBinary { id, n_args, dst, span, op, a, b: Operand::Int(imm), .. } => {
             match (IntArith::of(op), register(&a)) {
-                (Some(op), Some(register)) => Some(Op::CallRI { id, n_args, dst, span, op, register, imm, general }),
+                (Some(op), Some(register)) => {
+                    let cache = CallCache::default();
+                    Some(Op::CallRI { id, n_args, dst, span, cache, op, register, imm, general })
+                }
                 _ => None,
             }
         }
@@ -332,6 +343,34 @@ fn specialize(op: &mut Op) {
             _ => {}
         }
         *op = special;
+    }
+}
+
+/// What a call operation found its global bound to when it last ran: a user subroutine's
+/// definition that takes its arguments, while the interpreter's bindings were those of
+/// `Interpreter::generation` (a number no other bindings of any interpreter have had), so
+/// the call needs no look at the global or the arity while they stay so. Atomic (relaxed:
+/// a plain load and store) so that code stays shareable between threads.
+#[derive(Debug, Default)]
+pub(crate) struct CallCache(AtomicU64);
+
+/// The bits of `CallCache` that hold the definition; the generation is above them.
+const CACHED_DEF_BITS: u32 = 24;
+
+impl CallCache {
+    /// The definition the call found, if the bindings are still those of `generation`.
+    #[inline(always)]
+    pub(crate) fn get(&self, generation: u64) -> Option<u32> {
+        let cached = self.0.load(Ordering::Relaxed);
+        (cached >> CACHED_DEF_BITS == generation).then_some((cached & ((1 << CACHED_DEF_BITS) - 1)) as u32)
+    }
+
+    /// Notes that the call found definition `def` under the bindings of `generation`
+    /// (nothing noted for a definition or generation too large to hold).
+    pub(crate) fn set(&self, generation: u64, def: u32) {
+        if def < 1 << CACHED_DEF_BITS && generation < 1 << (64 - CACHED_DEF_BITS) {
+            self.0.store(generation << CACHED_DEF_BITS | u64::from(def), Ordering::Relaxed);
+        }
     }
 }
 
@@ -720,8 +759,10 @@ impl Lowering<'_> {
     fn finish_call(&mut self, expr: &Expr, id: GlobalId, n_args: usize, dst: Option<u32>, call: Call) {
         let (n_args, span) = (n_args as u32, expr.span);
         match call.last {
-            Some((op, a, b, arg_span)) => self.emit(Op::CallBinary { id, n_args, dst, span, op, a, b, arg_span }),
-            None => self.emit(Op::Call { id, n_args, dst, span }),
+            Some((op, a, b, arg_span)) => {
+                self.emit(Op::CallBinary { id, n_args, dst, span, cache: CallCache::default(), op, a, b, arg_span })
+            }
+            None => self.emit(Op::Call { id, n_args, dst, span, cache: CallCache::default() }),
         };
         if let Some(check) = call.check {
             let end = self.pc();

@@ -256,6 +256,14 @@ pub struct Interpreter {
     /// `mirrored` of them are in `frames` too.
     pub(crate) rets: Vec<vm::Ret>,
     pub(crate) mirrored: usize,
+    /// Which bindings of the globals' names are in force (with the observer and register
+    /// code switches that decide how calls run): a number no other bindings of any
+    /// interpreter have had, renewed when they change, so that a call of register code
+    /// may keep what it found (`lower::CallCache`).
+    pub(crate) generation: u64,
+    /// The top of the stack while register code runs (`vm.rs`): past it the stack may
+    /// hold numbers frames left, until it is next synced.
+    pub(crate) top: usize,
     /// The frame (an index into `frames`) whose names source compiled now sees, at a paused
     /// program's prompt (see [`Interpreter::inspect_frame`]).
     pub(crate) inspected: Option<usize>,
@@ -286,6 +294,12 @@ pub struct Interpreter {
     pub(crate) branch: u32,
     /// In a branch: its end of the baton (`cobegin.rs`).
     pub(crate) link: Option<cobegin::BranchLink>,
+}
+
+/// A number for `Interpreter::generation` that no interpreter has had.
+pub(crate) fn next_generation() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl std::fmt::Debug for Interpreter {
@@ -349,6 +363,8 @@ impl Interpreter {
             frames: Vec::new(),
             rets: Vec::new(),
             mirrored: 0,
+            top: 0,
+            generation: next_generation(),
             inspected: None,
             defs: Arc::default(),
             returned: None,
@@ -377,6 +393,7 @@ impl Interpreter {
     /// that (the differential property test) and for measuring one against the other.
     pub fn set_register_code(&mut self, on: bool) {
         self.register_code = on;
+        self.generation = next_generation();
     }
 
     /// Sets the run limits.
@@ -392,6 +409,7 @@ impl Interpreter {
     /// Installs (or with `None` removes) the observer of program events; returns the one
     /// it replaces.
     pub fn set_observer(&mut self, observer: Option<Box<dyn Observer>>) -> Option<Box<dyn Observer>> {
+        self.generation = next_generation();
         std::mem::replace(&mut self.observer, observer)
     }
 
@@ -611,6 +629,7 @@ impl Interpreter {
             global.kind = GlobalKind::Subr;
             global.value = Some(Value::Subr(subr.clone()));
         }
+        self.generation = next_generation();
         let _watch = watch::Watch::new(&self.stop, self.limits.max_steps);
         self.run_main(unit)
     }
@@ -726,6 +745,7 @@ impl Interpreter {
         let global = &mut self.globals[id as usize];
         global.kind = kind;
         global.value = Some(value);
+        self.generation = next_generation();
     }
 
     /// The id of a global name, creating an unbound variable entry if it is new.

@@ -11,7 +11,7 @@
 use super::exec::{Exc, Flow, FrameInfo, R};
 use super::ir::Place;
 use super::ir::{ExprKind, GlobalId};
-use super::lower::{Code, LOOP_REGISTERS, Op, Operand};
+use super::lower::{CallCache, Code, LOOP_REGISTERS, Op, Operand};
 use super::{GlobalKind, Interpreter, UserSubr};
 use crate::builtins;
 use crate::builtins::arith::int_op;
@@ -80,9 +80,9 @@ pub(crate) struct Ret {
 }
 
 /// What an operation leaves the loop to do.
-enum Next {
+enum Next<'a> {
     /// Call global `id` with the `n_args` arguments on the stack, its value to `dst`.
-    Call(GlobalId, u32, Option<u32>, Span),
+    Call(GlobalId, u32, Option<u32>, Span, &'a CallCache),
     /// The frame returns this value.
     Return(Option<Value>),
     /// Run the next operation.
@@ -113,6 +113,7 @@ impl Interpreter {
     /// stack and counts no references.
     pub(super) fn run_code(&mut self, entry: &UserSubr) -> R<Flow> {
         let floor = self.rets.len();
+        self.top = self.stack.len();
         // Taken at the first call (a body that calls nothing counts no reference).
         let mut defs: Option<Defs> = None;
         let mut cur = entry.def_id;
@@ -126,7 +127,7 @@ impl Interpreter {
                         return Ok(Flow::Next);
                     }
                     let missing;
-                    (cur, pc, missing) = self.return_value(None);
+                    (cur, pc, missing) = self.return_value(None, code.n_locals);
                     code = code_of(&defs, entry, cur, &mut self.file);
                     if missing {
                         let (id, span) = call_site(code, pc);
@@ -162,12 +163,12 @@ impl Interpreter {
                             op = general;
                             continue 'op;
                         }
-                        Op::CallRI { id, n_args, dst, span, op: arith, register, imm, general } => {
+                        Op::CallRI { id, n_args, dst, span, cache, op: arith, register, imm, general } => {
                             if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
                                 && let Some(z) = arith.apply(*x, *imm)
                             {
                                 self.push_int(z);
-                                Next::Call(*id, *n_args, *dst, *span)
+                                Next::Call(*id, *n_args, *dst, *span, cache)
                             } else {
                                 op = general;
                                 continue 'op;
@@ -179,7 +180,7 @@ impl Interpreter {
                             if self.rets.len() > floor
                                 && let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize)
                             {
-                                (cur, pc) = self.return_int(*z);
+                                (cur, pc) = self.return_int(*z, code.n_locals);
                                 code = code_of(&defs, entry, cur, &mut self.file);
                                 continue 'run;
                             }
@@ -192,7 +193,7 @@ impl Interpreter {
                                     (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
                                 && let Some(z) = arith.apply(*x, *y)
                             {
-                                (cur, pc) = self.return_int(z);
+                                (cur, pc) = self.return_int(z, code.n_locals);
                                 code = code_of(&defs, entry, cur, &mut self.file);
                                 continue 'run;
                             }
@@ -209,8 +210,8 @@ impl Interpreter {
                             op = general;
                             continue 'op;
                         }
-                        &Op::Call { id, n_args, dst, span } => Next::Call(id, n_args, dst, span),
-                        Op::CallBinary { id, n_args, dst, span, op, a, b, arg_span } => {
+                        Op::Call { id, n_args, dst, span, cache } => Next::Call(*id, *n_args, *dst, *span, cache),
+                        Op::CallBinary { id, n_args, dst, span, cache, op, a, b, arg_span } => {
                             if let Some((x, y)) = self.int_pair(*a, *b)
                                 && let Some(z) = int_op(*op, x, y)
                             {
@@ -218,14 +219,14 @@ impl Interpreter {
                             } else if let Err(exc) = self.push_binary(code, *op, *a, *b, *arg_span) {
                                 break 'fail exc;
                             }
-                            Next::Call(*id, *n_args, *dst, *span)
+                            Next::Call(*id, *n_args, *dst, *span, cache)
                         }
                         Op::ReturnBinary { op, a, b, span } => {
                             if let Some((x, y)) = self.int_pair(*a, *b)
                                 && let Some(z) = int_op(*op, x, y)
                             {
                                 if self.rets.len() > floor {
-                                    (cur, pc) = self.return_int(z);
+                                    (cur, pc) = self.return_int(z, code.n_locals);
                                     code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
                                 }
@@ -242,7 +243,7 @@ impl Interpreter {
                                 if self.rets.len() > floor
                                     && let Some(z) = self.int_of(*value)
                                 {
-                                    (cur, pc) = self.return_int(z);
+                                    (cur, pc) = self.return_int(z, code.n_locals);
                                     code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
                                 }
@@ -264,7 +265,7 @@ impl Interpreter {
                                 match int_op(*bin, x, y) {
                                     Some(truth) => (truth != 0) == *when,
                                     None => {
-                                        self.sync_frames(defs.as_deref(), entry, cur);
+                                        self.sync(defs.as_deref(), entry, cur);
                                         break 'op self.general(code, op);
                                     }
                                 }
@@ -328,13 +329,13 @@ impl Interpreter {
                             continue 'run;
                         }
                         _ => {
-                            self.sync_frames(defs.as_deref(), entry, cur);
+                            self.sync(defs.as_deref(), entry, cur);
                             self.general(code, op)
                         }
                     };
                 };
-                let (id, n_args, dst, span) = match next {
-                    Next::Call(id, n_args, dst, span) => (id, n_args, dst, span),
+                let (id, n_args, dst, span, cache) = match next {
+                    Next::Call(id, n_args, dst, span, cache) => (id, n_args, dst, span, cache),
                     Next::Go => continue 'run,
                     Next::Jump(target) => {
                         pc = target;
@@ -350,7 +351,7 @@ impl Interpreter {
                             _ => None,
                         };
                         let missing;
-                        (cur, pc, missing) = self.return_value(value);
+                        (cur, pc, missing) = self.return_value(value, code.n_locals);
                         code = code_of(&defs, entry, cur, &mut self.file);
                         if missing {
                             let (id, span) = call_site(code, pc);
@@ -365,7 +366,7 @@ impl Interpreter {
                             return Ok(Flow::Return);
                         }
                         let missing;
-                        (cur, pc, missing) = self.return_value(value);
+                        (cur, pc, missing) = self.return_value(value, code.n_locals);
                         code = code_of(&defs, entry, cur, &mut self.file);
                         if missing {
                             let (id, span) = call_site(code, pc);
@@ -375,31 +376,46 @@ impl Interpreter {
                     }
                 };
                 let n_args = n_args as usize;
-                let base = self.stack.len() - n_args;
-                let global = &self.globals[id as usize];
-                let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
-                    (global.kind, &global.value, self.register_code && self.observer.is_none())
-                else {
-                    self.sync_frames(defs.as_deref(), entry, cur);
-                    match self.call_other(id, base, n_args, dst, span) {
-                        Ok(()) => continue 'run,
-                        Err(exc) => break 'fail exc,
+                let base = self.top - n_args;
+                let cached = match &defs {
+                    Some(snapshot) => cache.get(self.generation).filter(|&def| (def as usize) < snapshot.len()),
+                    None => None,
+                };
+                let def = match cached {
+                    Some(def) => def,
+                    None => {
+                        let global = &self.globals[id as usize];
+                        let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
+                            (global.kind, &global.value, self.register_code && self.observer.is_none())
+                        else {
+                            self.sync(defs.as_deref(), entry, cur);
+                            let called = self.call_other(id, base, n_args, dst, span);
+                            self.top = self.stack.len();
+                            match called {
+                                Ok(()) => continue 'run,
+                                Err(exc) => break 'fail exc,
+                            }
+                        };
+                        // Checked again: the callee may have been redefined with another
+                        // arity since the call was compiled without a `CallCheck`.
+                        if let Err(exc) = self.check_arity(subr, n_args, span) {
+                            self.stack.truncate(base);
+                            self.top = base;
+                            break 'fail exc;
+                        }
+                        let def = subr.def_id;
+                        cache.set(self.generation, def);
+                        if defs.as_ref().is_none_or(|snapshot| def as usize >= snapshot.len()) {
+                            // The first call, or a callee defined since the snapshot was taken.
+                            defs = Some(self.defs.clone());
+                        }
+                        def
                     }
                 };
-                // Checked again: the callee may have been redefined with another
-                // arity since the call was compiled without a `CallCheck`.
-                if let Err(exc) = self.check_arity(subr, n_args, span) {
-                    self.stack.truncate(base);
-                    break 'fail exc;
-                }
-                let def = subr.def_id;
-                if defs.as_ref().is_none_or(|snapshot| def as usize >= snapshot.len()) {
-                    // The first call, or a callee defined since the snapshot was taken.
-                    defs = Some(self.defs.clone());
-                }
                 let callee = subr_of(defs.as_deref(), entry, def);
                 if let Err(exc) = self.may_enter(callee, span) {
                     self.stack.truncate(base);
+                    self.top = base;
                     break 'fail exc;
                 }
                 let dst = dst.unwrap_or(NO_DST);
@@ -407,35 +423,53 @@ impl Interpreter {
                 self.base = base;
                 self.file = callee.file;
                 self.depth += 1;
+                // The registers past the top may hold numbers a frame left there: the
+                // callee's slots after its arguments and its loops' state start unset (its
+                // temporaries are written before they are read).
                 let end = base + callee.code.n_regs as usize;
                 while self.stack.len() < end {
                     self.stack.push(None);
                 }
+                let locals = base + callee.code.n_locals as usize;
+                if base + n_args < locals
+                    && let Some(unset) = self.stack.get_mut(base + n_args..locals)
+                {
+                    for register in unset {
+                        *register = None;
+                    }
+                }
+                self.top = end;
                 cur = def;
                 pc = 0;
                 code = &callee.code;
                 if n_args < callee.params.len()
                     && let Err(exc) = {
-                        self.sync_frames(defs.as_deref(), entry, cur);
-                        self.defaults(callee, n_args)
+                        self.sync(defs.as_deref(), entry, cur);
+                        let set = self.defaults(callee, n_args);
+                        self.top = self.stack.len();
+                        set
                     }
                 {
                     // In no statement of the callee.
                     (cur, pc) = self.unwind(defs.as_deref(), entry, cur, None, exc, floor)?;
+                    self.top = self.stack.len();
                     code = code_of(&defs, entry, cur, &mut self.file);
                 }
                 continue 'run;
             };
             // `exc` happened at the operation before `pc` in `cur`'s code.
             (cur, pc) = self.unwind(defs.as_deref(), entry, cur, Some(pc - 1), exc, floor)?;
+            self.top = self.stack.len();
             code = code_of(&defs, entry, cur, &mut self.file);
         }
     }
 
     /// An operation the loop does not run in line (`step`), as what the loop does next.
     #[inline(always)]
-    fn general(&mut self, code: &Code, op: &Op) -> Next {
-        match self.step(code, op) {
+    fn general(&mut self, code: &Code, op: &Op) -> Next<'static> {
+        let done = self.step(code, op);
+        self.top = self.stack.len();
+        match done {
             Ok(Control::Next) => Next::Go,
             Ok(Control::Jump(target)) => Next::Jump(target),
             Ok(Control::Leave(flow)) => Next::Leave(flow),
@@ -448,7 +482,7 @@ impl Interpreter {
     #[inline(never)]
     fn push_binary(&mut self, code: &Code, op: BinOp, a: Operand, b: Operand, span: Span) -> R<()> {
         let value = self.binary(code, op, a, b, span)?;
-        self.stack.push(Some(value));
+        self.put(Some(value));
         Ok(())
     }
 
@@ -466,8 +500,8 @@ impl Interpreter {
     /// Returns `Value::Int(z)` from the innermost frame this loop entered to its caller's
     /// register (if it needs one): the caller's definition and where it goes on.
     #[inline(always)]
-    fn return_int(&mut self, z: i64) -> (u32, usize) {
-        let ret = self.leave();
+    fn return_int(&mut self, z: i64, n_locals: u32) -> (u32, usize) {
+        let ret = self.leave(n_locals);
         if ret.dst != NO_DST {
             match &mut self.stack[ret.caller_base as usize + ret.dst as usize] {
                 Some(Value::Int(x)) => *x = z,
@@ -480,8 +514,8 @@ impl Interpreter {
     /// Returns `value` (as `return_int`); true when the caller needs a value and there is
     /// none (its error, raised at the call once the frame is left).
     #[inline(always)]
-    fn return_value(&mut self, value: Option<Value>) -> (u32, usize, bool) {
-        let ret = self.leave();
+    fn return_value(&mut self, value: Option<Value>, n_locals: u32) -> (u32, usize, bool) {
+        let ret = self.leave(n_locals);
         let mut missing = false;
         if ret.dst != NO_DST {
             match value {
@@ -495,21 +529,30 @@ impl Interpreter {
     /// Leaves the innermost frame this loop entered: its registers dropped, the caller's
     /// base back (its file is the caller's code's, set with it).
     #[inline(always)]
-    fn leave(&mut self) -> Ret {
+    fn leave(&mut self, n_locals: u32) -> Ret {
         let ret = self.rets.pop().expect("a frame entered by register code");
         if self.rets.len() < self.mirrored {
             self.frames.pop();
             self.mirrored = self.rets.len();
         }
         self.depth -= 1;
-        self.drop_registers(self.base);
+        self.drop_registers(self.base, n_locals);
+        self.top = self.base;
         self.base = ret.caller_base as usize;
         ret
     }
 
-    /// Makes `frames` hold every frame this loop (and the loops it runs in) entered, before
-    /// anything but the loop may look at them: an operation run out of line, a call made
-    /// by `enter`, a default, an error. `cur` is the definition running now.
+    /// Before anything but the loop may look at the frames or the stack (an operation run
+    /// out of line, a call made by `enter`, a default, an error; `top` is taken from the
+    /// stack's length after it): the stack cut to its top, the frames mirrored.
+    #[inline(always)]
+    fn sync(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
+        self.stack.truncate(self.top);
+        self.sync_frames(defs, entry, cur);
+    }
+
+    /// Makes `frames` hold every frame this loop (and the loops it runs in) entered. `cur`
+    /// is the definition running now.
     #[inline(always)]
     fn sync_frames(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
         if self.mirrored < self.rets.len() {
@@ -581,7 +624,7 @@ impl Interpreter {
         mut exc: Box<Exc>,
         floor: usize,
     ) -> R<(u32, usize)> {
-        self.sync_frames(defs, entry, cur);
+        self.sync(defs, entry, cur);
         loop {
             let subr = subr_of(defs, entry, cur);
             if let Some(at) = at {
@@ -593,7 +636,8 @@ impl Interpreter {
             if self.rets.len() == floor {
                 return Err(exc);
             }
-            let ret = self.leave();
+            let ret = self.leave(subr.code.n_locals);
+            self.stack.truncate(self.top);
             let caller = subr_of(defs, entry, ret.caller);
             let (_, span) = call_site(&caller.code, ret.pc as usize);
             self.file = caller.file;
@@ -852,28 +896,44 @@ impl Interpreter {
         }
     }
 
-    /// Truncates the stack to `from`: registers holding only numbers (or nothing) are cut
-    /// off in one go, without a look at each to drop it.
+    /// Drops the values of a frame's variables and loops' state (the `n_locals` registers
+    /// from `from`) that are not numbers. Numbers, and its temporaries (each taken by its
+    /// one reader, or a number), stay past the top to be written over, or cut off when the
+    /// stack is next synced: leaving a frame of numbers costs a look at each variable.
     #[inline(always)]
-    fn drop_registers(&mut self, from: usize) {
-        let Some(tail) = self.stack.get(from..) else { return };
-        if tail.iter().all(|value| matches!(value, None | Some(Value::Int(_) | Value::Real(_)))) {
-            // A drained range that is forgotten leaves the vector at `from` and drops none
-            // of it: there is nothing in it to drop.
-            std::mem::forget(self.stack.drain(from..));
-        } else {
-            self.stack.truncate(from);
+    fn drop_registers(&mut self, from: usize, n_locals: u32) {
+        let end = (from + n_locals as usize).min(self.top);
+        if let Some(registers) = self.stack.get_mut(from..end) {
+            for register in registers {
+                if !matches!(register, None | Some(Value::Int(_) | Value::Real(_))) {
+                    *register = None;
+                }
+            }
         }
     }
 
-    /// Pushes `Value::Int(z)`: its tag and its number stored apart (a value made whole and
-    /// copied to the stack at once stalls the store).
+    /// Pushes `Value::Int(z)` at the top (over a number left there, or onto the end).
     #[inline(always)]
     fn push_int(&mut self, z: i64) {
-        let at = self.stack.len();
-        self.stack.push(None);
-        if let Some(slot) = self.stack.get_mut(at) {
-            *slot = Some(Value::Int(z));
+        let at = self.top;
+        self.top += 1;
+        match self.stack.get_mut(at) {
+            Some(register) => match register {
+                Some(Value::Int(x)) => *x = z,
+                register => *register = Some(Value::Int(z)),
+            },
+            None => self.stack.push(Some(Value::Int(z))),
+        }
+    }
+
+    /// Pushes a value at the top (as `push_int`).
+    #[inline(always)]
+    fn put(&mut self, value: Option<Value>) {
+        let at = self.top;
+        self.top += 1;
+        match self.stack.get_mut(at) {
+            Some(register) => *register = value,
+            None => self.stack.push(value),
         }
     }
 
