@@ -268,3 +268,67 @@ fn a_callee_redefined_with_another_arity_is_checked_again() {
     assert_eq!(compiled, run(false));
     assert!(compiled[2].contains("F takes 2 arguments, found 1"), "{compiled:?}");
 }
+
+/// What calls found is kept for the bindings it was found under (`CallCache`): a callee
+/// redefined with the same arity, after its caller's calls ran and found the old one, is
+/// the one called next.
+#[test]
+fn a_callee_redefined_after_its_calls_ran_is_the_one_called() {
+    let mut interp = Interpreter::new();
+    let mut outcomes = Vec::new();
+    for source in [
+        "F: SUBR(A); RETURN(A); END; G: SUBR(N); S: NEW 0; FOR I = 1 TO N DO S = S + F(I); RETURN(S); END; G(4);",
+        "F: SUBR(A); RETURN(A * 10); END;",
+        "G(4);",
+    ] {
+        let unit = interp.compile("<test>", source).unwrap_or_else(|e| panic!("{e:?}"));
+        outcomes.push(format!("{:?}", interp.run(&unit).map(|v| v.map(|v| v.repr()))));
+    }
+    assert_eq!(outcomes, ["Ok(Some(\"10\"))", "Ok(None)", "Ok(Some(\"100\"))"]);
+}
+
+/// Counts the calls an observer sees, by the subroutine called.
+struct Calls(Arc<Mutex<Vec<String>>>);
+
+impl aml_core::eval::Observer for Calls {
+    fn program_event(&mut self, event: &aml_core::eval::ProgramEvent<'_>) {
+        if event.kind == aml_core::eval::ProgramEventKind::Call
+            && let Ok(mut calls) = self.0.lock()
+        {
+            calls.push(event.subr.to_string());
+        }
+    }
+}
+
+/// Installs an observer when it is offered an error (as a user at the paused prompt might
+/// start a trace), and skips the statement.
+struct Watcher(Arc<Mutex<Vec<String>>>);
+
+impl ErrorHook for Watcher {
+    fn on_error(&mut self, interp: &mut Interpreter, _error: &RuntimeError) -> Resume {
+        interp.set_observer(Some(Box::new(Calls(self.0.clone()))));
+        Resume::Skip
+    }
+}
+
+/// An observer installed while register code runs, after its calls ran in its own loop
+/// (and kept what they found), sees every call after it, as the tree-walker makes them.
+#[test]
+fn an_observer_installed_while_calls_run_sees_the_next() {
+    let program = "F: SUBR(A); RETURN(A); END; \
+                   G: SUBR(N); S: NEW 0; FOR I = 1 TO N DO BEGIN S = S + F(I); IF I EQ 2 THEN S = S + 'X'; END; \
+                   RETURN(S); END; G(4);";
+    let run = |register_code: bool| {
+        let mut interp = Interpreter::new();
+        interp.set_register_code(register_code);
+        let calls = Arc::new(Mutex::new(Vec::new()));
+        interp.set_error_hook(Some(Box::new(Watcher(calls.clone()))));
+        let unit = interp.compile("<test>", program).unwrap_or_else(|e| panic!("{e:?}"));
+        let value = interp.run(&unit).map(|v| v.map(|v| v.repr()));
+        let calls = calls.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        (value, calls)
+    };
+    let compiled = run(true);
+    assert_eq!(compiled, run(false));
+    assert_eq!(compiled, (Ok(Some("10".to_string())), vec!["F".to_string(), "F".to_string()]));
+}
