@@ -95,218 +95,209 @@ impl Interpreter {
         let mut pc = 0;
         'run: loop {
             let exc: Box<Exc> = 'fail: {
-                let Some(mut op) = code.ops.get(pc) else {
-                    // The end of the code.
-                    if self.rets.len() == floor {
-                        return Ok(Flow::Next);
-                    }
-                    let missing;
-                    (cur, pc, missing) = self.return_value(None, code.n_locals);
-                    code = code_of(&defs, entry, cur, &mut self.file);
-                    if missing {
-                        let (id, span) = call_site(code, pc);
-                        break 'fail self.no_value(id, span);
-                    }
-                    continue 'run;
-                };
-                pc += 1;
                 // What the operation leaves to the loop: a call to make, or the frame's
-                // value to return. A specialised form whose operands do not suit it goes
-                // round again as its general one.
-                let next = 'op: loop {
-                    break 'op match op {
-                        Op::JumpCompareRI { register, imm, orders, target, general } => {
-                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize) {
-                                if orders & (1 << (x.cmp(imm) as i8 + 1)) != 0 {
-                                    pc = *target as usize;
+                // value to return (at the end of the code, none). A specialised form whose
+                // operands do not suit it goes round again as its general one.
+                let next = 'next: {
+                    let Some(mut op) = code.ops.get(pc) else { break 'next Next::Leave(Flow::Next) };
+                    pc += 1;
+                    'op: loop {
+                        break 'op match op {
+                            Op::JumpCompareRI { register, imm, orders, target, general } => {
+                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize) {
+                                    if orders & (1 << (x.cmp(imm) as i8 + 1)) != 0 {
+                                        pc = *target as usize;
+                                    }
+                                    continue 'run;
                                 }
-                                continue 'run;
-                            }
-                            op = general;
-                            continue 'op;
-                        }
-                        Op::JumpCompareRR { a, b, orders, target, general } => {
-                            if let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
-                                (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
-                            {
-                                if orders & (1 << (x.cmp(y) as i8 + 1)) != 0 {
-                                    pc = *target as usize;
-                                }
-                                continue 'run;
-                            }
-                            op = general;
-                            continue 'op;
-                        }
-                        Op::CallRI { id, n_args, dst, span, cache, op: arith, register, imm, general } => {
-                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
-                                && let Some(z) = arith.apply(*x, *imm)
-                            {
-                                self.push_int(z);
-                                Next::Call(*id, *n_args, *dst, *span, cache)
-                            } else {
                                 op = general;
                                 continue 'op;
                             }
-                        }
-                        // An integer returned to a caller in this loop: straight to its
-                        // register, no value made and moved on the way.
-                        Op::ReturnR { register, general } => {
-                            if self.rets.len() > floor
-                                && let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize)
-                            {
-                                (cur, pc) = self.return_int(*z, code.n_locals);
-                                code = code_of(&defs, entry, cur, &mut self.file);
-                                continue 'run;
-                            }
-                            op = general;
-                            continue 'op;
-                        }
-                        Op::ReturnRR { op: arith, a, b, general } => {
-                            if self.rets.len() > floor
-                                && let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
+                            Op::JumpCompareRR { a, b, orders, target, general } => {
+                                if let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
                                     (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
-                                && let Some(z) = arith.apply(*x, *y)
-                            {
-                                (cur, pc) = self.return_int(z, code.n_locals);
-                                code = code_of(&defs, entry, cur, &mut self.file);
-                                continue 'run;
+                                {
+                                    if orders & (1 << (x.cmp(y) as i8 + 1)) != 0 {
+                                        pc = *target as usize;
+                                    }
+                                    continue 'run;
+                                }
+                                op = general;
+                                continue 'op;
                             }
-                            op = general;
-                            continue 'op;
-                        }
-                        Op::BinaryRI { op: arith, dst, register, imm, general } => {
-                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
-                                && let Some(z) = arith.apply(*x, *imm)
-                            {
-                                self.set_int(*dst, z);
-                                continue 'run;
+                            Op::CallRI { id, n_args, dst, span, cache, op: arith, register, imm, general } => {
+                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
+                                    && let Some(z) = arith.apply(*x, *imm)
+                                {
+                                    self.push_int(z);
+                                    Next::Call(*id, *n_args, *dst, *span, cache)
+                                } else {
+                                    op = general;
+                                    continue 'op;
+                                }
                             }
-                            op = general;
-                            continue 'op;
-                        }
-                        Op::Call { id, n_args, dst, span, cache } => Next::Call(*id, *n_args, *dst, *span, cache),
-                        Op::CallBinary { id, n_args, dst, span, cache, op, a, b, arg_span } => {
-                            if let Some((x, y)) = self.int_pair(*a, *b)
-                                && let Some(z) = int_op(*op, x, y)
-                            {
-                                self.push_int(z);
-                            } else if let Err(exc) = self.push_binary(code, *op, *a, *b, *arg_span) {
-                                break 'fail exc;
-                            }
-                            Next::Call(*id, *n_args, *dst, *span, cache)
-                        }
-                        Op::ReturnBinary { op, a, b, span } => {
-                            if let Some((x, y)) = self.int_pair(*a, *b)
-                                && let Some(z) = int_op(*op, x, y)
-                            {
-                                if self.rets.len() > floor {
-                                    (cur, pc) = self.return_int(z, code.n_locals);
+                            // An integer returned to a caller in this loop: straight to its
+                            // register, no value made and moved on the way.
+                            Op::ReturnR { register, general } => {
+                                if self.rets.len() > floor
+                                    && let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize)
+                                {
+                                    (cur, pc) = self.return_int(*z, code.n_locals);
                                     code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
                                 }
-                                Next::Return(Some(Value::Int(z)))
-                            } else {
-                                match self.binary(code, *op, *a, *b, *span) {
-                                    Ok(value) => Next::Return(Some(value)),
-                                    Err(exc) => break 'fail exc,
-                                }
+                                op = general;
+                                continue 'op;
                             }
-                        }
-                        Op::Return(value) => match value {
-                            Some(value) => {
+                            Op::ReturnRR { op: arith, a, b, general } => {
                                 if self.rets.len() > floor
-                                    && let Some(z) = self.int_of(*value)
+                                    && let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) = (
+                                        self.stack.get(self.base + *a as usize),
+                                        self.stack.get(self.base + *b as usize),
+                                    )
+                                    && let Some(z) = arith.apply(*x, *y)
                                 {
                                     (cur, pc) = self.return_int(z, code.n_locals);
                                     code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
                                 }
-                                match self.operand(code, *value) {
-                                    Ok(value) => Next::Return(Some(value)),
-                                    Err(exc) => break 'fail exc,
-                                }
+                                op = general;
+                                continue 'op;
                             }
-                            None => Next::Return(None),
-                        },
-                        // Integers where they stand: no value made and moved to compare them,
-                        // or to push their sum.
-                        Op::JumpIfCompare { op: bin, a, b, when, orders, target, .. }
-                            if let Some((x, y)) = self.int_pair(*a, *b) =>
-                        {
-                            let jump = if *orders != 0 {
-                                orders & (1 << (x.cmp(&y) as i8 + 1)) != 0
-                            } else {
-                                match int_op(*bin, x, y) {
-                                    Some(truth) => (truth != 0) == *when,
-                                    None => {
-                                        self.sync(defs.as_deref(), entry, cur);
-                                        break 'op self.general(code, op);
+                            Op::BinaryRI { op: arith, dst, register, imm, general } => {
+                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
+                                    && let Some(z) = arith.apply(*x, *imm)
+                                {
+                                    self.set_int(*dst, z);
+                                    continue 'run;
+                                }
+                                op = general;
+                                continue 'op;
+                            }
+                            Op::Call { id, n_args, dst, span, cache } => Next::Call(*id, *n_args, *dst, *span, cache),
+                            Op::CallBinary { id, n_args, dst, span, cache, op, a, b, arg_span } => {
+                                if let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(z) = int_op(*op, x, y)
+                                {
+                                    self.push_int(z);
+                                } else if let Err(exc) = self.push_binary(code, *op, *a, *b, *arg_span) {
+                                    break 'fail exc;
+                                }
+                                Next::Call(*id, *n_args, *dst, *span, cache)
+                            }
+                            Op::ReturnBinary { op, a, b, span } => {
+                                if let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(z) = int_op(*op, x, y)
+                                {
+                                    if self.rets.len() > floor {
+                                        (cur, pc) = self.return_int(z, code.n_locals);
+                                        code = code_of(&defs, entry, cur, &mut self.file);
+                                        continue 'run;
+                                    }
+                                    Next::Return(Some(Value::Int(z)))
+                                } else {
+                                    match self.binary(code, *op, *a, *b, *span) {
+                                        Ok(value) => Next::Return(Some(value)),
+                                        Err(exc) => break 'fail exc,
                                     }
                                 }
-                            };
-                            if jump {
+                            }
+                            Op::Return(value) => match value {
+                                Some(value) => {
+                                    if self.rets.len() > floor
+                                        && let Some(z) = self.int_of(*value)
+                                    {
+                                        (cur, pc) = self.return_int(z, code.n_locals);
+                                        code = code_of(&defs, entry, cur, &mut self.file);
+                                        continue 'run;
+                                    }
+                                    match self.operand(code, *value) {
+                                        Ok(value) => Next::Return(Some(value)),
+                                        Err(exc) => break 'fail exc,
+                                    }
+                                }
+                                None => Next::Return(None),
+                            },
+                            // Integers where they stand: no value made and moved to compare them,
+                            // or to push their sum.
+                            Op::JumpIfCompare { op: bin, a, b, when, orders, target, .. }
+                                if let Some((x, y)) = self.int_pair(*a, *b) =>
+                            {
+                                let jump = if *orders != 0 {
+                                    orders & (1 << (x.cmp(&y) as i8 + 1)) != 0
+                                } else {
+                                    match int_op(*bin, x, y) {
+                                        Some(truth) => (truth != 0) == *when,
+                                        None => {
+                                            self.sync(defs.as_deref(), entry, cur);
+                                            break 'op self.general(code, op);
+                                        }
+                                    }
+                                };
+                                if jump {
+                                    pc = *target as usize;
+                                }
+                                continue 'run;
+                            }
+                            Op::PushBinary { op, a, b, .. }
+                                if let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(z) = int_op(*op, x, y) =>
+                            {
+                                self.push_int(z);
+                                continue 'run;
+                            }
+                            Op::Binary { op, dst, a, b, .. }
+                                if let Some((x, y)) = self.int_pair(*a, *b)
+                                    && let Some(z) = int_op(*op, x, y) =>
+                            {
+                                self.set_int(*dst, z);
+                                continue 'run;
+                            }
+                            // A loop's `I = I + 1`, `S = S + X` on integers, in place.
+                            Op::UpdateLocal { slot, op, rhs, .. }
+                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *slot as usize)
+                                    && let Some(y) = self.int_of(*rhs)
+                                    && let Some(z) = int_op(*op, *x, y) =>
+                            {
+                                self.set_int(*slot, z);
+                                continue 'run;
+                            }
+                            Op::UpdateCheck { slot, .. }
+                                if matches!(self.stack.get(self.base + *slot as usize), Some(Some(_))) =>
+                            {
+                                continue 'run;
+                            }
+                            // The next pass of a `FOR` over integers into a local.
+                            Op::ForNext { var: Place::Local(slot), state, body, span }
+                                if let Some((current, last, step)) = self.int_loop(*state) =>
+                            {
+                                match current.checked_add(step) {
+                                    Some(next) if (step > 0 && next <= last) || (step < 0 && next >= last) => {
+                                        if let Err(exc) = self.tick(*span) {
+                                            break 'fail exc;
+                                        }
+                                        self.set_int(*state, next);
+                                        self.set_int(*slot, next);
+                                        pc = *body as usize;
+                                    }
+                                    _ => {}
+                                }
+                                continue 'run;
+                            }
+                            Op::Tick(span) => match self.tick(*span) {
+                                Ok(()) => continue 'run,
+                                Err(exc) => break 'fail exc,
+                            },
+                            Op::Jump(target) => {
                                 pc = *target as usize;
+                                continue 'run;
                             }
-                            continue 'run;
-                        }
-                        Op::PushBinary { op, a, b, .. }
-                            if let Some((x, y)) = self.int_pair(*a, *b)
-                                && let Some(z) = int_op(*op, x, y) =>
-                        {
-                            self.push_int(z);
-                            continue 'run;
-                        }
-                        Op::Binary { op, dst, a, b, .. }
-                            if let Some((x, y)) = self.int_pair(*a, *b)
-                                && let Some(z) = int_op(*op, x, y) =>
-                        {
-                            self.set_int(*dst, z);
-                            continue 'run;
-                        }
-                        // A loop's `I = I + 1`, `S = S + X` on integers, in place.
-                        Op::UpdateLocal { slot, op, rhs, .. }
-                            if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *slot as usize)
-                                && let Some(y) = self.int_of(*rhs)
-                                && let Some(z) = int_op(*op, *x, y) =>
-                        {
-                            self.set_int(*slot, z);
-                            continue 'run;
-                        }
-                        Op::UpdateCheck { slot, .. }
-                            if matches!(self.stack.get(self.base + *slot as usize), Some(Some(_))) =>
-                        {
-                            continue 'run;
-                        }
-                        // The next pass of a `FOR` over integers into a local.
-                        Op::ForNext { var: Place::Local(slot), state, body, span }
-                            if let Some((current, last, step)) = self.int_loop(*state) =>
-                        {
-                            match current.checked_add(step) {
-                                Some(next) if (step > 0 && next <= last) || (step < 0 && next >= last) => {
-                                    if let Err(exc) = self.tick(*span) {
-                                        break 'fail exc;
-                                    }
-                                    self.set_int(*state, next);
-                                    self.set_int(*slot, next);
-                                    pc = *body as usize;
-                                }
-                                _ => {}
+                            _ => {
+                                self.sync(defs.as_deref(), entry, cur);
+                                self.general(code, op)
                             }
-                            continue 'run;
-                        }
-                        Op::Tick(span) => match self.tick(*span) {
-                            Ok(()) => continue 'run,
-                            Err(exc) => break 'fail exc,
-                        },
-                        Op::Jump(target) => {
-                            pc = *target as usize;
-                            continue 'run;
-                        }
-                        _ => {
-                            self.sync(defs.as_deref(), entry, cur);
-                            self.general(code, op)
-                        }
-                    };
+                        };
+                    }
                 };
                 let (id, n_args, dst, span, cache) = match next {
                     Next::Call(id, n_args, dst, span, cache) => (id, n_args, dst, span, cache),
@@ -316,29 +307,18 @@ impl Interpreter {
                         continue 'run;
                     }
                     Next::Fail(exc) => break 'fail exc,
-                    Next::Leave(flow) => {
-                        if self.rets.len() == floor {
-                            return Ok(flow);
-                        }
-                        let value = match flow {
-                            Flow::Return => self.returned.take(),
+                    Next::Leave(flow) if self.rets.len() == floor => return Ok(flow),
+                    Next::Return(value) if self.rets.len() == floor => {
+                        self.returned = value;
+                        return Ok(Flow::Return);
+                    }
+                    // The frame returns to its caller in this loop.
+                    left @ (Next::Leave(_) | Next::Return(_)) => {
+                        let value = match left {
+                            Next::Return(value) => value,
+                            Next::Leave(Flow::Return) => self.returned.take(),
                             _ => None,
                         };
-                        let missing;
-                        (cur, pc, missing) = self.return_value(value, code.n_locals);
-                        code = code_of(&defs, entry, cur, &mut self.file);
-                        if missing {
-                            let (id, span) = call_site(code, pc);
-                            break 'fail self.no_value(id, span);
-                        }
-                        continue 'run;
-                    }
-                    Next::Return(value) => {
-                        // The frame returns `value`.
-                        if self.rets.len() == floor {
-                            self.returned = value;
-                            return Ok(Flow::Return);
-                        }
                         let missing;
                         (cur, pc, missing) = self.return_value(value, code.n_locals);
                         code = code_of(&defs, entry, cur, &mut self.file);
