@@ -269,22 +269,37 @@ fn a_callee_redefined_with_another_arity_is_checked_again() {
     assert!(compiled[2].contains("F takes 2 arguments, found 1"), "{compiled:?}");
 }
 
-/// What calls found is kept for the bindings it was found under (`CallCache`): a callee
-/// redefined with the same arity, after its caller's calls ran and found the old one, is
-/// the one called next.
-#[test]
-fn a_callee_redefined_after_its_calls_ran_is_the_one_called() {
-    let mut interp = Interpreter::new();
-    let mut outcomes = Vec::new();
-    for source in [
-        "F: SUBR(A); RETURN(A); END; G: SUBR(N); S: NEW 0; FOR I = 1 TO N DO S = S + F(I); RETURN(S); END; G(4);",
-        "F: SUBR(A); RETURN(A * 10); END;",
-        "G(4);",
-    ] {
-        let unit = interp.compile("<test>", source).unwrap_or_else(|e| panic!("{e:?}"));
-        outcomes.push(format!("{:?}", interp.run(&unit).map(|v| v.map(|v| v.repr()))));
+/// Redefines `F` when it is offered an error (as a user at the paused prompt might), and
+/// skips the statement.
+struct Redefiner;
+
+impl ErrorHook for Redefiner {
+    fn on_error(&mut self, interp: &mut Interpreter, _error: &RuntimeError) -> Resume {
+        if let Ok(unit) = interp.compile("<prompt>", "F: SUBR(A); RETURN(A * 10); END;") {
+            let _ = interp.run(&unit);
+        }
+        Resume::Skip
     }
-    assert_eq!(outcomes, ["Ok(Some(\"10\"))", "Ok(None)", "Ok(Some(\"100\"))"]);
+}
+
+/// What calls found is kept for the bindings it was found under (`CallCache`): a callee
+/// redefined with the same arity while its caller's loop runs (at the REPL's pause), after
+/// the loop's calls found the old one, is the one called next, as on the tree-walker.
+#[test]
+fn a_callee_redefined_while_its_calls_run_is_the_one_called_next() {
+    let program = "F: SUBR(A); RETURN(A); END; \
+                   G: SUBR(N); S: NEW 0; FOR I = 1 TO N DO BEGIN S = S + F(I); IF I EQ 2 THEN S = S + 'X'; END; \
+                   RETURN(S); END; G(4);";
+    let run = |register_code: bool| {
+        let mut interp = Interpreter::new();
+        interp.set_register_code(register_code);
+        interp.set_error_hook(Some(Box::new(Redefiner)));
+        let unit = interp.compile("<test>", program).unwrap_or_else(|e| panic!("{e:?}"));
+        interp.run(&unit).map(|v| v.map(|v| v.repr()))
+    };
+    let compiled = run(true);
+    assert_eq!(compiled, run(false));
+    assert_eq!(compiled, Ok(Some("73".to_string())));
 }
 
 /// Counts the calls an observer sees, by the subroutine called.
