@@ -73,7 +73,7 @@ pub(crate) enum Flow {
 /// `Interpreter::defs` (a plain index, so a call costs no reference counting for it), where
 /// its slots start on the value stack, and where it was called from. The calls register
 /// code makes in its own loop are kept there as `vm::Ret`s and mirrored here only when
-/// something else may look (`Interpreter::sync_frames`).
+/// something else may look (`Interpreter::sync`).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct FrameInfo {
     pub def: u32,

@@ -32,7 +32,7 @@ pub(super) const NO_DST: u32 = u32::MAX;
 /// A call register code made in its own loop (`Interpreter::rets`): the callee, and where
 /// its caller goes on (its definition, next operation, frame base, and the register for
 /// the value): five numbers, pushed and popped in the loop; the call's `FrameInfo` is made
-/// from it only when something else may look at the frames (`sync_frames`).
+/// from it only when something else may look at the frames (`sync`).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Ret {
     pub(super) def: u32,
@@ -97,17 +97,12 @@ impl Interpreter {
 
     /// Before anything but the loop may look at the frames or the stack (an operation run
     /// out of line, a call made by `enter`, a default, an error; `top` is taken from the
-    /// stack's length after it): the stack cut to its top, the frames mirrored.
+    /// stack's length after it): the stack cut to its top, and `frames` made to hold every
+    /// frame this loop (and the loops it runs in) entered. `cur` is the definition running
+    /// now.
     #[inline(always)]
     pub(super) fn sync(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
         self.stack.truncate(self.top);
-        self.sync_frames(defs, entry, cur);
-    }
-
-    /// Makes `frames` hold every frame this loop (and the loops it runs in) entered. `cur`
-    /// is the definition running now.
-    #[inline(always)]
-    pub(super) fn sync_frames(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
         if self.mirrored < self.rets.len() {
             self.mirror_frames(defs, entry, cur);
         }
@@ -115,7 +110,7 @@ impl Interpreter {
 
     #[cold]
     #[inline(never)]
-    pub(super) fn mirror_frames(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
+    fn mirror_frames(&mut self, defs: Option<&Vec<Arc<UserSubr>>>, entry: &UserSubr, cur: u32) {
         for at in self.mirrored..self.rets.len() {
             let ret = self.rets[at];
             debug_assert!(at + 1 < self.rets.len() || ret.def == cur, "the innermost frame runs {cur}");
