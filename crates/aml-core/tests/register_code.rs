@@ -237,6 +237,20 @@ fn register_code_agrees_on_known_cases() {
         "F: SUBR(N); Y: NEW N; RETURN(Z + Y); Z: NEW 0; END; G: SUBR(N); RETURN(F(N) * 2); END; H: SUBR; RETURN(G(1)); END; H;",
         "F: SUBR(N); IF N GT 0 THEN RETURN(N); END; G: SUBR(N); RETURN(F(N) - 1); END; H: SUBR; RETURN(G(1) + G(0)); END; H;",
         "F: SUBR(N); IF N NE 0 THEN RETURN(N - 9223372036854775807 - 2); RETURN('Z'); END; DISPLAY(F(0)); F(1);",
+        // `RETURN(N + 1)` from the loop's first frame (called from the top level) and from
+        // a frame it entered, on what it does not take.
+        "F: SUBR(N); RETURN(N + 1); END; DISPLAY(F(1), F(1.5), F(<1, 2>)); F(9223372036854775807);",
+        "F: SUBR(N); RETURN(N - 1); END; G: SUBR(N); RETURN(F(N) + F(N - 1)); END; \
+         DISPLAY(G(5), G(0.5), F(F(F(3)))); G(-9223372036854775807);",
+        "F: SUBR(N); RETURN(N * 3); END; G: SUBR(N); RETURN(F(N) + 1); END; DISPLAY(G(2)); G(3074457345618258603);",
+        // `IF N LT 2 THEN RETURN(V)`: V an integer, a real, a string, unset; N not an
+        // integer; the return reached by a jump back to it.
+        "F: SUBR(N, V); IF N LT 2 THEN RETURN(V); RETURN(F(N - 1, V) + 1); END; \
+         DISPLAY(F(3, 1), F(3, 1.5), F(1, 'A'), F(0.5, 2), F(1, <1>)); F(3, 'A');",
+        "F: SUBR(N); IF N LT 2 THEN RETURN(X); X: NEW 1; RETURN(X); END; DISPLAY(F(2)); F(0);",
+        "F: SUBR(N); K: NEW 0; TOP: IF N LT K THEN RETURN(N); N = N - 2; K = K - 1; BRANCH TOP; END; \
+         DISPLAY(F(5), F(4.5)); F('A');",
+        "F: SUBR(N); IF N GT 0 THEN RETURN(N); RETURN(0); END; G: SUBR; RETURN(F(1) + F(-1) + F(1.5)); END; G;",
     ];
     for case in cases {
         assert_eq!(outcome(case, true), outcome(case, false), "{case}");

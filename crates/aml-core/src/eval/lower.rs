@@ -109,23 +109,13 @@ pub(crate) enum Op {
         b: Operand,
         span: Span,
     },
-    /// Calls the user subroutine bound to `id` with the `n_args` arguments on top of the
-    /// value stack; its value to `dst` (an error if it returns none), or dropped.
-    Call {
-        id: GlobalId,
-        n_args: u32,
-        dst: Option<u32>,
-        span: Span,
-        cache: CallCache,
-    },
+    /// Calls the user subroutine `CallSite::id` is bound to with its arguments on top of
+    /// the value stack.
+    Call(CallSite),
     /// `Push(a op b)` (the error at `arg_span`) and `Call` in one: a call whose last argument
     /// is a binary operation, such as a recursion's `N - 1`.
     CallBinary {
-        id: GlobalId,
-        n_args: u32,
-        dst: Option<u32>,
-        span: Span,
-        cache: CallCache,
+        site: CallSite,
         op: BinOp,
         a: Operand,
         b: Operand,
@@ -142,6 +132,18 @@ pub(crate) enum Op {
         target: u32,
         general: Box<Op>,
     },
+    /// `JumpCompareRI` before a `ReturnR` of register `value` (`IF N LT 2 THEN RETURN(N)`):
+    /// when the comparison does not jump and `value` holds an integer, returns it, as the
+    /// next operation would; otherwise as `JumpCompareRI`, on to the `ReturnR` when it does
+    /// not jump.
+    ReturnIfRI {
+        register: u32,
+        imm: i64,
+        orders: u8,
+        target: u32,
+        value: u32,
+        general: Box<Op>,
+    },
     /// `JumpIfCompare` of a comparison of two registers (as `JumpCompareRI`).
     JumpCompareRR {
         a: u32,
@@ -153,11 +155,7 @@ pub(crate) enum Op {
     /// `CallBinary` whose last argument is a register `op` an integer constant: pushed
     /// and called when the register holds an integer and the result is one; else `general`.
     CallRI {
-        id: GlobalId,
-        n_args: u32,
-        dst: Option<u32>,
-        span: Span,
-        cache: CallCache,
+        site: CallSite,
         op: IntArith,
         register: u32,
         imm: i64,
@@ -173,6 +171,13 @@ pub(crate) enum Op {
         op: IntArith,
         a: u32,
         b: u32,
+        general: Box<Op>,
+    },
+    /// `ReturnBinary` of a register `op` an integer constant (as `ReturnR`): `RETURN(N + 1)`.
+    ReturnRI {
+        op: IntArith,
+        register: u32,
+        imm: i64,
         general: Box<Op>,
     },
     /// `Binary` of a register and an integer constant into `dst` (integers; else
@@ -291,6 +296,7 @@ pub(crate) fn lower(body: &Block, n_slots: usize, checked: &dyn Fn(GlobalId, usi
     for op in &mut lowering.code.ops {
         specialize(op);
     }
+    fuse_returns(&mut lowering.code.ops);
     lowering.code
 }
 
@@ -311,16 +317,18 @@ fn specialize(op: &mut Op) {
             (Some(a), Some(b)) => Some(Op::JumpCompareRR { a, b, orders, target, general }),
             _ => None,
         },
-        &Op::CallBinary { id, n_args, dst, span, op, a, b: Operand::Int(imm), .. } => {
-            match (IntArith::of(op), register(&a)) {
-                (Some(op), Some(register)) => {
-                    let cache = CallCache::default();
-                    Some(Op::CallRI { id, n_args, dst, span, cache, op, register, imm, general })
-                }
-                _ => None,
+        &Op::CallBinary { ref site, op, a, b: Operand::Int(imm), .. } => match (IntArith::of(op), register(&a)) {
+            (Some(op), Some(register)) => {
+                let site = CallSite::new(site.id, site.n_args, site.dst(), site.span);
+                Some(Op::CallRI { site, op, register, imm, general })
             }
-        }
+            _ => None,
+        },
         Op::Return(Some(value)) => register(value).map(|register| Op::ReturnR { register, general }),
+        &Op::ReturnBinary { op, a, b: Operand::Int(imm), .. } => match (IntArith::of(op), register(&a)) {
+            (Some(op), Some(register)) => Some(Op::ReturnRI { op, register, imm, general }),
+            _ => None,
+        },
         &Op::ReturnBinary { op, a, b, .. } => match (IntArith::of(op), register(&a), register(&b)) {
             (Some(op), Some(a), Some(b)) => Some(Op::ReturnRR { op, a, b, general }),
             _ => None,
@@ -339,10 +347,51 @@ fn specialize(op: &mut Op) {
             | Op::CallRI { general, .. }
             | Op::ReturnR { general, .. }
             | Op::ReturnRR { general, .. }
+            | Op::ReturnRI { general, .. }
             | Op::BinaryRI { general, .. } => **general = original,
             _ => {}
         }
         *op = special;
+    }
+}
+
+/// Fuses each `JumpCompareRI` that falls through to a `ReturnR` into a `ReturnIfRI` (the
+/// `ReturnR` stays, for jumps to it and for values other than integers).
+fn fuse_returns(ops: &mut [Op]) {
+    for at in 1..ops.len() {
+        if let (Op::JumpCompareRI { .. }, &Op::ReturnR { register: value, .. }) = (&ops[at - 1], &ops[at])
+            && let Op::JumpCompareRI { register, imm, orders, target, general } =
+                std::mem::replace(&mut ops[at - 1], Op::Jump(0))
+        {
+            ops[at - 1] = Op::ReturnIfRI { register, imm, orders, target, value, general };
+        }
+    }
+}
+
+/// What a call operation calls: the global `id`, with the `n_args` arguments on top of the
+/// value stack, its value to register `dst` (an error if it returns none; `NO_DST`: the value
+/// is dropped), and what the call last found (`cache`). The loop is handed the whole of it
+/// by reference.
+#[derive(Debug)]
+pub(crate) struct CallSite {
+    pub(crate) id: GlobalId,
+    pub(crate) n_args: u32,
+    pub(crate) dst: u32,
+    pub(crate) span: Span,
+    pub(crate) cache: CallCache,
+}
+
+/// `CallSite::dst` of a call whose value is dropped.
+pub(crate) const NO_DST: u32 = u32::MAX;
+
+impl CallSite {
+    fn new(id: GlobalId, n_args: u32, dst: Option<u32>, span: Span) -> CallSite {
+        CallSite { id, n_args, dst: dst.unwrap_or(NO_DST), span, cache: CallCache::default() }
+    }
+
+    /// The register for the value, if the call keeps it.
+    pub(crate) fn dst(&self) -> Option<u32> {
+        (self.dst != NO_DST).then_some(self.dst)
     }
 }
 
@@ -757,12 +806,10 @@ impl Lowering<'_> {
 
     /// The `Call` itself, its value to `dst` (or dropped); the `CallCheck` told where it is.
     fn finish_call(&mut self, expr: &Expr, id: GlobalId, n_args: usize, dst: Option<u32>, call: Call) {
-        let (n_args, span) = (n_args as u32, expr.span);
+        let site = CallSite::new(id, n_args as u32, dst, expr.span);
         match call.last {
-            Some((op, a, b, arg_span)) => {
-                self.emit(Op::CallBinary { id, n_args, dst, span, cache: CallCache::default(), op, a, b, arg_span })
-            }
-            None => self.emit(Op::Call { id, n_args, dst, span, cache: CallCache::default() }),
+            Some((op, a, b, arg_span)) => self.emit(Op::CallBinary { site, op, a, b, arg_span }),
+            None => self.emit(Op::Call(site)),
         };
         if let Some(check) = call.check {
             let end = self.pc();

@@ -7,7 +7,7 @@ use super::subr_of;
 use crate::diagnostics::Location;
 use crate::eval::exec::{Exc, FrameInfo, R};
 use crate::eval::ir::GlobalId;
-use crate::eval::lower::{Code, Op};
+use crate::eval::lower::{Code, NO_DST, Op};
 use crate::eval::{Interpreter, UserSubr};
 use crate::source::Span;
 use crate::value::Value;
@@ -16,18 +16,11 @@ use std::sync::Arc;
 /// The global a call operation calls and its span (the operation before `pc`).
 pub(super) fn call_site(code: &Code, pc: usize) -> (GlobalId, Span) {
     match pc.checked_sub(1).and_then(|at| code.ops.get(at)) {
-        Some(
-            Op::Call { id, span, .. }
-            | Op::CallBinary { id, span, .. }
-            | Op::CallRI { id, span, .. }
-            | Op::CallCheck { id, span, .. },
-        ) => (*id, *span),
+        Some(Op::Call(site) | Op::CallBinary { site, .. } | Op::CallRI { site, .. }) => (site.id, site.span),
+        Some(Op::CallCheck { id, span, .. }) => (*id, *span),
         _ => (0, Span::default()),
     }
 }
-
-/// `Ret::dst` of a call whose value is dropped.
-pub(super) const NO_DST: u32 = u32::MAX;
 
 /// A call register code made in its own loop (`Interpreter::rets`): the callee, and where
 /// its caller goes on (its definition, next operation, frame base, and the register for
@@ -189,11 +182,12 @@ impl Interpreter {
     /// stack is next synced: leaving a frame of numbers costs a look at each variable.
     #[inline(always)]
     pub(super) fn drop_registers(&mut self, from: usize, n_locals: u32) {
-        for at in from..from + n_locals as usize {
-            if let Some(register) = self.stack.get_mut(at)
-                && !matches!(register, None | Some(Value::Int(_) | Value::Real(_)))
-            {
-                *register = None;
+        let end = (from + n_locals as usize).min(self.stack.len());
+        if let Some(registers) = self.stack.get_mut(from..end) {
+            for register in registers {
+                if !matches!(register, None | Some(Value::Int(_) | Value::Real(_))) {
+                    *register = None;
+                }
             }
         }
     }

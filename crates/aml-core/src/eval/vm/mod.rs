@@ -23,14 +23,14 @@ pub(crate) use frames::Ret;
 
 use super::exec::{Exc, Flow, R};
 use super::ir::{GlobalId, Place};
-use super::lower::{CallCache, Code, Op, Operand};
+use super::lower::{CallSite, Code, Op, Operand};
 use super::{GlobalKind, Interpreter, UserSubr};
 use crate::builtins::arith::int_op;
 use crate::diagnostics::ErrorKind;
 use crate::source::{FileId, Span};
 use crate::syntax::ast::BinOp;
 use crate::value::Value;
-use frames::{NO_DST, call_site};
+use frames::call_site;
 use std::sync::Arc;
 
 /// A snapshot of `Interpreter::defs`, which the loop borrows code from.
@@ -56,8 +56,8 @@ fn code_of<'a>(defs: &'a Option<Defs>, entry: &'a UserSubr, def: u32, file: &mut
 
 /// What an operation leaves the loop to do.
 enum Next<'a> {
-    /// Call global `id` with the `n_args` arguments on the stack, its value to `dst`.
-    Call(GlobalId, u32, Option<u32>, Span, &'a CallCache),
+    /// Make this call, its arguments on the stack.
+    Call(&'a CallSite),
     /// The frame returns this value.
     Return(Option<Value>),
     /// Run the next operation.
@@ -113,6 +113,25 @@ impl Interpreter {
                                 op = general;
                                 continue 'op;
                             }
+                            Op::ReturnIfRI { register, imm, orders, target, value, general } => {
+                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize) {
+                                    if orders & (1 << (x.cmp(imm) as i8 + 1)) != 0 {
+                                        pc = *target as usize;
+                                    } else if let Some(Some(Value::Int(z))) =
+                                        self.stack.get(self.base + *value as usize)
+                                    {
+                                        let z = *z;
+                                        if self.rets.len() == floor {
+                                            return Ok(self.return_from_loop(z));
+                                        }
+                                        (cur, pc) = self.return_int(z, code.n_locals);
+                                        code = code_of(&defs, entry, cur, &mut self.file);
+                                    }
+                                    continue 'run;
+                                }
+                                op = general;
+                                continue 'op;
+                            }
                             Op::JumpCompareRR { a, b, orders, target, general } => {
                                 if let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
                                     (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
@@ -125,24 +144,41 @@ impl Interpreter {
                                 op = general;
                                 continue 'op;
                             }
-                            Op::CallRI { id, n_args, dst, span, cache, op: arith, register, imm, general } => {
+                            Op::CallRI { site, op: arith, register, imm, general } => {
                                 if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
                                     && let Some(z) = arith.apply(*x, *imm)
                                 {
                                     self.push_int(z);
-                                    Next::Call(*id, *n_args, *dst, *span, cache)
+                                    Next::Call(site)
                                 } else {
                                     op = general;
                                     continue 'op;
                                 }
                             }
-                            // An integer returned to a caller in this loop: straight to its
-                            // register, no value made and moved on the way.
+                            // An integer returned where it stands: to a caller in this loop
+                            // straight to its register, no value made and moved on the way;
+                            // from the loop's first frame, as its value.
                             Op::ReturnR { register, general } => {
-                                if self.rets.len() > floor
-                                    && let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize)
+                                if let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize) {
+                                    let z = *z;
+                                    if self.rets.len() == floor {
+                                        return Ok(self.return_from_loop(z));
+                                    }
+                                    (cur, pc) = self.return_int(z, code.n_locals);
+                                    code = code_of(&defs, entry, cur, &mut self.file);
+                                    continue 'run;
+                                }
+                                op = general;
+                                continue 'op;
+                            }
+                            Op::ReturnRI { op: arith, register, imm, general } => {
+                                if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
+                                    && let Some(z) = arith.apply(*x, *imm)
                                 {
-                                    (cur, pc) = self.return_int(*z, code.n_locals);
+                                    if self.rets.len() == floor {
+                                        return Ok(self.return_from_loop(z));
+                                    }
+                                    (cur, pc) = self.return_int(z, code.n_locals);
                                     code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
                                 }
@@ -150,13 +186,13 @@ impl Interpreter {
                                 continue 'op;
                             }
                             Op::ReturnRR { op: arith, a, b, general } => {
-                                if self.rets.len() > floor
-                                    && let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) = (
-                                        self.stack.get(self.base + *a as usize),
-                                        self.stack.get(self.base + *b as usize),
-                                    )
+                                if let (Some(Some(Value::Int(x))), Some(Some(Value::Int(y)))) =
+                                    (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
                                     && let Some(z) = arith.apply(*x, *y)
                                 {
+                                    if self.rets.len() == floor {
+                                        return Ok(self.return_from_loop(z));
+                                    }
                                     (cur, pc) = self.return_int(z, code.n_locals);
                                     code = code_of(&defs, entry, cur, &mut self.file);
                                     continue 'run;
@@ -174,8 +210,8 @@ impl Interpreter {
                                 op = general;
                                 continue 'op;
                             }
-                            Op::Call { id, n_args, dst, span, cache } => Next::Call(*id, *n_args, *dst, *span, cache),
-                            Op::CallBinary { id, n_args, dst, span, cache, op, a, b, arg_span } => {
+                            Op::Call(site) => Next::Call(site),
+                            Op::CallBinary { site, op, a, b, arg_span } => {
                                 if let Some((x, y)) = self.int_pair(*a, *b)
                                     && let Some(z) = int_op(*op, x, y)
                                 {
@@ -183,7 +219,7 @@ impl Interpreter {
                                 } else if let Err(exc) = self.push_binary(code, *op, *a, *b, *arg_span) {
                                     break 'fail exc;
                                 }
-                                Next::Call(*id, *n_args, *dst, *span, cache)
+                                Next::Call(site)
                             }
                             Op::ReturnBinary { op, a, b, span } => {
                                 if let Some((x, y)) = self.int_pair(*a, *b)
@@ -299,8 +335,8 @@ impl Interpreter {
                         };
                     }
                 };
-                let (id, n_args, dst, span, cache) = match next {
-                    Next::Call(id, n_args, dst, span, cache) => (id, n_args, dst, span, cache),
+                let site = match next {
+                    Next::Call(site) => site,
                     Next::Go => continue 'run,
                     Next::Jump(target) => {
                         pc = target;
@@ -329,21 +365,21 @@ impl Interpreter {
                         continue 'run;
                     }
                 };
-                let n_args = n_args as usize;
+                let (n_args, span, dst) = (site.n_args as usize, site.span, site.dst);
                 let base = self.top - n_args;
                 let cached = match &defs {
-                    Some(snapshot) => cache.get(self.generation).filter(|&def| (def as usize) < snapshot.len()),
+                    Some(snapshot) => site.cache.get(self.generation).and_then(|def| snapshot.get(def as usize)),
                     None => None,
                 };
-                let def = match cached {
-                    Some(def) => def,
+                let callee: &UserSubr = match cached {
+                    Some(callee) => callee,
                     None => {
-                        let global = &self.globals[id as usize];
+                        let global = &self.globals[site.id as usize];
                         let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
                             (global.kind, &global.value, self.register_code && self.observer.is_none())
                         else {
                             self.sync(defs.as_deref(), entry, cur);
-                            let called = self.call_other(id, base, n_args, dst, span);
+                            let called = self.call_other(site.id, base, n_args, site.dst(), span);
                             self.top = self.stack.len();
                             match called {
                                 Ok(()) => continue 'run,
@@ -358,21 +394,20 @@ impl Interpreter {
                             break 'fail exc;
                         }
                         let def = subr.def_id;
-                        cache.set(self.generation, def);
+                        site.cache.set(self.generation, def);
                         if defs.as_ref().is_none_or(|snapshot| def as usize >= snapshot.len()) {
                             // The first call, or a callee defined since the snapshot was taken.
                             defs = Some(self.defs.clone());
                         }
-                        def
+                        subr_of(defs.as_deref(), entry, def)
                     }
                 };
-                let callee = subr_of(defs.as_deref(), entry, def);
+                let def = callee.def_id;
                 if let Err(exc) = self.may_enter(callee, span) {
                     self.stack.truncate(base);
                     self.top = base;
                     break 'fail exc;
                 }
-                let dst = dst.unwrap_or(NO_DST);
                 self.rets.push(Ret { def, caller: cur, pc: pc as u32, caller_base: self.base as u32, dst });
                 self.base = base;
                 self.file = callee.file;
@@ -429,6 +464,14 @@ impl Interpreter {
             Ok(Control::Leave(flow)) => Next::Leave(flow),
             Err(exc) => Next::Fail(exc),
         }
+    }
+
+    /// The loop's first frame returns the integer `z` (its caller, outside the loop, takes
+    /// it from `Interpreter::returned`).
+    #[inline(always)]
+    fn return_from_loop(&mut self, z: i64) -> Flow {
+        self.returned = Some(Value::Int(z));
+        Flow::Return
     }
 
     /// Pushes `a op b` onto the stack, in general (out of line, so that the loop's push of

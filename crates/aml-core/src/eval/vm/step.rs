@@ -165,15 +165,17 @@ impl Interpreter {
                 self.tick(*span)?;
                 return Ok(Control::Leave(Flow::Branch(*label)));
             }
-            Op::Call { .. }
+            Op::Call(_)
             | Op::CallBinary { .. }
             | Op::Return(_)
             | Op::ReturnBinary { .. }
             | Op::JumpCompareRI { .. }
             | Op::JumpCompareRR { .. }
+            | Op::ReturnIfRI { .. }
             | Op::CallRI { .. }
             | Op::ReturnR { .. }
             | Op::ReturnRR { .. }
+            | Op::ReturnRI { .. }
             | Op::BinaryRI { .. } => {
                 unreachable!("run by the loop")
             }
