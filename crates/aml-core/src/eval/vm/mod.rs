@@ -121,7 +121,7 @@ impl Interpreter {
                                         self.stack.get(self.base + *value as usize)
                                     {
                                         let z = *z;
-                                        if self.rets.len() == floor {
+                                        if self.rets.len() <= floor {
                                             return Ok(self.return_from_loop(z));
                                         }
                                         (cur, pc) = self.return_int(z, code.n_locals);
@@ -161,7 +161,7 @@ impl Interpreter {
                             Op::ReturnR { register, general } => {
                                 if let Some(Some(Value::Int(z))) = self.stack.get(self.base + *register as usize) {
                                     let z = *z;
-                                    if self.rets.len() == floor {
+                                    if self.rets.len() <= floor {
                                         return Ok(self.return_from_loop(z));
                                     }
                                     (cur, pc) = self.return_int(z, code.n_locals);
@@ -175,7 +175,7 @@ impl Interpreter {
                                 if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize)
                                     && let Some(z) = arith.apply(*x, *imm)
                                 {
-                                    if self.rets.len() == floor {
+                                    if self.rets.len() <= floor {
                                         return Ok(self.return_from_loop(z));
                                     }
                                     (cur, pc) = self.return_int(z, code.n_locals);
@@ -190,7 +190,7 @@ impl Interpreter {
                                     (self.stack.get(self.base + *a as usize), self.stack.get(self.base + *b as usize))
                                     && let Some(z) = arith.apply(*x, *y)
                                 {
-                                    if self.rets.len() == floor {
+                                    if self.rets.len() <= floor {
                                         return Ok(self.return_from_loop(z));
                                     }
                                     (cur, pc) = self.return_int(z, code.n_locals);
@@ -419,11 +419,9 @@ impl Interpreter {
                 while self.stack.len() < end {
                     self.stack.push(None);
                 }
-                let locals = base + callee.code.n_locals as usize;
-                if base + n_args < locals
-                    && let Some(unset) = self.stack.get_mut(base + n_args..locals)
-                {
-                    for register in unset {
+                let n_locals = callee.code.n_locals as usize;
+                if n_args < n_locals {
+                    for register in &mut self.stack[base + n_args..base + n_locals] {
                         *register = None;
                     }
                 }
