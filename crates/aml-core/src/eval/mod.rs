@@ -264,6 +264,9 @@ pub struct Interpreter {
     /// The top of the stack while register code runs (`vm.rs`): past it the stack may
     /// hold numbers frames left, until it is next synced.
     pub(crate) top: usize,
+    /// The definition whose register code the innermost loop runs (kept here, not in the
+    /// loop, which has more to keep in machine registers than they hold).
+    pub(crate) running: u32,
     /// The frame (an index into `frames`) whose names source compiled now sees, at a paused
     /// program's prompt (see [`Interpreter::inspect_frame`]).
     pub(crate) inspected: Option<usize>,
@@ -364,6 +367,7 @@ impl Interpreter {
             rets: Vec::new(),
             mirrored: 0,
             top: 0,
+            running: 0,
             generation: next_generation(),
             inspected: None,
             defs: Arc::default(),

@@ -84,13 +84,24 @@ impl Interpreter {
     /// length `rets` had when the loop began) keeps where the caller goes on, and the code
     /// is borrowed from a snapshot of the definitions (they are only ever added to), so
     /// register code calling register code grows no native stack and counts no
-    /// references.
+    /// references. The definition running now is `Interpreter::running` (the loop's
+    /// caller's, when it is register code too, is back when the loop ends).
     pub(super) fn run_code(&mut self, entry: &UserSubr) -> R<Flow> {
+        let outer = self.running;
+        self.running = entry.def_id;
+        let ran = self.run_loop(entry);
+        self.running = outer;
+        ran
+    }
+
+    /// The loop of `run_code` (apart, so that the definition running is restored on every
+    /// way out of it).
+    #[inline(never)]
+    fn run_loop(&mut self, entry: &UserSubr) -> R<Flow> {
         let floor = self.rets.len();
         self.top = self.stack.len();
         // Taken at the first call (a body that calls nothing counts no reference).
         let mut defs: Option<Defs> = None;
-        let mut cur = entry.def_id;
         let mut code: &Code = &entry.code;
         let mut pc = 0;
         'run: loop {
@@ -124,8 +135,8 @@ impl Interpreter {
                                         if self.rets.len() <= floor {
                                             return Ok(self.return_from_loop(z));
                                         }
-                                        (cur, pc) = self.return_int(z, code.n_locals);
-                                        code = code_of(&defs, entry, cur, &mut self.file);
+                                        (self.running, pc) = self.return_int(z, code.n_locals);
+                                        code = code_of(&defs, entry, self.running, &mut self.file);
                                     }
                                     continue 'run;
                                 }
@@ -164,8 +175,8 @@ impl Interpreter {
                                     if self.rets.len() <= floor {
                                         return Ok(self.return_from_loop(z));
                                     }
-                                    (cur, pc) = self.return_int(z, code.n_locals);
-                                    code = code_of(&defs, entry, cur, &mut self.file);
+                                    (self.running, pc) = self.return_int(z, code.n_locals);
+                                    code = code_of(&defs, entry, self.running, &mut self.file);
                                     continue 'run;
                                 }
                                 op = general;
@@ -178,8 +189,8 @@ impl Interpreter {
                                     if self.rets.len() <= floor {
                                         return Ok(self.return_from_loop(z));
                                     }
-                                    (cur, pc) = self.return_int(z, code.n_locals);
-                                    code = code_of(&defs, entry, cur, &mut self.file);
+                                    (self.running, pc) = self.return_int(z, code.n_locals);
+                                    code = code_of(&defs, entry, self.running, &mut self.file);
                                     continue 'run;
                                 }
                                 op = general;
@@ -193,8 +204,8 @@ impl Interpreter {
                                     if self.rets.len() <= floor {
                                         return Ok(self.return_from_loop(z));
                                     }
-                                    (cur, pc) = self.return_int(z, code.n_locals);
-                                    code = code_of(&defs, entry, cur, &mut self.file);
+                                    (self.running, pc) = self.return_int(z, code.n_locals);
+                                    code = code_of(&defs, entry, self.running, &mut self.file);
                                     continue 'run;
                                 }
                                 op = general;
@@ -226,8 +237,8 @@ impl Interpreter {
                                     && let Some(z) = int_op(*op, x, y)
                                 {
                                     if self.rets.len() > floor {
-                                        (cur, pc) = self.return_int(z, code.n_locals);
-                                        code = code_of(&defs, entry, cur, &mut self.file);
+                                        (self.running, pc) = self.return_int(z, code.n_locals);
+                                        code = code_of(&defs, entry, self.running, &mut self.file);
                                         continue 'run;
                                     }
                                     Next::Return(Some(Value::Int(z)))
@@ -243,8 +254,8 @@ impl Interpreter {
                                     if self.rets.len() > floor
                                         && let Some(z) = self.int_of(*value)
                                     {
-                                        (cur, pc) = self.return_int(z, code.n_locals);
-                                        code = code_of(&defs, entry, cur, &mut self.file);
+                                        (self.running, pc) = self.return_int(z, code.n_locals);
+                                        code = code_of(&defs, entry, self.running, &mut self.file);
                                         continue 'run;
                                     }
                                     match self.operand(code, *value) {
@@ -265,7 +276,7 @@ impl Interpreter {
                                     match int_op(*bin, x, y) {
                                         Some(truth) => (truth != 0) == *when,
                                         None => {
-                                            self.sync(defs.as_deref(), entry, cur);
+                                            self.sync(defs.as_deref(), entry, self.running);
                                             break 'op self.general(code, op);
                                         }
                                     }
@@ -328,8 +339,26 @@ impl Interpreter {
                                 pc = *target as usize;
                                 continue 'run;
                             }
-                            _ => {
-                                self.sync(defs.as_deref(), entry, cur);
+                            // Every other operation, and the ones above whose operands do not
+                            // suit them, out of line. (Each named, so the dispatch's table
+                            // covers every operation and needs no range check.)
+                            Op::Load { .. }
+                            | Op::Eval { .. }
+                            | Op::EvalStmt { .. }
+                            | Op::Exec { .. }
+                            | Op::Store { .. }
+                            | Op::CallCheck { .. }
+                            | Op::UpdateLocal { .. }
+                            | Op::UpdateCheck { .. }
+                            | Op::Push(_)
+                            | Op::PushBinary { .. }
+                            | Op::JumpIfCompare { .. }
+                            | Op::ForPrep { .. }
+                            | Op::ForNext { .. }
+                            | Op::JumpIf { .. }
+                            | Op::BranchOut { .. }
+                            | Op::Binary { .. } => {
+                                self.sync(defs.as_deref(), entry, self.running);
                                 self.general(code, op)
                             }
                         };
@@ -356,8 +385,8 @@ impl Interpreter {
                             _ => None,
                         };
                         let missing;
-                        (cur, pc, missing) = self.return_value(value, code.n_locals);
-                        code = code_of(&defs, entry, cur, &mut self.file);
+                        (self.running, pc, missing) = self.return_value(value, code.n_locals);
+                        code = code_of(&defs, entry, self.running, &mut self.file);
                         if missing {
                             let (id, span) = call_site(code, pc);
                             break 'fail self.no_value(id, span);
@@ -378,7 +407,7 @@ impl Interpreter {
                         let (GlobalKind::Subr, Some(Value::Subr(subr)), true) =
                             (global.kind, &global.value, self.register_code && self.observer.is_none())
                         else {
-                            self.sync(defs.as_deref(), entry, cur);
+                            self.sync(defs.as_deref(), entry, self.running);
                             let called = self.call_other(site.id, base, n_args, site.dst(), span);
                             self.top = self.stack.len();
                             match called {
@@ -408,7 +437,7 @@ impl Interpreter {
                     self.top = base;
                     break 'fail exc;
                 }
-                self.rets.push(Ret { def, caller: cur, pc: pc as u32, caller_base: self.base as u32, dst });
+                self.rets.push(Ret { def, caller: self.running, pc: pc as u32, caller_base: self.base as u32, dst });
                 self.base = base;
                 self.file = callee.file;
                 self.depth += 1;
@@ -426,28 +455,28 @@ impl Interpreter {
                     }
                 }
                 self.top = end;
-                cur = def;
+                self.running = def;
                 pc = 0;
                 code = &callee.code;
                 if n_args < callee.params.len()
                     && let Err(exc) = {
-                        self.sync(defs.as_deref(), entry, cur);
+                        self.sync(defs.as_deref(), entry, self.running);
                         let set = self.defaults(callee, n_args);
                         self.top = self.stack.len();
                         set
                     }
                 {
                     // In no statement of the callee.
-                    (cur, pc) = self.unwind(defs.as_deref(), entry, cur, None, exc, floor)?;
+                    (self.running, pc) = self.unwind(defs.as_deref(), entry, self.running, None, exc, floor)?;
                     self.top = self.stack.len();
-                    code = code_of(&defs, entry, cur, &mut self.file);
+                    code = code_of(&defs, entry, self.running, &mut self.file);
                 }
                 continue 'run;
             };
-            // `exc` happened at the operation before `pc` in `cur`'s code.
-            (cur, pc) = self.unwind(defs.as_deref(), entry, cur, Some(pc - 1), exc, floor)?;
+            // `exc` happened at the operation before `pc` in the running code.
+            (self.running, pc) = self.unwind(defs.as_deref(), entry, self.running, Some(pc - 1), exc, floor)?;
             self.top = self.stack.len();
-            code = code_of(&defs, entry, cur, &mut self.file);
+            code = code_of(&defs, entry, self.running, &mut self.file);
         }
     }
 
