@@ -182,11 +182,21 @@ impl Interpreter {
     /// stack is next synced: leaving a frame of numbers costs a look at each variable.
     #[inline(always)]
     pub(super) fn drop_registers(&mut self, from: usize, n_locals: u32) {
-        let end = (from + n_locals as usize).min(self.stack.len());
-        if let Some(registers) = self.stack.get_mut(from..end) {
-            for register in registers {
-                if !matches!(register, None | Some(Value::Int(_) | Value::Real(_))) {
+        let number = |register: &Option<Value>| matches!(register, None | Some(Value::Int(_) | Value::Real(_)));
+        match (n_locals, self.stack.get_mut(from)) {
+            (0, _) | (_, None) => {}
+            // One variable (a subroutine of one argument): looked at without a loop.
+            (1, Some(register)) => {
+                if !number(register) {
                     *register = None;
+                }
+            }
+            _ => {
+                let end = (from + n_locals as usize).min(self.stack.len());
+                for register in &mut self.stack[from..end] {
+                    if !number(register) {
+                        *register = None;
+                    }
                 }
             }
         }
