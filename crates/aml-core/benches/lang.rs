@@ -5,9 +5,13 @@
 //! Debian's `lua5.4` if it is missing), or `AML_BENCH_PYTHON=python3 AML_BENCH_LUA=lua5.4
 //! cargo bench -p aml-core --bench lang`; a peer that cannot run is reported as n/a.
 //! Each figure is the median of `AML_BENCH_RUNS` runs (default 5), AML and its peers taking
-//! turns run by run; `AML_BENCH_ONLY=TEXT` runs
-//! only the workloads whose name contains TEXT (for profiling one), and `AML_BENCH_NO_TREE=1`
-//! leaves out the tree-walker's rows (so a profile holds the register code alone).
+//! turns run by run, each run in a process of its own (AML's: this program again, told the
+//! workload by `AML_BENCH_CHILD`), since how fast a process runs the same code varies from
+//! process to process on a VM (by 1.7x for `fib` on the 2-core one this was written on),
+//! and a peer's runs are processes of their own too. `AML_BENCH_ONLY=TEXT` runs only the
+//! workloads whose name contains TEXT, `AML_BENCH_IN_PROCESS=1` runs AML in this process
+//! (for profiling one), and `AML_BENCH_NO_TREE=1` leaves out the tree-walker's rows (so a
+//! profile holds the register code alone).
 
 use aml_core::eval::Interpreter;
 use std::path::Path;
@@ -82,6 +86,24 @@ fn time_aml(source: &str, register_code: bool) -> f64 {
     start.elapsed().as_secs_f64()
 }
 
+/// One run of workload `index` (`register_code` as for `time_aml`) in a process of its own:
+/// this program again, which runs it and prints its seconds.
+fn time_aml_apart(index: usize, register_code: bool) -> f64 {
+    if std::env::var_os("AML_BENCH_IN_PROCESS").is_some() {
+        return time_aml(WORKLOADS[index].aml, register_code);
+    }
+    let exe = std::env::current_exe().expect("the benchmark's own path");
+    let output = Command::new(exe)
+        .env("AML_BENCH_CHILD", format!("{index} {register_code}"))
+        .output()
+        .expect("the benchmark runs itself");
+    let seconds = String::from_utf8_lossy(&output.stdout).trim().parse().ok();
+    match (output.status.success(), seconds) {
+        (true, Some(seconds)) => seconds,
+        _ => panic!("a run of {} failed: {}", WORKLOADS[index].name, String::from_utf8_lossy(&output.stderr)),
+    }
+}
+
 /// Runs a peer's script that prints its own elapsed seconds (so interpreter start-up and
 /// imports are not counted, as they are not for AML).
 fn time_peer(interpreter: &str, script: &Path) -> Option<f64> {
@@ -94,6 +116,13 @@ fn time_peer(interpreter: &str, script: &Path) -> Option<f64> {
 }
 
 fn main() {
+    // A run of one workload for the benchmark that started this process (`time_aml_apart`).
+    if let Ok(child) = std::env::var("AML_BENCH_CHILD") {
+        let (index, register_code) = child.split_once(' ').expect("AML_BENCH_CHILD is 'INDEX REGISTER_CODE'");
+        let index: usize = index.parse().expect("a workload's index");
+        println!("{}", time_aml(WORKLOADS[index].aml, register_code == "true"));
+        return;
+    }
     let runs: usize = std::env::var("AML_BENCH_RUNS").ok().and_then(|r| r.parse().ok()).unwrap_or(5).max(1);
     let python = std::env::var("AML_BENCH_PYTHON").unwrap_or_else(|_| "python3".to_string());
     let lua = std::env::var("AML_BENCH_LUA").unwrap_or_else(|_| "lua5.4".to_string());
@@ -118,7 +147,7 @@ fn main() {
     println!("aml language benchmark: median of {runs} runs; peers {python} ({python_version}), {lua} ({lua_version})");
     println!("{:<34} {:>12} {:>12} {:>10}  peer", "workload", "aml (ms)", "peer (ms)", "speed-up");
     let only = std::env::var("AML_BENCH_ONLY").unwrap_or_default();
-    for workload in WORKLOADS.iter().filter(|w| w.name.contains(only.as_str())) {
+    for (index, workload) in WORKLOADS.iter().enumerate().filter(|(_, w)| w.name.contains(only.as_str())) {
         // The tree-walker (a peer: what the register code gains) and the peers run in turn
         // with AML, run by run, so a change of the machine's speed meets them all alike.
         let walk = workload.aml.contains("SUBR") && std::env::var_os("AML_BENCH_NO_TREE").is_none();
@@ -126,9 +155,9 @@ fn main() {
         let mut walked = Vec::with_capacity(runs);
         let mut peers: Vec<Vec<f64>> = vec![Vec::with_capacity(runs); workload.peers.len()];
         for _ in 0..runs {
-            aml.push(time_aml(workload.aml, true));
+            aml.push(time_aml_apart(index, true));
             if walk {
-                walked.push(time_aml(workload.aml, false));
+                walked.push(time_aml_apart(index, false));
             }
             for (times, &(peer, script)) in peers.iter_mut().zip(workload.peers) {
                 let (interpreter, dir) = match peer {

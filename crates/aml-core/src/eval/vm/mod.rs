@@ -441,35 +441,36 @@ impl Interpreter {
                 self.base = base;
                 self.file = callee.file;
                 self.depth += 1;
-                // The registers past the top may hold numbers a frame left there: the
-                // callee's slots after its arguments and its loops' state start unset (its
-                // temporaries are written before they are read).
+                // The registers past the top may hold numbers a frame left there (the
+                // callee's temporaries are written before they are read).
                 let end = base + callee.code.n_regs as usize;
                 while self.stack.len() < end {
                     self.stack.push(None);
-                }
-                let n_locals = callee.code.n_locals as usize;
-                if n_args < n_locals {
-                    for register in &mut self.stack[base + n_args..base + n_locals] {
-                        *register = None;
-                    }
                 }
                 self.top = end;
                 self.running = def;
                 pc = 0;
                 code = &callee.code;
-                if n_args < callee.params.len()
-                    && let Err(exc) = {
-                        self.sync(defs.as_deref(), entry, self.running);
-                        let set = self.defaults(callee, n_args);
-                        self.top = self.stack.len();
-                        set
+                // The callee's slots past its arguments and its loops' state start unset (its
+                // parameters come first: past the arguments, they take their defaults).
+                let n_locals = callee.code.n_locals as usize;
+                if n_args < n_locals {
+                    for register in &mut self.stack[base + n_args..base + n_locals] {
+                        *register = None;
                     }
-                {
-                    // In no statement of the callee.
-                    (self.running, pc) = self.unwind(defs.as_deref(), entry, self.running, None, exc, floor)?;
-                    self.top = self.stack.len();
-                    code = code_of(&defs, entry, self.running, &mut self.file);
+                    if n_args < callee.params.len()
+                        && let Err(exc) = {
+                            self.sync(defs.as_deref(), entry, self.running);
+                            let set = self.defaults(callee, n_args);
+                            self.top = self.stack.len();
+                            set
+                        }
+                    {
+                        // In no statement of the callee.
+                        (self.running, pc) = self.unwind(defs.as_deref(), entry, self.running, None, exc, floor)?;
+                        self.top = self.stack.len();
+                        code = code_of(&defs, entry, self.running, &mut self.file);
+                    }
                 }
                 continue 'run;
             };
