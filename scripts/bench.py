@@ -119,7 +119,11 @@ def main():
         m = re.match(r"\s+(\S+): \+([\d.]+) % run time; trace ([\d.]+) MB, (\d+) kB", line)
         if m:
             job, cost, mb, kbs = m.group(1), float(m.group(2)), float(m.group(3)), int(m.group(4))
-            rows.append(("trace", f"{job} recording cost", f"+{cost:.1f} %", "trace off", "", "<= 10 %", cost <= 10))
+            # Issue 22's goals: at most +10 % for job B (grasp and carry), +50 % for job A
+            # (free motion, where a tick is cheaper than the trace's work for it).
+            limit = 10 if job.startswith("B") else 50
+            rows.append(("trace", f"{job} recording cost", f"+{cost:.1f} %", "trace off", "", f"<= {limit} %",
+                         cost <= limit))
             rows.append(("trace", f"{job} trace size", f"{mb:.2f} MB", "", f"{kbs} kB per sim s",
                          "< 20 MB (job B)" if job.startswith("B") else "", mb < 20 if job.startswith("B") else None))
 
