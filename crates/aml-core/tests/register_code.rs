@@ -296,19 +296,22 @@ impl ErrorHook for Redefiner {
     }
 }
 
+/// `G(4)` calls `F` in a loop; its second pass fails (`S + 'X'`), which offers the error to
+/// the hook while the loop's calls have found `F` (the two tests below act there).
+const CALLS_IN_A_LOOP: &str = "F: SUBR(A); RETURN(A); END; \
+                               G: SUBR(N); S: NEW 0; FOR I = 1 TO N DO BEGIN S = S + F(I); IF I EQ 2 THEN S = S + 'X'; END; \
+                               RETURN(S); END; G(4);";
+
 /// What calls found is kept for the bindings it was found under (`CallCache`): a callee
 /// redefined with the same arity while its caller's loop runs (at the REPL's pause), after
 /// the loop's calls found the old one, is the one called next, as on the tree-walker.
 #[test]
 fn a_callee_redefined_while_its_calls_run_is_the_one_called_next() {
-    let program = "F: SUBR(A); RETURN(A); END; \
-                   G: SUBR(N); S: NEW 0; FOR I = 1 TO N DO BEGIN S = S + F(I); IF I EQ 2 THEN S = S + 'X'; END; \
-                   RETURN(S); END; G(4);";
     let run = |register_code: bool| {
         let mut interp = Interpreter::new();
         interp.set_register_code(register_code);
         interp.set_error_hook(Some(Box::new(Redefiner)));
-        let unit = interp.compile("<test>", program).unwrap_or_else(|e| panic!("{e:?}"));
+        let unit = interp.compile("<test>", CALLS_IN_A_LOOP).unwrap_or_else(|e| panic!("{e:?}"));
         interp.run(&unit).map(|v| v.map(|v| v.repr()))
     };
     let compiled = run(true);
@@ -344,15 +347,12 @@ impl ErrorHook for Watcher {
 /// (and kept what they found), sees every call after it, as the tree-walker makes them.
 #[test]
 fn an_observer_installed_while_calls_run_sees_the_next() {
-    let program = "F: SUBR(A); RETURN(A); END; \
-                   G: SUBR(N); S: NEW 0; FOR I = 1 TO N DO BEGIN S = S + F(I); IF I EQ 2 THEN S = S + 'X'; END; \
-                   RETURN(S); END; G(4);";
     let run = |register_code: bool| {
         let mut interp = Interpreter::new();
         interp.set_register_code(register_code);
         let calls = Arc::new(Mutex::new(Vec::new()));
         interp.set_error_hook(Some(Box::new(Watcher(calls.clone()))));
-        let unit = interp.compile("<test>", program).unwrap_or_else(|e| panic!("{e:?}"));
+        let unit = interp.compile("<test>", CALLS_IN_A_LOOP).unwrap_or_else(|e| panic!("{e:?}"));
         let value = interp.run(&unit).map(|v| v.map(|v| v.repr()));
         let calls = calls.lock().unwrap_or_else(|p| p.into_inner()).clone();
         (value, calls)

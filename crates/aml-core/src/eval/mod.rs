@@ -256,16 +256,14 @@ pub struct Interpreter {
     /// `mirrored` of them are in `frames` too.
     pub(crate) rets: Vec<vm::Ret>,
     pub(crate) mirrored: usize,
-    /// Which bindings of the globals' names are in force (with the observer and register
-    /// code switches that decide how calls run): a number no other bindings of any
-    /// interpreter have had, renewed when they change, so that a call of register code
-    /// may keep what it found (`lower::CallCache`).
+    /// Which bindings of the globals' names (and observer and register code switches) are
+    /// in force: a number no other bindings of any interpreter have had, renewed when they
+    /// change, so that a call of register code may keep what it found (its `CallCache`).
     pub(crate) generation: u64,
     /// The top of the stack while register code runs (`vm.rs`): past it the stack may
     /// hold numbers frames left, until it is next synced.
     pub(crate) top: usize,
-    /// The definition whose register code the innermost loop runs (kept here, not in the
-    /// loop, which has more to keep in machine registers than they hold).
+    /// The definition the innermost register-code loop runs (here to spare its registers).
     pub(crate) running: u32,
     /// The frame (an index into `frames`) whose names source compiled now sees, at a paused
     /// program's prompt (see [`Interpreter::inspect_frame`]).
