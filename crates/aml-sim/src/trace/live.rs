@@ -122,7 +122,7 @@ struct LiveOutput {
 }
 
 impl Output for LiveOutput {
-    fn put(&mut self, channel: Channel, _sequence: u32, ns: u64, data: &[u8]) -> Result<(), String> {
+    fn put(&mut self, channel: Channel, ns: u64, data: &[u8]) -> Result<(), String> {
         if written_once(channel) {
             let mut latched = self.latched.lock().unwrap_or_else(|p| p.into_inner());
             match channel {
@@ -349,7 +349,7 @@ pub fn replay(
     let mut output = LiveOutput { channels, latched: latched.clone() };
     let send_statics = |output: &mut LiveOutput, until: u64| {
         for m in messages.iter().filter(|m| written_once(m.channel) && m.ns <= until) {
-            let _ = output.put(m.channel, 0, m.ns, &m.data);
+            let _ = output.put(m.channel, m.ns, &m.data);
         }
     };
     send_statics(&mut output, start_ns);
@@ -380,7 +380,7 @@ pub fn replay(
         while cursor < messages.len() && messages[cursor].ns <= position {
             let m = &messages[cursor];
             if !written_once(m.channel) {
-                let _ = output.put(m.channel, 0, m.ns, &m.data);
+                let _ = output.put(m.channel, m.ns, &m.data);
             }
             cursor += 1;
         }

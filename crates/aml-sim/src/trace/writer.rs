@@ -12,8 +12,8 @@ use mcap::records::MessageHeader;
 
 /// Where the writer thread puts a trace's messages.
 pub(super) trait Output: Send + 'static {
-    /// One message of `channel` at simulated time `ns`, numbered `sequence`.
-    fn put(&mut self, channel: Channel, sequence: u32, ns: u64, data: &[u8]) -> Result<(), String>;
+    /// One message of `channel` at simulated time `ns`.
+    fn put(&mut self, channel: Channel, ns: u64, data: &[u8]) -> Result<(), String>;
     /// Everything put so far survives the process being killed.
     fn flush(&mut self) -> Result<(), String>;
     /// A program source met during the run.
@@ -29,8 +29,12 @@ pub(super) struct FileOutput {
 }
 
 impl Output for FileOutput {
-    fn put(&mut self, channel: Channel, sequence: u32, ns: u64, data: &[u8]) -> Result<(), String> {
-        let header = MessageHeader { channel_id: self.channels.id(channel), sequence, log_time: ns, publish_time: ns };
+    /// The message's sequence number is 0, MCAP's "not numbered": a trace drops no message,
+    /// so a counter would say nothing, and its four changing bytes a message were 3.6 % of job
+    /// B's compressed trace.
+    fn put(&mut self, channel: Channel, ns: u64, data: &[u8]) -> Result<(), String> {
+        let header =
+            MessageHeader { channel_id: self.channels.id(channel), sequence: 0, log_time: ns, publish_time: ns };
         self.file.write(&header, data)
     }
 
@@ -142,13 +146,10 @@ fn write_loop<O: Output>(
     give_back: &SyncSender<Batch>,
     written: &Sender<u64>,
 ) -> Result<u64, String> {
-    let mut sequence = 0u32;
     let mut messages = 0u64;
     let mut put = |output: &mut O, channel: Channel, ns: u64, data: &[u8]| {
-        let number = sequence;
-        sequence = sequence.wrapping_add(1);
         messages += 1;
-        output.put(channel, number, ns, data)
+        output.put(channel, ns, data)
     };
     while let Some(event) = next_event(events) {
         match event {
