@@ -251,6 +251,18 @@ fn register_code_agrees_on_known_cases() {
         "F: SUBR(N); K: NEW 0; TOP: IF N LT K THEN RETURN(N); N = N - 2; K = K - 1; BRANCH TOP; END; \
          DISPLAY(F(5), F(4.5)); F('A');",
         "F: SUBR(N); IF N GT 0 THEN RETURN(N); RETURN(0); END; G: SUBR; RETURN(F(1) + F(-1) + F(1.5)); END; G;",
+        // Comparisons with a constant (decided as an arc of the integers) at the integers'
+        // ends, where `N - lo` wraps, with every operator, taken and not.
+        "F: SUBR(N); S: NEW <>; IF N LT -9223372036854775807 - 1 THEN S = S | <1>;          IF N LE -9223372036854775807 THEN S = S | <2>; IF N GT 9223372036854775807 THEN S = S | <3>;          IF N GE 9223372036854775807 THEN S = S | <4>; IF N EQ -1 THEN S = S | <5>;          IF N NE 9223372036854775807 THEN S = S | <6>; IF N NE -9223372036854775807 THEN S = S | <7>;          RETURN(S); END;          DISPLAY(F(-9223372036854775807 - 1), F(-9223372036854775807), F(-1), F(0), F(9223372036854775806),          F(9223372036854775807), F(0.5));",
+        // A constant subtracted (an addition of its negation), and the least integer, whose
+        // negation overflows.
+        "F: SUBR(N); RETURN(N - (-9223372036854775807 - 1)); END; G: SUBR(N); RETURN(F(N - 3) + 1); END;          DISPLAY(F(-1), G(2), G(2.5)); F(0);",
+        "F: SUBR(N); RETURN(G(N - 9223372036854775807)); END; G: SUBR(N); RETURN(N - -5); END;          DISPLAY(F(0), F(-1)); F(-9);",
+        // `S = S + X`, `I = I + 1`, `I = I - 1`, `S = S * X` in place, on integers, reals,
+        // strings, unset variables, one variable on both sides, and overflow.
+        "F: SUBR(N, X); S: NEW N; I: NEW 0; WHILE I LT 3 DO BEGIN S = S + X; S = S * X; I = I + 1; END;          I = I - 1; S = S - S; RETURN(<S, I>); END; DISPLAY(F(1, 2), F(1.5, 2), F(1, 0.5), F(<1, 2>, 1)); F('A', 1);",
+        "F: SUBR(X); S: NEW 0; FOR I = 1 TO 3 DO BEGIN S = S + X; T = T + 1; END; RETURN(S); T: NEW 0; END; F(1);",
+        "F: SUBR(X); S: NEW X; S = S + 1; S = S * X; RETURN(S); END; DISPLAY(F(3));          TRY F(9223372036854775807); CATCH(E) DISPLAY(E(1)); END; F(3074457345618258603);",
     ];
     for case in cases {
         assert_eq!(outcome(case, true), outcome(case, false), "{case}");

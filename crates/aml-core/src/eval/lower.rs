@@ -18,7 +18,7 @@ use crate::value::Value;
 
 mod special;
 
-pub(crate) use special::{CallSite, IntArith, NO_DST};
+pub(crate) use special::{CallSite, ImmArith, IntArc, IntArith, NO_DST};
 use special::{fuse_returns, specialize};
 
 /// Where an operation's input comes from.
@@ -127,12 +127,11 @@ pub(crate) enum Op {
     },
     Jump(u32),
     /// `JumpIfCompare` of a comparison of a register with an integer constant: when the
-    /// register holds an integer, jumps by `orders` (as `JumpIfCompare`'s); else runs
-    /// `general`.
+    /// register holds an integer, jumps if it is one of `arc` (the integers for which the
+    /// comparison jumps); else runs `general`.
     JumpCompareRI {
         register: u32,
-        imm: i64,
-        orders: u8,
+        arc: IntArc,
         target: u32,
         general: Box<Op>,
     },
@@ -142,8 +141,7 @@ pub(crate) enum Op {
     /// not jump.
     ReturnIfRI {
         register: u32,
-        imm: i64,
-        orders: u8,
+        arc: IntArc,
         target: u32,
         value: u32,
         general: Box<Op>,
@@ -160,7 +158,7 @@ pub(crate) enum Op {
     /// and called when the register holds an integer and the result is one; else `general`.
     CallRI {
         site: CallSite,
-        op: IntArith,
+        op: ImmArith,
         register: u32,
         imm: i64,
         general: Box<Op>,
@@ -179,15 +177,30 @@ pub(crate) enum Op {
     },
     /// `ReturnBinary` of a register `op` an integer constant (as `ReturnR`): `RETURN(N + 1)`.
     ReturnRI {
-        op: IntArith,
+        op: ImmArith,
         register: u32,
+        imm: i64,
+        general: Box<Op>,
+    },
+    /// `UpdateLocal` of variable `slot` `op` a register (`S = S + X`), on integers in
+    /// place; else `general`.
+    UpdateLocalRR {
+        slot: u32,
+        op: IntArith,
+        rhs: u32,
+        general: Box<Op>,
+    },
+    /// `UpdateLocal` of variable `slot` `op` an integer constant (`I = I + 1`), in place.
+    UpdateLocalRI {
+        slot: u32,
+        op: ImmArith,
         imm: i64,
         general: Box<Op>,
     },
     /// `Binary` of a register and an integer constant into `dst` (integers; else
     /// `general`).
     BinaryRI {
-        op: IntArith,
+        op: ImmArith,
         dst: u32,
         register: u32,
         imm: i64,
@@ -307,9 +320,7 @@ pub(crate) fn lower(body: &Block, n_slots: usize, checked: &dyn Fn(GlobalId, usi
 /// `JumpIfCompare::orders`: the orders of two integers for which `x op y` is `when`, bit
 /// `o + 1` for the order `o` (-1, 0, 1); 0 when `op` is not a comparison.
 fn jumping_orders(op: BinOp, when: bool) -> u8 {
-    const LESS: u8 = 1;
-    const EQUAL: u8 = 2;
-    const GREATER: u8 = 4;
+    use special::{EQUAL, GREATER, LESS};
     let holds = match op {
         BinOp::Lt => LESS,
         BinOp::Le => LESS | EQUAL,

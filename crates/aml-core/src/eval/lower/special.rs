@@ -19,31 +19,41 @@ pub(super) fn specialize(op: &mut Op) {
     };
     let general = Box::new(Op::Jump(0));
     let special = match &*op {
-        &Op::JumpIfCompare { a, b: Operand::Int(imm), orders, target, .. } if orders != 0 => {
-            register(&a).map(|register| Op::JumpCompareRI { register, imm, orders, target, general })
+        &Op::JumpIfCompare { a, b: Operand::Int(imm), orders, target, .. } => {
+            match (register(&a), IntArc::of(orders, imm)) {
+                (Some(register), Some(arc)) => Some(Op::JumpCompareRI { register, arc, target, general }),
+                _ => None,
+            }
         }
         &Op::JumpIfCompare { a, b, orders, target, .. } if orders != 0 => match (register(&a), register(&b)) {
             (Some(a), Some(b)) => Some(Op::JumpCompareRR { a, b, orders, target, general }),
             _ => None,
         },
-        &Op::CallBinary { ref site, op, a, b: Operand::Int(imm), .. } => match (IntArith::of(op), register(&a)) {
-            (Some(op), Some(register)) => {
+        &Op::CallBinary { ref site, op, a, b: Operand::Int(imm), .. } => match (ImmArith::of(op, imm), register(&a)) {
+            (Some((op, imm)), Some(register)) => {
                 let site = CallSite::new(site.id, site.n_args, site.dst(), site.span);
                 Some(Op::CallRI { site, op, register, imm, general })
             }
             _ => None,
         },
         Op::Return(Some(value)) => register(value).map(|register| Op::ReturnR { register, general }),
-        &Op::ReturnBinary { op, a, b: Operand::Int(imm), .. } => match (IntArith::of(op), register(&a)) {
-            (Some(op), Some(register)) => Some(Op::ReturnRI { op, register, imm, general }),
+        &Op::ReturnBinary { op, a, b: Operand::Int(imm), .. } => match (ImmArith::of(op, imm), register(&a)) {
+            (Some((op, imm)), Some(register)) => Some(Op::ReturnRI { op, register, imm, general }),
             _ => None,
         },
         &Op::ReturnBinary { op, a, b, .. } => match (IntArith::of(op), register(&a), register(&b)) {
             (Some(op), Some(a), Some(b)) => Some(Op::ReturnRR { op, a, b, general }),
             _ => None,
         },
-        &Op::Binary { op, dst, a, b: Operand::Int(imm), .. } => match (IntArith::of(op), register(&a)) {
-            (Some(op), Some(register)) => Some(Op::BinaryRI { op, dst, register, imm, general }),
+        &Op::UpdateLocal { slot, op, rhs: Operand::Int(imm), .. } => {
+            ImmArith::of(op, imm).map(|(op, imm)| Op::UpdateLocalRI { slot, op, imm, general })
+        }
+        &Op::UpdateLocal { slot, op, rhs, .. } => match (IntArith::of(op), register(&rhs)) {
+            (Some(op), Some(rhs)) => Some(Op::UpdateLocalRR { slot, op, rhs, general }),
+            _ => None,
+        },
+        &Op::Binary { op, dst, a, b: Operand::Int(imm), .. } => match (ImmArith::of(op, imm), register(&a)) {
+            (Some((op, imm)), Some(register)) => Some(Op::BinaryRI { op, dst, register, imm, general }),
             _ => None,
         },
         _ => None,
@@ -57,7 +67,9 @@ pub(super) fn specialize(op: &mut Op) {
             | Op::ReturnR { general, .. }
             | Op::ReturnRR { general, .. }
             | Op::ReturnRI { general, .. }
-            | Op::BinaryRI { general, .. } => **general = original,
+            | Op::BinaryRI { general, .. }
+            | Op::UpdateLocalRR { general, .. }
+            | Op::UpdateLocalRI { general, .. } => **general = original,
             _ => {}
         }
         *op = special;
@@ -69,11 +81,50 @@ pub(super) fn specialize(op: &mut Op) {
 pub(super) fn fuse_returns(ops: &mut [Op]) {
     for at in 1..ops.len() {
         if let (Op::JumpCompareRI { .. }, &Op::ReturnR { register: value, .. }) = (&ops[at - 1], &ops[at])
-            && let Op::JumpCompareRI { register, imm, orders, target, general } =
+            && let Op::JumpCompareRI { register, arc, target, general } =
                 std::mem::replace(&mut ops[at - 1], Op::Jump(0))
         {
-            ops[at - 1] = Op::ReturnIfRI { register, imm, orders, target, value, general };
+            ops[at - 1] = Op::ReturnIfRI { register, arc, target, value, general };
         }
+    }
+}
+
+/// `JumpIfCompare::orders`' bits: the orders of `x` and `y` for which `x op y` jumps.
+pub(super) const LESS: u8 = 1;
+pub(super) const EQUAL: u8 = 2;
+pub(super) const GREATER: u8 = 4;
+
+/// The integers a comparison with a constant jumps for, as one arc of the integers taken
+/// round modulo 2^64: `x` is one when `x - lo` (wrapping, unsigned) is at most `width`. Every
+/// comparison's set is one (`N NE 3`'s is the arc from 4 round to 2), so the loop decides a
+/// jump with a subtraction and a comparison, whatever the operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct IntArc {
+    lo: i64,
+    width: u64,
+}
+
+impl IntArc {
+    /// The integers `x` whose order against `imm` is one of `orders` (bit `o + 1` for the
+    /// order `o`, as `JumpIfCompare::orders`); none for an empty set (`N LT` the least
+    /// integer), which no arc is.
+    pub(super) fn of(orders: u8, imm: i64) -> Option<IntArc> {
+        let (lo, hi) = match orders {
+            LESS => (i64::MIN, imm.checked_sub(1)?),
+            x if x == LESS | EQUAL => (i64::MIN, imm),
+            EQUAL => (imm, imm),
+            x if x == EQUAL | GREATER => (imm, i64::MAX),
+            GREATER => (imm.checked_add(1)?, i64::MAX),
+            x if x == LESS | GREATER => (imm.wrapping_add(1), imm.wrapping_sub(1)),
+            x if x == LESS | EQUAL | GREATER => (i64::MIN, i64::MAX),
+            _ => return None,
+        };
+        Some(IntArc { lo, width: hi.wrapping_sub(lo) as u64 })
+    }
+
+    #[inline(always)]
+    pub(crate) fn holds(self, x: i64) -> bool {
+        (x.wrapping_sub(self.lo) as u64) <= self.width
     }
 }
 
@@ -132,7 +183,38 @@ impl CallCache {
     }
 }
 
-/// An integer operation the loop's specialised forms compute in line.
+/// An integer operation of a register and a constant, computed in line: a subtraction is
+/// the addition of the negated constant (the same result and the same overflows), so
+/// the loop tells two operations apart, not three.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum ImmArith {
+    Add,
+    Mul,
+}
+
+impl ImmArith {
+    /// `x op imm` as `x op' imm'` (none for an operation not in line, and for `x - imm`
+    /// whose negated constant overflows).
+    fn of(op: BinOp, imm: i64) -> Option<(ImmArith, i64)> {
+        match op {
+            BinOp::Add => Some((ImmArith::Add, imm)),
+            BinOp::Sub => Some((ImmArith::Add, imm.checked_neg()?)),
+            BinOp::Mul => Some((ImmArith::Mul, imm)),
+            _ => None,
+        }
+    }
+
+    /// `x op imm`, unless it overflows (as `IntArith::apply`).
+    #[inline(always)]
+    pub(crate) fn apply(self, x: i64, imm: i64) -> Option<i64> {
+        match self {
+            ImmArith::Add => x.checked_add(imm),
+            ImmArith::Mul => x.checked_mul(imm),
+        }
+    }
+}
+
+/// An integer operation of two registers the loop's specialised forms compute in line.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum IntArith {
     Add,
@@ -159,5 +241,40 @@ impl IntArith {
             IntArith::Sub => x.checked_sub(y),
             IntArith::Mul => x.checked_mul(y),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{EQUAL, GREATER, IntArc, LESS};
+
+    /// An arc holds exactly the integers whose order against the constant is one of the
+    /// orders, for every set of orders and at the ends of the integers, where `x - lo`
+    /// wraps.
+    #[test]
+    fn an_arc_holds_the_integers_a_comparison_jumps_for() {
+        let edges =
+            [i64::MIN, i64::MIN + 1, i64::MIN + 2, -3, -2, -1, 0, 1, 2, 3, i64::MAX - 2, i64::MAX - 1, i64::MAX];
+        for orders in 0..8u8 {
+            for imm in edges {
+                let arc = IntArc::of(orders, imm);
+                let jumps = |x: i64| orders & (1 << (x.cmp(&imm) as i8 + 1)) != 0;
+                match arc {
+                    Some(arc) => {
+                        for x in edges.into_iter().chain(edges.map(|e| e.wrapping_add(imm))) {
+                            assert_eq!(arc.holds(x), jumps(x), "orders {orders:03b}, imm {imm}, x {x}");
+                        }
+                    }
+                    // Only a set no integer is in has no arc.
+                    None => assert!(edges.iter().all(|&x| !jumps(x)), "orders {orders:03b}, imm {imm}"),
+                }
+            }
+        }
+        assert_eq!(IntArc::of(LESS, i64::MIN), None);
+        assert_eq!(IntArc::of(GREATER, i64::MAX), None);
+        assert_eq!(IntArc::of(0, 0), None);
+        assert!(IntArc::of(LESS | EQUAL | GREATER, 5).is_some_and(|arc| arc.holds(i64::MIN) && arc.holds(i64::MAX)));
+        assert!(IntArc::of(LESS | GREATER, 5).is_some_and(|arc| !arc.holds(5) && arc.holds(4) && arc.holds(6)));
+        assert!(IntArc::of(EQUAL, 5).is_some_and(|arc| arc.holds(5) && !arc.holds(4)));
     }
 }

@@ -114,9 +114,9 @@ impl Interpreter {
                     pc += 1;
                     'op: loop {
                         break 'op match op {
-                            Op::JumpCompareRI { register, imm, orders, target, general } => {
+                            Op::JumpCompareRI { register, arc, target, general } => {
                                 if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize) {
-                                    if orders & (1 << (x.cmp(imm) as i8 + 1)) != 0 {
+                                    if arc.holds(*x) {
                                         pc = *target as usize;
                                     }
                                     continue 'run;
@@ -124,9 +124,9 @@ impl Interpreter {
                                 op = general;
                                 continue 'op;
                             }
-                            Op::ReturnIfRI { register, imm, orders, target, value, general } => {
+                            Op::ReturnIfRI { register, arc, target, value, general } => {
                                 if let Some(Some(Value::Int(x))) = self.stack.get(self.base + *register as usize) {
-                                    if orders & (1 << (x.cmp(imm) as i8 + 1)) != 0 {
+                                    if arc.holds(*x) {
                                         pc = *target as usize;
                                     } else if let Some(Some(Value::Int(z))) =
                                         self.stack.get(self.base + *value as usize)
@@ -216,6 +216,28 @@ impl Interpreter {
                                     && let Some(z) = arith.apply(*x, *imm)
                                 {
                                     self.set_int(*dst, z);
+                                    continue 'run;
+                                }
+                                op = general;
+                                continue 'op;
+                            }
+                            // A loop's `S = S + X` and `I = I + 1` on integers, in the variable.
+                            Op::UpdateLocalRR { slot, op: arith, rhs, general } => {
+                                if let Some(&Some(Value::Int(y))) = self.stack.get(self.base + *rhs as usize)
+                                    && let Some(Some(Value::Int(x))) = self.stack.get_mut(self.base + *slot as usize)
+                                    && let Some(z) = arith.apply(*x, y)
+                                {
+                                    *x = z;
+                                    continue 'run;
+                                }
+                                op = general;
+                                continue 'op;
+                            }
+                            Op::UpdateLocalRI { slot, op: arith, imm, general } => {
+                                if let Some(Some(Value::Int(x))) = self.stack.get_mut(self.base + *slot as usize)
+                                    && let Some(z) = arith.apply(*x, *imm)
+                                {
+                                    *x = z;
                                     continue 'run;
                                 }
                                 op = general;

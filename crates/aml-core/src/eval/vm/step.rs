@@ -176,7 +176,9 @@ impl Interpreter {
             | Op::ReturnR { .. }
             | Op::ReturnRR { .. }
             | Op::ReturnRI { .. }
-            | Op::BinaryRI { .. } => {
+            | Op::BinaryRI { .. }
+            | Op::UpdateLocalRR { .. }
+            | Op::UpdateLocalRI { .. } => {
                 unreachable!("run by the loop")
             }
         }
