@@ -10,8 +10,10 @@
 //! its protobuf ones have `google.protobuf.Timestamp`/`Duration`, which protobuf's JSON
 //! mapping writes as RFC 3339 text; [`from_json`] converts them on the way.
 
+use super::messages::{LogJson, Program};
 use super::{Channel, Encoding, Schema};
 use prost::Message as _;
+use prost::encoding::{self, WireType};
 use prost_reflect::prost_types::FileDescriptorSet;
 use prost_reflect::{DescriptorPool, DeserializeOptions, DynamicMessage, Kind, MessageDescriptor, SerializeOptions};
 use serde_json::Value;
@@ -72,6 +74,70 @@ pub(super) fn from_json_text(encoding: Encoding, channel: Channel, text: Vec<u8>
     from_json(channel.schema(), value)
 }
 
+/// A `/program` event (`aml.ProgramEvent`), encoded by hand: the same bytes as [`from_json`]
+/// makes of its JSON shape (fields in order, proto3's defaults left out, `branch` only when
+/// there is one; a test holds the two to it), without the JSON and the dynamic message,
+/// which took 7 us an event on the writer thread, two events a statement.
+pub(super) fn program_event(event: &Program<'_>) -> Vec<u8> {
+    let mut out = Vec::with_capacity(32 + event.file.len() + event.text.len() + event.subr.len());
+    put_str(1, event.event, &mut out);
+    put_str(2, event.file, &mut out);
+    put_u32(3, event.line, &mut out);
+    put_u32(4, event.column, &mut out);
+    put_str(5, event.text, &mut out);
+    put_u32(6, u32::try_from(event.depth).unwrap_or(u32::MAX), &mut out);
+    put_str(7, event.subr, &mut out);
+    if event.branch != 0 {
+        encoding::encode_key(11, WireType::Varint, &mut out);
+        encoding::encode_varint(u64::from(event.branch), &mut out);
+    }
+    out
+}
+
+/// A `/log` line (`foxglove.Log`) encoded by hand, as [`program_event`]: a program that
+/// displays in a loop sends one a statement.
+pub(super) fn log_line(log: &LogJson<'_>) -> Vec<u8> {
+    let mut out = Vec::with_capacity(32 + log.message.len() + log.file.len());
+    // google.protobuf.Timestamp: seconds (int64), nanos (int32); the field is there even
+    // when both are 0, as a message given is.
+    let mut time = Vec::with_capacity(16);
+    for (tag, value) in [(1, log.timestamp.sec), (2, log.timestamp.nsec)] {
+        if value != 0 {
+            encoding::encode_key(tag, WireType::Varint, &mut time);
+            encoding::encode_varint(value, &mut time);
+        }
+    }
+    encoding::encode_key(1, WireType::LengthDelimited, &mut out);
+    encoding::encode_varint(time.len() as u64, &mut out);
+    out.extend_from_slice(&time);
+    put_u32(2, u32::from(log.level), &mut out);
+    put_str(3, log.message, &mut out);
+    put_str(4, log.name, &mut out);
+    put_str(5, log.file, &mut out);
+    if log.line != 0 {
+        encoding::encode_key(6, WireType::ThirtyTwoBit, &mut out);
+        out.extend_from_slice(&log.line.to_le_bytes());
+    }
+    out
+}
+
+/// A proto3 string field (nothing when empty, its default).
+fn put_str(tag: u32, value: &str, out: &mut Vec<u8>) {
+    if !value.is_empty() {
+        encoding::encode_key(tag, WireType::LengthDelimited, out);
+        encoding::encode_varint(value.len() as u64, out);
+        out.extend_from_slice(value.as_bytes());
+    }
+}
+
+/// A proto3 `uint32` field (nothing when 0, its default).
+fn put_u32(tag: u32, value: u32, out: &mut Vec<u8>) {
+    if value != 0 {
+        encoding::encode_key(tag, WireType::Varint, out);
+        encoding::encode_varint(u64::from(value), out);
+    }
+}
+
 /// Rewrites, in place, every `{sec, nsec}` in `value` where `descriptor` has a
 /// `google.protobuf.Timestamp` or `Duration` as protobuf's JSON mapping writes them.
 fn times_to_rfc3339(value: &mut Value, descriptor: &MessageDescriptor) {
@@ -113,7 +179,8 @@ fn rfc3339(sec: u64, nsec: u32) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{Schema, from_json, rfc3339, to_json};
+    use super::super::messages::{LogJson, time};
+    use super::{Program, Schema, from_json, log_line, program_event, rfc3339, to_json};
     use serde_json::json;
 
     #[test]
@@ -131,6 +198,59 @@ mod tests {
         let decoded: foxglove::schemas::Log = prost::Message::decode(data.as_slice()).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!((decoded.level, decoded.message.as_str(), decoded.line), (3, "slip", 7));
         assert_eq!(decoded.timestamp, Some(foxglove::schemas::Timestamp::new(3, 500)));
+    }
+
+    /// The hand-made `/program` events are the bytes the schema's descriptor makes of their
+    /// JSON shape: every field set and unset (empty, 0), a branch and none, text past one
+    /// byte of length (a two-byte varint), characters past ASCII.
+    #[test]
+    fn a_program_event_by_hand_is_the_descriptor_s() {
+        let long = "X = X + 1; ".repeat(30);
+        let events = [
+            Program {
+                event: "statement_start",
+                file: "p.aml",
+                line: 3,
+                column: 5,
+                text: "X = 1;",
+                depth: 0,
+                subr: "<top level>",
+                branch: 0,
+            },
+            Program { event: "call", file: "", line: 0, column: 0, text: "", depth: 2, subr: "F", branch: 2 },
+            Program {
+                event: "statement_end",
+                file: "é/ü.aml",
+                line: 300,
+                column: 129,
+                text: &long,
+                depth: 70_000,
+                subr: "",
+                branch: 1,
+            },
+        ];
+        for event in &events {
+            let json = serde_json::to_value(event).unwrap_or_else(|e| panic!("{e}"));
+            let through = from_json(Schema::ProgramEvent, json.clone()).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(program_event(event), through, "{json}");
+        }
+    }
+
+    /// The hand-made `/log` lines are the descriptor's bytes too: at time 0 and later, with
+    /// and without a file and line, a message of one and of several hundred bytes.
+    #[test]
+    fn a_log_line_by_hand_is_the_descriptor_s() {
+        let long = "a rather long line of output ".repeat(20);
+        let lines = [
+            LogJson { timestamp: time(0), level: 2, message: "1", name: "aml", file: "p.aml", line: 1 },
+            LogJson { timestamp: time(1_500_000_000), level: 4, message: &long, name: "aml", file: "", line: 0 },
+            LogJson { timestamp: time(7), level: 3, message: "", name: "aml", file: "ü.aml", line: 70_000 },
+        ];
+        for line in &lines {
+            let json = serde_json::to_value(line).unwrap_or_else(|e| panic!("{e}"));
+            let through = from_json(Schema::Log, json.clone()).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(log_line(line), through, "{json}");
+        }
     }
 
     #[test]

@@ -9,7 +9,7 @@ use super::messages::{
 };
 use super::state::{Names, StateFormat};
 use super::writer::{self, Batch, Event, FileOutput, Output};
-use super::{Channel, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS};
+use super::{Channel, Encoding, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS, proto};
 use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
 use aml_core::eval::ProgramEvent;
@@ -23,6 +23,19 @@ use std::thread::JoinHandle;
 
 /// The longest statement text a program event carries (characters).
 const MAX_TEXT: usize = 400;
+
+/// `text`'s first `n` characters (a text of at most `n` bytes is not walked: a statement
+/// event's text was walked character by character twice a statement, a third of what a
+/// traced program's thread did).
+fn at_most(text: &str, n: usize) -> &str {
+    if text.len() <= n {
+        return text;
+    }
+    match text.char_indices().nth(n) {
+        Some((cut, _)) => &text[..cut],
+        None => text,
+    }
+}
 
 /// What a trace records about the run besides what the simulation knows.
 #[derive(Clone, Debug, Default)]
@@ -129,6 +142,9 @@ pub struct Recorder {
     dropped: u64,
     /// The sources attached at the start; compiling one of them attaches it no more.
     initial_sources: Vec<(String, String)>,
+    /// The messages' encoding (the `/program` events a program sends two a statement are
+    /// encoded here, the rest on the writer thread).
+    encoding: Encoding,
 }
 
 /// How many events may wait for the writer, and how many ticks' states go in one. What waits
@@ -310,6 +326,7 @@ impl Recorder {
             written_ns: 0,
             failed: None,
             initial_sources: sources,
+            encoding,
         };
         for (channel, data) in first {
             recorder.send_now(Event::Message { channel, ns: 0, data });
@@ -493,10 +510,7 @@ impl Recorder {
             self.statement.0.push_str(event.file);
             self.statement.1 = event.at.line;
         }
-        let text = match event.text.char_indices().nth(MAX_TEXT) {
-            Some((cut, _)) => &event.text[..cut],
-            None => event.text,
-        };
+        let text = at_most(event.text, MAX_TEXT);
         let message = Program {
             event: event.kind.name(),
             file: event.file,
@@ -507,7 +521,16 @@ impl Recorder {
             subr: event.subr,
             branch: event.branch,
         };
-        self.write(Channel::Program, &message);
+        // Two a statement, when a program computes: in protobuf, encoded here by hand, not
+        // made JSON here and parsed into a dynamic message on the writer thread (which took
+        // 7 us a message there, so that a traced loop waited for the writer).
+        match self.encoding {
+            Encoding::Protobuf if self.sender.is_some() => {
+                let data = proto::program_event(&message);
+                self.send(Event::Encoded { channel: Channel::Program, ns: self.now_ns, data });
+            }
+            _ => self.write(Channel::Program, &message),
+        }
     }
 
     /// Program output (`DISPLAY`): one `/log` line per line of text, at level INFO.
@@ -524,7 +547,13 @@ impl Recorder {
     fn log_line(&mut self, level: u8, message: &str) {
         let (file, line) = std::mem::take(&mut self.statement);
         let log = LogJson { timestamp: time(self.now_ns), level, message, name: "aml", file: &file, line };
-        self.write(Channel::Log, &log);
+        match self.encoding {
+            Encoding::Protobuf if self.sender.is_some() => {
+                let data = proto::log_line(&log);
+                self.send(Event::Encoded { channel: Channel::Log, ns: self.now_ns, data });
+            }
+            _ => self.write(Channel::Log, &log),
+        }
         self.statement = (file, line);
     }
 
@@ -545,10 +574,7 @@ impl Recorder {
         };
         let (file, line, column) = error.location.as_ref().map_or(("", 0, 0), place);
         let text = error.location.as_ref().map_or("", |l| sources.snippet(l.file, l.span));
-        let text = match text.char_indices().nth(MAX_TEXT) {
-            Some((cut, _)) => &text[..cut],
-            None => text,
-        };
+        let text = at_most(text, MAX_TEXT);
         let stack: Vec<StackJson<'_>> = error
             .stack
             .iter()
@@ -761,4 +787,21 @@ fn json_bytes<T: Serialize>(message: &T) -> Result<Vec<u8>, String> {
 fn profiles_json(profiles: &[aml_core::robot::Profile]) -> Option<Vec<ProfileJson>> {
     let json = |p: &aml_core::robot::Profile| ProfileJson { speed: p.speed, accel: p.accel, decel: p.decel };
     (!profiles.is_empty()).then(|| profiles.iter().map(json).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::at_most;
+
+    /// A text is cut at a character count, not a byte count, whether or not it is walked.
+    #[test]
+    fn a_text_is_cut_at_its_characters() {
+        assert_eq!(at_most("abc", 3), "abc");
+        assert_eq!(at_most("abcd", 3), "abc");
+        assert_eq!(at_most("", 3), "");
+        // Four characters in eight bytes: longer than 3 bytes, not than 4 characters.
+        assert_eq!(at_most("éüöä", 4), "éüöä");
+        assert_eq!(at_most("éüöä", 3), "éüö");
+        assert_eq!(at_most("aé", 1), "a");
+    }
 }

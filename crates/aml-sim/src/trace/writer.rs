@@ -67,6 +67,8 @@ pub(super) type Batch = (Vec<(u64, bool)>, Vec<f64>);
 pub(super) enum Event {
     /// A message in its JSON shape, serialised: the writer encodes it for its channel.
     Message { channel: Channel, ns: u64, data: Vec<u8> },
+    /// A message in its channel's encoding already.
+    Encoded { channel: Channel, ns: u64, data: Vec<u8> },
     /// The states at the end of some ticks, each its time, whether it starts afresh (no
     /// velocity from the one before), and a stride of values: joint positions, sensor
     /// readings, then each moving frame's pose (x, y, z, qx, qy, qz, qw). The writer formats
@@ -157,6 +159,10 @@ fn write_loop<O: Output>(
                 // The poses as they are when it happened, before what happened.
                 states.settle(|channel, at, data| put(&mut output, channel, at, data))?;
                 let data = proto::from_json_text(encoding, channel, data)?;
+                put(&mut output, channel, ns, &data)?;
+            }
+            Event::Encoded { channel, ns, data } => {
+                states.settle(|channel, at, data| put(&mut output, channel, at, data))?;
                 put(&mut output, channel, ns, &data)?;
             }
             Event::Flush { ns } => {
