@@ -13,7 +13,7 @@
 use super::messages::{LogJson, Program};
 use super::{Channel, Encoding, Schema};
 use prost::Message as _;
-use prost::encoding::{self, WireType};
+use prost::encoding::WireType;
 use prost_reflect::prost_types::FileDescriptorSet;
 use prost_reflect::{DescriptorPool, DeserializeOptions, DynamicMessage, Kind, MessageDescriptor, SerializeOptions};
 use serde_json::Value;
@@ -88,8 +88,8 @@ pub(super) fn program_event(event: &Program<'_>) -> Vec<u8> {
     put_u32(6, u32::try_from(event.depth).unwrap_or(u32::MAX), &mut out);
     put_str(7, event.subr, &mut out);
     if event.branch != 0 {
-        encoding::encode_key(11, WireType::Varint, &mut out);
-        encoding::encode_varint(u64::from(event.branch), &mut out);
+        key(11, WireType::Varint, &mut out);
+        varint(u64::from(event.branch), &mut out);
     }
     out
 }
@@ -103,19 +103,19 @@ pub(super) fn log_line(log: &LogJson<'_>) -> Vec<u8> {
     let mut time = Vec::with_capacity(16);
     for (tag, value) in [(1, log.timestamp.sec), (2, log.timestamp.nsec)] {
         if value != 0 {
-            encoding::encode_key(tag, WireType::Varint, &mut time);
-            encoding::encode_varint(value, &mut time);
+            key(tag, WireType::Varint, &mut time);
+            varint(value, &mut time);
         }
     }
-    encoding::encode_key(1, WireType::LengthDelimited, &mut out);
-    encoding::encode_varint(time.len() as u64, &mut out);
+    key(1, WireType::LengthDelimited, &mut out);
+    varint(time.len() as u64, &mut out);
     out.extend_from_slice(&time);
     put_u32(2, u32::from(log.level), &mut out);
     put_str(3, log.message, &mut out);
     put_str(4, log.name, &mut out);
     put_str(5, log.file, &mut out);
     if log.line != 0 {
-        encoding::encode_key(6, WireType::ThirtyTwoBit, &mut out);
+        key(6, WireType::ThirtyTwoBit, &mut out);
         out.extend_from_slice(&log.line.to_le_bytes());
     }
     out
@@ -124,8 +124,8 @@ pub(super) fn log_line(log: &LogJson<'_>) -> Vec<u8> {
 /// A proto3 string field (nothing when empty, its default).
 fn put_str(tag: u32, value: &str, out: &mut Vec<u8>) {
     if !value.is_empty() {
-        encoding::encode_key(tag, WireType::LengthDelimited, out);
-        encoding::encode_varint(value.len() as u64, out);
+        key(tag, WireType::LengthDelimited, out);
+        varint(value.len() as u64, out);
         out.extend_from_slice(value.as_bytes());
     }
 }
@@ -133,9 +133,23 @@ fn put_str(tag: u32, value: &str, out: &mut Vec<u8>) {
 /// A proto3 `uint32` field (nothing when 0, its default).
 fn put_u32(tag: u32, value: u32, out: &mut Vec<u8>) {
     if value != 0 {
-        encoding::encode_key(tag, WireType::Varint, out);
-        encoding::encode_varint(u64::from(value), out);
+        key(tag, WireType::Varint, out);
+        varint(u64::from(value), out);
     }
+}
+
+/// A field's key (prost's `encode_key`, without the buffer trait's checks a byte).
+fn key(tag: u32, wire: WireType, out: &mut Vec<u8>) {
+    varint(u64::from(tag) << 3 | wire as u64, out);
+}
+
+/// A varint (prost's `encode_varint`, as [`key`]).
+fn varint(mut value: u64, out: &mut Vec<u8>) {
+    while value >= 0x80 {
+        out.push((value as u8) | 0x80);
+        value >>= 7;
+    }
+    out.push(value as u8);
 }
 
 /// Rewrites, in place, every `{sec, nsec}` in `value` where `descriptor` has a
