@@ -9,13 +9,14 @@
 
 use super::ir::{AssertCompare, Block, Expr, ExprKind, GlobalId, Place, Stmt, StmtKind};
 use super::{GlobalKind, Interpreter, Unit, UserSubr, compile_error, finding};
-use crate::builtins::BuiltinId;
 use crate::diagnostics::Diagnostic;
 use crate::source::{FileId, Span};
 use crate::syntax::ast::{self, BinOp, DeclKind, ExprKind as AstExpr, Ident, StmtKind as AstStmt, UnOp};
 use crate::value::Value;
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
+
+mod findings;
 
 /// Compiles a parsed source. Returns the unit (with its findings) and the compile errors.
 /// With `frame` (an index into the interpreter's frames, at a paused program's prompt), the
@@ -154,77 +155,10 @@ impl Compiler<'_> {
         self.errors.push(compile_error(self.file, span, message));
     }
 
-    /// Records what the top level defines, for the findings.
-    fn survey(&mut self, stmts: &[ast::Stmt]) {
-        for stmt in stmts {
-            match &stmt.kind {
-                AstStmt::Subr { name, params, .. } => {
-                    let required = params.iter().take_while(|p| p.default.is_none()).count();
-                    self.unit_subrs.insert(name.name.clone(), (required, params.len()));
-                }
-                _ => self.survey_vars(stmt),
-            }
-        }
-    }
-
-    fn survey_vars(&mut self, stmt: &ast::Stmt) {
-        match &stmt.kind {
-            AstStmt::Assign { target, .. } => {
-                if let Some(base) = assign_base(target) {
-                    self.unit_vars.insert(base.name.clone());
-                }
-            }
-            AstStmt::Decl { name, .. } => {
-                self.unit_vars.insert(name.name.clone());
-            }
-            AstStmt::Label { stmt, .. } => self.survey_vars(stmt),
-            AstStmt::If { then_branch, else_branch, .. } => {
-                self.survey_vars(then_branch);
-                if let Some(else_branch) = else_branch {
-                    self.survey_vars(else_branch);
-                }
-            }
-            AstStmt::While { body, .. } => self.survey_vars(body),
-            AstStmt::For { var, body, .. } => {
-                self.unit_vars.insert(var.name.clone());
-                self.survey_vars(body);
-            }
-            AstStmt::Repeat { body, .. } | AstStmt::Block(body) | AstStmt::Cobegin(body) => {
-                for stmt in body {
-                    self.survey_vars(stmt);
-                }
-            }
-            AstStmt::Try { body, var, handler } => {
-                if let Some(var) = var {
-                    self.unit_vars.insert(var.name.clone());
-                }
-                for stmt in body.iter().chain(handler) {
-                    self.survey_vars(stmt);
-                }
-            }
-            _ => {}
-        }
-    }
-
-    /// Whether a global name will be bound to something when the source runs.
-    fn is_known(&self, name: &str) -> bool {
-        if self.unit_subrs.contains_key(name) || self.unit_vars.contains(name) {
-            return true;
-        }
-        self.interp.global_index.get(name).is_some_and(|&id| self.interp.globals[id as usize].value.is_some())
-    }
-
     fn global_kind(&self, name: &str) -> Option<GlobalKind> {
         let id = *self.interp.global_index.get(name)?;
         let global = &self.interp.globals[id as usize];
         global.value.as_ref().map(|_| global.kind)
-    }
-
-    fn note_global_use(&mut self, ident: &Ident) {
-        if !self.is_known(&ident.name) && self.reported_unknown.insert(ident.name.clone()) {
-            let message = format!("unknown name {}: it is not a variable, a subroutine or a constant", ident.name);
-            self.findings.push(finding(self.file, ident.span, "NAME", message));
-        }
     }
 
     // ---- subroutines ----
@@ -768,50 +702,6 @@ impl Compiler<'_> {
             (GlobalKind::Subr, Some(Value::Subr(subr))) => (subr.n_required..=subr.params.len()).contains(&n_args),
             _ => false,
         }
-    }
-
-    fn check_arity(&mut self, ident: &Ident, n_args: usize, span: Span) {
-        if self.unit_vars.contains(&ident.name) {
-            return;
-        }
-        let (min, max, what) = if let Some(&(required, total)) = self.unit_subrs.get(&ident.name) {
-            (required, Some(total), "SUBR")
-        } else {
-            match self.global_kind(&ident.name) {
-                Some(GlobalKind::Builtin) => match crate::builtins::lookup(&ident.name) {
-                    Some(id) => {
-                        let (min, max) = BuiltinId::arity(id);
-                        (min, max, "system subroutine")
-                    }
-                    None => return,
-                },
-                Some(GlobalKind::Subr) => {
-                    let Some(id) = self.interp.global_index.get(ident.name.as_str()) else {
-                        return;
-                    };
-                    match &self.interp.globals[*id as usize].value {
-                        Some(Value::Subr(subr)) => (subr.n_required, Some(subr.params.len()), "SUBR"),
-                        Some(Value::Host(host)) => (host.min_args, host.max_args, "host function"),
-                        _ => return,
-                    }
-                }
-                _ => return,
-            }
-        };
-        if n_args >= min && max.is_none_or(|max| n_args <= max) {
-            return;
-        }
-        let message = format!("{what} {}", super::exec::arity_message(&ident.name, min, max, n_args));
-        self.findings.push(finding(self.file, span, "ARITY", message));
-    }
-}
-
-/// The name at the root of an assignment target (`A` in `A(1)(2) = 0`).
-fn assign_base(target: &ast::Expr) -> Option<&Ident> {
-    match &target.kind {
-        AstExpr::Name(ident) => Some(ident),
-        AstExpr::Call(base, _) => assign_base(base),
-        _ => None,
     }
 }
 
