@@ -4,15 +4,14 @@
 
 use super::mcap_file::McapFile;
 use super::messages::{
-    ErrorEventJson, LOG_ERROR, LOG_INFO, LOG_WARNING, LogJson, MonitorJson, MonitorTripJson, MotionJson, ProfileJson,
-    Program, StackJson, StringJson, Transform, Transforms, scene_update, test_name, time, transform,
+    LOG_INFO, LOG_WARNING, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, StringJson, Transform, Transforms,
+    scene_update, test_name, transform,
 };
 use super::state::{Names, StateFormat};
 use super::writer::{self, Batch, Event, FileOutput, Output};
-use super::{Channel, Encoding, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS, proto};
+use super::{Channel, Encoding, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS};
 use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
-use aml_core::eval::ProgramEvent;
 use aml_core::robot::{MoveRequest, Trip};
 use nalgebra::Isometry3;
 use serde::Serialize;
@@ -21,21 +20,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError};
 use std::thread::JoinHandle;
 
-/// The longest statement text a program event carries (characters).
-const MAX_TEXT: usize = 400;
-
-/// `text`'s first `n` characters (a text of at most `n` bytes is not walked: a statement
-/// event's text was walked character by character twice a statement, a third of what a
-/// traced program's thread did).
-fn at_most(text: &str, n: usize) -> &str {
-    if text.len() <= n {
-        return text;
-    }
-    match text.char_indices().nth(n) {
-        Some((cut, _)) => &text[..cut],
-        None => text,
-    }
-}
+mod program;
 
 /// What a trace records about the run besides what the simulation knows.
 #[derive(Clone, Debug, Default)]
@@ -503,104 +488,6 @@ impl Recorder {
         self.send(Event::Attach { name: name.to_string(), text: text.to_string(), ns: self.now_ns });
     }
 
-    /// A program event, at the simulation's time now.
-    fn program_event(&mut self, event: &ProgramEvent<'_>) {
-        if event.kind == aml_core::eval::ProgramEventKind::StatementStart {
-            self.statement.0.clear();
-            self.statement.0.push_str(event.file);
-            self.statement.1 = event.at.line;
-        }
-        let text = at_most(event.text, MAX_TEXT);
-        let message = Program {
-            event: event.kind.name(),
-            file: event.file,
-            line: event.at.line,
-            column: event.at.column,
-            text,
-            depth: event.depth,
-            subr: event.subr,
-            branch: event.branch,
-        };
-        // Two a statement, when a program computes: in protobuf, encoded here by hand, not
-        // made JSON here and parsed into a dynamic message on the writer thread (which took
-        // 7 us a message there, so that a traced loop waited for the writer).
-        match self.encoding {
-            Encoding::Protobuf if self.sender.is_some() => {
-                let data = proto::program_event(&message);
-                self.send(Event::Encoded { channel: Channel::Program, ns: self.now_ns, data });
-            }
-            _ => self.write(Channel::Program, &message),
-        }
-    }
-
-    /// Program output (`DISPLAY`): one `/log` line per line of text, at level INFO.
-    fn output(&mut self, text: &str) {
-        self.partial_line.push_str(text);
-        while let Some(end) = self.partial_line.find('\n') {
-            let line: String = self.partial_line.drain(..=end).collect();
-            self.log_line(LOG_INFO, line.trim_end_matches('\n'));
-        }
-    }
-
-    /// A line of `/log` at `level` (2 INFO, 3 WARNING, 4 ERROR), placed at the statement
-    /// running now.
-    fn log_line(&mut self, level: u8, message: &str) {
-        let (file, line) = std::mem::take(&mut self.statement);
-        let log = LogJson { timestamp: time(self.now_ns), level, message, name: "aml", file: &file, line };
-        match self.encoding {
-            Encoding::Protobuf if self.sender.is_some() => {
-                let data = proto::log_line(&log);
-                self.send(Event::Encoded { channel: Channel::Log, ns: self.now_ns, data });
-            }
-            _ => self.write(Channel::Log, &log),
-        }
-        self.statement = (file, line);
-    }
-
-    /// An error that ended the run (or anything else worth an ERROR line).
-    fn error(&mut self, message: &str) {
-        if !self.partial_line.is_empty() {
-            let rest = std::mem::take(&mut self.partial_line);
-            self.log_line(LOG_INFO, &rest);
-        }
-        self.log_line(LOG_ERROR, message);
-    }
-
-    /// An uncaught runtime error as a `/program` event of kind `error`, in its parts.
-    fn uncaught(&mut self, error: &aml_core::diagnostics::RuntimeError, sources: &aml_core::source::SourceMap) {
-        let place = |location: &aml_core::diagnostics::Location| {
-            let at = sources.line_col(location.file, location.span.start);
-            (sources.name(location.file), at.line, at.column)
-        };
-        let (file, line, column) = error.location.as_ref().map_or(("", 0, 0), place);
-        let text = error.location.as_ref().map_or("", |l| sources.snippet(l.file, l.span));
-        let text = at_most(text, MAX_TEXT);
-        let stack: Vec<StackJson<'_>> = error
-            .stack
-            .iter()
-            .map(|entry| {
-                let (file, line, column) = place(&entry.location);
-                StackJson { subr: &entry.subr, file, line, column }
-            })
-            .collect();
-        let message = ErrorEventJson {
-            at: Program {
-                event: "error",
-                file,
-                line: line.max(1),
-                column: column.max(1),
-                text,
-                depth: stack.len().saturating_sub(1),
-                subr: error.stack.first().map_or("<top level>", |e| e.subr.as_str()),
-                branch: 0,
-            },
-            kind: error.kind.code(),
-            message: &error.message,
-            stack,
-        };
-        self.write(Channel::Program, &message);
-    }
-
     /// Queues a message serialised by the caller (who may borrow the recorder to build it).
     fn write_serialised(&mut self, channel: Channel, data: Result<Vec<u8>, String>) {
         match data {
@@ -787,21 +674,4 @@ fn json_bytes<T: Serialize>(message: &T) -> Result<Vec<u8>, String> {
 fn profiles_json(profiles: &[aml_core::robot::Profile]) -> Option<Vec<ProfileJson>> {
     let json = |p: &aml_core::robot::Profile| ProfileJson { speed: p.speed, accel: p.accel, decel: p.decel };
     (!profiles.is_empty()).then(|| profiles.iter().map(json).collect())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::at_most;
-
-    /// A text is cut at a character count, not a byte count, whether or not it is walked.
-    #[test]
-    fn a_text_is_cut_at_its_characters() {
-        assert_eq!(at_most("abc", 3), "abc");
-        assert_eq!(at_most("abcd", 3), "abc");
-        assert_eq!(at_most("", 3), "");
-        // Four characters in eight bytes: longer than 3 bytes, not than 4 characters.
-        assert_eq!(at_most("éüöä", 4), "éüöä");
-        assert_eq!(at_most("éüöä", 3), "éüö");
-        assert_eq!(at_most("aé", 1), "a");
-    }
 }
