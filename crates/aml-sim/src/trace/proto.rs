@@ -4,7 +4,9 @@
 //! fields by construction; the reader decodes the same way back to that shape. The
 //! descriptors are the ones a trace embeds ([`Schema::data`]): Foxglove's official ones (from
 //! the foxglove crate) and ours (`schemas/proto/`). The per-tick messages are written by hand
-//! in `state.rs`, as the JSON ones are.
+//! in `state.rs`, as the JSON ones are; the two a program sends at every statement (a
+//! `/program` event, a `/log` line) by hand here ([`program_event`], [`log_line`]), which
+//! tests hold byte for byte to what the descriptor makes of their JSON shape.
 //!
 //! The one place the shapes differ is time: Foxglove's JSON schemas have `{sec, nsec}` where
 //! its protobuf ones have `google.protobuf.Timestamp`/`Duration`, which protobuf's JSON
@@ -87,10 +89,8 @@ pub(super) fn program_event(event: &Program<'_>) -> Vec<u8> {
     put_str(5, event.text, &mut out);
     put_u32(6, u32::try_from(event.depth).unwrap_or(u32::MAX), &mut out);
     put_str(7, event.subr, &mut out);
-    if event.branch != 0 {
-        key(11, WireType::Varint, &mut out);
-        varint(u64::from(event.branch), &mut out);
-    }
+    // Optional, and absent outside COBEGIN (0), as `put_u32` leaves it.
+    put_u32(11, event.branch, &mut out);
     out
 }
 

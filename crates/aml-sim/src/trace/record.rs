@@ -314,7 +314,7 @@ impl Recorder {
             encoding,
         };
         for (channel, data) in first {
-            recorder.send_now(Event::Message { channel, ns: 0, data });
+            recorder.send_now(Event::Message { channel, ns: 0, data, encoded: false });
         }
         // The state when recording starts: time 0 for `aml run`, later for `:trace` at the REPL.
         let state = sim.state();
@@ -491,7 +491,7 @@ impl Recorder {
     /// Queues a message serialised by the caller (who may borrow the recorder to build it).
     fn write_serialised(&mut self, channel: Channel, data: Result<Vec<u8>, String>) {
         match data {
-            Ok(data) => self.send(Event::Message { channel, ns: self.now_ns, data }),
+            Ok(data) => self.send(Event::Message { channel, ns: self.now_ns, data, encoded: false }),
             Err(e) => self.failed = Some(e),
         }
     }

@@ -65,10 +65,10 @@ pub(super) type Batch = (Vec<(u64, bool)>, Vec<f64>);
 
 /// What the writer thread is given.
 pub(super) enum Event {
-    /// A message in its JSON shape, serialised: the writer encodes it for its channel.
-    Message { channel: Channel, ns: u64, data: Vec<u8> },
-    /// A message in its channel's encoding already.
-    Encoded { channel: Channel, ns: u64, data: Vec<u8> },
+    /// A message, serialised: in its channel's encoding already when `encoded` (the ones the
+    /// run sends at every statement), else in its JSON shape, which the writer encodes for
+    /// its channel.
+    Message { channel: Channel, ns: u64, data: Vec<u8>, encoded: bool },
     /// The states at the end of some ticks, each its time, whether it starts afresh (no
     /// velocity from the one before), and a stride of values: joint positions, sensor
     /// readings, then each moving frame's pose (x, y, z, qx, qy, qz, qw). The writer formats
@@ -155,14 +155,10 @@ fn write_loop<O: Output>(
     };
     while let Some(event) = next_event(events) {
         match event {
-            Event::Message { channel, ns, data } => {
+            Event::Message { channel, ns, data, encoded } => {
                 // The poses as they are when it happened, before what happened.
                 states.settle(|channel, at, data| put(&mut output, channel, at, data))?;
-                let data = proto::from_json_text(encoding, channel, data)?;
-                put(&mut output, channel, ns, &data)?;
-            }
-            Event::Encoded { channel, ns, data } => {
-                states.settle(|channel, at, data| put(&mut output, channel, at, data))?;
+                let data = if encoded { data } else { proto::from_json_text(encoding, channel, data)? };
                 put(&mut output, channel, ns, &data)?;
             }
             Event::Flush { ns } => {

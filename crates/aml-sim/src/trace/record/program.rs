@@ -123,7 +123,7 @@ impl Recorder {
         match self.encoding {
             Encoding::Protobuf if self.sender.is_some() => {
                 let data = encode(message);
-                self.send(Event::Encoded { channel, ns: self.now_ns, data });
+                self.send(Event::Message { channel, ns: self.now_ns, data, encoded: true });
             }
             _ => self.write(channel, message),
         }
