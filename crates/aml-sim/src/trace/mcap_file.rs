@@ -117,23 +117,70 @@ pub(super) struct McapFile {
     chunk_indexes: BufWriter<File>,
     /// Messages and chunks written here, and the messages by channel id.
     messages: records::Statistics,
+    /// The thread closing the trace this one replaced, if it did.
+    freeing: Option<std::thread::JoinHandle<()>>,
 }
 
-/// Creates the file, locked against a second run writing the same path.
-fn open(path: &Path) -> Result<File, String> {
+/// The refusal when another run holds the path.
+const BUSY: &str = "another run is writing a trace to it now; give this one another path";
+
+/// Creates the file, locked against a second run writing the same path. A trace written over
+/// an earlier one (the usual case: the same command run again) replaces it with a new file,
+/// and the old file is returned to be closed off the run's path: truncating or unlinking a
+/// file whose blocks are on disk waits for the file system to free them (1.2 to 2 ms for a
+/// 1.3 MB trace on this project's VMs, an ext4 with `discard`), while an unlinked file still
+/// open is freed when it is closed. A symbolic link, a file with other hard links, or a
+/// directory we may not change is truncated in place, as before: what a user's links see is
+/// not changed.
+fn open(path: &Path) -> Result<(File, Option<File>), String> {
     // Opened without truncating, then locked: a second run asked to write the same path while
     // the first still does is refused, instead of both writing one file (and corrupting it).
     let file =
         std::fs::OpenOptions::new().write(true).create(true).truncate(false).open(path).map_err(|e| e.to_string())?;
-    match file.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => {
-            return Err("another run is writing a trace to it now; give this one another path".to_string());
-        }
-        Err(std::fs::TryLockError::Error(e)) => return Err(e.to_string()),
+    lock(&file)?;
+    let metadata = file.metadata().map_err(|e| e.to_string())?;
+    if metadata.len() == 0 {
+        return Ok((file, None));
+    }
+    if let Some(new) = replace(path, &metadata)? {
+        return Ok((new, Some(file)));
     }
     file.set_len(0).map_err(|e| e.to_string())?;
-    Ok(file)
+    Ok((file, None))
+}
+
+fn lock(file: &File) -> Result<(), String> {
+    match file.try_lock() {
+        Ok(()) => Ok(()),
+        Err(std::fs::TryLockError::WouldBlock) => Err(BUSY.to_string()),
+        Err(std::fs::TryLockError::Error(e)) => Err(e.to_string()),
+    }
+}
+
+/// A new, locked file in place of the old one at `path` (which this run holds locked), or
+/// `None` when the old one is to be truncated in place instead.
+#[cfg(unix)]
+fn replace(path: &Path, old: &std::fs::Metadata) -> Result<Option<File>, String> {
+    use std::os::unix::fs::MetadataExt;
+    let plain = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_file());
+    if !plain || old.nlink() != 1 || std::fs::remove_file(path).is_err() {
+        return Ok(None);
+    }
+    // Another process may make the path between the unlink and this (it could not have had
+    // the old file: this run holds its lock): then that one is writing it.
+    let new = std::fs::OpenOptions::new().write(true).create_new(true).open(path).map_err(|e| match e.kind() {
+        io::ErrorKind::AlreadyExists => BUSY.to_string(),
+        _ => e.to_string(),
+    })?;
+    lock(&new)?;
+    // The old file's permissions, as truncating it kept them.
+    let _ = new.set_permissions(old.permissions());
+    Ok(Some(new))
+}
+
+#[cfg(not(unix))]
+fn replace(_: &Path, _: &std::fs::Metadata) -> Result<Option<File>, String> {
+    Ok(None)
 }
 
 /// The ids the file gave each schema and each channel.
@@ -209,7 +256,12 @@ impl McapFile {
     /// Creates the file at `path` and registers the trace's schemas and channels, for
     /// messages of `encoding`.
     pub(super) fn create(path: &Path, library: String, encoding: Encoding) -> Result<McapFile, String> {
-        let file = open(path)?;
+        let (file, old) = open(path)?;
+        // The old trace freed on a thread of its own (the file system's wait, not work); it
+        // is joined when the trace finishes, long after it is done.
+        let freeing = old.and_then(|old| {
+            std::thread::Builder::new().name("aml-trace-old".to_string()).spawn(move || drop(old)).ok()
+        });
         let chunk_indexes = path
             .parent()
             .filter(|dir| !dir.as_os_str().is_empty())
@@ -250,6 +302,7 @@ impl McapFile {
             },
             chunk_indexes: BufWriter::new(chunk_indexes),
             messages: records::Statistics::default(),
+            freeing,
         })
     }
 
@@ -354,6 +407,9 @@ impl McapFile {
 
     /// Ends the data section and writes the summary (see the module's comment) and the footer.
     pub(super) fn finish(mut self) -> Result<(), String> {
+        if let Some(freeing) = self.freeing.take() {
+            let _ = freeing.join();
+        }
         self.write_chunk()?;
         // The crate writer's summary, into the muted sink: the indexes and counts it kept.
         let mut writer = self.writer.take().ok_or_else(|| "the trace's writer failed earlier".to_string())?;
@@ -523,6 +579,58 @@ mod tests {
             read += 1;
         }
         assert_eq!(read, total);
+    }
+
+    /// A trace written where one was: a plain file is replaced (its permissions kept, nothing
+    /// of the old left, the path locked while written); through a symbolic link the target
+    /// is written and the link stays; a file with a second hard link is truncated in place,
+    /// so both names hold the new trace.
+    #[cfg(unix)]
+    #[test]
+    fn a_trace_over_an_old_one() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+        let old = vec![0xabu8; 200_000];
+        let write = |path: &std::path::Path| {
+            let mut file = McapFile::create(path, "test".to_string(), super::Encoding::Json)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let again = McapFile::create(path, "test".to_string(), super::Encoding::Json).err();
+            assert!(again.is_some_and(|e| e.contains("another run is writing")), "{}", path.display());
+            let joints = file.channels().id(Channel::Joints);
+            let header = MessageHeader { channel_id: joints, sequence: 0, log_time: 5, publish_time: 5 };
+            file.write(&header, b"{}").unwrap_or_else(|e| panic!("{e}"));
+            file.finish().unwrap_or_else(|e| panic!("{e}"));
+        };
+        let whole = |path: &std::path::Path| {
+            let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(bytes.len() < old.len() && !bytes.ends_with(&[0xab; 16]), "{}", path.display());
+            let read = mcap::MessageStream::new(&bytes).unwrap_or_else(|e| panic!("{e}")).count();
+            assert_eq!(read, 1, "{}", path.display());
+            bytes
+        };
+
+        let plain = dir.path().join("plain.mcap");
+        std::fs::write(&plain, &old).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::set_permissions(&plain, std::fs::Permissions::from_mode(0o640)).unwrap_or_else(|e| panic!("{e}"));
+        write(&plain);
+        whole(&plain);
+        let mode = std::fs::metadata(&plain).map(|m| m.permissions().mode() & 0o777).ok();
+        assert_eq!(mode, Some(0o640));
+
+        let target = dir.path().join("target.mcap");
+        let link = dir.path().join("link.mcap");
+        std::fs::write(&target, &old).unwrap_or_else(|e| panic!("{e}"));
+        std::os::unix::fs::symlink(&target, &link).unwrap_or_else(|e| panic!("{e}"));
+        write(&link);
+        assert!(std::fs::symlink_metadata(&link).is_ok_and(|m| m.file_type().is_symlink()));
+        whole(&target);
+
+        let first = dir.path().join("first.mcap");
+        let second = dir.path().join("second.mcap");
+        std::fs::write(&first, &old).unwrap_or_else(|e| panic!("{e}"));
+        std::fs::hard_link(&first, &second).unwrap_or_else(|e| panic!("{e}"));
+        write(&first);
+        assert_eq!(whole(&first), whole(&second));
     }
 
     /// Without a flush, a chunk is finished when it holds [`CHUNK_SIZE`]: messages of 2.5
