@@ -265,6 +265,11 @@ fn main() -> ExitCode {
         }
     }
     host::set_trace_format(format);
+    let tracing = matches!(&cli.command, Some(Command::Run { trace: Some(_), .. }));
+    if tracing || (cli.view.live.is_some() && !matches!(&cli.command, Some(Command::Replay { .. }))) {
+        // The schemas' descriptors built while the robot, world and program are read.
+        aml_sim::trace::prepare(format.encoding);
+    }
     let view = host::View { live: cli.view.live, pace };
     let lang = cli.lang.as_deref().and_then(aml_core::eval::Lang::parse);
     let cell = host::Cell { robot: cli.cell.robot, world: cli.cell.world, seed: cli.cell.seed.unwrap_or(0) };

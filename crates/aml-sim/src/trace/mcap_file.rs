@@ -27,9 +27,11 @@ use std::sync::{Arc, Mutex, MutexGuard};
 /// A chunk is finished when it holds this much (uncompressed), if no flush came first.
 const CHUNK_SIZE: usize = 1 << 20;
 
-/// zstd's level for the chunks: its fastest positive one. Negative (faster) levels took the
-/// writer thread's instructions down by a tenth (-1) to a quarter (-4) and made job A's trace
-/// 4 % to 30 % larger; at 1 the writer already keeps up with the simulation.
+/// zstd's level for the chunks: its fastest positive one, with the literals (the bytes no
+/// match covers: mostly the low bytes of changing doubles, nearly random) stored as they are,
+/// not Huffman-coded. That coding took a sixth of zstd's instructions and saved 1 % of job B's
+/// trace and 2.7 % of job A's. Negative (faster) levels took the writer thread's instructions
+/// down by a tenth (-1) to a quarter (-4) and made job A's trace 4 % to 30 % larger.
 const ZSTD_LEVEL: i32 = 1;
 
 /// The id the file gave each channel.
@@ -115,8 +117,10 @@ pub(super) struct McapFile {
     chunk: Chunk,
     /// The chunk index records, serialised, in an unnamed file.
     chunk_indexes: BufWriter<File>,
-    /// Messages and chunks written here, and the messages by channel id.
+    /// Messages and chunks written here (the messages by channel id are `per_channel`'s).
     messages: records::Statistics,
+    /// Messages written here, by channel id.
+    per_channel: Vec<u64>,
     /// The thread closing the trace this one replaced, if it did.
     freeing: Option<std::thread::JoinHandle<()>>,
 }
@@ -288,7 +292,10 @@ impl McapFile {
         let ids = register(&mut writer, encoding).map_err(|e| e.to_string())?;
         // The schemas and channels (in the crate's first chunk) before any message.
         writer.flush().map_err(|e| e.to_string())?;
-        let compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).map_err(|e| format!("cannot start zstd: {e}"))?;
+        let mut compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).map_err(|e| format!("cannot start zstd: {e}"))?;
+        compressor
+            .set_parameter(zstd::zstd_safe::CParameter::LiteralCompressionMode(zstd::zstd_safe::ParamSwitch::Disable))
+            .map_err(|e| format!("cannot set up zstd: {e}"))?;
         Ok(McapFile {
             writer: Some(writer),
             sink,
@@ -302,6 +309,7 @@ impl McapFile {
             },
             chunk_indexes: BufWriter::new(chunk_indexes),
             messages: records::Statistics::default(),
+            per_channel: Vec::new(),
             freeing,
         })
     }
@@ -318,13 +326,15 @@ impl McapFile {
     /// Writes a message on a channel of [`McapFile::channels`] (into the chunk being put
     /// together; it goes to the file when the chunk is finished).
     pub(super) fn write(&mut self, header: &MessageHeader, data: &[u8]) -> Result<(), String> {
+        // The Message record, its fields in their order, little-endian (as the crate's
+        // `MessageHeader` writes them, without a cursor and a result a field).
         let records = &mut self.chunk.records;
-        let start = records.len();
         records.push(op::MESSAGE);
         records.extend_from_slice(&(22 + data.len() as u64).to_le_bytes());
-        let mut cursor = Cursor::new(&mut *records);
-        cursor.set_position((start + 9) as u64);
-        header.write_le(&mut cursor).map_err(|e| e.to_string())?;
+        records.extend_from_slice(&header.channel_id.to_le_bytes());
+        records.extend_from_slice(&header.sequence.to_le_bytes());
+        records.extend_from_slice(&header.log_time.to_le_bytes());
+        records.extend_from_slice(&header.publish_time.to_le_bytes());
         records.extend_from_slice(data);
         let ns = header.log_time;
         self.chunk.times = Some(self.chunk.times.map_or((ns, ns), |(first, last)| (first.min(ns), last.max(ns))));
@@ -332,7 +342,11 @@ impl McapFile {
         stats.message_start_time = if stats.message_count == 0 { ns } else { stats.message_start_time.min(ns) };
         stats.message_end_time = stats.message_end_time.max(ns);
         stats.message_count += 1;
-        *stats.channel_message_counts.entry(header.channel_id).or_insert(0) += 1;
+        let channel = usize::from(header.channel_id);
+        if channel >= self.per_channel.len() {
+            self.per_channel.resize(channel + 1, 0);
+        }
+        self.per_channel[channel] += 1;
         if self.chunk.records.len() >= CHUNK_SIZE { self.write_chunk() } else { Ok(()) }
     }
 
@@ -431,8 +445,8 @@ impl McapFile {
         }
         stats.message_count += messages.message_count;
         stats.chunk_count += messages.chunk_count;
-        for (channel, count) in &messages.channel_message_counts {
-            *stats.channel_message_counts.entry(*channel).or_insert(0) += count;
+        for (channel, &count) in (0u16..).zip(&self.per_channel).filter(|(_, count)| **count > 0) {
+            *stats.channel_message_counts.entry(channel).or_insert(0) += count;
         }
         let summary_indexes = Indexes {
             chunks: summary.chunk_indexes,

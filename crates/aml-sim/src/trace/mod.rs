@@ -34,6 +34,7 @@ mod state;
 mod writer;
 
 pub use channel::{Channel, Encoding, Format, Schema};
+pub use proto::prepare;
 pub use read::{
     JointSample, LogLine, MonitorTrip, Motion, ProgramStep, RawMessage, SensorSample, TraceError, TraceFile,
 };

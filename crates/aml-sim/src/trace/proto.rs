@@ -42,6 +42,26 @@ fn descriptor(schema: Schema) -> Result<&'static MessageDescriptor, String> {
     made.as_ref().map_err(Clone::clone)
 }
 
+/// Starts building, on a thread of its own, the descriptors a protobuf trace's writer needs
+/// first (the messages it encodes from their JSON shape: `/tf_static`, `/scene`, `/motion`,
+/// `/monitor`), for a process that will start a trace: 1.6 million instructions that the
+/// writer's first messages, and so the run, waited for, done while the process reads its
+/// robot, world and program instead. A writer that gets there first builds what it needs
+/// itself; one asking for a descriptor being built waits for it (never built twice).
+pub fn prepare(encoding: Encoding) {
+    if encoding != Encoding::Protobuf {
+        return;
+    }
+    let build = || {
+        for schema in [Schema::FrameTransforms, Schema::SceneUpdate, Schema::MotionEvent, Schema::MonitorEvent] {
+            // An error is the writer's to report, when it asks.
+            let _ = descriptor(schema);
+        }
+    };
+    // Without a thread, the writer builds them when it needs them, as before.
+    let _ = std::thread::Builder::new().name("aml-schemas".to_string()).spawn(build);
+}
+
 /// A message of `schema`, given in its JSON shape, encoded as protobuf. Unknown fields are
 /// an error: a field added to the JSON and not to the .proto is caught by the first test.
 pub(super) fn from_json(schema: Schema, mut value: Value) -> Result<Vec<u8>, String> {
@@ -121,6 +141,52 @@ pub(super) fn log_line(log: &LogJson<'_>) -> Vec<u8> {
     out
 }
 
+/// One `foxglove.FrameTransform`, as field 1 of a `foxglove.FrameTransforms`, encoded by hand:
+/// the bytes prost makes of the foxglove crate's message (a test holds the two to it), at a
+/// `/tf` of every moving frame 100 times a second, where prost's nested lengths and varints
+/// were a twentieth of the writer thread's work. `time` is the timestamp's seconds and
+/// nanoseconds; `p` the translation, `q` the rotation (x, y, z, w).
+pub(super) fn frame_transform(
+    time: (u32, u32),
+    parent: &str,
+    child: &str,
+    p: [f64; 3],
+    q: [f64; 4],
+    out: &mut Vec<u8>,
+) {
+    // Each part's length: the timestamp's two varints, the vector's and quaternion's doubles
+    // (a key and 8 bytes each; proto3 leaves out a 0, and -0 with it, as prost does).
+    let field_len = |v: u32| if v == 0 { 0 } else { 1 + varint_len(u64::from(v)) };
+    let time_len = field_len(time.0) + field_len(time.1);
+    let doubles = |values: &[f64]| 9 * values.iter().filter(|v| **v != 0.0).count();
+    let (p_len, q_len) = (doubles(&p), doubles(&q));
+    let text = |s: &str| if s.is_empty() { 0 } else { 1 + varint_len(s.len() as u64) + s.len() };
+    let len = 2 + time_len + text(parent) + text(child) + 2 + p_len + 2 + q_len;
+    key(1, WireType::LengthDelimited, out);
+    varint(len as u64, out);
+    key(1, WireType::LengthDelimited, out);
+    varint(time_len as u64, out);
+    put_u32(1, time.0, out);
+    put_u32(2, time.1, out);
+    put_str(2, parent, out);
+    put_str(3, child, out);
+    for (tag, values, len) in [(4, &p[..], p_len), (5, &q[..], q_len)] {
+        key(tag, WireType::LengthDelimited, out);
+        varint(len as u64, out);
+        for (field, value) in (1..).zip(values) {
+            if *value != 0.0 {
+                key(field, WireType::SixtyFourBit, out);
+                out.extend_from_slice(&value.to_le_bytes());
+            }
+        }
+    }
+}
+
+/// How many bytes `value` takes as a varint.
+fn varint_len(value: u64) -> usize {
+    1 + (63 - (value | 1).leading_zeros() as usize) / 7
+}
+
 /// A proto3 string field (nothing when empty, its default).
 fn put_str(tag: u32, value: &str, out: &mut Vec<u8>) {
     if !value.is_empty() {
@@ -195,6 +261,7 @@ fn rfc3339(sec: u64, nsec: u32) -> String {
 mod tests {
     use super::super::messages::{LogJson, time};
     use super::{Program, Schema, from_json, log_line, program_event, rfc3339, to_json};
+    use prost::Message as _;
     use serde_json::json;
 
     #[test]
@@ -265,6 +332,42 @@ mod tests {
             let through = from_json(Schema::Log, json.clone()).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(log_line(line), through, "{json}");
         }
+    }
+
+    /// The hand-made `FrameTransform`s are prost's bytes of the foxglove crate's message:
+    /// zeros (and -0) left out, NaN and infinities kept, timestamps at 0, at the varints'
+    /// byte boundaries and at the largest, names empty, short and past 127 bytes.
+    #[test]
+    fn a_frame_transform_by_hand_is_prost_s() {
+        use foxglove::schemas::{FrameTransform, FrameTransforms, Quaternion, Timestamp, Vector3};
+        let long = "link/".repeat(40);
+        type Case<'a> = ((u32, u32), &'a str, &'a str, [f64; 3], [f64; 4]);
+        let cases: [Case<'_>; 6] = [
+            ((0, 0), "world", "gripper", [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]),
+            ((1, 1_000_000), "world", "JX", [1.5, -0.0, 2e-300], [0.1, -0.2, 0.3, 0.9]),
+            ((127, 128), "", &long, [f64::NAN, f64::INFINITY, -1.0], [0.0, 0.0, 0.0, 0.0]),
+            ((16_383, 16_384), "w", "", [1.0, 2.0, 3.0], [-0.0, 1.0, -0.0, 0.0]),
+            ((u32::MAX, 999_999_999), "world", "box", [0.25, 0.0, -7.0], [0.5, 0.5, 0.5, 0.5]),
+            ((2_097_152, 268_435_456), &long, "é", [0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0]),
+        ];
+        let mut by_hand = Vec::new();
+        let mut transforms = Vec::new();
+        for (time, parent, child, p, q) in cases {
+            let mut one = Vec::new();
+            super::frame_transform(time, parent, child, p, q, &mut one);
+            let transform = FrameTransform {
+                timestamp: Some(Timestamp::new(time.0, time.1)),
+                parent_frame_id: parent.to_string(),
+                child_frame_id: child.to_string(),
+                translation: Some(Vector3 { x: p[0], y: p[1], z: p[2] }),
+                rotation: Some(Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] }),
+            };
+            let prost = FrameTransforms { transforms: vec![transform.clone()] }.encode_to_vec();
+            assert_eq!(one, prost, "{time:?} {parent} {child} {p:?} {q:?}");
+            by_hand.extend_from_slice(&one);
+            transforms.push(transform);
+        }
+        assert_eq!(by_hand, FrameTransforms { transforms }.encode_to_vec());
     }
 
     #[test]

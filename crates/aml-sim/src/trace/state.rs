@@ -6,7 +6,6 @@
 
 use super::json::{Layout, StateJson};
 use super::{Channel, Encoding};
-use foxglove::schemas::{FrameTransform, Quaternion, Timestamp, Vector3};
 use prost::encoding::{self, WireType};
 
 /// Every frame is in `/tf` at least this often (ns), moved or not, so that a viewer that
@@ -166,17 +165,22 @@ impl StateFormat {
 }
 
 /// The protobuf formatter: `aml.JointState` and `aml.Sensors` from their parts,
-/// `foxglove.FrameTransforms` from one [`FrameTransform`] kept per frame.
+/// `foxglove.FrameTransforms` by hand ([`proto::frame_transform`](super::proto::frame_transform)).
 pub(super) struct StateProto {
     joints: usize,
     sensors: usize,
     dt_s: f64,
-    /// `aml.JointState`'s `names` and `units`, encoded.
-    joints_head: Vec<u8>,
-    /// Each sensor's map entry up to its value: the entry's key and length, the name's field,
-    /// and the value's key (the 8 bytes of the double follow).
-    sensor_entries: Vec<Vec<u8>>,
-    transforms: Vec<FrameTransform>,
+    /// A whole `aml.JointState` with its numbers 0 (`names`, `units`, then the three packed
+    /// fields, position, velocity and commanded, their keys and lengths made once), and where
+    /// each packed field's doubles start: a tick copies it and writes its numbers in place.
+    joints_message: Vec<u8>,
+    joints_at: [usize; 3],
+    /// A whole `aml.Sensors` likewise (each sensor's map entry: the entry's key and length,
+    /// the name's field, the value's key and 8 bytes), and where each value is.
+    sensors_message: Vec<u8>,
+    sensors_at: Vec<usize>,
+    /// The moving frames' names, each `/tf` transform's child (its parent is `world`).
+    frames: Vec<String>,
     pub(super) keyframes: Keyframes,
     previous: Vec<f64>,
     velocity: Vec<f64>,
@@ -185,41 +189,45 @@ pub(super) struct StateProto {
 
 impl StateProto {
     fn new(names: &Names, keyframes: Keyframes) -> StateProto {
-        let mut joints_head = Vec::new();
-        encoding::string::encode_repeated(1, &names.joint_names, &mut joints_head);
-        encoding::string::encode_repeated(2, &names.units, &mut joints_head);
-        let sensor_entries = names
+        let joints = names.joint_names.len();
+        let mut joints_message = Vec::new();
+        encoding::string::encode_repeated(1, &names.joint_names, &mut joints_message);
+        encoding::string::encode_repeated(2, &names.units, &mut joints_message);
+        let joints_at = [3, 4, 5].map(|tag| {
+            // prost's `encode_packed`: nothing for no joints.
+            if joints > 0 {
+                encoding::encode_key(tag, WireType::LengthDelimited, &mut joints_message);
+                encoding::encode_varint(8 * joints as u64, &mut joints_message);
+            }
+            let at = joints_message.len();
+            joints_message.resize(at + 8 * joints, 0);
+            at
+        });
+        let mut sensors_message = Vec::new();
+        let sensors_at = names
             .sensor_names
             .iter()
             .map(|name| {
                 let mut key = Vec::new();
                 encoding::string::encode(1, name, &mut key);
-                let mut entry = Vec::new();
-                encoding::encode_key(1, WireType::LengthDelimited, &mut entry);
-                encoding::encode_varint((key.len() + 9) as u64, &mut entry);
-                entry.extend_from_slice(&key);
-                encoding::encode_key(2, WireType::SixtyFourBit, &mut entry);
-                entry
-            })
-            .collect();
-        let transforms = names
-            .frames
-            .iter()
-            .map(|frame| FrameTransform {
-                timestamp: None,
-                parent_frame_id: "world".to_string(),
-                child_frame_id: frame.clone(),
-                translation: None,
-                rotation: None,
+                encoding::encode_key(1, WireType::LengthDelimited, &mut sensors_message);
+                encoding::encode_varint((key.len() + 9) as u64, &mut sensors_message);
+                sensors_message.extend_from_slice(&key);
+                encoding::encode_key(2, WireType::SixtyFourBit, &mut sensors_message);
+                let at = sensors_message.len();
+                sensors_message.extend_from_slice(&[0; 8]);
+                at
             })
             .collect();
         StateProto {
-            joints: names.joint_names.len(),
+            joints,
             sensors: names.sensor_names.len(),
             dt_s: names.dt_s,
-            joints_head,
-            sensor_entries,
-            transforms,
+            joints_message,
+            joints_at,
+            sensors_message,
+            sensors_at,
+            frames: names.frames.clone(),
             keyframes,
             previous: Vec::new(),
             velocity: Vec::new(),
@@ -236,27 +244,29 @@ impl StateProto {
     ) -> Result<(), E> {
         let (positions, rest) = state.split_at(self.joints);
         let (readings, poses) = rest.split_at(self.sensors);
-        let buffer = &mut self.buffer;
-        buffer.clear();
-        buffer.extend_from_slice(&self.joints_head);
-        encoding::double::encode_packed(3, positions, buffer);
         self.velocity.clear();
         if fresh || self.previous.len() != positions.len() {
             self.velocity.resize(positions.len(), 0.0);
         } else {
             self.velocity.extend(positions.iter().zip(&self.previous).map(|(p, q)| (p - q) / self.dt_s));
         }
-        encoding::double::encode_packed(4, &self.velocity, buffer);
-        // The servo follows its command exactly: the same numbers again.
-        encoding::double::encode_packed(5, positions, buffer);
+        let buffer = &mut self.buffer;
+        buffer.clear();
+        buffer.extend_from_slice(&self.joints_message);
+        // The servo follows its command exactly: the commanded positions are the same numbers.
+        for (&at, values) in self.joints_at.iter().zip([positions, &self.velocity, positions]) {
+            for (slot, value) in buffer[at..at + 8 * values.len()].chunks_exact_mut(8).zip(values) {
+                slot.copy_from_slice(&value.to_le_bytes());
+            }
+        }
         put(Channel::Joints, buffer)?;
         self.previous.clear();
         self.previous.extend_from_slice(positions);
 
         buffer.clear();
-        for (entry, value) in self.sensor_entries.iter().zip(readings) {
-            buffer.extend_from_slice(entry);
-            buffer.extend_from_slice(&value.to_le_bytes());
+        buffer.extend_from_slice(&self.sensors_message);
+        for (&at, value) in self.sensors_at.iter().zip(readings) {
+            buffer[at..at + 8].copy_from_slice(&value.to_le_bytes());
         }
         put(Channel::Sensors, buffer)?;
         if self.keyframes.scheduled(ns, fresh, poses) { self.tf(ns, fresh, poses, put) } else { Ok(()) }
@@ -272,20 +282,23 @@ impl StateProto {
     ) -> Result<(), E> {
         let buffer = &mut self.buffer;
         buffer.clear();
-        let timestamp = u32::try_from(ns / 1_000_000_000)
-            .ok()
-            .and_then(|sec| Timestamp::new_checked(sec, (ns % 1_000_000_000) as u32))
-            .unwrap_or(Timestamp::MAX);
-        for (frame, (transform, pose)) in self.transforms.iter_mut().zip(poses.chunks_exact(7)).enumerate() {
+        // foxglove.Timestamp's seconds are a u32: the largest time past that.
+        let time =
+            u32::try_from(ns / 1_000_000_000).map_or((u32::MAX, 999_999_999), |sec| (sec, (ns % 1_000_000_000) as u32));
+        for (frame, (child, pose)) in self.frames.iter().zip(poses.chunks_exact(7)).enumerate() {
             if !self.keyframes.due(frame, ns, fresh, pose) {
                 continue;
             }
             let &[x, y, z, qx, qy, qz, qw] = pose else { continue };
             let (p, q) = (|v| on_grid(v, 24), |v| on_grid(v, 30));
-            transform.timestamp = Some(timestamp);
-            transform.translation = Some(Vector3 { x: p(x), y: p(y), z: p(z) });
-            transform.rotation = Some(Quaternion { x: q(qx), y: q(qy), z: q(qz), w: q(qw) });
-            encoding::message::encode(1, transform, buffer);
+            super::proto::frame_transform(
+                time,
+                "world",
+                child,
+                [p(x), p(y), p(z)],
+                [q(qx), q(qy), q(qz), q(qw)],
+                buffer,
+            );
         }
         // No frame moved: no message.
         if buffer.is_empty() { Ok(()) } else { put(Channel::Tf, buffer) }
