@@ -142,19 +142,19 @@ impl StateJson {
         }
     }
 
-    /// Formats one state (a stride of values at `ns`; `fresh` when it has no state before it
-    /// to take velocities from) and hands `/joints`, `/sensors` and, when due, `/tf` to `put`.
+    /// Formats one state, as [`StateFormat::format`](super::state::StateFormat::format).
     pub(super) fn format<E>(
         &mut self,
         ns: u64,
         fresh: bool,
+        due: bool,
         state: &[f64],
         mut put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
     ) -> Result<(), E> {
         let layout = &self.layout;
         let (json, float) = (&mut self.json, &mut self.float);
-        let (positions, rest) = state.split_at(layout.joints);
-        let (readings, poses) = rest.split_at(layout.sensors);
+        let (positions, rest) = state.split_at(layout.joints.min(state.len()));
+        let (readings, poses) = rest.split_at(layout.sensors.min(rest.len()));
         json.clear();
         json.extend_from_slice(&layout.joints_head);
         let start = json.len();
@@ -183,7 +183,7 @@ impl StateJson {
         }
         json.extend_from_slice(b"}}");
         put(Channel::Sensors, json)?;
-        if self.keyframes.scheduled(ns, fresh, poses) { self.tf(ns, fresh, poses, put) } else { Ok(()) }
+        if due { self.tf(ns, fresh, poses, put) } else { Ok(()) }
     }
 
     /// `/tf` of the frames due at `ns`, if any is.

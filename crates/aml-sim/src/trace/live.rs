@@ -274,6 +274,7 @@ impl SimObserver for LiveView {
 /// where it listens.
 pub fn start(sim: &mut Sim, address: &str, format: Format) -> Result<SocketAddr, LiveError> {
     if let Some(mut previous) = sim.remove_observer::<LiveView>() {
+        previous.recorder.settle(&sim.state());
         previous.stop();
     }
     let live = LiveView::start(sim, address, format)?;
@@ -285,6 +286,8 @@ pub fn start(sim: &mut Sim, address: &str, format: Format) -> Result<SocketAddr,
 /// Stops `sim`'s live view, if it has one; what it dropped.
 pub fn stop(sim: &mut Sim) -> Option<u64> {
     let mut live = sim.remove_observer::<LiveView>()?;
+    // The poses at the end.
+    live.recorder.settle(&sim.state());
     let dropped = live.dropped();
     live.stop();
     Some(dropped)

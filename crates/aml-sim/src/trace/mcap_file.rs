@@ -27,10 +27,10 @@ use std::sync::{Arc, Mutex, MutexGuard};
 /// A chunk is finished when it holds this much (uncompressed), if no flush came first.
 const CHUNK_SIZE: usize = 1 << 20;
 
-/// zstd's level for the chunks: its fastest positive one, with the literals (the bytes no
-/// match covers: mostly the low bytes of changing doubles, nearly random) stored as they are,
-/// not Huffman-coded. That coding took a sixth of zstd's instructions and saved 1 % of job B's
-/// trace and 2.7 % of job A's. Negative (faster) levels took the writer thread's instructions
+/// zstd's level for the chunks: its fastest positive one, with a protobuf trace's literals
+/// (the bytes no match covers: mostly the low bytes of changing doubles, nearly random) stored
+/// as they are, not Huffman-coded. That coding took a sixth of zstd's instructions and saved
+/// 1 % of job B's trace and 2.7 % of job A's (and 18 % of a JSON trace's, which keeps it). Negative (faster) levels took the writer thread's instructions
 /// down by a tenth (-1) to a quarter (-4) and made job A's trace 4 % to 30 % larger.
 const ZSTD_LEVEL: i32 = 1;
 
@@ -293,9 +293,14 @@ impl McapFile {
         // The schemas and channels (in the crate's first chunk) before any message.
         writer.flush().map_err(|e| e.to_string())?;
         let mut compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).map_err(|e| format!("cannot start zstd: {e}"))?;
-        compressor
-            .set_parameter(zstd::zstd_safe::CParameter::LiteralCompressionMode(zstd::zstd_safe::ParamSwitch::Disable))
-            .map_err(|e| format!("cannot set up zstd: {e}"))?;
+        // JSON's literals are text (digits), which Huffman coding takes a fifth off.
+        if encoding == Encoding::Protobuf {
+            compressor
+                .set_parameter(zstd::zstd_safe::CParameter::LiteralCompressionMode(
+                    zstd::zstd_safe::ParamSwitch::Disable,
+                ))
+                .map_err(|e| format!("cannot set up zstd: {e}"))?;
+        }
         Ok(McapFile {
             writer: Some(writer),
             sink,

@@ -7,8 +7,8 @@ use super::messages::{
     LOG_INFO, LOG_WARNING, MonitorJson, MonitorTripJson, MotionJson, ProfileJson, StringJson, Transform, Transforms,
     scene_update, test_name, transform,
 };
-use super::state::{Names, StateFormat};
-use super::writer::{self, Batch, Event, FileOutput, Output};
+use super::state::{Names, StateFormat, TfSchedule};
+use super::writer::{self, Batch, Entry, Event, FileOutput, Lengths, Output};
 use super::{Channel, Encoding, FLUSH_EVERY_NS, FORMAT_VERSION, Format, MAX_LOSS_NS};
 use crate::observe::{FrameParent, HostEvent, MoveEnd, SimEvent, SimObserver, SimState};
 use crate::sim::Sim;
@@ -86,7 +86,7 @@ pub struct Recorder {
     path: PathBuf,
     sender: Option<SyncSender<Event>>,
     thread: Option<JoinHandle<Result<u64, String>>>,
-    /// Values per state.
+    /// Values per state with its poses (a new batch's room).
     stride: usize,
     dt_ns: u64,
     ticks: u64,
@@ -109,7 +109,11 @@ pub struct Recorder {
     /// The next state has no previous one to take velocities from.
     fresh: bool,
     /// States gathered for the writer, sent every [`BATCH`] ticks or before any other message.
-    pending: Vec<(u64, bool)>,
+    pending: Vec<Entry>,
+    /// Which states `/tf` is written at: the others go without poses.
+    schedule: TfSchedule,
+    /// The last state went without its poses, which the writer has not had since.
+    poses_owed: bool,
     pending_values: Vec<f64>,
     /// Batches the writer has finished with, handed back for reuse: the simulation's thread
     /// then allocates nothing per batch, and no memory goes back and forth between the two
@@ -278,9 +282,11 @@ impl Recorder {
         let (sender, receiver) = std::sync::mpsc::sync_channel(QUEUE);
         let (give_back, recycled) = std::sync::mpsc::sync_channel(QUEUE + 2);
         let stride = names.stride();
+        let lengths =
+            Lengths { state: names.joint_names.len() + names.sensor_names.len(), poses: 7 * names.frames.len() };
         let (tell_written, written) = std::sync::mpsc::channel();
-        let states = StateFormat::new(&names, encoding, format.tf_every(names.dt_s));
-        let thread = writer::spawn(output, states, encoding, stride, receiver, give_back, tell_written)
+        let states = StateFormat::new(&names, encoding);
+        let thread = writer::spawn(output, states, encoding, lengths, receiver, give_back, tell_written)
             .map_err(|e| format!("cannot start the trace writer: {e}"))?;
         let mut recorder = Recorder {
             path,
@@ -305,6 +311,8 @@ impl Recorder {
             partial_line: String::new(),
             fresh: true,
             pending: Vec::with_capacity(BATCH),
+            schedule: TfSchedule::new(format.tf_every(names.dt_s)),
+            poses_owed: false,
             pending_values: Vec::new(),
             recycled,
             written,
@@ -387,15 +395,30 @@ impl Recorder {
         }
     }
 
-    /// Queues the state at the end of a tick: `/joints`, `/sensors`, `/tf`.
+    /// Queues the state at the end of a tick: `/joints`, `/sensors`, and the poses for `/tf`
+    /// when it is due.
     fn write_state(&mut self, state: &SimState<'_>, ns: u64) {
         self.now_ns = ns;
         if self.sender.is_none() {
             return;
         }
+        self.pending_values.extend_from_slice(state.positions);
+        self.pending_values.extend_from_slice(state.readings);
+        let fresh = std::mem::replace(&mut self.fresh, false);
+        let due = self.schedule.due(fresh);
+        if due {
+            self.push_poses(state);
+        }
+        self.poses_owed = !due && !self.moving.is_empty();
+        self.pending.push(Entry::State { ns, fresh, due });
+        if self.pending.len() >= BATCH {
+            self.send_states();
+        }
+    }
+
+    /// Every moving frame's pose now, into the batch.
+    fn push_poses(&mut self, state: &SimState<'_>) {
         let values = &mut self.pending_values;
-        values.extend_from_slice(state.positions);
-        values.extend_from_slice(state.readings);
         let poses = state.link_poses;
         for which in &self.moving {
             let pose = match which {
@@ -407,11 +430,17 @@ impl Recorder {
             let q = pose.rotation.quaternion().coords;
             values.extend_from_slice(&[t.x, t.y, t.z, q.x, q.y, q.z, q.w]);
         }
-        let fresh = std::mem::replace(&mut self.fresh, false);
-        self.pending.push((ns, fresh));
-        if self.pending.len() >= BATCH {
-            self.send_states();
+    }
+
+    /// Sends the last state's poses if it went without them, for the writer to settle `/tf`
+    /// with before what comes next: an event's message, or the end. `state` is the
+    /// simulation's now, which is the last tick's (nothing moves between ticks).
+    pub(super) fn settle(&mut self, state: &SimState<'_>) {
+        if !std::mem::take(&mut self.poses_owed) || self.sender.is_none() {
+            return;
         }
+        self.push_poses(state);
+        self.pending.push(Entry::Poses);
     }
 
     /// The simulation's time now, as the trace counts it (ns).
@@ -624,6 +653,11 @@ impl SimObserver for Recorder {
     }
 
     fn event(&mut self, state: &SimState<'_>, event: &SimEvent<'_>) {
+        // The poses as they are when it happens (a restart's state is the new one, with its
+        // own poses).
+        if !matches!(event, SimEvent::Restarted) {
+            self.settle(state);
+        }
         match *event {
             SimEvent::MoveStarted(request) => self.move_started(state, request),
             SimEvent::MoveEnded { end, message, joints } => self.move_ended(state, end, message, joints),
@@ -651,6 +685,7 @@ impl SimObserver for Recorder {
 /// Starts recording `sim`'s run to `path`, finishing any trace it was recording already.
 pub fn start(sim: &mut Sim, path: &Path, info: &TraceInfo) -> Result<(), RecordError> {
     if let Some(mut previous) = sim.remove_observer::<Recorder>() {
+        previous.settle(&sim.state());
         let _ = previous.finish();
     }
     let recorder = Recorder::create(path, sim, info)?;
@@ -661,6 +696,8 @@ pub fn start(sim: &mut Sim, path: &Path, info: &TraceInfo) -> Result<(), RecordE
 /// Finishes the trace `sim` is recording, if any.
 pub fn finish(sim: &mut Sim) -> Option<Result<TraceSummary, RecordError>> {
     let mut recorder = sim.remove_observer::<Recorder>()?;
+    // The poses at the end.
+    recorder.settle(&sim.state());
     Some(recorder.finish())
 }
 

@@ -31,55 +31,75 @@ impl Names {
     }
 }
 
-/// When `/tf` is written and which frames it carries: at every `every`-th state since the
-/// last that started afresh (and at that one), the frames that moved since they were last
-/// written, and every one at least once a [`TF_KEYFRAME_NS`]; and when the writer settles
-/// (before an event's message and at the end), the last state's frames that moved since, so
-/// that every move's end, statement and trip finds the poses exact.
-pub(super) struct Keyframes {
-    /// Each moving frame's pose as last written, and when.
-    frames: Vec<(Vec<f64>, Option<u64>)>,
+/// Which states `/tf` is written at: every `every`-th since the last that started afresh, and
+/// that one. The recorder keeps it, and sends the poses with those states only (the others'
+/// poses, every moving frame's at every tick, were most of what recording cost the run's
+/// thread).
+pub(super) struct TfSchedule {
     every: u32,
     /// States since the last `/tf` on the schedule.
     since: u32,
-    /// The time of the last state when `/tf` did not carry it, and its poses.
-    unsettled: Option<u64>,
-    latest: Vec<f64>,
 }
 
-impl Keyframes {
-    pub(super) fn new(frames: usize, every: u32) -> Keyframes {
-        Keyframes {
-            frames: vec![(Vec::new(), None); frames],
-            every: every.max(1),
-            since: 0,
-            unsettled: None,
-            latest: Vec::new(),
-        }
+impl TfSchedule {
+    pub(super) fn new(every: u32) -> TfSchedule {
+        TfSchedule { every: every.max(1), since: 0 }
     }
 
-    /// Whether `/tf` is written at this state (at `ns`, `fresh` when it starts afresh, with
-    /// every frame's `poses`); if not, the poses are kept for [`Keyframes::settle`].
-    pub(super) fn scheduled(&mut self, ns: u64, fresh: bool, poses: &[f64]) -> bool {
+    /// Whether `/tf` is due at the next state (`fresh` when it starts afresh).
+    pub(super) fn due(&mut self, fresh: bool) -> bool {
         self.since = if fresh { 0 } else { self.since + 1 };
         if self.since >= self.every {
             self.since = 0;
         }
-        let now = self.since == 0;
-        if now {
-            self.unsettled = None;
-        } else {
-            self.unsettled = Some(ns);
+        self.since == 0
+    }
+}
+
+/// Which frames `/tf` carries: at a state on the [`TfSchedule`], the frames that moved since
+/// they were last written, and every one at least once a [`TF_KEYFRAME_NS`]; and when the
+/// writer settles (before an event's message and at the end), the last state's frames that
+/// moved since, so that every move's end, statement and trip finds the poses exact. A state
+/// off the schedule comes without poses: the recorder sends them after it, when an event
+/// comes or the trace ends ([`Keyframes::poses`]).
+pub(super) struct Keyframes {
+    /// Each moving frame's pose as last written, and when.
+    frames: Vec<(Vec<f64>, Option<u64>)>,
+    /// The time of the last state when `/tf` did not carry it, and whether its poses came.
+    unsettled: Option<u64>,
+    latest: Vec<f64>,
+    latest_came: bool,
+}
+
+impl Keyframes {
+    pub(super) fn new(frames: usize) -> Keyframes {
+        Keyframes { frames: vec![(Vec::new(), None); frames], unsettled: None, latest: Vec::new(), latest_came: false }
+    }
+
+    /// A state at `ns`, `due` when `/tf` is written at it.
+    pub(super) fn state(&mut self, ns: u64, due: bool) {
+        self.unsettled = (!due).then_some(ns);
+        self.latest_came = false;
+    }
+
+    /// The poses of the last state, which came without them.
+    pub(super) fn poses(&mut self, poses: &[f64]) {
+        if self.unsettled.is_some() {
             self.latest.clear();
             self.latest.extend_from_slice(poses);
+            self.latest_came = true;
         }
-        now
     }
 
     /// The last state, if `/tf` has not carried it: its time and poses (to be given back with
     /// [`Keyframes::settled`]).
     pub(super) fn settle(&mut self) -> Option<(u64, Vec<f64>)> {
         let ns = self.unsettled.take()?;
+        // A recorder dropped without the simulation sends no last poses: the last `/tf`
+        // stands.
+        if !std::mem::take(&mut self.latest_came) {
+            return None;
+        }
         Some((ns, std::mem::take(&mut self.latest)))
     }
 
@@ -119,28 +139,45 @@ pub(super) enum StateFormat {
 }
 
 impl StateFormat {
-    /// The formatter of `encoding`, with `/tf` on the schedule of every `tf_every` states.
-    pub(super) fn new(names: &Names, encoding: Encoding, tf_every: u32) -> StateFormat {
-        let keyframes = Keyframes::new(names.frames.len(), tf_every);
+    /// The formatter of `encoding`.
+    pub(super) fn new(names: &Names, encoding: Encoding) -> StateFormat {
+        let keyframes = Keyframes::new(names.frames.len());
         match encoding {
             Encoding::Json => StateFormat::Json(Box::new(StateJson::new(Layout::new(names), keyframes))),
             Encoding::Protobuf => StateFormat::Protobuf(Box::new(StateProto::new(names, keyframes))),
         }
     }
 
-    /// Formats one state (a stride of values at `ns`; `fresh` when it has no state before it
-    /// to take velocities from) and hands `/joints`, `/sensors` and, when it is due, `/tf` to
-    /// `put` in turn.
+    /// Formats one state (its values at `ns`: joint positions, sensor readings and, when
+    /// `/tf` is `due` at it, every moving frame's pose; `fresh` when it has no state before it
+    /// to take velocities from) and hands `/joints`, `/sensors` and, when due, `/tf` to `put`
+    /// in turn.
     pub(super) fn format<E>(
         &mut self,
         ns: u64,
         fresh: bool,
+        due: bool,
         state: &[f64],
         put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
     ) -> Result<(), E> {
         match self {
-            StateFormat::Json(json) => json.format(ns, fresh, state, put),
-            StateFormat::Protobuf(proto) => proto.format(ns, fresh, state, put),
+            StateFormat::Json(json) => {
+                json.keyframes.state(ns, due);
+                json.format(ns, fresh, due, state, put)
+            }
+            StateFormat::Protobuf(proto) => {
+                proto.keyframes.state(ns, due);
+                proto.format(ns, fresh, due, state, put)
+            }
+        }
+    }
+
+    /// The poses of the last state, which came without them (its `/tf` was not due), for
+    /// settling.
+    pub(super) fn poses(&mut self, poses: &[f64]) {
+        match self {
+            StateFormat::Json(json) => json.keyframes.poses(poses),
+            StateFormat::Protobuf(proto) => proto.keyframes.poses(poses),
         }
     }
 
@@ -239,11 +276,12 @@ impl StateProto {
         &mut self,
         ns: u64,
         fresh: bool,
+        due: bool,
         state: &[f64],
         mut put: impl FnMut(Channel, &[u8]) -> Result<(), E>,
     ) -> Result<(), E> {
-        let (positions, rest) = state.split_at(self.joints);
-        let (readings, poses) = rest.split_at(self.sensors);
+        let (positions, rest) = state.split_at(self.joints.min(state.len()));
+        let (readings, poses) = rest.split_at(self.sensors.min(rest.len()));
         self.velocity.clear();
         if fresh || self.previous.len() != positions.len() {
             self.velocity.resize(positions.len(), 0.0);
@@ -269,7 +307,7 @@ impl StateProto {
             buffer[at..at + 8].copy_from_slice(&value.to_le_bytes());
         }
         put(Channel::Sensors, buffer)?;
-        if self.keyframes.scheduled(ns, fresh, poses) { self.tf(ns, fresh, poses, put) } else { Ok(()) }
+        if due { self.tf(ns, fresh, poses, put) } else { Ok(()) }
     }
 
     /// `/tf` of the frames due at `ns`, if any is.
@@ -307,7 +345,7 @@ impl StateProto {
 
 #[cfg(test)]
 mod tests {
-    use super::{Names, StateFormat};
+    use super::{Names, StateFormat, TfSchedule};
     use crate::trace::{Channel, Encoding, Schema, proto};
     use std::collections::BTreeMap;
 
@@ -323,7 +361,7 @@ mod tests {
 
     /// Both encodings' messages of two ticks, each as a JSON value (protobuf's decoded).
     fn messages(encoding: Encoding) -> Vec<(Channel, serde_json::Value)> {
-        let mut format = StateFormat::new(&names(), encoding, 1);
+        let mut format = StateFormat::new(&names(), encoding);
         let mut out = Vec::new();
         let ticks = [
             (0, true, [1.0, -2.0, 0.5, 0.0, 3.25, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 1.0]),
@@ -331,7 +369,7 @@ mod tests {
             (2_000_000, false, [1.5, -2.0, -0.5, 1e-300, 3.25, 0.1, 0.2, 0.3125, 0.0, 0.0, 0.6, 0.8]),
         ];
         for (ns, fresh, state) in ticks {
-            let result: Result<(), String> = format.format(ns, fresh, &state, |channel, data| {
+            let result: Result<(), String> = format.format(ns, fresh, true, &state, |channel, data| {
                 let value = match encoding {
                     Encoding::Json => serde_json::from_slice(data).map_err(|e| e.to_string())?,
                     Encoding::Protobuf => proto::to_json(channel.schema(), data)?,
@@ -384,12 +422,14 @@ mod tests {
         assert_eq!(Channel::Tf.schema(), Schema::FrameTransforms);
     }
 
-    /// With `/tf` every second state: the states between have none, and settling writes the
-    /// last state's frames that moved since, at its time, once.
+    /// With `/tf` every second state: the states between come without poses and have no
+    /// `/tf`; settling after the last state's poses came writes its frames that moved since,
+    /// at its time, once; a state whose poses never came (a recorder dropped without the
+    /// simulation) is not settled.
     #[test]
     fn tf_on_its_schedule_and_settled() {
         for encoding in [Encoding::Protobuf, Encoding::Json] {
-            let mut format = StateFormat::new(&names(), encoding, 2);
+            let mut format = StateFormat::new(&names(), encoding);
             let mut out = Vec::new();
             let mut put = |channel: Channel, ns: u64, data: &[u8]| -> Result<(), String> {
                 let value = match encoding {
@@ -400,18 +440,32 @@ mod tests {
                 Ok(())
             };
             let state = |z: f64| [1.0, -2.0, 0.5, 0.0, 3.25, 0.1, 0.2, z, 0.0, 0.0, 0.0, 1.0];
-            for (tick, z) in [0.3, 0.4, 0.5, 0.6].into_iter().enumerate() {
+            let mut schedule = TfSchedule::new(2);
+            for (tick, z) in [0.3, 0.4, 0.5, 0.6, 0.7].into_iter().enumerate() {
                 let ns = tick as u64 * 1_000_000;
+                let due = schedule.due(tick == 0);
+                assert_eq!(due, tick % 2 == 0);
+                let values = state(z);
+                let values = if due { &values[..] } else { &values[..5] };
                 format
-                    .format(ns, tick == 0, &state(z), |channel, data| put(channel, ns, data))
+                    .format(ns, tick == 0, due, values, |channel, data| put(channel, ns, data))
                     .unwrap_or_else(|e| panic!("{e}"));
+                if tick == 3 {
+                    format.poses(&state(z)[5..]);
+                    format.settle(&mut put).unwrap_or_else(|e| panic!("{e}"));
+                    format.settle(&mut put).unwrap_or_else(|e| panic!("{e}"));
+                }
             }
-            format.settle(&mut put).unwrap_or_else(|e| panic!("{e}"));
+            // Tick 4 was due; a fifth, off the schedule, whose poses never come.
+            let values = state(0.8);
+            format
+                .format(5_000_000, false, false, &values[..5], |channel, data| put(channel, 5_000_000, data))
+                .unwrap_or_else(|e| panic!("{e}"));
             format.settle(&mut put).unwrap_or_else(|e| panic!("{e}"));
             let tf: Vec<(u64, usize)> =
                 out.iter().filter(|(channel, ..)| *channel == Channel::Tf).map(|&(_, ns, n)| (ns, n)).collect();
-            assert_eq!(tf, [(0, 1), (2_000_000, 1), (3_000_000, 1)], "{encoding:?}");
-            assert_eq!(out.iter().filter(|(channel, ..)| *channel == Channel::Joints).count(), 4);
+            assert_eq!(tf, [(0, 1), (2_000_000, 1), (3_000_000, 1), (4_000_000, 1)], "{encoding:?}");
+            assert_eq!(out.iter().filter(|(channel, ..)| *channel == Channel::Joints).count(), 6);
         }
     }
 }

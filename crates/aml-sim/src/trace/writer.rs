@@ -59,9 +59,20 @@ impl Output for FileOutput {
 use std::sync::mpsc::{Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
 
-/// The storage of one batch of states: each state's time and whether it starts afresh, and
-/// their values, a stride each.
-pub(super) type Batch = (Vec<(u64, bool)>, Vec<f64>);
+/// One entry of a batch of states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Entry {
+    /// The state at the end of a tick, at `ns` (`fresh` when there is no state before it to
+    /// take velocities from): its values are the joint positions and sensor readings, then,
+    /// when `/tf` is `due` at it, every moving frame's pose (x, y, z, qx, qy, qz, qw).
+    State { ns: u64, fresh: bool, due: bool },
+    /// Every moving frame's pose at the last state, which came without them: sent before an
+    /// event's message and at the end, when the writer settles.
+    Poses,
+}
+
+/// The storage of one batch of states: its entries, and their values one after another.
+pub(super) type Batch = (Vec<Entry>, Vec<f64>);
 
 /// What the writer thread is given.
 pub(super) enum Event {
@@ -69,16 +80,22 @@ pub(super) enum Event {
     /// run sends at every statement), else in its JSON shape, which the writer encodes for
     /// its channel.
     Message { channel: Channel, ns: u64, data: Vec<u8>, encoded: bool },
-    /// The states at the end of some ticks, each its time, whether it starts afresh (no
-    /// velocity from the one before), and a stride of values: joint positions, sensor
-    /// readings, then each moving frame's pose (x, y, z, qx, qy, qz, qw). The writer formats
+    /// The states at the end of some ticks ([`Entry`]), and their values. The writer formats
     /// them.
-    States { ticks: Vec<(u64, bool)>, values: Vec<f64> },
+    States { ticks: Vec<Entry>, values: Vec<f64> },
     /// Finish the chunk and flush the file: everything before it, up to the simulated time
     /// `ns`, survives the process being killed. The writer then says so (`written`).
     Flush { ns: u64 },
     /// A source that arrived during the run (a REPL entry, a loaded file), as an attachment.
     Attach { name: String, text: String, ns: u64 },
+}
+
+/// How many values a state has without its poses (joint positions and sensor readings), and
+/// how many its poses are.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Lengths {
+    pub(super) state: usize,
+    pub(super) poses: usize,
 }
 
 /// Starts the writer thread; it returns how many messages the file has.
@@ -87,14 +104,14 @@ pub(super) fn spawn<O: Output>(
     output: O,
     states: StateFormat,
     encoding: Encoding,
-    stride: usize,
+    lengths: Lengths,
     events: Receiver<Event>,
     give_back: SyncSender<Batch>,
     written: Sender<u64>,
 ) -> std::io::Result<JoinHandle<Result<u64, String>>> {
     std::thread::Builder::new()
         .name("aml-trace".to_string())
-        .spawn(move || write_loop(output, states, encoding, stride, &events, &give_back, &written))
+        .spawn(move || write_loop(output, states, encoding, lengths, &events, &give_back, &written))
 }
 
 /// When the queue is empty the writer naps this long and looks again, up to [`NAPS`] times
@@ -143,7 +160,7 @@ fn write_loop<O: Output>(
     mut output: O,
     mut states: StateFormat,
     encoding: Encoding,
-    stride: usize,
+    lengths: Lengths,
     events: &Receiver<Event>,
     give_back: &SyncSender<Batch>,
     written: &Sender<u64>,
@@ -168,8 +185,23 @@ fn write_loop<O: Output>(
             }
             Event::Attach { name, text, ns } => output.attach(&name, &text, ns)?,
             Event::States { ticks, values } => {
-                for (&(ns, fresh), state) in ticks.iter().zip(values.chunks_exact(stride)) {
-                    states.format(ns, fresh, state, |channel, data| put(&mut output, channel, ns, data))?;
+                let mut rest = values.as_slice();
+                for &entry in &ticks {
+                    let length = match entry {
+                        Entry::State { due, .. } => lengths.state + if due { lengths.poses } else { 0 },
+                        Entry::Poses => lengths.poses,
+                    };
+                    let Some((these, after)) = rest.split_at_checked(length) else {
+                        return Err("the trace's recorder sent a batch of states cut short".to_string());
+                    };
+                    rest = after;
+                    match entry {
+                        Entry::State { ns, fresh, due } => {
+                            states
+                                .format(ns, fresh, due, these, |channel, data| put(&mut output, channel, ns, data))?;
+                        }
+                        Entry::Poses => states.poses(these),
+                    }
                 }
                 // Back to the recorder for its next batch (dropped if it has enough).
                 let _ = give_back.try_send((ticks, values));
