@@ -361,6 +361,10 @@ impl Shell {
                 type_name(target.bind(py))
             )));
         }
+        if trace.is_some() || live.is_some() {
+            // The schemas' descriptors built while the robot and world are read.
+            aml_sim::trace::prepare(encoding);
+        }
         let model = load(py, robot.as_deref(), "the robot description", aml_sim::cell::robot_model)?;
         let world_model = load(py, world.as_deref(), "the world", aml_sim::cell::world)?;
         let sim = py

@@ -1,8 +1,11 @@
 //! The per-tick messages (`/joints`, `/sensors`, `/tf`), formatted on the writer thread from
 //! the states the recorder queues: as JSON (`json.rs`) or as protobuf, here. Both write the
-//! same fields; the protobuf ones are put together from their parts encoded once (the names,
-//! each sensor's map key) and the numbers of the tick, with `/tf`'s transforms the foxglove
-//! crate's own message types.
+//! same fields; the protobuf `/joints` and `/sensors` are copies of a whole message made once
+//! (the names, each sensor's map key, the keys and lengths) with the tick's numbers written in
+//! place, and `/tf`'s transforms are encoded by hand (`proto::frame_transform`, held by a test
+//! to prost's bytes of the foxglove crate's message). A state carries the moving frames' poses
+//! only when `/tf` is due at it ([`TfSchedule`], kept by the recorder), and the last state's
+//! come after it when the writer is to settle.
 
 use super::json::{Layout, StateJson};
 use super::{Channel, Encoding};
