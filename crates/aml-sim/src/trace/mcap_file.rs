@@ -30,8 +30,9 @@ const CHUNK_SIZE: usize = 1 << 20;
 /// zstd's level for the chunks: its fastest positive one, with a protobuf trace's literals
 /// (the bytes no match covers: mostly the low bytes of changing doubles, nearly random) stored
 /// as they are, not Huffman-coded. That coding took a sixth of zstd's instructions and saved
-/// 1 % of job B's trace and 2.7 % of job A's (and 18 % of a JSON trace's, which keeps it). Negative (faster) levels took the writer thread's instructions
-/// down by a tenth (-1) to a quarter (-4) and made job A's trace 4 % to 30 % larger.
+/// 1 % of job B's trace and 2.7 % of job A's (and 18 % of a JSON trace's, which keeps it).
+/// Negative (faster) levels took the writer thread's instructions down by a tenth (-1) to a
+/// quarter (-4) and made job A's trace 4 % to 30 % larger.
 const ZSTD_LEVEL: i32 = 1;
 
 /// The id the file gave each channel.
@@ -293,7 +294,7 @@ impl McapFile {
         // The schemas and channels (in the crate's first chunk) before any message.
         writer.flush().map_err(|e| e.to_string())?;
         let mut compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).map_err(|e| format!("cannot start zstd: {e}"))?;
-        // JSON's literals are text (digits), which Huffman coding takes a fifth off.
+        // JSON's literals are text (digits), which Huffman coding takes 18 % off.
         if encoding == Encoding::Protobuf {
             compressor
                 .set_parameter(zstd::zstd_safe::CParameter::LiteralCompressionMode(
