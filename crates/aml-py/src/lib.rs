@@ -13,6 +13,7 @@ mod convert;
 mod errors;
 mod free;
 mod host_fn;
+mod output;
 mod plan;
 mod shell;
 mod sweep;

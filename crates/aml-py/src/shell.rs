@@ -12,8 +12,9 @@
 use crate::convert::{frame_to_py, from_py, to_py, type_name};
 use crate::errors::{Failure, aml_error, file_error, unreadable};
 use crate::host_fn;
+use crate::output::PyOutput;
 use aml_core::diagnostics::ErrorKind;
-use aml_core::eval::{Lang, Output};
+use aml_core::eval::Lang;
 use aml_core::robot::{Robot, RobotInfo, StopFlag, StopReason};
 use aml_core::value::Value;
 use aml_sim::session::{Role, Watchdog, panic_message};
@@ -46,28 +47,6 @@ struct State {
     session: Session,
     /// Sources run so far, for their names (`<python 3>`).
     inputs: u64,
-}
-
-/// `DISPLAY` output to a Python file object (`sys.stdout` at the time of writing, unless
-/// the shell was given one). Errors writing are ignored, as for a closed pipe.
-struct PyOutput {
-    target: Option<Py<PyAny>>,
-}
-
-impl Output for PyOutput {
-    fn write(&mut self, text: &str) {
-        Python::attach(|py| {
-            let target = match &self.target {
-                Some(target) => Ok(target.bind(py).clone()),
-                None => py.import("sys").and_then(|sys| sys.getattr("stdout")),
-            };
-            if let Ok(target) = target
-                && !target.is_none()
-            {
-                let _ = target.call_method1("write", (text,));
-            }
-        });
-    }
 }
 
 /// The shells recording traces, so that the traces are finished when Python exits even if

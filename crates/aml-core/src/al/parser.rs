@@ -133,7 +133,7 @@ impl Parser {
         Err(Failed)
     }
 
-    fn expect(&mut self, kind: &T, what: &str) -> PResult<Span> {
+    fn expect_token(&mut self, kind: &T, what: &str) -> PResult<Span> {
         if self.at(kind) { Ok(self.bump().span) } else { self.expected(what) }
     }
 
@@ -226,7 +226,7 @@ impl Parser {
             T::Keyword(K::If) => {
                 self.bump();
                 let cond = self.expr()?;
-                self.expect(&T::Keyword(K::Then), "'THEN' after the IF's condition")?;
+                self.expect_token(&T::Keyword(K::Then), "'THEN' after the IF's condition")?;
                 let then_branch = Box::new(self.stmt()?);
                 let else_branch = if self.at_keyword(K::Else) {
                     self.bump();
@@ -239,14 +239,14 @@ impl Parser {
             T::Keyword(K::Do) => {
                 self.bump();
                 let body = self.stmt_list(&[]);
-                self.expect(&T::Keyword(K::Until), "'UNTIL' to end the DO loop")?;
+                self.expect_token(&T::Keyword(K::Until), "'UNTIL' to end the DO loop")?;
                 let cond = self.expr()?;
                 AlStmtKind::DoUntil { body, cond }
             }
             T::Keyword(K::While) => {
                 self.bump();
                 let cond = self.expr()?;
-                self.expect(&T::Keyword(K::Do), "'DO' after the WHILE's condition")?;
+                self.expect_token(&T::Keyword(K::Do), "'DO' after the WHILE's condition")?;
                 AlStmtKind::While { cond, body: Box::new(self.stmt()?) }
             }
             T::Keyword(K::For) => self.for_loop()?,
@@ -255,7 +255,7 @@ impl Parser {
                 self.bump();
                 let word = open.as_str();
                 let hand = self.ident(&format!("the hand to {word} (bhand)"))?;
-                self.expect(&T::Keyword(K::To), &format!("'TO' after {word} {}", hand.name))?;
+                self.expect_token(&T::Keyword(K::To), &format!("'TO' after {word} {}", hand.name))?;
                 AlStmtKind::Hand { open: open == K::Open, hand, to: self.expr()? }
             }
             T::Keyword(K::Abort) => {
@@ -263,7 +263,7 @@ impl Parser {
                 let message = if self.at(&T::LParen) {
                     self.bump();
                     let message = self.expr()?;
-                    self.expect(&T::RParen, "')' after ABORT's message")?;
+                    self.expect_token(&T::RParen, "')' after ABORT's message")?;
                     Some(message)
                 } else {
                     None
@@ -273,7 +273,7 @@ impl Parser {
             T::Keyword(K::Affix) => {
                 self.bump();
                 let what = self.ident("the frame to affix")?;
-                self.expect(&T::Keyword(K::To), &format!("'TO' after AFFIX {}", what.name))?;
+                self.expect_token(&T::Keyword(K::To), &format!("'TO' after AFFIX {}", what.name))?;
                 let to = self.ident("the frame it is affixed to")?;
                 let rigidly = self.at_keyword(K::Rigidly);
                 if rigidly {
@@ -293,7 +293,7 @@ impl Parser {
             T::Keyword(K::Cobegin) => {
                 self.bump();
                 let body = self.stmt_list(&[]);
-                self.expect(&T::Keyword(K::Coend), "'COEND' to close COBEGIN")?;
+                self.expect_token(&T::Keyword(K::Coend), "'COEND' to close COBEGIN")?;
                 AlStmtKind::Cobegin(body)
             }
             T::Keyword(K::Signal) => {
@@ -331,7 +331,7 @@ impl Parser {
             _ => None,
         };
         let body = self.stmt_list(&[]);
-        self.expect(&T::Keyword(K::End), "'END' to close BEGIN")?;
+        self.expect_token(&T::Keyword(K::End), "'END' to close BEGIN")?;
         if let T::Ident(closing) = self.kind().clone() {
             let span = self.bump().span;
             match &name {
@@ -357,14 +357,14 @@ impl Parser {
         let (step, last) = if self.at_keyword(K::Step) {
             self.bump();
             let step = self.expr()?;
-            self.expect(&T::Keyword(K::Until), "'UNTIL' after the FOR loop's STEP")?;
+            self.expect_token(&T::Keyword(K::Until), "'UNTIL' after the FOR loop's STEP")?;
             (step, self.expr()?)
         } else {
-            self.expect(&T::Keyword(K::To), "'STEP' or 'TO' after the FOR loop's first value")?;
+            self.expect_token(&T::Keyword(K::To), "'STEP' or 'TO' after the FOR loop's first value")?;
             let last = self.expr()?;
             (AlExpr { kind: AlExprKind::Int(1), span: Span::new(first.span.end, first.span.end) }, last)
         };
-        self.expect(&T::Keyword(K::Do), "'DO' after the FOR loop's bound")?;
+        self.expect_token(&T::Keyword(K::Do), "'DO' after the FOR loop's bound")?;
         Ok(AlStmtKind::For { var, first, step, last, body: Box::new(self.stmt()?) })
     }
 
@@ -372,7 +372,7 @@ impl Parser {
     fn move_stmt(&mut self) -> PResult<AlStmtKind> {
         self.bump();
         let arm = self.ident("the arm to move (barm)")?;
-        self.expect(&T::Keyword(K::To), &format!("'TO' after MOVE {}", arm.name))?;
+        self.expect_token(&T::Keyword(K::To), &format!("'TO' after MOVE {}", arm.name))?;
         let goal = self.expr()?;
         let mut via = Vec::new();
         let mut directly = false;
@@ -399,7 +399,7 @@ impl Parser {
                 T::Keyword(K::On) => {
                     self.bump();
                     let cond = self.expr()?;
-                    self.expect(&T::Keyword(K::Do), "'DO' after the ON's condition")?;
+                    self.expect_token(&T::Keyword(K::Do), "'DO' after the ON's condition")?;
                     on.push(OnClause { cond, action: Box::new(self.stmt()?) });
                 }
                 _ => break,
@@ -416,7 +416,7 @@ impl Parser {
         self.bump();
         let clause = match word.as_str() {
             "APPROACH" | "DEPARTURE" | "DURATION" => {
-                self.expect(&T::Eq, &format!("'=' after WITH {word}"))?;
+                self.expect_token(&T::Eq, &format!("'=' after WITH {word}"))?;
                 let value = self.expr()?;
                 match word.as_str() {
                     "APPROACH" => WithClause::Approach(value),
@@ -425,10 +425,10 @@ impl Parser {
                 }
             }
             "FORCE" | "TORQUE" => {
-                self.expect(&T::LParen, &format!("'(' and the axis after WITH {word}"))?;
+                self.expect_token(&T::LParen, &format!("'(' and the axis after WITH {word}"))?;
                 let axis = self.expr()?;
-                self.expect(&T::RParen, &format!("')' after WITH {word}'s axis"))?;
-                self.expect(&T::Eq, &format!("'=' and the set-point after WITH {word}(...)"))?;
+                self.expect_token(&T::RParen, &format!("')' after WITH {word}'s axis"))?;
+                self.expect_token(&T::Eq, &format!("'=' and the set-point after WITH {word}(...)"))?;
                 WithClause::Force { torque: word == "TORQUE", axis, value: self.expr()? }
             }
             _ => {
@@ -462,7 +462,7 @@ impl Parser {
                     self.bump();
                 }
             }
-            self.expect(&T::RParen, "')' after the procedure's parameters")?;
+            self.expect_token(&T::RParen, "')' after the procedure's parameters")?;
         }
         if self.at(&T::Semi) {
             self.bump();
@@ -598,7 +598,7 @@ impl Parser {
             T::LParen => {
                 self.bump();
                 let inner = self.expr()?;
-                let close = self.expect(&T::RParen, "')' to close '('")?;
+                let close = self.expect_token(&T::RParen, "')' to close '('")?;
                 return Ok(AlExpr { kind: inner.kind, span: Span::new(token.span.start, close.end) });
             }
             T::Ident(name) => {
@@ -618,7 +618,7 @@ impl Parser {
                         self.bump();
                     }
                 }
-                let close = self.expect(&T::RParen, &format!("',' or ')' in the arguments of {}", ident.name))?;
+                let close = self.expect_token(&T::RParen, &format!("',' or ')' in the arguments of {}", ident.name))?;
                 return Ok(AlExpr {
                     kind: AlExprKind::Call(ident, args),
                     span: Span::new(token.span.start, close.end),
